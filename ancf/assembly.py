@@ -108,6 +108,16 @@ class BoomModel:
         return float(frame(phi)[:, 1] @ (e[tip] - self.reference_coordinates(phi)[tip]))
 
 
+def rotate(x: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """P x with P = I (x) R: floating-frame 3-vectors (nodal coordinates) to fixed-frame ones."""
+    return (x.reshape(-1, 3) @ R.T).reshape(x.shape)
+
+
+def unrotate(x: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """P^T x: fixed-frame nodal coordinates to floating-frame ones."""
+    return (x.reshape(-1, 3) @ R).reshape(x.shape)
+
+
 def line_matrices(boom: Boom, x: np.ndarray):
     """m (scalar mass, 4 per node), K (12 per node) and q (scalar weight) of a straight line of
     elements through the axial positions x; element matrices are computed once per length."""
@@ -135,7 +145,7 @@ def assemble(boom: Boom, n_nodes: int) -> BoomModel:
 
 
 def centre_line(model: BoomModel, e: np.ndarray, points_per_element: int = 8) -> np.ndarray:
-    """Points r(x, 0, 0) = S(x, 0, 0) e of the neutral axis (eq. 2), shape (n, 3), fixed frame."""
+    """Points r(x, 0, 0) = S(x, 0, 0) e of the neutral axis (eq. 10), shape (n, 3), fixed frame."""
     xi = np.linspace(0.0, 1.0, points_per_element + 1)[:-1]
     points = []
     for k, l in enumerate(np.diff(model.x)):

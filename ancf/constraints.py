@@ -14,6 +14,9 @@ import numpy as np
 from .assembly import BoomModel, node_dofs
 
 N_CONSTRAINTS = 7
+N_LOCAL = 12                  # A1 r, A1 r_y, A2 r, A2 r_y: all that the constraints and the moment touch
+_JACOBIAN_PATTERN = np.zeros((N_CONSTRAINTS, N_LOCAL))
+_JACOBIAN_PATTERN[[2, 3, 4, 5, 6], [2, 5, 6, 7, 8]] = 1.0      # eqs. 32-36 are linear
 
 
 def constraint_dofs(model: BoomModel) -> np.ndarray:
@@ -98,3 +101,38 @@ def moment_stiffness(model: BoomModel, e: np.ndarray) -> np.ndarray:
     d[0, 1] = d[1, 0] = M * (b * b - a * a) / n2**2
     d[1, 1] = -2 * M * a * b / n2**2
     return d
+
+
+def local_dofs(model: BoomModel) -> np.ndarray:
+    """E: the 12 coordinates the constraints and the moment touch (`constraint_dofs`, then A2's r_y)."""
+    return np.concatenate([constraint_dofs(model), moment_dofs(model)])
+
+
+def local_terms(x, lam, H, pin, moment, exact):
+    """Eqs. 29-36 on the 12 local coordinates x = [A1 r, A1 r_y, A2 r, A2 r_y] (fixed frame).
+
+    Returns C (7), C_e (7 x 12), g = E^T (Q_M - C_e^T lambda) (12) and, if exact, dg/dx (12 x 12:
+    minus the constraint curvature, plus the moment stiffness). The same formulas as ancf.constraints,
+    written out on 12 numbers because every iteration of every step evaluates them
+    (tests/test_dynamics.py checks that the two agree)."""
+    r0, r1, r2, s0, s1, s2, p0, p1, p2, q0, q1, _ = x.tolist()   # r, r_y at A1; r, r_y at A2
+    l0, l1, l2, l3, l4, l5, l6 = lam.tolist()
+    C = np.array([r0 * s1 - r1 * s0, r0 * r0 + r1 * r1 + r2 * r2 - H * H, r2, s2,
+                  p0 - pin[0], p1 - pin[1], p2])                                  # eqs. 30-36
+    J = _JACOBIAN_PATTERN.copy()                                                  # eqs. 32-36: 1
+    J[0, 0], J[0, 1], J[0, 3], J[0, 4] = s1, -s0, -r1, r0                         # eq. 30
+    J[1, 0], J[1, 1], J[1, 2] = 2 * r0, 2 * r1, 2 * r2                            # eq. 31
+    n2 = q0 * q0 + q1 * q1
+    g = np.array([-(l0 * s1 + 2 * l1 * r0), l0 * s0 - 2 * l1 * r1, -(2 * l1 * r2 + l2),
+                  l0 * r1, -l0 * r0, -l3, -l4, -l5, -l6,
+                  -moment * q1 / n2, moment * q0 / n2, 0.0])                      # eq. 29
+    if not exact:
+        return C, J, g, None
+    G = np.zeros((N_LOCAL, N_LOCAL))
+    G[0, 4] = G[4, 0] = -l0
+    G[1, 3] = G[3, 1] = l0
+    G[0, 0] = G[1, 1] = G[2, 2] = -2.0 * l1
+    k = moment / (n2 * n2)
+    G[9, 9], G[10, 10] = 2 * k * q0 * q1, -2 * k * q0 * q1
+    G[9, 10] = G[10, 9] = k * (q1 * q1 - q0 * q0)
+    return C, J, g, G

@@ -47,16 +47,14 @@ from scipy.linalg import lapack
 
 from . import constraints as cons
 from . import luffing
-from .assembly import BoomModel, assemble, node_dofs
+from .assembly import BoomModel, assemble, node_dofs, rotate, unrotate
 from .problem import Boom, frame
 from .statics import ConvergenceError
 from .statics import newton as static_newton
 
 BETA, GAMMA = 0.25, 0.5       # eqs. 58, 59: the trapezoidal rule, no numerical damping
-N_LOCAL = 12                  # A1 r, A1 r_y, A2 r, A2 r_y
+N_LOCAL = cons.N_LOCAL        # A1 r, A1 r_y, A2 r, A2 r_y
 _I_LOCAL = np.eye(N_LOCAL)
-_JACOBIAN_PATTERN = np.zeros((7, N_LOCAL))
-_JACOBIAN_PATTERN[[2, 3, 4, 5, 6], [2, 5, 6, 7, 8]] = 1.0      # eqs. 32-36 are linear
 
 
 @dataclass(frozen=True)
@@ -88,21 +86,6 @@ class DynamicResult:
     final: State
 
 
-def _rotate(x, R):
-    """P x with P = I (x) R: floating-frame 3-vectors to fixed-frame ones."""
-    return (x.reshape(-1, 3) @ R.T).reshape(x.shape)
-
-
-def _unrotate(x, R):
-    """P^T x."""
-    return (x.reshape(-1, 3) @ R).reshape(x.shape)
-
-
-def local_dofs(model: BoomModel) -> np.ndarray:
-    """E: the 12 coordinates the constraints and the moment touch (`constraint_dofs`, then A2's r_y)."""
-    return np.concatenate([cons.constraint_dofs(model), cons.moment_dofs(model)])
-
-
 @dataclass(frozen=True)
 class Newmark:
     """What every step of size dt shares: A = M / (beta dt^2) + K factorized (eq. 60), Z, W."""
@@ -123,7 +106,7 @@ def newmark(model: BoomModel, dt: float) -> Newmark:
         raise ValueError(f"time step must be positive, got {dt!r}")
     A = (model.mass_matrix / (BETA * dt * dt) + model.stiffness).tocsc()
     lu = spla.splu(A, permc_spec="NATURAL")      # banded in the natural order: no fill beyond it
-    local = local_dofs(model)
+    local = cons.local_dofs(model)
     E = np.zeros((model.n_dof, N_LOCAL))
     E[local, np.arange(N_LOCAL)] = 1.0
     Z = lu.solve(E)
@@ -131,36 +114,6 @@ def newmark(model: BoomModel, dt: float) -> Newmark:
     return Newmark(model=model, dt=float(dt), solve=lu.solve, Z=Z, W=0.5 * (W + W.T), local=local,
                    e0_bar=model.reference_coordinates(0.0),
                    gravity=np.array([0.0, -model.boom.gravity, 0.0]))
-
-
-def local_terms(x, lam, H, pin, moment, exact):
-    """Eqs. 29-36 on the 12 local coordinates x = [A1 r, A1 r_y, A2 r, A2 r_y] (fixed frame).
-
-    Returns C (7), C_e (7 x 12), g = E^T (Q_M - C_e^T lambda) (12) and, if exact, dg/dx (12 x 12:
-    minus the constraint curvature, plus the moment stiffness). The same formulas as ancf.constraints,
-    written out on 12 numbers because every iteration of every step evaluates them
-    (tests/test_dynamics.py checks that the two agree)."""
-    r0, r1, r2, s0, s1, s2, p0, p1, p2, q0, q1, _ = x.tolist()   # r, r_y at A1; r, r_y at A2
-    l0, l1, l2, l3, l4, l5, l6 = lam.tolist()
-    C = np.array([r0 * s1 - r1 * s0, r0 * r0 + r1 * r1 + r2 * r2 - H * H, r2, s2,
-                  p0 - pin[0], p1 - pin[1], p2])                                  # eqs. 30-36
-    J = _JACOBIAN_PATTERN.copy()                                                  # eqs. 32-36: 1
-    J[0, 0], J[0, 1], J[0, 3], J[0, 4] = s1, -s0, -r1, r0                         # eq. 30
-    J[1, 0], J[1, 1], J[1, 2] = 2 * r0, 2 * r1, 2 * r2                            # eq. 31
-    n2 = q0 * q0 + q1 * q1
-    g = np.array([-(l0 * s1 + 2 * l1 * r0), l0 * s0 - 2 * l1 * r1, -(2 * l1 * r2 + l2),
-                  l0 * r1, -l0 * r0, -l3, -l4, -l5, -l6,
-                  -moment * q1 / n2, moment * q0 / n2, 0.0])                      # eq. 29
-    if not exact:
-        return C, J, g, None
-    G = np.zeros((N_LOCAL, N_LOCAL))
-    G[0, 4] = G[4, 0] = -l0
-    G[1, 3] = G[3, 1] = l0
-    G[0, 0] = G[1, 1] = G[2, 2] = -2.0 * l1
-    k = moment / (n2 * n2)
-    G[9, 9], G[10, 10] = 2 * k * q0 * q1, -2 * k * q0 * q1
-    G[9, 10] = G[10, 9] = k * (q1 * q1 - q0 * q0)
-    return C, J, g, G
 
 
 @dataclass
@@ -184,7 +137,7 @@ def _iterate(eq: StepEquations, u_local, lam, tol, max_iter, exact):
     u_local, lam = u_local.copy(), lam.copy()
     matrix = np.zeros((N_LOCAL + cons.N_CONSTRAINTS,) * 2)
     for it in range(max_iter + 1):
-        C, J, g, G = local_terms(eq.x0 + u_local, lam, eq.hinge_offset, eq.pin, eq.moment, exact)
+        C, J, g, G = cons.local_terms(eq.x0 + u_local, lam, eq.hinge_offset, eq.pin, eq.moment, exact)
         F = u_local - eq.y_local - eq.W_g @ g
         f_res, c_res = np.abs(F).max(), np.abs(C).max()
         if f_res <= tol_u and c_res <= tol_c:
@@ -231,7 +184,7 @@ def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: st
     t = state.t + dt
     phi = profile(t)[0]
     R = frame(phi)
-    e0 = _rotate(nm.e0_bar, R)
+    e0 = rotate(nm.e0_bar, R)
     c0 = 1.0 / (BETA * dt * dt)
     d_hat = state.e + dt * state.v + (0.5 - BETA) * dt * dt * state.a - e0      # eq. 58 predictor
     # b = M (e_hat - e0) / (beta dt^2) + Q_g, turned into the floating frame (M commutes with P)
@@ -242,13 +195,13 @@ def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: st
     for i in range(0, N_LOCAL, 3):
         R_b[i:i + 3, i:i + 3] = R
     boom = model.boom
-    eq = StepEquations(t=t, phi=phi, x0=e0[nm.local], y_local=_rotate(y[nm.local], R),
+    eq = StepEquations(t=t, phi=phi, x0=e0[nm.local], y_local=rotate(y[nm.local], R),
                        W_g=R_b @ nm.W @ R_b.T, pin=cons.pin_position(model, phi).tolist(),
                        hinge_offset=boom.hinge_offset, moment=boom.bending_moment, length=boom.length)
     guess = d_hat[nm.local] + BETA * dt * dt * state.a[nm.local]                 # a_{n+1} = a_n
     u_local, lam, g, iterations, residual = METHODS[method](eq, guess, state.multipliers, tol,
                                                             max_iter)
-    u = _rotate(y + nm.Z @ _unrotate(g, R), R)                                   # e - e0(phi)
+    u = rotate(y + nm.Z @ unrotate(g, R), R)                                   # e - e0(phi)
     u[nm.local] = u_local             # the same up to the tolerance; keeps e on C = 0 exactly
     a = c0 * (u - d_hat)                                                         # eq. 58
     v = state.v + dt * ((1 - GAMMA) * state.a + GAMMA * a)                       # eq. 59
@@ -299,8 +252,8 @@ def constraint_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot):
 def consistent_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot):
     """a and lambda from M a + C_e^T lambda = F(e), C_e a = gamma_c (the index-1 system)."""
     R = frame(phi)
-    u = e - _rotate(model.reference_coordinates(0.0), R)
-    F = model.gravity_force() - _rotate(model.stiffness @ _unrotate(u, R), R)
+    u = e - rotate(model.reference_coordinates(0.0), R)
+    F = model.gravity_force() - rotate(model.stiffness @ unrotate(u, R), R)
     F[cons.moment_dofs(model)] += cons.moment_force(model, e)
     J = _dense_jacobian(model, e)
     M_inv = _mass_solver(model)

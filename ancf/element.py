@@ -3,7 +3,7 @@
 A node carries 12 coordinates (eq. 1): the position r and the gradients r_x, r_y, r_z. An element
 of length l joins nodes A and B; its 24 coordinates are ordered [r_A, r_xA, r_yA, r_zA, r_B, r_xB,
 r_yB, r_zB]. The position of the material point (x, y, z), x in [0, l] along the axis and (y, z) in
-the section, is r = S e (eq. 2) with S = [s_1 I, ..., s_8 I] (eqs. 3-10): cubic Hermite along x,
+the section, is r = S e (eq. 10) with S = [s_1 I, ..., s_8 I] (eqs. 3-9): cubic Hermite along x,
 linear in y and z.
 
 All matrices are computed in the floating (rigid boom) frame, where the reference configuration is

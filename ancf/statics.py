@@ -1,23 +1,29 @@
-"""Static equilibrium of the boom at a fixed angle (eq. 37), solved two ways.
+"""Static equilibrium of the boom at a fixed angle (eq. 37), three ways.
 
 The equations, in fixed-frame coordinates e with Lagrange multipliers lambda:
 
     r(e, lambda) = K_g(phi) (e - e0(phi)) - Q_g - Q_M(e) + C_e(e)^T lambda = 0      (eq. 37)
     C(e, phi) = 0                                                                 (eqs. 30-36)
 
-K_g is constant at a given angle (the strain is measured in the rigid, floating frame), so the only
-nonlinearities are the constraints and the moment of eq. 29.
+Our lambda is minus the paper's (eq. 37 writes + Pi_e lambda on the right side; the sign is ours).
+K_g = P K P^T is constant at a given angle (the strain is measured in the rigid, floating frame), so
+the only nonlinearities are the constraints and the moment of eq. 29.
 
 * `newton`: Newton's method on (e, lambda) with the exact tangent (constraint curvature and moment
-  stiffness included); converges quadratically to round-off.
-* `split_iteration`: the paper's split iteration (section 2.5, eqs. 51-57). The coordinates are split
-  by fixed index sets (eqs. 40-50) into seven dependent ones e_d, which the constraints determine,
-  and the independent rest e_i. Each iteration (a) linearizes the constraints by a first-order Taylor
-  expansion, e_d = e_d - C_d^{-1} (C + C_i de_i), which gives the coordinate-partitioning matrix
-  B = [I; -C_d^{-1} C_i], (b) solves the reduced equilibrium B^T K_g B de_i = -B^T r with the
-  generalized forces truncated to zeroth order (moment stiffness and constraint curvature left
-  out), and (c) relaxes the step by the parameter p. The paper's text of section 2.5 was not at hand
-  when this was written: this is our reading of its description, documented as such.
+  stiffness included), converging quadratically to round-off. It runs on eq. 37 condensed onto the
+  coordinates the constraints and the moment touch (ancf.split; exact, no approximation): K_R^R, in
+  the floating frame, is factorized once per N for every angle and tip mass.
+* `split_iteration`: the paper's split iteration of section 2.5 (eqs. 40-57) as printed, parameter p
+  in [0, 1), p = 0 the default (ancf.split). An approximation: it does not solve eq. 37 exactly, and
+  `StaticSolution.residual` and `constraint_residual` say what it leaves out.
+* `partitioned_newton`: a coordinate-partitioned modified Newton of our own making, not the paper's
+  (it was called the split iteration here before the paper's text was used). The coordinates are
+  split by the index sets of eq. 40 into the seven dependent ones e_D and the rest e_i. Each
+  iteration (a) linearizes the constraints at the current iterate, which gives
+  B = [I; -C_d^{-1} C_i] with de = B de_i, (b) solves B^T K_g B de_i = -B^T r, the moment stiffness
+  and the constraint curvature left out, and (c) relaxes the step by its own factor `relaxation` in
+  (0, 2), then returns to C = 0 along e_D and takes lambda from the e_D rows. It converges to the
+  solution of eq. 37, linearly.
 """
 from __future__ import annotations
 
@@ -29,8 +35,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import constraints as cons
-from .assembly import BoomModel, node_dofs
-from .problem import check_angle
+from . import split
+from .assembly import BoomModel, rotate, unrotate
+from .problem import Boom, check_angle, frame
 
 
 class ConvergenceError(RuntimeError):
@@ -51,7 +58,7 @@ class StaticSolution:
 
 
 class _Statics:
-    """What every iteration at one angle needs: K_g, e0 and Q_g, computed once.
+    """What every solve at one angle needs: e0, Q_g and the rotation R(phi), computed once.
 
     The unknown is the displacement u = e - e0 rather than e, so that K_g u carries no cancellation
     (|e| ~ L while |u| ~ mm): the force residual then reaches round-off of the loads.
@@ -59,18 +66,21 @@ class _Statics:
 
     def __init__(self, model: BoomModel, phi: float):
         self.model, self.phi = model, check_angle(phi)
-        self.K = model.stiffness_global(self.phi)
+        self.R = frame(self.phi)
         self.e0 = model.reference_coordinates(self.phi)
         self.Q = model.gravity_force()
-        self.K_abs = abs(self.K)
         self.load_scale = max(np.linalg.norm(self.Q), abs(model.boom.bending_moment) / model.boom.length)
         self.cdofs = cons.constraint_dofs(model)
         self.mdofs = cons.moment_dofs(model)
 
+    def stiffness_force(self, u):
+        """K_g u = P K P^T u, without forming K_g."""
+        return rotate(self.model.stiffness @ unrotate(u, self.R), self.R)
+
     def force_residual(self, u, lam):
         """r(e, lambda) of eq. 37 at e = e0 + u."""
         e = self.e0 + u
-        r = self.K @ u - self.Q
+        r = self.stiffness_force(u) - self.Q
         r[self.mdofs] -= cons.moment_force(self.model, e)
         r[self.cdofs] += cons.constraint_jacobian(self.model, e).T @ lam
         return r
@@ -80,16 +90,26 @@ class _Statics:
 
     def relative_residual(self, r, u):
         """|r| relative to the loads and the internal forces |K| |u| whose round-off it carries."""
-        return np.linalg.norm(r) / (self.load_scale + np.linalg.norm(self.K_abs @ np.abs(u)))
+        internal = abs(self.model.stiffness) @ np.abs(unrotate(u, self.R))
+        return np.linalg.norm(r) / (self.load_scale + np.linalg.norm(internal))
 
     def converged(self, r, c, u, tol):
         return (self.relative_residual(r, u) <= tol
                 and np.max(np.abs(c)) <= 1e-14 * self.model.boom.length)
 
-    def solution(self, u, lam, method, iterations, t0, tol):
+    def condensed(self) -> tuple:
+        """The condensed eq. 37 at this angle (ancf.split) and the factorization it comes from."""
+        c = stiffness_condensation(self.model)
+        local = cons.local_dofs(self.model)
+        q = split.at_angle(c, self.R, self.e0[local], unrotate(self.Q, self.R),
+                           cons.pin_position(self.model, self.phi), self.model.boom)
+        return c, q
+
+    def solution(self, u, lam, method, iterations, t0, tol, exact=True):
+        """The StaticSolution at u; a method that claims to solve eq. 37 (exact) must have done so."""
         r, c = self.force_residual(u, lam), self.constraints(u)
         res, c_res = self.relative_residual(r, u), float(np.max(np.abs(c)))
-        if not self.converged(r, c, u, tol):
+        if exact and not self.converged(r, c, u, tol):
             raise ConvergenceError(
                 f"{method} did not converge at phi = {np.degrees(self.phi):.6g} deg, "
                 f"N = {self.model.n_nodes} after {iterations} iterations: force residual {res:.3e} "
@@ -101,42 +121,61 @@ class _Statics:
                               seconds=time.perf_counter() - t0)
 
 
-def _embed(small, dofs, n):
-    """A small dense block on `dofs` as an n x n sparse matrix."""
-    rows, cols = np.meshgrid(dofs, dofs, indexing="ij")
-    return sp.csc_matrix((small.ravel(), (rows.ravel(), cols.ravel())), shape=(n, n))
+_CONDENSATIONS: dict = {}
+
+
+def stiffness_condensation(model: BoomModel) -> split.Condensation:
+    """K (floating frame) split by eq. 40 with K_R^R factorized: once per boom geometry and N, for
+    every angle and tip mass (the tip mass changes M and Q_g, not K)."""
+    key = (model.boom.with_(tip_mass=0.0), model.n_nodes)
+    if key not in _CONDENSATIONS:
+        if len(_CONDENSATIONS) >= 32:
+            _CONDENSATIONS.pop(next(iter(_CONDENSATIONS)))
+        _CONDENSATIONS[key] = split.condense(model.stiffness, model)
+    return _CONDENSATIONS[key]
+
+
+def _full_displacement(st: _Statics, c, q, u_D, X, f_X):
+    """u in the fixed frame from the condensed unknowns (e_R by its row of eq. 51)."""
+    u = rotate(split.displacement(c, q, u_D, f_X), st.R)
+    u[split.forced_rest_dofs(st.model)] = X          # the same up to the tolerance; X is what C saw
+    return u
 
 
 def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25) -> StaticSolution:
-    """Newton on the full system (u, lambda) with the exact tangent; start from the rigid boom."""
+    """Newton with the exact tangent on the condensed eq. 37 (ancf.split.newton), from the rigid boom;
+    the solution is checked on the full eq. 37."""
     t0 = time.perf_counter()
     st = _Statics(model, phi)
-    n = model.n_dof
-    # Constraint rows are scaled by EA/L so that the saddle-point matrix is balanced for LU.
-    scale = model.boom.youngs_modulus * model.boom.area / model.boom.length
-    u, lam = np.zeros(n), np.zeros(cons.N_CONSTRAINTS)
-    for it in range(max_iter + 1):
-        r, c = st.force_residual(u, lam), st.constraints(u)
-        if st.converged(r, c, u, tol) or it == max_iter:
-            break
-        e = st.e0 + u
-        J = np.zeros((cons.N_CONSTRAINTS, n))
-        J[:, st.cdofs] = cons.constraint_jacobian(model, e)
-        tangent = (st.K - _embed(cons.moment_stiffness(model, e), st.mdofs, n)
-                   + _embed(cons.constraint_hessian(lam), st.cdofs, n))
-        J_s = sp.csc_matrix(scale * J)
-        kkt = sp.bmat([[tangent, J_s.T], [J_s, None]], format="csc")
-        step = spla.splu(kkt).solve(-np.concatenate([r, scale * c]))
-        u += step[:n]
-        lam += scale * step[n:]
-    return st.solution(u, lam, "newton", it, t0, tol)
+    c, q = st.condensed()
+    zero7 = np.zeros(split.N_DEPENDENT)
+    u_D, X, lam, f_X, it, _ = split.newton(q, zero7, np.zeros(4), np.zeros(cons.N_CONSTRAINTS), tol, max_iter)
+    return st.solution(_full_displacement(st, c, q, u_D, X, f_X), lam, "newton", it, t0, tol)
 
 
-# Index sets of the split iteration (eqs. 40-50), positions within `constraint_dofs`
-# = [A1 r1 r2 r3, A1 ry1 ry2 ry3, A2 r1 r2 r3]. Dependent: A1's r2, r3, ry1, ry3 and A2's r (the
-# paper's e2, e3, e7, e9, e13, e14, e15 when A2 is node 1); C_d is regular for |phi| < 90 deg.
-_DEPENDENT = np.array([1, 2, 3, 5, 6, 7, 8])
-_COUPLED_INDEPENDENT = np.array([0, 4])      # A1's r1 and ry2, the only independent ones in C
+def split_iteration(model: BoomModel, phi: float, p: float = 0.0, tol: float = 1e-13,
+                    max_iter: int = 2000) -> StaticSolution:
+    """The paper's split iteration (section 2.5, eqs. 51-57; ancf.split.paper_split): an approximate
+    solution of eq. 37. `iterations` counts the iterations of eq. 56; `residual` and
+    `constraint_residual` are those of eq. 37 and eqs. 30-36 at the result."""
+    p = split.check_p(p)
+    t0 = time.perf_counter()
+    st = _Statics(model, phi)
+    c, q = st.condensed()
+    u_D, X, lam, f_X, it, settled = split.paper_split(q, p, tol, max_iter)
+    if not settled:
+        raise ConvergenceError(
+            f"split-iteration: the fixed point of eq. 56 did not settle in {max_iter} iterations at "
+            f"phi = {np.degrees(st.phi):.6g} deg, N = {model.n_nodes}, p = {p:g}; a p nearer 0 settles faster")
+    u = _full_displacement(st, c, q, u_D, X, f_X)
+    return st.solution(u, lam, f"split-iteration (p={p:g})", it, t0, tol, exact=False)
+
+
+# Index sets of eq. 40 as positions within `constraint_dofs` = [A1 r1 r2 r3, A1 ry1 ry2 ry3, A2 r1 r2 r3]:
+# dependent N1 (ancf.split.D_LOCAL; the paper's e1, e2, e3, e9, e13, e14, e15 when A2 is node 2), and
+# A1's r_y1, r_y2, the only independent coordinates in C.
+_DEPENDENT = split.D_LOCAL
+_COUPLED_INDEPENDENT = split.X_LOCAL[:2]
 
 
 def _partitioning(model: BoomModel, e, cdofs):
@@ -156,36 +195,58 @@ def _partitioning(model: BoomModel, e, cdofs):
     return d, independent, Cd_inv, B
 
 
-def split_iteration(model: BoomModel, phi: float, p: float = 1.0, tol: float = 1e-14,
-                    max_iter: int = 200) -> StaticSolution:
-    """The split iteration of section 2.5 with relaxation parameter p in (0, 2) (see module doc)."""
-    if not 0.0 < p < 2.0:
-        raise ValueError(f"split-iteration parameter p must lie in (0, 2), got {p!r}")
+def check_relaxation(relaxation) -> float:
+    if (isinstance(relaxation, bool) or not isinstance(relaxation, (int, float, np.floating))
+            or not 0.0 < relaxation < 2.0):
+        raise ValueError(f"relaxation of the partitioned Newton must be a number in (0, 2) (1 is the full "
+                         f"step; it is not the paper's p), got {relaxation!r}")
+    return float(relaxation)
+
+
+def partitioned_newton(model: BoomModel, phi: float, relaxation: float = 1.0, tol: float = 1e-12,
+                       max_iter: int = 200) -> StaticSolution:
+    """Our coordinate-partitioned modified Newton (see the module doc), step relaxed by a factor in (0, 2).
+
+    Its tolerance is looser than Newton's: lambda comes from the e_D rows, where K u cancels, and the
+    force residual can stall near 1e-13 (N = 4, 50 kg, 90 deg)."""
+    relaxation = check_relaxation(relaxation)
     t0 = time.perf_counter()
     st = _Statics(model, phi)
+    K = model.stiffness_global(st.phi)
     n = model.n_dof
     u, lam = np.zeros(n), np.zeros(cons.N_CONSTRAINTS)
     for it in range(max_iter + 1):
-        r = st.force_residual(u, lam)                                     # eq. 51: residual
+        r = st.force_residual(u, lam)                                     # eq. 37: residual
         c = st.constraints(u)
         if st.converged(r, c, u, tol) or it == max_iter:
             break
         d, independent, Cd_inv, B = _partitioning(model, st.e0 + u, st.cdofs)
-        reduced = (B.T @ st.K @ B).tocsc()                                # eq. 53: reduced stiffness
-        step = B @ (p * spla.splu(reduced).solve(-(B.T @ r)))             # eqs. 54, 55: relaxed step
-        step[d] -= Cd_inv @ c                                             # eq. 56: back onto C = 0
+        reduced = (B.T @ K @ B).tocsc()                                   # ours: reduced stiffness
+        step = B @ (relaxation * spla.splu(reduced).solve(-(B.T @ r)))    # ours: relaxed step
+        step[d] -= Cd_inv @ c                                             # back onto C = 0
         u += step
-        # eq. 57: the multipliers from the dependent rows, C_d^T lambda = -(r without lambda)_d
+        # the multipliers from the dependent rows, C_d^T lambda = -(r without lambda)_d
         r0 = st.force_residual(u, np.zeros(cons.N_CONSTRAINTS))
         lam = -Cd_inv.T @ r0[d]
-    return st.solution(u, lam, f"split-iteration (p={p:g})", it, t0, tol)
+    return st.solution(u, lam, "partitioned-newton", it, t0, tol)
+
+
+METHODS = {"newton": newton, "split-iteration": split_iteration, "partitioned-newton": partitioned_newton}
+OPTIONS = {"newton": (), "split-iteration": ("p",), "partitioned-newton": ("relaxation",)}
+
+
+def check_method(method) -> str:
+    if method not in METHODS:
+        raise ValueError(f"unknown static method {method!r}; choose one of {', '.join(METHODS)} "
+                         "(split-iteration is the paper's method of section 2.5)")
+    return method
 
 
 def solve_static(model: BoomModel, phi: float, method: str = "newton", **options) -> StaticSolution:
-    """Static equilibrium at angle phi (rad) by 'newton' or 'split-iteration'."""
-    solvers = {"newton": newton, "split-iteration": split_iteration}
-    if method not in solvers:
-        raise ValueError(f"unknown static method {method!r}; choose one of {', '.join(solvers)}")
-    return solvers[method](model, phi, **options)
-
-
+    """Static equilibrium at angle phi (rad) by one of METHODS; options are that method's keywords."""
+    check_method(method)
+    unknown = sorted(set(options) - set(OPTIONS[method]) - {"tol", "max_iter"})
+    if unknown:
+        raise ValueError(f"{method} takes no option {', '.join(unknown)}; its own are "
+                         f"{', '.join(OPTIONS[method]) or 'none'} (p belongs to split-iteration)")
+    return METHODS[method](model, phi, **options)

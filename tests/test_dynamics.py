@@ -54,8 +54,8 @@ def test_local_terms_agree_with_the_constraint_module(model10):
     phi = 0.3
     e = model10.reference_coordinates(phi) + 1e-2 * rng.standard_normal(model10.n_dof)
     lam = rng.standard_normal(cons.N_CONSTRAINTS) * 1e3
-    local = dyn.local_dofs(model10)
-    C, J, g, G = dyn.local_terms(e[local], lam, model10.boom.hinge_offset,
+    local = cons.local_dofs(model10)
+    C, J, g, G = cons.local_terms(e[local], lam, model10.boom.hinge_offset,
                                  cons.pin_position(model10, phi), model10.boom.bending_moment, True)
     J9 = cons.constraint_jacobian(model10, e)
     np.testing.assert_allclose(C, cons.constraints(model10, e, phi), atol=1e-15)

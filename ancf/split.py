@@ -1,0 +1,326 @@
+"""The paper's split iteration (section 2.5, eqs. 40-57) on any linear system with the boom's constraints.
+
+Statics (eq. 37) and every Newmark step (eq. 62) have the same form, in fixed-frame displacements
+u = e - e0(phi) and with our sign of lambda (eq. 37 writes + Pi_e lambda; we write - C_e^T lambda, so
+our lambda is minus the paper's; the formulas below are ours in that respect only):
+
+    A_g u = b + Q_M(e) - C_e(e)^T lambda,    C(e) = 0          (eqs. 37 and 30-36; eq. 62: A = K_bar)
+
+with A_g = P A P^T, A constant in the floating frame (K, or M / (beta dt^2) + K). The index sets of
+eq. 40: N1, the dependent coordinates e_D, are A1's r1, r2, r3, r_y3 and A2's r1, r2, r3 (the paper's
+e1, e2, e3, e9, e13, e14, e15 when A2 is node 2); N2, e_R, is the rest. Each set is a union of whole
+3-vectors or of the (r1, r2) and r3 parts of one, which the rotation P about r3 maps into themselves:
+A_RR^{-1} is the floating-frame factorization turned by P, once per matrix A for every angle.
+
+The forces of the right side act on 11 of the 12 local coordinates (A1's r, r_y and A2's r, r_y;
+ancf.constraints.local_terms): on all of e_D, and on four of e_R, X = A1's r_y1, r_y2 and A2's
+r_y1, r_y2 (the constraint force of eq. 30 and the moment of eq. 29). The rows of eq. 51 then read
+
+    e_R:  u_R = y0 + Y u_D + Z f_R(X, u_D, lambda),   y0 = A_RR^{-1} b_R, Y = -A_RR^{-1} A_RD, Z = A_RR^{-1} E_X
+    e_D:  S u_D + T f_R = h + f_D(X, u_D, lambda),    S = A_DD + A_DR Y, T = A_DR Z, h = b_D - A_DR y0
+
+(the first row solved for u_R exactly as eq. 56 does with K_R^R; condensing it onto X is ours and
+changes nothing: eq. 56 acts row by row, and only X enters the forces).
+
+The paper's method (`paper_split`): with delta = (u_D, lambda), the right side of eq. 56 is expanded
+to second order in delta at (e_Dr, 0) before each iteration (e_Dr, printed as the paper's "(59)", is
+e0's dependent part, u_D = 0); the iteration
+
+    X^(k+1) = (1 - p) [y0_X + Y_X u_D + Z_X f_R(X^(k), delta)] + p X^(k)          (eq. 56)
+
+runs on quadratic polynomials in delta until it is stationary: X = X(delta), the second-order
+Taylor series of eq. 57. Then the constraints 30-36 and the e_D row of eq. 51, with eq. 57 put in,
+are linearized to first order at delta = 0 and solved for delta (14 unknowns); e_R follows from
+eq. 57 at that delta. This is an approximation of eq. 37: its residual is what it leaves out.
+
+`newton` is exact Newton on the same condensed equations (u_D, X, lambda: 18 unknowns), which are
+eq. 37 without approximation (condensation is exact).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from . import constraints as cons
+from .assembly import BoomModel, node_dofs
+
+N_DEPENDENT = 7
+N_DELTA = N_DEPENDENT + cons.N_CONSTRAINTS          # delta = (u_D, lambda)
+# positions in the 12 local coordinates [A1 r, A1 r_y, A2 r, A2 r_y] (ancf.constraints.local_terms)
+D_LOCAL = np.array([0, 1, 2, 5, 6, 7, 8])          # N1 of eq. 40: A1 r1 r2 r3, A1 r_y3, A2 r1 r2 r3
+X_LOCAL = np.array([3, 4, 9, 10])                  # A1 r_y1 r_y2, A2 r_y1 r_y2: the forced part of N2
+
+
+def check_p(p) -> float:
+    """The paper's splitting parameter (eqs. 52-56): K_R1^R = K_R^R / (1 - p), p in [0, 1)."""
+    if isinstance(p, bool) or not isinstance(p, (int, float, np.floating, np.integer)) or not 0.0 <= p < 1.0:
+        raise ValueError(f"p must be a number in [0, 1) (the paper's splitting parameter of eqs. 52-56: "
+                         f"p = 0 is the full step and the default, p near 1 relaxes it), got {p!r}")
+    return float(p)
+
+
+def dependent_dofs(model: BoomModel) -> np.ndarray:
+    """N1 of eq. 40 as global indices, in the paper's order e1, e2, e3, e9, e13, e14, e15."""
+    a1, a2 = node_dofs(0, "r"), node_dofs(model.a2_node, "r")
+    return np.concatenate([a1, node_dofs(0, "r_y")[2:], a2])
+
+
+def forced_rest_dofs(model: BoomModel) -> np.ndarray:
+    """X: A1's r_y1, r_y2 and A2's r_y1, r_y2, the coordinates of N2 that a force of eq. 29 or 30 acts on."""
+    return np.concatenate([node_dofs(0, "r_y")[:2], node_dofs(model.a2_node, "r_y")[:2]])
+
+
+def _turn_dependent(R):
+    """P restricted to e_D: (A1 r, A1 r_y3, A2 r) turned by R."""
+    P = np.zeros((N_DEPENDENT, N_DEPENDENT))
+    P[0:3, 0:3] = P[4:7, 4:7] = R
+    P[3, 3] = 1.0
+    return P
+
+
+def _turn_forced(R):
+    """P restricted to X: two (r_y1, r_y2) pairs turned in the plane."""
+    P = np.zeros((4, 4))
+    P[0:2, 0:2] = P[2:4, 2:4] = R[:2, :2]
+    return P
+
+
+@dataclass(frozen=True)
+class Condensation:
+    """A (floating frame) split by eq. 40, with A_RR factorized once (eqs. 43-46)."""
+
+    n_dof: int
+    dependent: np.ndarray     # e_D, global indices
+    rest: np.ndarray          # e_R, global indices
+    solve_rest: object        # x -> A_RR^{-1} x
+    A_DR: sp.csr_matrix       # 7 x n_R
+    Y: np.ndarray             # -A_RR^{-1} A_RD, n_R x 7
+    Z: np.ndarray             # A_RR^{-1} E_X, n_R x 4
+    S: np.ndarray             # A_DD + A_DR Y (7 x 7)
+    T: np.ndarray             # A_DR Z (7 x 4)
+    forced: np.ndarray        # positions of X within e_R
+
+
+def condense(A: sp.spmatrix, model: BoomModel) -> Condensation:
+    """Factorize A_RR of a floating-frame matrix A and the small blocks of the condensed eq. 51."""
+    A = sp.csc_matrix(A)
+    D = dependent_dofs(model)
+    R = np.setdiff1d(np.arange(model.n_dof), D)
+    forced = np.searchsorted(R, forced_rest_dofs(model))
+    A_RR = A[R][:, R].tocsc()
+    lu = spla.splu(A_RR, permc_spec="NATURAL")        # banded in the natural order
+    A_RD = A[R][:, D].toarray()
+    A_DR = A[D][:, R].tocsr()
+    Y = -lu.solve(A_RD)
+    E = np.zeros((R.size, 4))
+    E[forced, np.arange(4)] = 1.0
+    Z = lu.solve(E)
+    S = A[D][:, D].toarray() + A_DR @ Y
+    return Condensation(n_dof=model.n_dof, dependent=D, rest=R, solve_rest=lu.solve, A_DR=A_DR, Y=Y,
+                        Z=Z, S=0.5 * (S + S.T), T=A_DR @ Z, forced=forced)
+
+
+@dataclass(frozen=True)
+class Condensed:
+    """The condensed eq. 51 at one angle in the fixed frame (see the module doc)."""
+
+    x0: np.ndarray            # the rigid configuration's 12 local coordinates, E^T e0(phi)
+    y0_bar: np.ndarray        # A_RR^{-1} b_R, floating frame (for the whole of e_R)
+    y0_X: np.ndarray          # (4)
+    Y_X: np.ndarray           # (4 x 7)
+    Z_X: np.ndarray           # (4 x 4)
+    S: np.ndarray             # (7 x 7)
+    T: np.ndarray             # (7 x 4)
+    h: np.ndarray             # (7)
+    P_D: np.ndarray           # turns e_D
+    P_X: np.ndarray           # turns X
+    pin: list                 # A2's prescribed position (eqs. 34, 35)
+    hinge_offset: float
+    moment: float
+    length: float
+
+
+def at_angle(c: Condensation, R, x0, b_bar, pin, boom) -> Condensed:
+    """Turn the floating-frame blocks by R = R(phi); b_bar is the right side b in the floating frame."""
+    y0 = c.solve_rest(b_bar[c.rest])
+    P_D, P_X = _turn_dependent(R), _turn_forced(R)
+    return Condensed(x0=x0, y0_bar=y0, y0_X=P_X @ y0[c.forced], Y_X=P_X @ c.Y[c.forced] @ P_D.T,
+                     Z_X=P_X @ c.Z[c.forced] @ P_X.T, S=P_D @ c.S @ P_D.T, T=P_D @ c.T @ P_X.T,
+                     h=P_D @ (b_bar[c.dependent] - c.A_DR @ y0), P_D=P_D, P_X=P_X, pin=list(pin),
+                     hinge_offset=boom.hinge_offset, moment=boom.bending_moment, length=boom.length)
+
+
+def displacement(c: Condensation, q: Condensed, u_D, f_X) -> np.ndarray:
+    """u = e - e0 in the floating frame: e_D given, e_R from its row of eq. 51 with the forces f_X."""
+    u = np.empty(c.n_dof)
+    u[c.dependent] = q.P_D.T @ u_D
+    u[c.rest] = q.y0_bar + c.Y @ u[c.dependent] + c.Z @ (q.P_X.T @ f_X)
+    return u
+
+
+def _local(q: Condensed, u_D, X):
+    """The 12 local coordinates from e_D and X (A2's r_y3 carries no force and stays rigid here)."""
+    x = q.x0.copy()
+    x[D_LOCAL] += u_D
+    x[X_LOCAL] += X
+    return x
+
+
+# --- exact Newton on the condensed equations -------------------------------------------------------
+
+def newton(q: Condensed, u_D, X, lam, tol=1e-14, max_iter=25):
+    """Newton on F1 = X - y0_X - Y_X u_D - Z_X f_R = 0, F2 = S u_D + T f_R - h - f_D = 0, C = 0
+    (exact tangent: constraint curvature and moment stiffness). Returns u_D, X, lambda, f_R, the
+    iterations and whether it converged (|F1| <= tol L, |C| <= 1e-14 L, Newton step at round-off)."""
+    u_D, X, lam = u_D.copy(), X.copy(), lam.copy()
+    n = N_DEPENDENT + 4 + cons.N_CONSTRAINTS
+    force_scale = max(np.abs(q.S).max(), 1.0)         # balances the force rows against the others
+    for it in range(max_iter + 1):
+        C, J, g, G = cons.local_terms(_local(q, u_D, X), lam, q.hinge_offset, q.pin, q.moment, True)
+        f_R, f_D = g[X_LOCAL], g[D_LOCAL]
+        F1 = X - q.y0_X - q.Y_X @ u_D - q.Z_X @ f_R
+        F2 = q.S @ u_D + q.T @ f_R - q.h - f_D
+        if (np.abs(F1).max() <= tol * q.length and np.abs(C).max() <= 1e-14 * q.length
+                and np.abs(F2).max() <= tol * force_scale * q.length) or it == max_iter:
+            break
+        G_RD, G_RX = G[np.ix_(X_LOCAL, D_LOCAL)], G[np.ix_(X_LOCAL, X_LOCAL)]
+        G_DD, G_DX = G[np.ix_(D_LOCAL, D_LOCAL)], G[np.ix_(D_LOCAL, X_LOCAL)]
+        J_D, J_X = J[:, D_LOCAL], J[:, X_LOCAL]       # dg/dlambda = -J^T
+        M = np.zeros((n, n))
+        M[:4, :7] = -q.Y_X - q.Z_X @ G_RD
+        M[:4, 7:11] = np.eye(4) - q.Z_X @ G_RX
+        M[:4, 11:] = q.Z_X @ J_X.T
+        M[4:11, :7] = (q.S + q.T @ G_RD - G_DD) / force_scale
+        M[4:11, 7:11] = (q.T @ G_RX - G_DX) / force_scale
+        M[4:11, 11:] = (J_D.T - q.T @ J_X.T) / force_scale
+        M[11:, :7], M[11:, 7:11] = J_D, J_X
+        step = np.linalg.solve(M, -np.concatenate([F1, F2 / force_scale, C]))
+        u_D += step[:7]
+        X += step[7:11]
+        lam += step[11:]
+    converged = it < max_iter
+    return u_D, X, lam, f_R, it, converged
+
+
+# --- quadratic polynomials in delta = (u_D, lambda) ------------------------------------------------
+
+@dataclass(frozen=True)
+class Quadratic:
+    """m polynomials c + g delta + delta^T H delta / 2 in the 14 variables delta (real or complex)."""
+
+    c: np.ndarray      # (m,)
+    g: np.ndarray      # (m, 14)
+    H: np.ndarray      # (m, 14, 14), symmetric
+
+    @staticmethod
+    def constant(c):
+        c = np.atleast_1d(np.asarray(c, dtype=float))
+        return Quadratic(c, np.zeros((c.size, N_DELTA)), np.zeros((c.size, N_DELTA, N_DELTA)))
+
+    @staticmethod
+    def variables(first, count, base=None):
+        """delta[first:first+count] (plus constants `base`) as polynomials."""
+        p = Quadratic.constant(np.zeros(count) if base is None else base)
+        p.g[np.arange(count), first + np.arange(count)] = 1.0
+        return p
+
+    def __add__(self, o):
+        return Quadratic(self.c + o.c, self.g + o.g, self.H + o.H)
+
+    def __sub__(self, o):
+        return Quadratic(self.c - o.c, self.g - o.g, self.H - o.H)
+
+    def scale(self, s):
+        return Quadratic(s * self.c, s * self.g, s * self.H)
+
+    def map(self, A):
+        """A @ p for a matrix A (k x m)."""
+        return Quadratic(A @ self.c, A @ self.g, np.einsum("km,mij->kij", A, self.H))
+
+    def times(self, o):
+        """The elementwise product, truncated to second order."""
+        outer = np.einsum("mi,mj->mij", self.g, o.g)
+        return Quadratic(self.c * o.c, self.c[:, None] * o.g + o.c[:, None] * self.g,
+                         self.c[:, None, None] * o.H + o.c[:, None, None] * self.H + outer + outer.transpose(0, 2, 1))
+
+    def scale_rows(self, s):
+        return Quadratic(s * self.c, s[:, None] * self.g, s[:, None, None] * self.H)
+
+    def __getitem__(self, k):
+        return Quadratic(self.c[k], self.g[k], self.H[k])
+
+    def __call__(self, d):
+        return self.c + self.g @ d + 0.5 * np.einsum("mij,i,j->m", self.H, d, d)
+
+
+def _stack(*ps):
+    return Quadratic(np.concatenate([p.c for p in ps]), np.concatenate([p.g for p in ps]),
+                     np.concatenate([p.H for p in ps]))
+
+
+def _inverse(w):
+    """1 / w to second order at w's constant part: (1 - t + t^2) / w0, t = (w - w0) / w0."""
+    w0 = w.c
+    t = Quadratic(np.zeros_like(w0), w.g / w0[:, None], w.H / w0[:, None, None])
+    one = Quadratic(np.ones_like(w0), np.zeros_like(w.g), np.zeros_like(w.H))
+    return (one - t + t.times(t)).scale_rows(1.0 / w0)
+
+
+def _forces(q: Condensed, X: Quadratic, u_D: Quadratic, lam: Quadratic):
+    """f_R (on X) and f_D (on e_D) of Q_M - C_e^T lambda (eqs. 29, 30-36) to second order in delta.
+
+    The constraint forces are bilinear in (e, lambda), exact at second order; the moment of eq. 29,
+    Q_1 + i Q_2 = i M_B / (r_y1 - i r_y2) at A2, is expanded to second order (our way of writing it)."""
+    x0 = q.x0
+    r = u_D[0:3] + Quadratic.constant(x0[0:3])           # A1 r
+    s = _stack(X[0:2] + Quadratic.constant(x0[3:5]), u_D[3:4] + Quadratic.constant(x0[5:6]))  # A1 r_y
+    qa = X[2:3] + Quadratic.constant(x0[9:10])           # A2 r_y1
+    qb = X[3:4] + Quadratic.constant(x0[10:11])          # A2 r_y2
+    w = Quadratic(qa.c - 1j * qb.c, qa.g - 1j * qb.g, qa.H - 1j * qb.H)
+    Q = _inverse(w).scale(1j * q.moment)
+    l0, l1 = lam[0:1], lam[1:2]
+    two_l1 = l1.scale(2.0)
+    f_R = _stack(l0.times(r[1:2]), l0.times(r[0:1]).scale(-1.0),
+                 Quadratic(Q.c.real, Q.g.real, Q.H.real), Quadratic(Q.c.imag, Q.g.imag, Q.H.imag))
+    f_D = _stack((l0.times(s[1:2]) + two_l1.times(r[0:1])).scale(-1.0),
+                 l0.times(s[0:1]) - two_l1.times(r[1:2]),
+                 (two_l1.times(r[2:3]) + lam[2:3]).scale(-1.0),
+                 lam[3:4].scale(-1.0), lam[4:5].scale(-1.0), lam[5:6].scale(-1.0), lam[6:7].scale(-1.0))
+    C = _stack(r[0:1].times(s[1:2]) - r[1:2].times(s[0:1]),                       # eq. 30
+               r[0:1].times(r[0:1]) + r[1:2].times(r[1:2]) + r[2:3].times(r[2:3])
+               - Quadratic.constant([q.hinge_offset ** 2]),                      # eq. 31
+               r[2:3], s[2:3],                                                     # eqs. 32, 33
+               u_D[4:6] + Quadratic.constant(x0[6:8] - np.asarray(q.pin)),         # eqs. 34, 35
+               u_D[6:7] + Quadratic.constant(x0[8:9]))                             # eq. 36
+    return f_R, f_D, C
+
+
+def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
+    """The paper's split iteration (see the module doc). Returns u_D, X, lambda, f_R (all at the
+    solved delta; f_R from the second-order series), the number of iterations of eq. 56 and whether
+    its fixed point settled (every coefficient's change below tol of its size) within max_iter."""
+    p = check_p(p)
+    u_D = Quadratic.variables(0, N_DEPENDENT)
+    lam = Quadratic.variables(N_DEPENDENT, cons.N_CONSTRAINTS)
+    fixed = Quadratic.constant(q.y0_X) + u_D.map(q.Y_X)                  # y0_X + Y_X u_D
+    X = Quadratic.constant(np.zeros(4))                                    # e_R^(0) = e_Rr
+    for it in range(1, max_iter + 1):
+        f_R = _forces(q, X, u_D, lam)[0]
+        update = fixed + f_R.map(q.Z_X) - X                                # eq. 56 with p = 0, minus X
+        X = X + update.scale(1.0 - p)                                      # eq. 56
+        if np.all([np.all(np.abs(a).max(axis=0) <= tol * np.abs(b).max(axis=0))   # stationary,
+                   for a, b in ((update.c, X.c), (update.g, X.g), (update.H, X.H))]):  # term by term
+            break
+    settled = it < max_iter
+    f_R, f_D, C = _forces(q, X, u_D, lam)
+    # the e_D row of eq. 51 and eqs. 30-36, with eq. 57 put in, to first order at delta = 0
+    rows_c = np.concatenate([q.T @ f_R.c - q.h - f_D.c, C.c])
+    rows_g = np.vstack([q.S @ u_D.g + q.T @ f_R.g - f_D.g, C.g])
+    row_scale = np.abs(rows_g).max(axis=1)
+    col_scale = np.abs(rows_g / row_scale[:, None]).max(axis=0)
+    d = np.linalg.solve(rows_g / row_scale[:, None] / col_scale, -rows_c / row_scale) / col_scale
+    return d[:N_DEPENDENT], X(d), d[N_DEPENDENT:], f_R(d), it, settled
