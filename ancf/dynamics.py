@@ -1,4 +1,4 @@
-"""Dynamics of the luffing boom (eqs. 58-62): Newmark, beta = 1/4, gamma = 1/2, no damping.
+"""Dynamics of the luffing boom (eqs. 58-62): Newmark (eqs. 59, 60), beta = 1/4, gamma = 1/2, no damping.
 
 The equations of motion in fixed-frame coordinates e, with the prescribed angle phi(t) in eqs. 34-35:
 
@@ -22,8 +22,16 @@ with W_g = E^T A_g^{-1} E = R_b W R_b^T (12 x 12):
 
 the Schur complement of the full 12N + 7 system on E. They are solved by Newton (exact tangent:
 constraint curvature and moment stiffness; this is Newton on the full system, condensed without
-approximation) or by the paper's split iteration (constraints Taylor-expanded to first order at the
-previous iterate, moment force taken there). Either way an iteration costs one 19 x 19 solve.
+approximation) or by a frozen-tangent Newton of our own (`frozen-tangent`: constraints linearized at
+the previous iterate, moment force taken there, curvature and moment stiffness left out; it
+converges to the same solution, linearly). Either way an iteration costs one 19 x 19 solve.
+
+The paper solves eq. 62 "by the method of section 2.5" (`split-iteration`, ancf.split): eq. 62 has
+the form of eq. 37 with K_bar = A for K and F_bar for the loads, so the same split (eq. 40), the same
+fixed point of eq. 56 on second-order Taylor polynomials in (e_D, lambda) at the step's rigid
+configuration (e_Dr at phi(t + dt), lambda = 0), and the same first-order linearization of eqs. 30-36
+and of eq. 51's second row give the step's e. A_RR is factorized once per step size beside A. This
+is an approximation of each step; the difference from Newton per step is what it costs.
 
 Velocity jumps of phi(t) are impulses (BENCHMARK.md section 4): `impulse` solves M dv = C_e^T Lambda,
 C_e (v + dv) = -C_t just after; Newmark then restarts from `consistent_acceleration`.
@@ -47,12 +55,13 @@ from scipy.linalg import lapack
 
 from . import constraints as cons
 from . import luffing
+from . import split
 from .assembly import BoomModel, assemble, node_dofs, rotate, unrotate
 from .problem import Boom, frame
 from .statics import ConvergenceError
 from .statics import newton as static_newton
 
-BETA, GAMMA = 0.25, 0.5       # eqs. 58, 59: the trapezoidal rule, no numerical damping
+BETA, GAMMA = 0.25, 0.5       # eqs. 59, 60 (and after eq. 61): the trapezoidal rule, no numerical damping
 N_LOCAL = cons.N_LOCAL        # A1 r, A1 r_y, A2 r, A2 r_y
 _I_LOCAL = np.eye(N_LOCAL)
 
@@ -88,7 +97,8 @@ class DynamicResult:
 
 @dataclass(frozen=True)
 class Newmark:
-    """What every step of size dt shares: A = M / (beta dt^2) + K factorized (eq. 60), Z, W."""
+    """What every step of size dt shares: A = M / (beta dt^2) + K (K_bar of eq. 62) factorized, Z, W,
+    and A split by eq. 40 for the paper's method."""
 
     model: BoomModel
     dt: float
@@ -98,6 +108,7 @@ class Newmark:
     local: np.ndarray        # E as indices
     e0_bar: np.ndarray       # e0(0): the rigid boom in the floating frame, e0(phi) = P e0_bar
     gravity: np.ndarray      # g as a fixed-frame vector
+    split: split.Condensation  # A split by eq. 40, A_RR factorized (the paper's method)
 
 
 def newmark(model: BoomModel, dt: float) -> Newmark:
@@ -113,7 +124,7 @@ def newmark(model: BoomModel, dt: float) -> Newmark:
     W = Z[local]
     return Newmark(model=model, dt=float(dt), solve=lu.solve, Z=Z, W=0.5 * (W + W.T), local=local,
                    e0_bar=model.reference_coordinates(0.0),
-                   gravity=np.array([0.0, -model.boom.gravity, 0.0]))
+                   gravity=np.array([0.0, -model.boom.gravity, 0.0]), split=split.condense(A, model))
 
 
 @dataclass
@@ -132,7 +143,7 @@ class StepEquations:
 
 
 def _iterate(eq: StepEquations, u_local, lam, tol, max_iter, exact):
-    """Newton (exact = True) or split iteration on the condensed step equations."""
+    """Newton (exact = True) or the frozen-tangent Newton on the condensed step equations."""
     tol_u, tol_c = tol * eq.length, 1e-14 * eq.length
     u_local, lam = u_local.copy(), lam.copy()
     matrix = np.zeros((N_LOCAL + cons.N_CONSTRAINTS,) * 2)
@@ -144,7 +155,7 @@ def _iterate(eq: StepEquations, u_local, lam, tol, max_iter, exact):
             return u_local, lam, g, it, c_res
         if it == max_iter:
             break
-        # d(F, C)/d(u_E, lambda); the split iteration drops dg/du_E (curvature, moment stiffness)
+        # d(F, C)/d(u_E, lambda); the frozen tangent drops dg/du_E (curvature, moment stiffness)
         matrix[:N_LOCAL, :N_LOCAL] = _I_LOCAL - eq.W_g @ G if exact else _I_LOCAL
         matrix[:N_LOCAL, N_LOCAL:] = eq.W_g @ J.T
         matrix[N_LOCAL:, :N_LOCAL] = J
@@ -154,7 +165,7 @@ def _iterate(eq: StepEquations, u_local, lam, tol, max_iter, exact):
         u_local += step[:N_LOCAL]
         lam += step[N_LOCAL:]
     raise ConvergenceError(
-        f"{'newton' if exact else 'split-iteration'} step did not converge at t = {eq.t:.9g} s "
+        f"{'newton' if exact else 'frozen-tangent'} step did not converge at t = {eq.t:.9g} s "
         f"(phi = {eq.phi:.9g} rad) after {max_iter} iterations: residual {f_res:.3e} m "
         f"(tolerance {tol_u:.1e} m), constraint residual {c_res:.3e} (tolerance {tol_c:.1e})")
 
@@ -166,44 +177,69 @@ def newton(eq: StepEquations, u_local, lam, tol=1e-14, max_iter=50):
     return _iterate(eq, u_local, lam, tol, max_iter, exact=True)
 
 
-def split_iteration(eq: StepEquations, u_local, lam, tol=1e-14, max_iter=50):
-    """The paper's split iteration on a step (section 2.5 carried to eq. 60): each iteration solves
-    the constraints linearized at the previous iterate, C + C_e de = 0, with the moment force of
-    eq. 29 taken there; curvature and moment stiffness are left out, so convergence is linear.
+def frozen_tangent(eq: StepEquations, u_local, lam, tol=1e-14, max_iter=50):
+    """A frozen-tangent Newton on a step, ours and not the paper's: each iteration solves the
+    constraints linearized at the previous iterate, C + C_e de = 0, with the moment force of eq. 29
+    taken there; curvature and moment stiffness are left out, so convergence is linear.
     Returns as `newton`."""
     return _iterate(eq, u_local, lam, tol, max_iter, exact=False)
 
 
-METHODS = {"newton": newton, "split-iteration": split_iteration}
+METHODS = ("newton", "frozen-tangent", "split-iteration")
+_ITERATIONS = {"newton": newton, "frozen-tangent": frozen_tangent}
+
+
+def check_method(method) -> str:
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)} "
+                         "(split-iteration is the paper's method of section 2.5)")
+    return method
+
+
+def _paper_step(nm: Newmark, eq: StepEquations, R, b_bar, p):
+    """Eq. 62 by the paper's split iteration (ancf.split.paper_split): u = e - e0 (fixed frame),
+    lambda, the iterations of eq. 56 and max |C| at the result (what the linearization leaves)."""
+    q = split.at_angle(nm.split, R, eq.x0, b_bar, eq.pin, nm.model.boom)
+    u_D, X, lam, f_X, iterations, settled = split.paper_split(q, p)
+    if not settled:
+        raise ConvergenceError(f"split-iteration: the fixed point of eq. 56 did not settle at t = {eq.t:.9g} s "
+                               f"(p = {p:g}); a p nearer 0 settles faster")
+    u = rotate(split.displacement(nm.split, q, u_D, f_X), R)
+    C = cons.local_terms(eq.x0 + u[nm.local], lam, eq.hinge_offset, eq.pin, eq.moment, False)[0]
+    return u, lam, iterations, float(np.abs(C).max())
 
 
 def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: str = "newton",
-                 tol: float = 1e-14, max_iter: int = 50):
-    """One step t -> t + dt (eqs. 58-62). Returns the new State, iterations, max |C|."""
+                 tol: float = 1e-14, max_iter: int = 50, p: float = 0.0):
+    """One step t -> t + dt (eqs. 59-62). Returns the new State, iterations, max |C|.
+    p is the paper's splitting parameter (eqs. 52-56), used by method 'split-iteration' only."""
     model, dt = nm.model, nm.dt
     t = state.t + dt
     phi = profile(t)[0]
     R = frame(phi)
     e0 = rotate(nm.e0_bar, R)
     c0 = 1.0 / (BETA * dt * dt)
-    d_hat = state.e + dt * state.v + (0.5 - BETA) * dt * dt * state.a - e0      # eq. 58 predictor
+    d_hat = state.e + dt * state.v + (0.5 - BETA) * dt * dt * state.a - e0      # eq. 60 predictor
     # b = M (e_hat - e0) / (beta dt^2) + Q_g, turned into the floating frame (M commutes with P)
     b = c0 * (model.mass_scalar @ (d_hat.reshape(-1, 3) @ R)) + np.outer(model.weight_scalar,
                                                                         R.T @ nm.gravity)
-    y = nm.solve(b.ravel())                                                      # floating frame
     R_b = np.zeros((N_LOCAL, N_LOCAL))
     for i in range(0, N_LOCAL, 3):
         R_b[i:i + 3, i:i + 3] = R
     boom = model.boom
+    y = nm.solve(b.ravel()) if method != "split-iteration" else np.zeros(model.n_dof)   # floating
     eq = StepEquations(t=t, phi=phi, x0=e0[nm.local], y_local=rotate(y[nm.local], R),
                        W_g=R_b @ nm.W @ R_b.T, pin=cons.pin_position(model, phi).tolist(),
                        hinge_offset=boom.hinge_offset, moment=boom.bending_moment, length=boom.length)
-    guess = d_hat[nm.local] + BETA * dt * dt * state.a[nm.local]                 # a_{n+1} = a_n
-    u_local, lam, g, iterations, residual = METHODS[method](eq, guess, state.multipliers, tol,
-                                                            max_iter)
-    u = rotate(y + nm.Z @ unrotate(g, R), R)                                   # e - e0(phi)
-    u[nm.local] = u_local             # the same up to the tolerance; keeps e on C = 0 exactly
-    a = c0 * (u - d_hat)                                                         # eq. 58
+    if method == "split-iteration":
+        u, lam, iterations, residual = _paper_step(nm, eq, R, b.ravel(), p)
+    else:
+        guess = d_hat[nm.local] + BETA * dt * dt * state.a[nm.local]             # a_{n+1} = a_n
+        u_local, lam, g, iterations, residual = _ITERATIONS[method](eq, guess, state.multipliers, tol,
+                                                                    max_iter)
+        u = rotate(y + nm.Z @ unrotate(g, R), R)                               # e - e0(phi)
+        u[nm.local] = u_local         # the same up to the tolerance; keeps e on C = 0 exactly
+    a = c0 * (u - d_hat)                                                         # eq. 60 solved for a
     v = state.v + dt * ((1 - GAMMA) * state.a + GAMMA * a)                       # eq. 59
     return State(t=t, e=e0 + u, v=v, a=a, multipliers=lam), iterations, float(residual)
 
@@ -289,11 +325,11 @@ def tip_deflection(model: BoomModel, e, phi: float) -> float:
 
 def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: float = 1e-3,
              t_end: float = 10.0, method: str = "newton", tol: float = 1e-14, max_iter: int = 50,
-             initial: State | None = None) -> DynamicResult:
+             initial: State | None = None, p: float = 0.0) -> DynamicResult:
     """Run 0 -> t_end. Each interval between velocity jumps gets a whole number of equal steps of at
     most dt, so that every jump is a time level; Newmark restarts there after the impulse."""
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    check_method(method)
+    p = split.check_p(p)
     for name, value in (("dt", dt), ("t_end", t_end)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
             raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
@@ -315,7 +351,7 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
             w[0], lam[0] = tip_deflection(model, state.e, phi[0]), state.multipliers
             res[0] = np.max(np.abs(cons.constraints(model, state.e, phi[0])))
         for i in range(count):
-            state, its[k + 1], res[k + 1] = newmark_step(nm, state, profile, method, tol, max_iter)
+            state, its[k + 1], res[k + 1] = newmark_step(nm, state, profile, method, tol, max_iter, p)
             t_exact = b if i == count - 1 else a + (i + 1) * h     # no drift; jumps hit exactly
             state = State(t=t_exact, e=state.e, v=state.v, a=state.a, multipliers=state.multipliers)
             k += 1
@@ -390,10 +426,13 @@ def benchmark(out=sys.stdout) -> None:
     print(f"N = 28, paper profile, 10 s at dt = 1 ms ({result.t.size - 1} steps, Newton): "
           f"{result.seconds:.2f} s wall, {result.iterations[1:].mean():.2f} iterations/step, "
           f"max |C| = {result.constraint_residual.max():.1e}", file=out)
-    split = simulate(model, luffing.PAPER, dt=1e-3, t_end=10.0, method="split-iteration")
-    print(f"                 split iteration: {split.seconds:.2f} s wall, "
-          f"{split.iterations[1:].mean():.2f} iterations/step, max |w_split - w_newton| = "
-          f"{np.max(np.abs(split.tip_deflection - result.tip_deflection)):.1e} m", file=out)
+    swing = np.ptp(result.tip_deflection)
+    for method in ("frozen-tangent", "split-iteration"):
+        other = simulate(model, luffing.PAPER, dt=1e-3, t_end=10.0, method=method)
+        print(f"{method:>32}: {other.seconds:.2f} s wall, {other.iterations[1:].mean():.2f} iterations/step, "
+              f"max |w - w_newton| = {np.max(np.abs(other.tip_deflection - result.tip_deflection)):.1e} m "
+              f"({np.max(np.abs(other.tip_deflection - result.tip_deflection)) / swing:.1e} of the swing)",
+              file=out)
     print("time per step against N (Newton, paper profile, the first 1000 steps at dt = 1 ms):",
           file=out)
     for n_nodes in (4, 10, 16, 22, 28, 50, 100, 200):
@@ -421,7 +460,10 @@ def main(argv=None) -> int:
     parser.add_argument("--profile", choices=sorted(luffing.PROFILES), default="paper")
     parser.add_argument("--dt", type=float, default=1e-3, help="s")
     parser.add_argument("--t-end", type=float, default=10.0, help="s")
-    parser.add_argument("--method", choices=sorted(METHODS), default="newton")
+    parser.add_argument("--method", choices=METHODS, default="newton",
+                        help="split-iteration is the paper's method of section 2.5")
+    parser.add_argument("--p", type=float, default=0.0,
+                        help="the paper's splitting parameter in [0, 1) (eqs. 52-56; split-iteration only)")
     parser.add_argument("--output", type=Path, help="CSV file for w(t)")
     args = parser.parse_args(argv)
     if args.benchmark:
@@ -432,7 +474,7 @@ def main(argv=None) -> int:
     try:
         model = assemble(Boom(tip_mass=args.tip_mass), args.nodes)
         result = simulate(model, luffing.PROFILES[args.profile], dt=args.dt, t_end=args.t_end,
-                          method=args.method)
+                          method=args.method, p=args.p)
     except (ValueError, ConvergenceError) as err:      # ProblemError is a ValueError
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -262,41 +262,24 @@ def _stack(*ps):
                      np.concatenate([p.H for p in ps]))
 
 
-def _inverse(w):
-    """1 / w to second order at w's constant part: (1 - t + t^2) / w0, t = (w - w0) / w0."""
-    w0 = w.c
-    t = Quadratic(np.zeros_like(w0), w.g / w0[:, None], w.H / w0[:, None, None])
-    one = Quadratic(np.ones_like(w0), np.zeros_like(w.g), np.zeros_like(w.H))
-    return (one - t + t.times(t)).scale_rows(1.0 / w0)
+def _moment(q: Condensed, Xc, Xg, XH):
+    """The moment of eq. 29 on A2's r_y1, r_y2 to second order in delta, from X = Xc + Xg delta +
+    delta^T XH delta / 2. As a complex number Q_1 + i Q_2 = i M_B / w with w = r_y1 - i r_y2 at A2
+    (our way of writing eq. 29), and 1 / (w0 + d) = 1 / w0 - d / w0^2 + d^2 / w0^3 + O(d^3).
+    Returns the (c, g, H) arrays of the two components."""
+    w0 = (q.x0[9] + Xc[2]) - 1j * (q.x0[10] + Xc[3])
+    wg, wH = Xg[2] - 1j * Xg[3], XH[2] - 1j * XH[3]
+    k = 1j * q.moment
+    c = k / w0
+    g = -k * wg / w0**2
+    H = -k * wH / w0**2 + (2 * k / w0**3) * np.outer(wg, wg)
+    return (np.array([c.real, c.imag]), np.array([g.real, g.imag]), np.array([H.real, H.imag]))
 
 
-def _forces(q: Condensed, X: Quadratic, u_D: Quadratic, lam: Quadratic):
-    """f_R (on X) and f_D (on e_D) of Q_M - C_e^T lambda (eqs. 29, 30-36) to second order in delta.
-
-    The constraint forces are bilinear in (e, lambda), exact at second order; the moment of eq. 29,
-    Q_1 + i Q_2 = i M_B / (r_y1 - i r_y2) at A2, is expanded to second order (our way of writing it)."""
-    x0 = q.x0
-    r = u_D[0:3] + Quadratic.constant(x0[0:3])           # A1 r
-    s = _stack(X[0:2] + Quadratic.constant(x0[3:5]), u_D[3:4] + Quadratic.constant(x0[5:6]))  # A1 r_y
-    qa = X[2:3] + Quadratic.constant(x0[9:10])           # A2 r_y1
-    qb = X[3:4] + Quadratic.constant(x0[10:11])          # A2 r_y2
-    w = Quadratic(qa.c - 1j * qb.c, qa.g - 1j * qb.g, qa.H - 1j * qb.H)
-    Q = _inverse(w).scale(1j * q.moment)
-    l0, l1 = lam[0:1], lam[1:2]
-    two_l1 = l1.scale(2.0)
-    f_R = _stack(l0.times(r[1:2]), l0.times(r[0:1]).scale(-1.0),
-                 Quadratic(Q.c.real, Q.g.real, Q.H.real), Quadratic(Q.c.imag, Q.g.imag, Q.H.imag))
-    f_D = _stack((l0.times(s[1:2]) + two_l1.times(r[0:1])).scale(-1.0),
-                 l0.times(s[0:1]) - two_l1.times(r[1:2]),
-                 (two_l1.times(r[2:3]) + lam[2:3]).scale(-1.0),
-                 lam[3:4].scale(-1.0), lam[4:5].scale(-1.0), lam[5:6].scale(-1.0), lam[6:7].scale(-1.0))
-    C = _stack(r[0:1].times(s[1:2]) - r[1:2].times(s[0:1]),                       # eq. 30
-               r[0:1].times(r[0:1]) + r[1:2].times(r[1:2]) + r[2:3].times(r[2:3])
-               - Quadratic.constant([q.hinge_offset ** 2]),                      # eq. 31
-               r[2:3], s[2:3],                                                     # eqs. 32, 33
-               u_D[4:6] + Quadratic.constant(x0[6:8] - np.asarray(q.pin)),         # eqs. 34, 35
-               u_D[6:7] + Quadratic.constant(x0[8:9]))                             # eq. 36
-    return f_R, f_D, C
+def _arm_force(q: Condensed, u_D: Quadratic, lam: Quadratic) -> Quadratic:
+    """-C_e^T lambda on A1's r_y1, r_y2: lambda_1 (r_2, -r_1) at A1 (eq. 30), exact at second order."""
+    r = u_D[0:3] + Quadratic.constant(q.x0[0:3])
+    return _stack(lam[0:1].times(r[1:2]), lam[0:1].times(r[0:1]).scale(-1.0))
 
 
 def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
@@ -307,19 +290,31 @@ def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
     u_D = Quadratic.variables(0, N_DEPENDENT)
     lam = Quadratic.variables(N_DEPENDENT, cons.N_CONSTRAINTS)
     fixed = Quadratic.constant(q.y0_X) + u_D.map(q.Y_X)                  # y0_X + Y_X u_D
-    X = Quadratic.constant(np.zeros(4))                                    # e_R^(0) = e_Rr
+    arm = _arm_force(q, u_D, lam)                                          # independent of e_R
+    Xc, Xg, XH = np.zeros(4), np.zeros((4, N_DELTA)), np.zeros((4, N_DELTA, N_DELTA))  # e_R^(0) = e_Rr
+    Zc, Zm = q.Z_X[:, :2], q.Z_X[:, 2:]
+    base_c, base_g = fixed.c + Zc @ arm.c, fixed.g + Zc @ arm.g           # the part without the moment
+    base_H = np.einsum("km,mij->kij", Zc, arm.H)
     for it in range(1, max_iter + 1):
-        f_R = _forces(q, X, u_D, lam)[0]
-        update = fixed + f_R.map(q.Z_X) - X                                # eq. 56 with p = 0, minus X
-        X = X + update.scale(1.0 - p)                                      # eq. 56
+        mc, mg, mH = _moment(q, Xc, Xg, XH)
+        update = (base_c + Zm @ mc - Xc, base_g + Zm @ mg - Xg,           # eq. 56 with p = 0, minus X
+                  base_H + np.einsum("km,mij->kij", Zm, mH) - XH)
+        Xc, Xg, XH = (Xc + (1.0 - p) * update[0], Xg + (1.0 - p) * update[1],   # eq. 56
+                      XH + (1.0 - p) * update[2])
         if np.all([np.all(np.abs(a).max(axis=0) <= tol * np.abs(b).max(axis=0))   # stationary,
-                   for a, b in ((update.c, X.c), (update.g, X.g), (update.H, X.H))]):  # term by term
+                   for a, b in zip(update, (Xc, Xg, XH))]):                        # term by term
             break
     settled = it < max_iter
-    f_R, f_D, C = _forces(q, X, u_D, lam)
-    # the e_D row of eq. 51 and eqs. 30-36, with eq. 57 put in, to first order at delta = 0
-    rows_c = np.concatenate([q.T @ f_R.c - q.h - f_D.c, C.c])
-    rows_g = np.vstack([q.S @ u_D.g + q.T @ f_R.g - f_D.g, C.g])
+    X = Quadratic(Xc, Xg, XH)
+    f_R = _stack(arm, Quadratic(*_moment(q, Xc, Xg, XH)))
+    # the e_D row of eq. 51 and eqs. 30-36, with eq. 57 put in, to first order at delta = 0: there
+    # lambda = 0, so f_D = -C_e^T lambda on e_D is C_e(x(0))_D^T (-lambda), and C = C(x(0)) + C_e dx
+    C0, J = cons.local_terms(_local(q, np.zeros(N_DEPENDENT), Xc), np.zeros(cons.N_CONSTRAINTS),
+                             q.hinge_offset, q.pin, q.moment, False)[:2]
+    fD_g = np.hstack([np.zeros((N_DEPENDENT, N_DEPENDENT)), -J[:, D_LOCAL].T])
+    C_g = J[:, D_LOCAL] @ u_D.g[:, :] + J[:, X_LOCAL] @ Xg
+    rows_c = np.concatenate([q.T @ f_R.c - q.h, C0])
+    rows_g = np.vstack([q.S @ u_D.g + q.T @ f_R.g - fD_g, C_g])
     row_scale = np.abs(rows_g).max(axis=1)
     col_scale = np.abs(rows_g / row_scale[:, None]).max(axis=0)
     d = np.linalg.solve(rows_g / row_scale[:, None] / col_scale, -rows_c / row_scale) / col_scale
