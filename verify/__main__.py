@@ -1,8 +1,9 @@
 """Command line of the verification suite.
 
     python -m verify campaign [FILE] [--quick] [--force] [--out DIR]   the campaign and its report
-    python -m verify table [--csv FILE] [--config FILE]                 the ANCF static table (mm)
-    python -m verify benchmark [--repeat N]                             static solver figures
+    python -m verify table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--angles DEG ...]
+                                                                        the ANCF static table (mm)
+    python -m verify benchmark [--repeat N] [--json FILE]               static solver figures
     python -m verify baseline [--write]                                 regression baseline
 """
 from __future__ import annotations
@@ -10,17 +11,27 @@ from __future__ import annotations
 import argparse
 import csv
 import io
+import math
 import sys
 import time
 from pathlib import Path
 
 from ancf.problem import (PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES, ProblemError,
                           load_boom)
-from ancf.statics import ConvergenceError
+from ancf.split import check_p
+from ancf.statics import ConvergenceError, check_method
 
 from .cache import ROOT, write_text_atomic
 
 DEFAULT_CAMPAIGN = ROOT / "verify" / "campaigns" / "paper.toml"
+
+
+def _p_value(text) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = text
+    return check_p(value)
 
 
 def cmd_campaign(args) -> int:
@@ -43,20 +54,41 @@ def cmd_campaign(args) -> int:
     return 0 if passed else 1
 
 
+def parse_angles(words) -> tuple:
+    """Boom angles in degrees from the command line: numbers, separated by spaces or commas."""
+    angles = []
+    for word in " ".join(words).replace(",", " ").split():
+        try:
+            a = float(word)
+        except ValueError:
+            raise ValueError(f"--angles takes numbers of degrees (e.g. --angles 0 45 90), got {word!r}") from None
+        if not math.isfinite(a) or abs(a) > 180:
+            raise ValueError(f"--angles: {word} is not an angle in [-180, 180] degrees")
+        angles.append(a)
+    if not angles:
+        raise ValueError("--angles needs at least one angle in degrees")
+    return tuple(angles)
+
+
 def cmd_table(args) -> int:
     from .ancf_cases import static_table
     boom = load_boom(args.config) if args.config else PAPER
-    rows = static_table(boom, PAPER_NODE_COUNTS, PAPER_ANGLES_DEG, PAPER_TIP_MASSES)
-    print("ANCF-FFR tip deflection w (mm), Newton; split iteration agrees to the last column's relative difference")
+    angles = parse_angles(args.angles) if args.angles else PAPER_ANGLES_DEG
+    args.method, args.p = check_method(args.method), _p_value(args.p)
+    rows = static_table(boom, PAPER_NODE_COUNTS, angles, PAPER_TIP_MASSES, method=args.method, p=args.p)
+    print(f"ANCF-FFR tip deflection w (mm) by {args.method}; the last columns: the paper's split "
+          f"iteration (p = {args.p:g}) and our partitioned Newton against exact Newton, max |dw| / |w|")
     for m in PAPER_TIP_MASSES:
-        print(f"\ntip mass {m:g} kg\n{'N':>4} " + " ".join(f"{a:>9g} deg" for a in PAPER_ANGLES_DEG)
-              + "   max |split-Newton|/|w|")
+        print(f"\ntip mass {m:g} kg\n{'N':>4} " + " ".join(f"{a:>9g} deg" for a in angles)
+              + f"   {'split-Newton':>12} {'part.-Newton':>12}")
         for n in PAPER_NODE_COUNTS:
             sel = [r for r in rows if r["tip_mass"] == m and r["n_nodes"] == n]
-            diff = max(abs(r["split_minus_newton"] / r["w_newton"]) for r in sel)
-            print(f"{n:4d} " + " ".join(f"{1e3 * r['w_newton']:13.4f}" for r in sel) + f"   {diff:.1e}")
-    solver = sum(r["newton_seconds"] + r["split_seconds"] + r["assembly_seconds"] for r in rows)
-    print(f"\nsolver time, both methods, 50 cases: {solver:.3f} s")
+            split = max(abs(r["split_minus_newton"] / r["w_newton"]) for r in sel)
+            part = max(abs(r["partitioned_minus_newton"] / r["w_newton"]) for r in sel)
+            print(f"{n:4d} " + " ".join(f"{1e3 * r['w_ancf']:13.4f}" for r in sel) + f"   {split:12.1e} {part:12.1e}")
+    times = {k: sum(r[f"{k}_seconds"] for r in rows) for k in ("assembly", "newton", "split", "partitioned")}
+    print(f"\n{len(rows)} cases, seconds: assembly {times['assembly']:.3f}, Newton {times['newton']:.3f}, "
+          f"split iteration {times['split']:.3f}, partitioned Newton {times['partitioned']:.3f}")
     if args.csv:
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
@@ -69,7 +101,7 @@ def cmd_table(args) -> int:
 
 def cmd_benchmark(args) -> int:
     from .benchmark import main
-    main(repeat=args.repeat)
+    main(repeat=args.repeat, json_file=args.json)
     return 0
 
 
@@ -91,9 +123,15 @@ def main(argv=None) -> int:
     p = sub.add_parser("table", help="print the ANCF static table and write it as CSV")
     p.add_argument("--csv", type=Path, default=ROOT / "reports" / "ancf_static_table.csv")
     p.add_argument("--config", type=Path, default=None, help="TOML file with a [boom] variant")
+    p.add_argument("--method", default="newton",
+                   help="whose w the table prints: newton, split-iteration (the paper's) or partitioned-newton")
+    p.add_argument("--p", default="0", help="the paper's splitting parameter in [0, 1) (eqs. 52-56)")
+    p.add_argument("--angles", nargs="+", default=None, metavar="DEG",
+                   help="boom angles in degrees (default: the paper's 0 15 30 45 60)")
     p.set_defaults(run=cmd_table)
     p = sub.add_parser("benchmark", help="timings of the static solver")
     p.add_argument("--repeat", type=int, default=5)
+    p.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
     p.set_defaults(run=cmd_benchmark)
     p = sub.add_parser("baseline", help="compare with (or --write) the committed regression baseline")
     p.add_argument("--write", action="store_true")

@@ -1,4 +1,9 @@
-"""The ANCF-FFR side of the static campaign: tip deflections by Newton and by split iteration."""
+"""The ANCF-FFR side of the static campaign: tip deflections by every static method of ancf.statics.
+
+w_newton is exact Newton, w_split the paper's split iteration of section 2.5 (an approximation; its
+p is the paper's), w_partitioned our coordinate-partitioned Newton; w_ancf is the campaign's chosen
+method, the one the reference judges.
+"""
 from __future__ import annotations
 
 import math
@@ -6,28 +11,55 @@ import time
 
 from ancf.assembly import assemble
 from ancf.problem import Boom
-from ancf.statics import newton, split_iteration
+from ancf.split import check_p
+from ancf.statics import check_method, newton, partitioned_newton, split_iteration
 
 
-def static_case(boom: Boom, n_nodes: int, angle_deg: float, split_p: float = 1.0) -> dict:
-    """One (N, angle, mass) case: w by both methods, their difference, iterations, residuals, times."""
-    t0 = time.perf_counter()
-    model = assemble(boom, n_nodes)
-    t_assembly = time.perf_counter() - t0
+def case_record(model, angle_deg: float, method: str = "newton", p: float = 0.0,
+                assembly_seconds: float = 0.0) -> dict:
+    """One (N, angle, mass) case of an assembled model: w by the three methods, their differences,
+    iterations, residuals, times."""
     phi = math.radians(angle_deg)
     a = newton(model, phi)
-    b = split_iteration(model, phi, p=split_p)
+    b = split_iteration(model, phi, p=p)
+    c = partitioned_newton(model, phi)
+    chosen = {"newton": a, "split-iteration": b, "partitioned-newton": c}[method]
     return {
-        "n_nodes": n_nodes, "angle_deg": angle_deg, "tip_mass": boom.tip_mass,
+        "n_nodes": model.n_nodes, "angle_deg": angle_deg, "tip_mass": model.boom.tip_mass,
+        "method": method, "p": p, "w_ancf": chosen.tip_deflection,
         "w_newton": a.tip_deflection, "w_split": b.tip_deflection,
         "split_minus_newton": b.tip_deflection - a.tip_deflection,
+        "w_partitioned": c.tip_deflection, "partitioned_minus_newton": c.tip_deflection - a.tip_deflection,
         "newton_iterations": a.iterations, "split_iterations": b.iterations,
-        "newton_residual": a.residual, "split_residual": b.residual,
-        "constraint_residual": max(a.constraint_residual, b.constraint_residual),
-        "assembly_seconds": t_assembly, "newton_seconds": a.seconds, "split_seconds": b.seconds,
+        "partitioned_iterations": c.iterations,
+        "newton_residual": a.residual, "split_residual": b.residual, "partitioned_residual": c.residual,
+        "constraint_residual": max(a.constraint_residual, c.constraint_residual),
+        "split_constraint_residual": b.constraint_residual,
+        "assembly_seconds": assembly_seconds, "newton_seconds": a.seconds, "split_seconds": b.seconds,
+        "partitioned_seconds": c.seconds,
     }
 
 
-def static_table(boom: Boom, node_counts, angles_deg, tip_masses, split_p: float = 1.0) -> list[dict]:
-    return [static_case(boom.with_(tip_mass=m), n, a, split_p)
-            for m in tip_masses for n in node_counts for a in angles_deg]
+def _checked(method, p):
+    return check_method(method), check_p(p)
+
+
+def static_case(boom: Boom, n_nodes: int, angle_deg: float, method: str = "newton", p: float = 0.0) -> dict:
+    method, p = _checked(method, p)
+    t0 = time.perf_counter()
+    model = assemble(boom, n_nodes)
+    return case_record(model, angle_deg, method, p, time.perf_counter() - t0)
+
+
+def static_table(boom: Boom, node_counts, angles_deg, tip_masses, method: str = "newton",
+                 p: float = 0.0) -> list[dict]:
+    """Every case, one assembly per (N, tip mass); its time is shared out over the angles."""
+    method, p = _checked(method, p)
+    rows = []
+    for m in tip_masses:
+        for n in node_counts:
+            t0 = time.perf_counter()
+            model = assemble(boom.with_(tip_mass=m), n)
+            t_asm = (time.perf_counter() - t0) / len(angles_deg)
+            rows += [case_record(model, a, method, p, t_asm) for a in angles_deg]
+    return rows

@@ -66,7 +66,7 @@ def comparison(results: dict) -> list[dict]:
     for r in results["ancf"]:
         case = _key(r["angle_deg"], r["tip_mass"])
         w_ref = ref[case]["w"] if case in ref else beam[case]["timoshenko"]
-        error = abs(r["w_newton"] - w_ref) / abs(w_ref)
+        error = abs(r["w_ancf"] - w_ref) / abs(w_ref)
         gated = r["n_nodes"] == c["gated_nodes"]
         rows.append({**r, "w_ref": w_ref, "ref_error": ref.get(case, {}).get("error", math.nan),
                      "reference": "solid" if case in ref else "timoshenko (no solid level)",
