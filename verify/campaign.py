@@ -15,9 +15,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ancf.problem import Boom, ProblemError, boom_from_dict, check_nodes
+from ancf.split import check_p
+from ancf.statics import check_method
 from reference import beam_theory
 
-from . import ancf_cases
+from . import ancf_cases, split_study
 from .dynamic import load_dynamic, run_dynamic
 from .cache import ResultCache, case_key, source_digest
 from .config import CampaignError, numbers, read_campaign_file
@@ -35,7 +37,8 @@ class Campaign:
     angles_deg: tuple
     tip_masses: tuple
     node_counts: tuple
-    split_p: float
+    method: str                     # the static method whose w is judged (ancf.statics.METHODS)
+    p: float                        # the paper's splitting parameter in [0, 1) (eqs. 52-56)
     solid_levels: tuple
     support: str
     check_support: str
@@ -47,6 +50,7 @@ class Campaign:
     support_target: float
     dynamic: object = None          # verify.dynamic.DynamicCampaign, from the [dynamic] table
     quick: bool = False
+    split_study: dict | None = None  # verify.split_study settings, from the [split_study] table
 
     def cases(self):
         return [(a, m) for m in self.tip_masses for a in self.angles_deg]
@@ -78,8 +82,8 @@ def load_campaign(path, quick: bool = False) -> Campaign:
     except ProblemError as err:
         raise CampaignError(f"{src}: node_counts: {err}") from None
     angles = numbers(static, "angles_deg", src)
-    if any(not math.isfinite(a) or abs(a) >= 90 for a in angles):
-        raise CampaignError(f"{src}: angles_deg must be finite and within (-90, 90) degrees, got {angles}")
+    if any(not math.isfinite(a) or abs(a) > 90 for a in angles):
+        raise CampaignError(f"{src}: angles_deg must be finite and within [-90, 90] degrees, got {angles}")
     masses = numbers(static, "tip_masses", src, default=[0.0])
     if any(not math.isfinite(m) or m < 0 for m in masses):
         raise CampaignError(f"{src}: tip_masses must be zero or positive, got {masses}")
@@ -91,6 +95,14 @@ def load_campaign(path, quick: bool = False) -> Campaign:
     judged_by = ref.get("judged_by", "extrapolated")
     if judged_by != "extrapolated" and judged_by not in levels:
         raise CampaignError(f"{src}: judged_by must be 'extrapolated' or one of solid_levels, got {judged_by!r}")
+    try:
+        method = check_method(static.get("method", "newton"))
+        p = check_p(static.get("p", 0.0))
+    except ValueError as err:
+        raise CampaignError(f"{src}: [static] {err}") from None
+    if "split_p" in static:
+        raise CampaignError(f"{src}: [static] split_p is gone: p is now the paper's splitting parameter in "
+                            "[0, 1) (p = 0 the default), and method = \"split-iteration\" selects the paper's method")
     gated = acc.get("gated_nodes", max(node_counts))
     if gated not in node_counts:
         raise CampaignError(f"{src}: gated_nodes = {gated} is not among node_counts {node_counts}")
@@ -100,12 +112,21 @@ def load_campaign(path, quick: bool = False) -> Campaign:
     return Campaign(
         name=head.get("name", path.stem) + ("-quick" if quick else ""), title=head.get("title", path.stem),
         source=src, boom=boom, angles_deg=angles, tip_masses=masses, node_counts=node_counts,
-        split_p=float(static.get("split_p", 1.0)), solid_levels=levels,
+        method=method, p=p, solid_levels=levels,
         support=ref.get("support", "rigid-arm"), check_support=ref.get("check_support", ""),
         nonlinear_level=ref.get("nonlinear_level", ""), judged_by=judged_by, gated_nodes=gated,
         tolerance=float(tol), reference_error_target=float(acc.get("reference_error_target", 0.001)),
         support_target=float(acc.get("support_target", 0.001)),
-        dynamic=load_dynamic(dynamic, src), quick=quick)
+        dynamic=load_dynamic(dynamic, src), quick=quick, split_study=_split_study_settings(data, quick, src))
+
+
+def _split_study_settings(data: dict, quick: bool, src: str) -> dict:
+    """[split_study], with [quick]'s split_study_* keys over it in a quick run."""
+    table = dict(data.get("split_study", {}))
+    if quick:
+        table.update({k[len("split_study_"):]: v for k, v in data.get("quick", {}).items()
+                      if k.startswith("split_study_")})
+    return split_study.load_study(table, src)
 
 
 class Runner:
@@ -162,9 +183,11 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
     for m in c.tip_masses:
         for n in c.node_counts:
             for a in c.angles_deg:
-                inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "angle_deg": a, "p": c.split_p}
+                inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "angle_deg": a, "p": c.p,
+                          "method": c.method, "record": 2}
                 ancf.append(runner(f"ANCF N={n:3d} phi={a:4.1f} deg m={m:g} kg", "ancf-static", inputs,
-                                   ancf_code, lambda: ancf_cases.static_case(c.boom.with_(tip_mass=m), n, a, c.split_p)))
+                                   ancf_code, lambda: ancf_cases.static_case(c.boom.with_(tip_mass=m), n, a,
+                                                                             c.method, c.p)))
 
     solid_levels = {}
     for level in c.solid_levels:
@@ -203,10 +226,14 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
             progress(f"      {err}")
             render = {"error": str(err)}
     dynamic = run_dynamic(c.dynamic, c.boom, runner, progress) if c.dynamic else None
+    study = (split_study.run_study(c.split_study, c, runner, boom_inputs,
+                                   source_digest(*ANCF_CODE, "verify/split_study.py"))
+             if c.split_study else None)
     return {"campaign": {k: v for k, v in dataclasses.asdict(c).items() if k not in ("boom", "dynamic")}
             | {"boom": boom_inputs},
             "ancf": ancf, "solid_levels": solid_levels, "support_check": support_check,
             "nonlinear": nonlinear, "beam_theory": beam, "dynamic": dynamic, "render": render,
+            "split_study": study,
             "code": {"ancf": ancf_code, "solid": solid_code},
             "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
                     "reused": runner.reused}}

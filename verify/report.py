@@ -23,7 +23,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from . import dynamic as dynamic_part  # noqa: E402
-from . import metrics  # noqa: E402
+from . import metrics, split_study  # noqa: E402
 from .cache import ROOT, write_json_atomic, write_text_atomic  # noqa: E402
 
 REPORTS = ROOT / "reports"
@@ -52,8 +52,8 @@ def provenance(results: dict) -> dict:
         "meshes": {lv: {"cells": rec["cells"], "file": rec["mesh"], "dofs": rec["dofs"],
                         "ranks": rec["ranks"], "seconds": rec["seconds"]}
                    for lv, rec in results["solid_levels"].items()},
-        "solver": {"ancf": "Newton on (e, lambda), tolerance 1e-14 relative; split iteration p = "
-                   f"{results['campaign']['split_p']}", "solid": "Q2 Lagrange, small strain, MUMPS LU, "
+        "solver": {"ancf": f"judged: {results['campaign']['method']}; Newton on (e, lambda), tolerance 1e-14 "
+                   f"relative; the paper's split iteration p = {results['campaign']['p']}", "solid": "Q2 Lagrange, small strain, MUMPS LU, "
                    f"supports {results['campaign']['support']}"},
         "campaign_wall_seconds": results["run"]["wall_seconds"],
         "steps": results["run"]["steps"], "reused_from_cache": results["run"]["reused"],
@@ -181,6 +181,23 @@ def reference_table(results, ref, supports, gaps):
     return lines
 
 
+def _md_section_html(lines):
+    """Markdown of headings, paragraphs and tables (as report_lines writes them) as HTML."""
+    out, table = [], []
+    for line in lines + [""]:
+        if line.startswith("|"):
+            table.append(line)
+            continue
+        if table:
+            out.append(_md_to_html_table(table))
+            table = []
+        if line.startswith("## "):
+            out.append(f"<h2>{html.escape(line[3:])}</h2>")
+        elif line:
+            out.append(f"<p>{html.escape(line)}</p>")
+    return "".join(out)
+
+
 def _md_to_html_table(lines):
     rows = [ln.strip("|").split("|") for ln in lines if not ln.startswith("|---")]
     head, body = rows[0], rows[1:]
@@ -232,7 +249,8 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
         f"Reference: 3D Q2 solid in dolfinx, levels {', '.join(c['solid_levels']) or 'none'}, judged by "
         f"{c['judged_by']}; its largest estimated own error: {_fmt(100 * ref_err, '.4f')} % "
         f"(target {100 * c['reference_error_target']:g} %).",
-        f"Split iteration against Newton: largest |w_split - w_Newton| / |w| = {split_diff:.1e}.",
+        f"The paper's split iteration (p = {c['p']:g}) against exact Newton: largest |w_split - w_Newton| / |w| "
+        f"= {split_diff:.1e} (its truncation error). The gate judges {c['method']}.",
         f"Supports: {c['support']}; second realization {c['check_support'] or 'not run'}"
         + (f", largest difference {100 * max(supports.values()):.4f} % (target {100 * c['support_target']:g} %)."
            if supports else "."),
@@ -250,6 +268,8 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
     md += gated_table(rows) + ["", "## The reference: 3D solid per mesh level, extrapolation, beam theory", ""]
     md += reference_table(results, ref, supports, gaps)
     md += ["", "## Every ANCF case", ""] + all_cases_table(rows)
+    split_md = split_study.report_lines(results["split_study"]) if results.get("split_study") else []
+    md += [""] + split_md
     if dyn:
         md += ["", "## Dynamics: the luffing motion", "", DYNAMIC_TEXT, ""] + frequency_table(dyn)
         md += ["", f"Per stage against the 3D solid ({dyn['campaign']['judged_by']} level):", ""]
@@ -281,7 +301,7 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
                              [{**r, "n_nodes": r["level"], "frequency_error": None, "frequency": None} for r in dyn_unc],
                              [r["level"] for r in dyn_unc], model_column="solid level")))
     write_text_atomic(out / "index.html", _html(c, verdict, passed, facts, rows, results, ref, supports,
-                                                gaps, figures, prov, dyn_html))
+                                                gaps, figures, prov, dyn_html + _md_section_html(split_md)))
     return out
 
 
