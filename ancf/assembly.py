@@ -92,11 +92,10 @@ class BoomModel:
         e_x, e_y, e_z (A1 = H e_y, BENCHMARK.md section 2).
         """
         R = frame(phi)
-        e0 = np.empty(self.n_dof)
-        for i, xi in enumerate(self.x):
-            e0[12 * i:12 * i + 3] = R @ [xi, self.boom.hinge_offset, 0.0]
-            e0[12 * i + 3:12 * i + 12] = R.T.ravel()     # columns of R: e_x, e_y, e_z
-        return e0
+        e0 = np.empty((self.n_nodes, 12))
+        e0[:, :3] = np.outer(self.x, R[:, 0]) + self.boom.hinge_offset * R[:, 1]
+        e0[:, 3:] = R.T.ravel()                           # columns of R: e_x, e_y, e_z
+        return e0.ravel()
 
     def gravity_force(self) -> np.ndarray:
         """Q_g (eq. 25) with the tip mass's weight, gravity g along -r2 in the fixed frame."""

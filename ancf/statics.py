@@ -90,7 +90,7 @@ class _Statics:
 
     def relative_residual(self, r, u):
         """|r| relative to the loads and the internal forces |K| |u| whose round-off it carries."""
-        internal = abs(self.model.stiffness) @ np.abs(unrotate(u, self.R))
+        internal = _abs_stiffness(self.model) @ np.abs(unrotate(u, self.R))
         return np.linalg.norm(r) / (self.load_scale + np.linalg.norm(internal))
 
     def converged(self, r, c, u, tol):
@@ -124,12 +124,24 @@ class _Statics:
 _CONDENSATIONS: dict = {}
 
 
+def _key(model: BoomModel):
+    return (model.boom.with_(tip_mass=0.0), model.n_nodes)
+
+
+def _abs_stiffness(model: BoomModel):
+    """|K| elementwise (floating frame), for the residual's scale; once per geometry and N."""
+    key = ("abs",) + _key(model)
+    if key not in _CONDENSATIONS:
+        _CONDENSATIONS[key] = abs(model.stiffness)
+    return _CONDENSATIONS[key]
+
+
 def stiffness_condensation(model: BoomModel) -> split.Condensation:
     """K (floating frame) split by eq. 40 with K_R^R factorized: once per boom geometry and N, for
     every angle and tip mass (the tip mass changes M and Q_g, not K)."""
-    key = (model.boom.with_(tip_mass=0.0), model.n_nodes)
+    key = _key(model)
     if key not in _CONDENSATIONS:
-        if len(_CONDENSATIONS) >= 32:
+        if len(_CONDENSATIONS) >= 64:
             _CONDENSATIONS.pop(next(iter(_CONDENSATIONS)))
         _CONDENSATIONS[key] = split.condense(model.stiffness, model)
     return _CONDENSATIONS[key]

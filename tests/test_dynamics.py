@@ -95,17 +95,38 @@ def test_the_step_satisfies_the_full_equations_of_motion(model10, paper_run):
     assert np.linalg.norm(r) / scale < 1e-9
 
 
-def test_split_iteration_and_newton_agree(model10, paper_run):
-    split = dyn.simulate(model10, luffing.PAPER, dt=1e-3, t_end=1.0, method="split-iteration")
-    assert np.abs(split.tip_deflection - paper_run.tip_deflection).max() < 1e-10
-    assert split.constraint_residual.max() < 1e-13
-    # Newton converges quadratically, the split iteration linearly: never fewer iterations
-    assert paper_run.iterations.sum() < split.iterations.sum()
+def test_frozen_tangent_and_newton_agree(model10, paper_run):
+    frozen = dyn.simulate(model10, luffing.PAPER, dt=1e-3, t_end=1.0, method="frozen-tangent")
+    assert np.abs(frozen.tip_deflection - paper_run.tip_deflection).max() < 1e-10
+    assert frozen.constraint_residual.max() < 1e-13
+    # Newton converges quadratically, the frozen tangent linearly: never fewer iterations
+    assert paper_run.iterations.sum() < frozen.iterations.sum()
+
+
+def test_the_papers_split_iteration_per_step_is_close_to_newton_but_not_equal(model10, paper_run):
+    paper = dyn.simulate(model10, luffing.PAPER, dt=1e-3, t_end=1.0, method="split-iteration")
+    relaxed = dyn.simulate(model10, luffing.PAPER, dt=1e-3, t_end=0.05, method="split-iteration", p=0.6)
+    diff = np.abs(paper.tip_deflection - paper_run.tip_deflection).max()
+    swing = np.ptp(paper_run.tip_deflection)
+    # the truncations cost something (not Newton in disguise), of the order of the static ones
+    assert 1e-9 < diff / swing < 1e-4
+    assert 1e-14 < paper.constraint_residual.max() < 1e-7
+    n = relaxed.t.size
+    np.testing.assert_allclose(relaxed.tip_deflection, paper.tip_deflection[:n], rtol=1e-8)
+    assert relaxed.iterations[1:].mean() > paper.iterations[1:].mean()
+
+
+@pytest.mark.parametrize("bad", [1.0, -0.5, "0"])
+def test_dynamics_refuses_a_bad_p_or_method(model10, bad):
+    with pytest.raises(ValueError, match=r"p must be a number in \[0, 1\)"):
+        dyn.simulate(model10, luffing.PAPER, dt=1e-3, t_end=0.01, method="split-iteration", p=bad)
+    with pytest.raises(ValueError, match="unknown method 'split'"):
+        dyn.simulate(model10, luffing.PAPER, dt=1e-3, t_end=0.01, method="split")
 
 
 def test_a_step_that_does_not_converge_says_when_and_how_far(model10):
     with pytest.raises(statics.ConvergenceError, match=r"t = 0\.001 s.*tolerance"):
-        dyn.simulate(model10, luffing.PAPER, dt=1e-3, t_end=0.01, method="split-iteration", max_iter=1)
+        dyn.simulate(model10, luffing.PAPER, dt=1e-3, t_end=0.01, method="frozen-tangent", max_iter=1)
 
 
 def test_impulse_gives_a_velocity_on_the_velocity_constraint(model10):

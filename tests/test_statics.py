@@ -1,4 +1,5 @@
-"""The boom's statics (eq. 37): constraints, moment, Newton against split iteration, refinement."""
+"""The boom's statics (eq. 37): constraints, moment, Newton, the paper's split iteration (section 2.5)
+and our partitioned Newton, refinement."""
 import math
 
 import numpy as np
@@ -7,7 +8,8 @@ import pytest
 from ancf import constraints as cons
 from ancf.assembly import assemble, node_positions
 from ancf.problem import PAPER, ProblemError
-from ancf.statics import ConvergenceError, newton, split_iteration
+from ancf import split
+from ancf.statics import ConvergenceError, newton, partitioned_newton, solve_static, split_iteration
 
 PHI = math.radians(37.0)
 
@@ -69,16 +71,69 @@ def test_moment_force_is_the_work_of_the_moment_and_its_derivative():
 
 
 @pytest.mark.parametrize("tip_mass", [0.0, 50.0])
-def test_newton_reaches_round_off_and_split_iteration_agrees(tip_mass):
+def test_newton_reaches_round_off_and_the_partitioned_newton_agrees(tip_mass):
     model = assemble(PAPER.with_(tip_mass=tip_mass), 16)
     for phi in np.radians([0, 30, 60]):
         a = newton(model, phi)
-        b = split_iteration(model, phi, p=0.8)
+        b = partitioned_newton(model, phi)
         assert a.residual < 1e-14 and a.constraint_residual < 1e-15
         assert a.iterations <= 4
-        # both at round-off residual; the system is stiff (axial vs bending), so w agrees to ~1e-8
-        assert b.tip_deflection == pytest.approx(a.tip_deflection, rel=1e-6)
+        # both solve eq. 37; the system is stiff (axial vs bending), so w agrees to ~1e-10
+        assert b.tip_deflection == pytest.approx(a.tip_deflection, rel=1e-8)
         assert np.abs(cons.constraints(model, b.e, phi)).max() < 1e-13
+
+
+@pytest.mark.parametrize("n_nodes, tip_mass", [(4, 0.0), (28, 50.0)])
+def test_the_papers_split_iteration_is_an_approximation_independent_of_p(n_nodes, tip_mass):
+    model = assemble(PAPER.with_(tip_mass=tip_mass), n_nodes)
+    for phi in np.radians([0, 45]):
+        exact = newton(model, phi)
+        a, b = split_iteration(model, phi), split_iteration(model, phi, p=0.6)
+        assert b.iterations > a.iterations                    # p relaxes eq. 56: slower, same fixed point
+        assert b.tip_deflection == pytest.approx(a.tip_deflection, rel=1e-9)
+        error = abs(a.tip_deflection - exact.tip_deflection) / abs(exact.tip_deflection)
+        # Bound (ours): the truncations drop terms of second order in the displacements, i.e. in the
+        # section rotations ~ |w| / L, against first-order terms kept, so |dw| / |w| <= (|w| / L)^2.
+        assert 1e-10 < error < (exact.tip_deflection / PAPER.length) ** 2
+        # it does not satisfy eq. 37 exactly: the truncation leaves residuals (Newton's are round-off)
+        assert a.residual > 1e3 * exact.residual and a.constraint_residual > 1e-13
+
+
+def _old_dependent_set_jacobian(model, phi):
+    """C_e at the rigid boom on the index set used before N1: A1 r2 r3 ry1 ry3 and A2 r."""
+    J = cons.constraint_jacobian(model, model.reference_coordinates(phi))
+    return J[:, [1, 2, 3, 5, 6, 7, 8]], J[:, split.D_LOCAL]
+
+
+def test_the_papers_index_set_solves_at_75_and_90_degrees_where_the_old_one_is_singular():
+    model = assemble(PAPER.with_(tip_mass=50.0), 10)
+    for deg in (75.0, 90.0):
+        phi = math.radians(deg)
+        exact, paper = newton(model, phi), split_iteration(model, phi)
+        part = partitioned_newton(model, phi)
+        assert part.tip_deflection == pytest.approx(exact.tip_deflection, rel=1e-8)
+        assert abs(paper.tip_deflection / exact.tip_deflection - 1) < 1e-4
+        old, n1 = _old_dependent_set_jacobian(model, phi)
+        # with N1 the (Pi1, Pi2) block on (e1, e2) has determinant 2 (r . r_y) = 2H at every angle
+        assert abs(np.linalg.det(n1[:2, :2])) == pytest.approx(2 * PAPER.hinge_offset, rel=1e-12)
+    assert abs(np.linalg.det(old)) < 1e-15 * abs(np.linalg.det(n1))      # 2 H^2 cos(phi)^2 = 0 at 90 deg
+
+
+@pytest.mark.parametrize("bad", [-0.1, 1.0, 1.5, float("nan"), "0.3", True, None])
+def test_a_bad_p_is_refused_with_what_p_means(bad):
+    model = assemble(PAPER, 4)
+    for call in (lambda: split_iteration(model, 0.3, p=bad),
+                 lambda: solve_static(model, 0.3, "split-iteration", p=bad)):
+        with pytest.raises(ValueError, match=r"p must be a number in \[0, 1\).*splitting parameter"):
+            call()
+
+
+def test_unknown_methods_and_options_are_refused():
+    model = assemble(PAPER, 4)
+    with pytest.raises(ValueError, match="unknown static method 'split'.*split-iteration"):
+        solve_static(model, 0.3, "split")
+    with pytest.raises(ValueError, match="takes no option p"):
+        solve_static(model, 0.3, "newton", p=0.5)
 
 
 def test_equilibrium_balances_the_weight():
@@ -113,9 +168,11 @@ def test_deflection_falls_with_the_angle_like_the_gravity_component():
 def test_a_solve_that_does_not_converge_says_so():
     model = assemble(PAPER, 10)
     with pytest.raises(ConvergenceError, match="did not converge.*residual"):
-        split_iteration(model, 0.3, max_iter=1)
-    with pytest.raises(ValueError, match="parameter p"):
-        split_iteration(model, 0.3, p=2.5)
+        partitioned_newton(model, 0.3, max_iter=1)
+    with pytest.raises(ConvergenceError, match="did not settle.*p = 0.9"):
+        split_iteration(model, 0.3, p=0.9, max_iter=20)
+    with pytest.raises(ValueError, match="relaxation.*not the paper's p"):
+        partitioned_newton(model, 0.3, relaxation=2.5)
 
 
 @pytest.mark.parametrize("bad", [float("nan"), "30", 4.0])

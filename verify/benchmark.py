@@ -1,20 +1,23 @@
-"""Benchmark of the static ANCF-FFR solver: figures printed, ratios measured in one run.
+"""Benchmark of the static ANCF-FFR solvers: figures printed, ratios measured in one run.
 
-    python -m verify benchmark [--repeat 5]
+    python -m verify benchmark [--repeat 5] [--json FILE]
 
-Prints assembly and solve time per N (4 ... 28 and up to 400 nodes), Newton against split
-iteration (iterations, time, final residual), the cost per node relative to N = 28 (linear growth
-keeps it flat), and the solver time of the whole 50-case paper table.
+Prints assembly and solve time per N (4 ... 28 and up to 400 nodes) for exact Newton, the paper's
+split iteration (p = 0) and our partitioned Newton (iterations, time, residual), the cost per node
+relative to N = 28, and the time of the whole 50-case paper table per method (assembly included,
+best of the repeats, in process). --json writes the same figures, with `table_seconds` per method.
 """
 from __future__ import annotations
 
 import math
 import time
 
+from ancf import statics
 from ancf.assembly import assemble
 from ancf.element import scalar_mass, scalar_weight, stiffness_matrix
 from ancf.problem import PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES
-from ancf.statics import newton, split_iteration
+
+METHODS = ("newton", "split-iteration", "partitioned-newton")
 
 
 def _best(fn, repeat):
@@ -26,49 +29,69 @@ def _best(fn, repeat):
     return best, out
 
 
-def _clear_element_caches():
+def _cold():
+    """Forget every cached element matrix and factorization: a run as a fresh process sees it."""
     for f in (stiffness_matrix, scalar_mass, scalar_weight):
         f.cache_clear()
+    statics._CONDENSATIONS.clear()
 
 
 def per_node_count(node_counts=(4, 10, 16, 22, 28, 50, 100, 200, 400), repeat=5, phi=math.radians(30)):
+    """Per N: assembly, and each method's solve with K_R^R factorized afresh (cold) every time."""
     rows = []
     for n in node_counts:
-        def cold():
-            _clear_element_caches()
+        def cold_assembly():
+            _cold()
             return assemble(PAPER, n)
-        t_asm, model = _best(cold, repeat)
-        t_newton, a = _best(lambda: newton(model, phi), repeat)
-        t_split, b = _best(lambda: split_iteration(model, phi), repeat)
-        rows.append(dict(n=n, assembly=t_asm, newton=t_newton, split=t_split, newton_it=a.iterations,
-                         split_it=b.iterations, newton_res=a.residual, split_res=b.residual,
-                         diff=abs(b.tip_deflection / a.tip_deflection - 1)))
+        t_asm, model = _best(cold_assembly, repeat)
+        row = {"n": n, "assembly": t_asm}
+        for method in METHODS:
+            def solve():
+                statics._CONDENSATIONS.clear()
+                return statics.solve_static(model, phi, method)
+            t, s = _best(solve, repeat)
+            row[method] = {"seconds": t, "iterations": s.iterations, "residual": s.residual,
+                           "w": s.tip_deflection}
+        for method in METHODS:
+            row[method]["relative_to_newton"] = abs(row[method]["w"] / row["newton"]["w"] - 1)
+        rows.append(row)
     return rows
 
 
-def paper_table_time(repeat=3):
-    """Solver time of the 50-case table (5 N x 5 angles x 2 masses), Newton and split each."""
+def paper_table_time(repeat=5, cold=False):
+    """Seconds of the 50-case table (5 N x 5 angles x 2 masses) per method, assembly and the one
+    factorization per N included, best of `repeat` runs; element matrices cached from the previous
+    run as in one process (as the benchmark measured it before), or computed afresh (cold)."""
     def run(method):
+        _cold() if cold else statics._CONDENSATIONS.clear()
         for m in PAPER_TIP_MASSES:
             for n in PAPER_NODE_COUNTS:
                 model = assemble(PAPER.with_(tip_mass=m), n)
                 for a in PAPER_ANGLES_DEG:
-                    method(model, math.radians(a))
-    return _best(lambda: run(newton), repeat)[0], _best(lambda: run(split_iteration), repeat)[0]
+                    statics.solve_static(model, math.radians(a), method)
+    return {method: _best(lambda: run(method), repeat)[0] for method in METHODS}
 
 
-def main(repeat=5):
+def main(repeat=5, json_file=None):
     rows = per_node_count(repeat=repeat)
     ref = next(r for r in rows if r["n"] == 28)
-    print("Static ANCF-FFR solver, phi = 30 deg, m = 0; best of", repeat, "runs, times in ms")
-    print(f"{'N':>5} {'assembly':>9} {'Newton':>8} {'it':>3} {'residual':>9} {'split':>8} {'it':>3} "
-          f"{'residual':>9} {'|dw/w|':>9} {'Newton/node rel. N=28':>22}")
+    print("Static ANCF-FFR solvers, phi = 30 deg, m = 0; best of", repeat, "runs, times in ms "
+          "(factorization of K_R^R included); |dw/w| against Newton")
+    print(f"{'N':>5} {'assembly':>9} {'Newton':>8} {'it':>3} {'split':>8} {'it':>3} {'|dw/w|':>8} "
+          f"{'partit.':>8} {'it':>3} {'|dw/w|':>8} {'Newton/node rel. N=28':>22}")
     for r in rows:
-        per_node = (r["newton"] / r["n"]) / (ref["newton"] / ref["n"])
-        print(f"{r['n']:5d} {1e3 * r['assembly']:9.2f} {1e3 * r['newton']:8.2f} {r['newton_it']:3d} "
-              f"{r['newton_res']:9.1e} {1e3 * r['split']:8.2f} {r['split_it']:3d} {r['split_res']:9.1e} "
-              f"{r['diff']:9.1e} {per_node:22.2f}")
-    t_newton, t_split = paper_table_time()
-    print(f"\nWhole paper table (50 cases, assembly included): Newton {t_newton:.3f} s, "
-          f"split iteration {t_split:.3f} s (target: under 1 s)")
+        a, b, c = (r[m] for m in METHODS)
+        per_node = (a["seconds"] / r["n"]) / (ref["newton"]["seconds"] / ref["n"])
+        print(f"{r['n']:5d} {1e3 * r['assembly']:9.2f} {1e3 * a['seconds']:8.2f} {a['iterations']:3d} "
+              f"{1e3 * b['seconds']:8.2f} {b['iterations']:3d} {b['relative_to_newton']:8.1e} "
+              f"{1e3 * c['seconds']:8.2f} {c['iterations']:3d} {c['relative_to_newton']:8.1e} {per_node:22.2f}")
+    table, cold = paper_table_time(repeat), paper_table_time(repeat, cold=True)
+    print("\nWhole paper table (50 cases, assembly and factorizations included), in process: "
+          + ", ".join(f"{m} {t:.4f} s" for m, t in table.items())
+          + "\n  with the element matrices computed afresh: " + ", ".join(f"{m} {t:.4f} s" for m, t in cold.items()))
+    if json_file:
+        from .cache import write_json_atomic
+        write_json_atomic(json_file, {"table_seconds": table, "table_seconds_cold": cold, "per_node_count": rows, "repeat": repeat,
+                                      "units": "seconds; phi = 30 deg, m = 0 for per_node_count"})
+        print(f"written {json_file}")
     return rows
