@@ -47,6 +47,10 @@ def test_paper_campaign_file_is_valid():
     (("tolerance = 0.5", "tolerance = 5"), "fraction"),
     (("[static]", "[boom]\nyoungs_modulus = -1\n[static]"), "youngs_modulus must be positive"),
     (("[static]", "[static\n"), "not valid TOML"),
+    (("[static]", "[static]\np = 1.0"), r"p must be a number in \[0, 1\)"),
+    (("[static]", "[static]\nsplit_p = 1.0"), "split_p is gone"),
+    (("[static]", "[static]\nmethod = \"split\""), "unknown static method"),
+    (("[static]", "[split_study]\np_values = [0.5, 1.2]\n[static]"), r"p_values.*\[0, 1\)"),
 ])
 def test_bad_campaign_files_are_explained(tmp_path, change, message):
     with pytest.raises((CampaignError, ValueError), match=message):
@@ -131,3 +135,23 @@ solid_levels = []
 def test_bad_dynamic_tables_are_explained(tmp_path, line, message):
     with pytest.raises(CampaignError, match=message):
         _campaign(tmp_path, ANCF_ONLY + "\n[dynamic]\n" + line + "\n")
+
+
+def test_the_split_study_reaches_the_report(tmp_path):
+    text = ANCF_ONLY + """
+[split_study]
+p_values = [0.0, 0.6]
+node_counts = [4, 50]
+dynamic_nodes = 4
+dynamic_t_end = 0.02
+dynamic_profiles = ["paper"]
+dynamic_tip_masses = [0.0]
+"""
+    text = text.replace("[static]", "[static]\nmethod = \"split-iteration\"\np = 0.3", 1)
+    c = _campaign(tmp_path, text)
+    results = run_campaign(c, cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
+    assert all(r["w_ancf"] == r["w_split"] != r["w_newton"] for r in results["ancf"])   # the judged method
+    study = results["split_study"]
+    assert [r["n_nodes"] for r in study["static"]["sweep"]] == [4, 50] and len(study["dynamic"]) == 1
+    md = (write_report(results, tmp_path / "report") / "summary.md").read_text()
+    assert "## The paper's split iteration against Newton" in md and "| 0.6 |" in md

@@ -120,9 +120,11 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         dynamic=load_dynamic(dynamic, src), quick=quick, split_study=_split_study_settings(data, quick, src))
 
 
-def _split_study_settings(data: dict, quick: bool, src: str) -> dict:
-    """[split_study], with [quick]'s split_study_* keys over it in a quick run."""
-    table = dict(data.get("split_study", {}))
+def _split_study_settings(data: dict, quick: bool, src: str) -> dict | None:
+    """[split_study], with [quick]'s split_study_* keys over it in a quick run; None without the table."""
+    if "split_study" not in data:
+        return None
+    table = dict(data["split_study"])
     if quick:
         table.update({k[len("split_study_"):]: v for k, v in data.get("quick", {}).items()
                       if k.startswith("split_study_")})
