@@ -57,13 +57,14 @@ class Profile:
     name: str
     motion: Callable[..., tuple[float, float, float]]
     jumps: tuple[float, ...]
+    breaks: tuple[float, ...] = ()    # where the motion changes its formula (the jumps among them)
 
     def __call__(self, t: float, after: bool = False) -> tuple[float, float, float]:
         return self.motion(t, after)
 
 
-PAPER = Profile("paper", paper_motion, (0.0, T_STOP))
-SMOOTHED = Profile("smoothed", smoothed_motion, ())
+PAPER = Profile("paper", paper_motion, (0.0, T_STOP), (0.0, T_STOP))
+SMOOTHED = Profile("smoothed", smoothed_motion, (), (0.0, T_RAMP, T_STOP, T_STOP + T_RAMP))
 PROFILES = {p.name: p for p in (PAPER, SMOOTHED)}
 
 

@@ -24,7 +24,8 @@ Supports (the ANCF constraints of BENCHMARK.md sec. 2), two realizations:
       u = theta e_z x (X - O) = theta (-(y + H), x, 0) = (-theta (y + H), 0, 0) on x = 0,
   theta free (zero moment at the hinge); the A2 section pinned by its mean displacement
   (mean u_x = mean u_y = 0 over the section, rotation and warping free). Both by superposition on the
-  cantilever clamped at A1: exact constraints, one factorization.
+  cantilever clamped at A1: exact constraints, one factorization (reference/supports.py, the one
+  realization of the supports that statics, dynamics and eigenvalues share).
 - "stiff-arm": a meshed arm of 1000 E welded to the A1 face, u = 0 on its hinge line O (x = 0, y = -H),
   and A2 as a line pin, u_x = u_y = 0 on the neutral axis line of the section. Plain Dirichlet.
 "clamped" (u = 0 on the A1 face, A2 free) is the plain cantilever of the beam-theory check.
@@ -60,6 +61,7 @@ from ancf.problem import (PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError
                           check_angle, load_boom)
 from meshes import boom_mesh
 from meshes.boom_mesh import A1, A2, ARM, BOOM, LEVELS, TIP, level_cells, mesh_file
+from reference.supports import Supported
 
 SUPPORTS = ("rigid-arm", "stiff-arm", "clamped")
 ARM_STIFFNESS = 1000.0                # E_arm / E of the meshed arm
@@ -252,94 +254,32 @@ class Model:
 
 # --- Linear statics: one factorization, many load cases --------------------------------------------
 
+def load_vector(model: Model, load: Load) -> PETSc.Vec:
+    """F_i = l(v_i), assembled without any boundary condition."""
+    model.set_load(load)
+    F = fem_petsc.assemble_vector(model.l_form)
+    F.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    return F
+
+
 class LinearSolid:
-    """K assembled and factorized once (MUMPS LU in one reused KSP); a solve per load vector."""
+    """K assembled and factorized once with the supports (reference/supports.py); a solve per load."""
 
     def __init__(self, model: Model):
         self.model = model
-        boom = model.boom
         u, v = ufl.TrialFunction(model.V), ufl.TestFunction(model.V)
-        self.a_form = fem.form(ufl.inner(sigma(u, model.E, boom.poisson_ratio), epsilon(v)) * model.dx)
-        self.bcs = model.dirichlet()
-        self.K = fem_petsc.assemble_matrix(self.a_form, bcs=self.bcs)
-        self.K.assemble()
-        self.ksp = PETSc.KSP().create(model.comm)
-        self.ksp.setOperators(self.K)
-        self.ksp.setType("preonly")
-        self.ksp.getPC().setType("lu")
-        self.ksp.getPC().setFactorSolverType("mumps")
-        self.ksp.setUp()
+        self.a_form = fem.form(ufl.inner(sigma(u, model.E, model.boom.poisson_ratio), epsilon(v)) * model.dx)
+        self.supported = Supported(model, self.a_form)
 
     def load_vector(self, load: Load):
-        """F_i = l(v_i), assembled without any boundary condition."""
-        self.model.set_load(load)
-        F = fem_petsc.assemble_vector(self.model.l_form)
-        F.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        return F
+        return load_vector(self.model, load)
 
-    def solve(self, F, bcs=None):
-        """u with K u = F on the free dofs and u = the values of `bcs` (default: zero) on the others."""
-        bcs = self.bcs if bcs is None else bcs
-        b = F.copy()
-        fem_petsc.apply_lifting(b, [self.a_form], [bcs])
-        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        fem_petsc.set_bc(b, bcs)
+    def solve(self, F) -> fem.Function:
+        """u with K u = F on the admissible space of the supports."""
         u = fem.Function(self.model.V)
-        self.ksp.solve(b, u.vector)
-        if self.ksp.getConvergedReason() < 0:
-            raise ProblemError(f"linear solve failed (KSP reason {self.ksp.getConvergedReason()})")
+        self.supported.solve(F, u.vector)
         u.x.scatter_forward()
         return u
-
-
-class RigidArmSupport:
-    """Exact rigid arm at A1 and mean-displacement pin at A2, by superposition on the clamped cantilever.
-
-    u = u_load + theta u_theta + F_x u_Fx + F_y u_Fy, where u_theta is the lift theta = 1 of the arm
-    (harmonic, zero loads) and u_Fx, u_Fy answer unit uniform tractions G_x, G_y (1 N) on A2. Then
-        zero hinge moment:   theta a(u_theta, u_theta) = (F_load + F_x G_x + F_y G_y) . u_theta
-        (virtual work of the arm rotation; a(u_c, u_theta) = 0 for every u_c vanishing on A1),
-        A2 pinned:           G_x . u = G_y . u = 0   (G . u is the section's mean displacement).
-    """
-
-    def __init__(self, solid: LinearSolid):
-        model, boom = solid.model, solid.model.boom
-        self.solid = solid
-        H = boom.hinge_offset
-        lift = fem.Function(model.V)
-        lift.interpolate(lambda x: np.vstack([-(x[1] + H), np.zeros_like(x[1]), np.zeros_like(x[1])]))
-        self.u_theta = solid.solve(solid.load_vector(Load()), [fem.dirichletbc(lift, model.a1_dofs())])
-        self.a_theta = model.scalar(ufl.inner(sigma(self.u_theta, model.E, boom.poisson_ratio),
-                                              epsilon(self.u_theta)) * model.dx)
-        v = ufl.TestFunction(model.V)
-        self.G = []
-        for i in (0, 1):
-            form = fem.form(v("+")[i] / boom.area * model.dS(A2))
-            G = fem_petsc.assemble_vector(form)
-            G.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-            self.G.append(G)
-        self.u_G = [solid.solve(G) for G in self.G]
-        ut, (Gx, Gy), (uGx, uGy) = self.u_theta.vector, self.G, [u.vector for u in self.u_G]
-        self.matrix = np.array([[self.a_theta, -Gx.dot(ut), -Gy.dot(ut)],
-                                [Gx.dot(ut), Gx.dot(uGx), Gx.dot(uGy)],
-                                [Gy.dot(ut), Gy.dot(uGx), Gy.dot(uGy)]])
-        self.w = np.array([model.tip_deflection(u) for u in (self.u_theta, *self.u_G)])
-
-    def unknowns(self, F, u) -> np.ndarray:
-        """(theta, F_x, F_y) of the load vector F with clamped response u."""
-        rhs = np.array([F.dot(self.u_theta.vector), -self.G[0].dot(u.vector), -self.G[1].dot(u.vector)])
-        return np.linalg.solve(self.matrix, rhs)
-
-    def tip_deflection(self, F, u) -> float:
-        return self.solid.model.tip_deflection(u) + self.unknowns(F, u) @ self.w
-
-    def supported(self, F, u):
-        """The full displacement field u + theta u_theta + F_x u_Fx + F_y u_Fy (for checks)."""
-        theta, Fx, Fy = self.unknowns(F, u)
-        total = fem.Function(self.solid.model.V)
-        total.x.array[:] = (u.x.array + theta * self.u_theta.x.array
-                            + Fx * self.u_G[0].x.array + Fy * self.u_G[1].x.array)
-        return total
 
 
 class StaticSolver:
@@ -348,14 +288,9 @@ class StaticSolver:
     def __init__(self, boom: Boom, level: str, support: str):
         self.model = Model(boom, level, support)
         self.solid = LinearSolid(self.model)
-        self.rigid_arm = RigidArmSupport(self.solid) if support == "rigid-arm" else None
 
     def response(self, load: Load) -> float:
-        F = self.solid.load_vector(load)
-        u = self.solid.solve(F)
-        if self.rigid_arm is None:
-            return self.model.tip_deflection(u)
-        return self.rigid_arm.tip_deflection(F, u)
+        return self.model.tip_deflection(self.solid.solve(self.solid.load_vector(load)))
 
 
 # --- Public API: static cases ----------------------------------------------------------------------

@@ -24,20 +24,9 @@ nodal field (the fields are linear in X or in the Q2 space, so this is exact):
     F_g(phi) = sin(phi) F_x + cos(phi) F_y + F_M                  (the unit loads of reference/solid.py).
 
 Supports: the static ones, fixed in the boom frame (the A2 pin moves with the prescribed rigid motion,
-so in the boom frame it is fixed; the arm at O turns elastically only). Default "rigid-arm", the static
-reference's default: the A1 face moves as a rigid (massless) arm hinged at O, u = theta e_z x (X - O),
-theta free; the A2 section pinned by its mean displacement (mean u_x = mean u_y = 0). As in
-reference/solid.py this is realized exactly by superposition on the problem clamped at A1, now for any
-symmetric operator B (K, M or K + M / (beta dt^2)):
-
-    u = u_c + theta u_B + F_x u_Gx + F_y u_Gy,   B_c u_c = b (u_c = 0 on A1),
-    u_B: the B-harmonic lift of the arm rotation (theta = 1), u_Gi = B_c^{-1} G_i (G_i . u: mean of u_i on A2),
-    theta u_B^T B u_B - F_x G_x . u_B - F_y G_y . u_B = b . u_B        (no moment at the hinge O),
-    G_x . u = G_y . u = 0                                              (A2 pinned).
-
-"stiff-arm" (the meshed arm of 1000 E, Dirichlet at O and on A2's neutral-axis line) is plain
-Dirichlet; its arm is given the boom's density in M (the arm has inertia there; the static model gives
-it no weight, and neither does this one).
+so in the boom frame it is fixed; the arm at O turns elastically only), realized for every operator
+(K, M, K + M / (beta dt^2)) by reference/supports.py. "stiff-arm" gives its meshed arm the boom's
+density in M (the static model gives it no weight, and neither does this one).
 
 Time integration: Newmark, beta = 1/4, gamma = 1/2 (no numerical damping), the step h of the ANCF
 model (each interval between velocity jumps gets a whole number of equal steps of at most dt, so that
@@ -61,7 +50,7 @@ changes w by less than 1e-9 of |w| (tests/test_solid_dynamics.py), the solver pr
 after one solve (an explicit Coriolis term) would already move w by about 3e-8 m in 0.5 s. With the
 boom at rest (phi_dot = phi_ddot = 0) s is zero and a step is one solve.
 
-Initial state: the static equilibrium at phi(0) from reference/solid.py (LinearSolid and RigidArmSupport:
+Initial state: the static equilibrium at phi(0) from reference/solid.py (LinearSolid with the supports:
 K u_0 = F_g(phi(0)) with the supports), at rest.
 
 Velocity jumps (the paper's profile at t = 0 and t = 5 s, BENCHMARK.md sec. 4) are impulses. Over the
@@ -83,16 +72,10 @@ from accelerations consistent with the state just after. The smoothed profile ha
 Quantity of interest: w(t) = u_y at the neutral-axis tip point (L, 0, 0) of the boom frame: the
 deflection against the rigid configuration at phi(t), along e_y(phi(t)) (BENCHMARK.md sec. 5).
 
-Natural frequencies (`natural_frequencies`): K x = omega^2 M x with the same supports, by SLEPc. For
-Dirichlet supports, shift-invert about 0 on (K, M) with M assembled with diagonal 0 on Dirichlet rows.
-For the rigid arm, whose constraints are not Dirichlet, the same shift-invert by hand: the largest
-eigenvalues mu = 1 / omega^2 of T = K_s^{-1} M, with K_s^{-1} the static reference's supported solve.
-A mode is "in-plane" if most of its kinetic energy x^T M x is in u_x, u_y, else "out-of-plane".
-Out of plane the supports differ from the ANCF constraints: the rigid arm lets the A1 face turn about
-e_z only (rotation about e_y held) and the mean-displacement pin holds u_x, u_y of A2, not u_z, so the
-solid is a cantilever clamped at A1 out of plane (1.377 Hz; Euler-Bernoulli 1.376 Hz); the ANCF
-constraints leave A1 free to turn about e_y and pin A2 in z (1.96 Hz). The "stiff-arm" line pin at A2
-also holds the section's rotation about e_y (2.25 Hz). In plane, where every load acts, all agree.
+Natural frequencies and modes: reference/modal.py (the same supports, reference/supports.py).
+
+This Newmark model is the cross-check of the modal reference (reference/modal_response.py), which
+integrates the same equations without a time step; tests/test_modal_reference.py compares them.
 """
 from __future__ import annotations
 
@@ -115,8 +98,8 @@ from petsc4py import PETSc
 from ancf import luffing
 from ancf.problem import Boom, ProblemError
 from meshes.boom_mesh import A2, ARM, BOOM, LEVELS, TIP, level_cells
-from reference.solid import (SUPPORTS, LinearSolid, Model, RigidArmSupport, case_load, epsilon,
-                             sigma, unit_loads)
+from reference.solid import SUPPORTS, LinearSolid, Model, case_load, epsilon, sigma, unit_loads
+from reference.supports import Supported
 
 BETA, GAMMA = 0.25, 0.5                  # Newmark, the trapezoidal rule (as ancf.dynamics)
 DEFAULT_SUPPORT = "rigid-arm"           # the static reference's default (reference/solid.py)
@@ -124,16 +107,6 @@ DEFAULT_TOL = 1e-10                      # fixed-point tolerance of a step, time
 MAX_FIXED_POINT = 20
 PROGRESS_EVERY = 0.5                     # s of simulated time between progress reports
 GEOMETRY = ("length", "height", "width", "pin_distance", "hinge_offset")
-
-
-def _lu(A: PETSc.Mat, comm) -> PETSc.KSP:
-    ksp = PETSc.KSP().create(comm)
-    ksp.setOperators(A)
-    ksp.setType("preonly")
-    ksp.getPC().setType("lu")
-    ksp.getPC().setFactorSolverType("mumps")
-    ksp.setUp()
-    return ksp
 
 
 def _profile(profile) -> luffing.Profile:
@@ -149,73 +122,6 @@ def _positive(value, name: str) -> float:
             or not math.isfinite(value) or value <= 0.0:
         raise ProblemError(f"{name} must be a positive number of seconds, got {value!r}")
     return float(value)
-
-
-# --- B^{-1} on the admissible space of the supports -----------------------------------------------
-
-class Constrained:
-    """x = B^{-1} b with the supports, for a symmetric operator B (form `form`, B_full x = mult(x))."""
-
-    def __init__(self, model: Model, form, mult):
-        self.model = model
-        self.form = form
-        self.bcs = model.dirichlet()        # rigid-arm: u = 0 on A1 (the clamped problem)
-        self.B = fem_petsc.assemble_matrix(form, bcs=self.bcs)
-        self.B.assemble()
-        self.ksp = _lu(self.B, model.comm)
-        self.work = self.new_vector()
-        self.arm = model.support == "rigid-arm"
-        if not self.arm:
-            return
-        boom = model.boom
-        H = boom.hinge_offset
-        lift = fem.Function(model.V)
-        lift.interpolate(lambda x: np.vstack([-(x[1] + H), np.zeros_like(x[1]), np.zeros_like(x[1])]))
-        bc = [fem.dirichletbc(lift, model.a1_dofs())]
-        b = self.new_vector()
-        fem_petsc.apply_lifting(b, [form], [bc])
-        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        fem_petsc.set_bc(b, bc)
-        self.u_theta = self.new_vector()
-        self._solve(b, self.u_theta)
-        self.b_theta = self.u_theta.dot(mult(self.u_theta))
-        v = ufl.TestFunction(model.V)
-        self.G, self.u_G = [], []
-        for i in (0, 1):
-            G = fem_petsc.assemble_vector(fem.form(v("+")[i] / boom.area * model.dS(A2)))
-            G.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-            uG = self.new_vector()
-            self._solve(G, uG)
-            self.G.append(G)
-            self.u_G.append(uG)
-        ut, (Gx, Gy), (uGx, uGy) = self.u_theta, self.G, self.u_G
-        self.matrix = np.array([[self.b_theta, -Gx.dot(ut), -Gy.dot(ut)],
-                                [Gx.dot(ut), Gx.dot(uGx), Gx.dot(uGy)],
-                                [Gy.dot(ut), Gy.dot(uGx), Gy.dot(uGy)]])
-
-    def new_vector(self) -> PETSc.Vec:
-        V = self.model.V
-        return la.create_petsc_vector(V.dofmap.index_map, V.dofmap.index_map_bs)
-
-    def _solve(self, b, x):
-        """x = B_c^{-1} b with b's Dirichlet rows already set."""
-        self.ksp.solve(b, x)
-        if self.ksp.getConvergedReason() < 0:
-            raise ProblemError(f"linear solve failed (KSP reason {self.ksp.getConvergedReason()})")
-
-    def solve(self, b: PETSc.Vec, x: PETSc.Vec) -> np.ndarray:
-        """x = B^{-1} b on the admissible space (b: a full load vector, its A1 rows included).
-
-        Returns the support unknowns (theta, F_x, F_y) of the rigid arm (empty for Dirichlet supports)."""
-        b.copy(self.work)
-        fem_petsc.set_bc(self.work, self.bcs)
-        self._solve(self.work, x)
-        if not self.arm:
-            return np.zeros(0)
-        rhs = np.array([b.dot(self.u_theta), -self.G[0].dot(x), -self.G[1].dot(x)])
-        unknowns = np.linalg.solve(self.matrix, rhs)
-        x.maxpy(unknowns, [self.u_theta, *self.u_G])
-        return unknowns
 
 
 # --- The dynamic model -----------------------------------------------------------------------------
@@ -240,8 +146,7 @@ class DynamicSolid:
         self.model = model = Model(boom, level, support)
         self.comm = model.comm
         mesh, V = model.mesh, model.V
-        self.static = LinearSolid(model)                       # K factorized: statics, eigenvalues
-        self.static_arm = RigidArmSupport(self.static) if support == "rigid-arm" else None
+        self.static = LinearSolid(model)                       # K factorized: the static start
 
         u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
         self.k_ufl = ufl.inner(sigma(u, model.E, boom.poisson_ratio), epsilon(v)) * model.dx
@@ -313,25 +218,19 @@ class DynamicSolid:
         return self.model.dofs
 
     @property
-    def mass_operator(self) -> Constrained:
+    def mass_operator(self) -> Supported:
         """M^{-1} with the supports (impulses, consistent accelerations); factorized on first use."""
         if self._mass_op is None:
-            self._mass_op = Constrained(self.model, self.m_form, lambda x: self._mult(self.M, x))
+            self._mass_op = Supported(self.model, self.m_form)
         return self._mass_op
 
-    def effective_operator(self, h: float) -> Constrained:
+    def effective_operator(self, h: float) -> Supported:
         """(K + M / (beta h^2))^{-1} with the supports, one assembly and factorization per step size."""
         for key, op in self._effective.items():
             if abs(key - h) <= 1e-12 * h:
                 return op
-        c0 = 1.0 / (BETA * h * h)
-        self.c0.value = c0
-
-        def mult(x):
-            y = self._mult(self.K, x)
-            y.axpy(c0, self._mult(self.M, x))
-            return y
-        op = self._effective[h] = Constrained(self.model, self.a_eff_form, mult)
+        self.c0.value = 1.0 / (BETA * h * h)
+        op = self._effective[h] = Supported(self.model, self.a_eff_form)
         return op
 
     def _mult(self, A, x):
@@ -399,10 +298,7 @@ class DynamicSolid:
         loads = self.boom if loads is None else loads
         if any(getattr(loads, f) != getattr(self.boom, f) for f in GEOMETRY):
             raise ProblemError(f"the loads' boom must have the same geometry ({', '.join(GEOMETRY)})")
-        F = self.static.load_vector(case_load(loads, phi, loads.tip_mass))
-        u = self.static.solve(F)
-        if self.static_arm is not None:
-            u = self.static_arm.supported(F, u)
+        u = self.static.solve(self.static.load_vector(case_load(loads, phi, loads.tip_mass)))
         zero = np.zeros(self.n_local)
         return State(0.0, u.vector.array_r.copy(), zero, zero.copy())
 
@@ -552,93 +448,6 @@ def simulate(boom: Boom, level: str, profile="paper", dt: float = 1e-3, t_end: f
                               setup_time=setup, loop_time=end - loop_start)
 
 
-# --- Public API: natural frequencies -------------------------------------------------------------
-
-class _SupportedInverse:
-    """PETSc shell: y = K_s^{-1} M x, the static reference's supported solve (rigid arm)."""
-
-    def __init__(self, model: DynamicSolid):
-        self.model = model
-        self.Mx = model._vec()
-
-    def mult(self, mat, x, y):
-        m = self.model
-        m.M.mult(x, self.Mx)
-        u = m.static.solve(self.Mx)
-        u = m.static_arm.supported(self.Mx, u)
-        y.array[:] = u.vector.array_r
-
-
-def natural_modes(boom: Boom, level: str, count: int = 4, support: str = DEFAULT_SUPPORT,
-                  model: DynamicSolid | None = None):
-    """[(Hz, kind, energy fractions (x, y, z))] of the first `count` modes, ascending."""
-    from slepc4py import SLEPc
-
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-        raise ProblemError(f"count must be a positive whole number, got {count!r}")
-    model = model or DynamicSolid(boom, level, support)
-    comm = model.comm
-    eps = SLEPc.EPS().create(comm)
-    if support == "rigid-arm":
-        n = model.n_local
-        N = comm.allreduce(n, op=MPI.SUM)
-        T = PETSc.Mat().createPython([(n, N), (n, N)], comm=comm)
-        T.setPythonContext(_SupportedInverse(model))
-        T.setUp()
-        eps.setOperators(T)
-        eps.setProblemType(SLEPc.EPS.ProblemType.NHEP)
-        eps.setWhichEigenpairs(SLEPc.EPS.Which.LARGEST_MAGNITUDE)
-        to_omega2 = lambda mu: 1.0 / mu
-    else:
-        bcs = model.model.dirichlet()
-        K = fem_petsc.assemble_matrix(fem.form(model.k_ufl), bcs=bcs)
-        K.assemble()
-        M = fem_petsc.assemble_matrix(model.m_form, bcs=bcs, diagonal=0.0)
-        M.assemble()
-        eps.setOperators(K, M)
-        eps.setProblemType(SLEPc.EPS.ProblemType.GHEP)
-        eps.setWhichEigenpairs(SLEPc.EPS.Which.TARGET_MAGNITUDE)
-        eps.setTarget(0.0)
-        st = eps.getST()
-        st.setType(SLEPc.ST.Type.SINVERT)
-        st.setShift(0.0)
-        ksp = st.getKSP()
-        ksp.setType("preonly")
-        ksp.getPC().setType("lu")
-        ksp.getPC().setFactorSolverType("mumps")
-        to_omega2 = lambda lam: lam
-    eps.setDimensions(count, max(2 * count + 10, 20))
-    eps.setTolerances(1e-12, 1000)
-    eps.solve()
-    found = eps.getConverged()
-    if found < count:
-        raise ProblemError(f"SLEPc found {found} of {count} modes")
-    x = model._vec()
-    modes = []
-    for i in range(found):
-        value = eps.getEigenpair(i, x)
-        omega2 = to_omega2(value.real)
-        energy = []
-        for c in range(3):
-            xc = np.zeros(model.n_local)
-            xc[c::3] = x.array_r[c::3]
-            model.s_vec.array[:] = xc
-            model.M.mult(model.s_vec, model.tmp)
-            energy.append(model.tmp.dot(model.s_vec))
-        energy = np.array(energy) / sum(energy)
-        kind = "in-plane" if energy[0] + energy[1] > energy[2] else "out-of-plane"
-        modes.append((math.sqrt(max(omega2, 0.0)) / (2 * math.pi), kind, tuple(energy)))
-    modes.sort(key=lambda m: m[0])
-    return modes[:count]
-
-
-def natural_frequencies(boom: Boom, level: str, count: int = 4, support: str = DEFAULT_SUPPORT,
-                        model: DynamicSolid | None = None) -> list[tuple[float, str]]:
-    """The first `count` natural frequencies (Hz) of the supported solid boom at rest, each labelled
-    "in-plane" (kinetic energy mostly in u_x, u_y) or "out-of-plane". The tip mass is boom.tip_mass."""
-    return [(f, kind) for f, kind, _ in natural_modes(boom, level, count, support, model)]
-
-
 # --- Command line ----------------------------------------------------------------------------------
 
 def write_csv(result: DynamicSolidResult, path) -> None:
@@ -688,8 +497,9 @@ def main(argv=None) -> int:
         boom = Boom(tip_mass=args.tip_mass)
         model = DynamicSolid(boom, args.level, args.support)
         if args.frequencies:
-            for f, kind, e in natural_modes(boom, args.level, args.frequencies, args.support, model):
-                say(f"{f:10.5f} Hz  {kind:12s}  energy x/y/z {e[0]:.3f}/{e[1]:.3f}/{e[2]:.3f}")
+            from reference.modal import natural_modes
+            for f, kind, share in natural_modes(boom, args.level, args.frequencies, args.support):
+                say(f"{f:10.5f} Hz  {kind:12s}  in-plane kinetic energy share {share:.3f}")
         say(f"solid dynamics: level {args.level} ({model.dofs} dofs, {comm.size} rank(s)), "
             f"support {args.support}, profile {args.profile}, tip mass {args.tip_mass:g} kg, "
             f"dt = {args.dt:g} s, t_end = {args.t_end:g} s")

@@ -103,18 +103,17 @@ def test_rigid_arm_constraints_hold():
     from dolfinx.fem import petsc as fem_petsc
 
     solver = solid.StaticSolver(PAPER, "coarse", "rigid-arm")
-    arm = solver.rigid_arm
+    arm = solver.solid.supported
     F = solver.solid.load_vector(solid.case_load(PAPER, math.radians(30.0), 50.0))
-    clamped = solver.solid.solve(F)
-    _, Fx, Fy = arm.unknowns(F, clamped)
-    u = arm.supported(F, clamped)
+    u = solver.solid.solve(F)
+    _, Fx, Fy = arm.solve(F, arm.new_vector())
     external = F.copy()  # the loads and the pin forces at A2
     external.axpy(Fx, arm.G[0])
     external.axpy(Fy, arm.G[1])
     K = fem_petsc.assemble_matrix(solver.solid.a_form)
     K.assemble()
     reaction = K * u.vector - external  # nonzero on the A1 face only (equilibrium elsewhere)
-    rotation = arm.u_theta.vector       # e_z x (X - O) on the A1 face
+    rotation = arm.u_theta              # e_z x (X - O) on the A1 face
     assert abs(reaction.dot(rotation)) < 1e-8 * abs(F.dot(rotation))
     for G in arm.G:  # G . u = mean displacement over A2 (G: 1 N spread uniformly)
         assert abs(G.dot(u.vector)) < 1e-8 * abs(solver.model.tip_deflection(u))

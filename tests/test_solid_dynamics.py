@@ -10,6 +10,7 @@ import pytest
 from ancf import luffing
 from ancf.problem import Boom, ProblemError
 from reference import solid
+from reference import modal
 from reference import solid_dynamics as sd
 from tests.cli import run_module
 
@@ -66,7 +67,7 @@ def test_free_vibration_at_the_first_in_plane_frequency(model):
     crossings = result.t[up] - x[up] * (result.t[up + 1] - result.t[up]) / (x[up + 1] - x[up])
     assert len(crossings) >= 5
     f_dynamic = (len(crossings) - 1) / (crossings[-1] - crossings[0])
-    modes = sd.natural_frequencies(light, "coarse", 4, model=free)
+    modes = modal.natural_frequencies(light, "coarse", 4)
     f_slepc = min(f for f, kind in modes if kind == "in-plane")
     assert abs(f_dynamic - f_slepc) / f_slepc < 1e-2
     assert 1.9 < f_slepc < 2.2        # the ANCF model's 2.037 Hz (ancf.dynamics, N = 28), BENCHMARK sec. 4
@@ -81,12 +82,12 @@ def test_natural_frequencies_and_tip_mass(model):
     b = PAPER
     fo = 1.8751 ** 2 / (2 * math.pi * b.length ** 2) * math.sqrt(
         b.youngs_modulus * b.height * b.width ** 3 / 12 / (b.density * b.area))
-    modes = sd.natural_frequencies(b, "coarse", 2, model=model)
+    modes = modal.natural_frequencies(b, "coarse", 2)
     inplane = [f for f, k in modes if k == "in-plane"]
     outplane = [f for f, k in modes if k == "out-of-plane"]
     assert inplane and abs(inplane[0] - 2.037) / 2.037 < 2e-2
     assert outplane and abs(outplane[0] - fo) / fo < 5e-3
-    heavy = sd.natural_frequencies(b.with_(tip_mass=50.0), "coarse", 2)
+    heavy = modal.natural_frequencies(b.with_(tip_mass=50.0), "coarse", 2)
     f50 = min(f for f, k in heavy if k == "in-plane")
     assert abs(f50 - 1.720) / 1.720 < 2e-2 and f50 < inplane[0]
 

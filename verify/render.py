@@ -28,7 +28,7 @@ def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float
     b = boom.with_(tip_mass=tip_mass)
     solver = StaticSolver(b, level, "rigid-arm")
     F = solver.solid.load_vector(case_load(b, math.radians(angle_deg), tip_mass))
-    u = solver.rigid_arm.supported(F, solver.solid.solve(F))
+    u = solver.solid.solve(F)
     topology, cell_types, points = dolfinx.plot.create_vtk_mesh(solver.model.V)
     return topology, cell_types, points, u.x.array.reshape(-1, 3), solver.model.tip_deflection(u)
 

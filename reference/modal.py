@@ -1,0 +1,255 @@
+"""The solid boom's modes and the modal data of its luffing motion (dolfinx, SLEPc).
+
+The dynamic reference (BENCHMARK.md sec. 6) in the rotating boom frame of reference/solid_dynamics.py:
+linear elastodynamics with constant matrices and loads that are fixed vectors times known functions
+of phi(t),
+
+    M u_tt + K u = sin(phi) F_x + cos(phi) F_y + F_M                      (gravity turned by phi, M_B)
+                 - phi_ddot M J (r + u) + phi_dot^2 M P (r + u)             (Euler, centrifugal)
+                 - 2 phi_dot M J u_t                                        (Coriolis)
+
+with r = X - O, J w = e_z x w, P w = (w_x, w_y, 0), F_x, F_y the unit gravity loads (the tip mass's
+weight included) and the supports of reference/supports.py. This module reduces it to modal data;
+reference/modal_response.py integrates the modal equations and knows nothing of dolfinx.
+
+Modes: K phi_i = omega_i^2 M phi_i on the admissible space, the first `count` by SLEPc (Krylov-Schur
+on the shift-invert operator T = K_s^{-1} M about 0, K_s^{-1} the supported solve), then a
+Rayleigh-Ritz step on the converged vectors (Phi^T K Phi, Phi^T M Phi, scipy eigh), so that Phi is
+M-orthonormal to round-off and omega_i are Ritz values. Modal data, all small dense arrays:
+
+    omega (K,)           rad/s
+    tip   (K,)           c . phi_i: the tip deflection w (u_y at (L, 0, 0)) of each mode
+    load[j] (K,)         Phi^T F_j for F_j in F_x, F_y, F_M, M J r, M P r
+    G, Pm (K, K)         Phi^T M J Phi (skew), Phi^T M P Phi (symmetric)
+    static[j]            c . K_s^{-1} F_j: the exact static tip response of each fixed load
+    static_J, static_P   c . K_s^{-1} M J Phi, c . K_s^{-1} M P Phi (K,)
+
+The static rows come from one extra solve: K_s^{-1} is symmetric on the admissible space
+(reference/supports.py), so c . K_s^{-1} F = z . F with z = K_s^{-1} c, the response to the tip
+functional c as a load. They give the static (mode-acceleration) correction of the truncated modes.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import scipy.linalg
+import ufl
+from dolfinx import fem
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from ancf.problem import Boom, ProblemError
+from meshes.boom_mesh import ARM, BOOM, TIP
+from reference.solid import Model, epsilon, load_vector, sigma, unit_loads
+from reference.supports import Supported, assembled, new_vector
+
+LOADS = ("gravity_x", "gravity_y", "moment", "euler", "centrifugal")   # F_x, F_y, F_M, M J r, M P r
+EIGEN_TOLERANCE = 1e-10
+
+
+def J(w: np.ndarray) -> np.ndarray:
+    """e_z x w on interleaved (x, y, z) dof values."""
+    out = np.zeros_like(w)
+    out[0::3], out[1::3] = -w[1::3], w[0::3]
+    return out
+
+
+def P(w: np.ndarray) -> np.ndarray:
+    """-e_z x (e_z x w) = (w_x, w_y, 0)."""
+    out = w.copy()
+    out[2::3] = 0.0
+    return out
+
+
+def stiffness_form(model: Model):
+    u, v = ufl.TrialFunction(model.V), ufl.TestFunction(model.V)
+    return fem.form(ufl.inner(sigma(u, model.E, model.boom.poisson_ratio), epsilon(v)) * model.dx)
+
+
+def mass_ufl(model: Model):
+    """rho in the boom (and in the stiff arm, which has inertia there), m / (h w) on the tip face."""
+    boom = model.boom
+    u, v = ufl.TrialFunction(model.V), ufl.TestFunction(model.V)
+    m = boom.density * ufl.inner(u, v) * model.dx(BOOM)
+    if model.support == "stiff-arm":
+        m += boom.density * ufl.inner(u, v) * model.dx(ARM)
+    if boom.tip_mass > 0.0:
+        m += boom.tip_mass / boom.area * ufl.inner(u, v) * model.ds(TIP)
+    return m
+
+
+def point_functional(model: Model, component: int = 1) -> PETSc.Vec:
+    """c with c . u = u_component at the tip point (L, 0, 0) for every u of the Q2 space."""
+    V = model.V
+    c = new_vector(V)
+    c.set(0.0)
+    if model.tip_cell:
+        cell = model.tip_cell[0]
+        f = fem.Function(V)
+        with c.localForm() as local:
+            for node in V.dofmap.cell_dofs(cell):
+                dof = 3 * node + component
+                f.x.array[:] = 0.0
+                f.x.array[dof] = 1.0
+                local.array[dof] = f.eval(model.tip_point, [cell]).reshape(-1)[component]
+    c.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    return c
+
+
+class _ShiftInvert:
+    """PETSc shell: y = K_s^{-1} M x."""
+
+    def __init__(self, stiffness: Supported, M: PETSc.Mat):
+        self.stiffness, self.M = stiffness, M
+        self.Mx = stiffness.new_vector()
+
+    def mult(self, mat, x, y):
+        self.M.mult(x, self.Mx)
+        self.stiffness.solve(self.Mx, y)
+
+
+class ModalModel:
+    """K, M (with the supports), the fixed loads and the eigen solver of one (boom, level, support)."""
+
+    def __init__(self, boom: Boom, level: str, support: str = "rigid-arm"):
+        start = time.perf_counter()
+        self.boom, self.level, self.support = boom, level, support
+        self.model = model = Model(boom, level, support)
+        self.comm = model.comm
+        k_form = stiffness_form(model)
+        self.stiffness = Supported(model, k_form)          # K_s^{-1}: one factorization
+        self.K = assembled(k_form)
+        self.M = assembled(fem.form(mass_ufl(model)))
+        self.n_local = self.M.getLocalSize()[0]
+        self._x, self._y = self.stiffness.new_vector(), self.stiffness.new_vector()
+        r = fem.Function(model.V)
+        H = boom.hinge_offset
+        r.interpolate(lambda x: np.vstack([x[0], x[1] + H, x[2]]))
+        r = r.vector.array_r.copy()
+        unit = {name: load_vector(model, load).array_r.copy() for name, load in unit_loads(boom).items()}
+        m = boom.tip_mass
+        self.loads = {"gravity_x": unit["gravity_x"] + m * unit["tip_x"],
+                      "gravity_y": unit["gravity_y"] + m * unit["tip_y"],
+                      "moment": unit["moment"],
+                      "euler": self.mass_times(J(r)), "centrifugal": self.mass_times(P(r))}
+        self.c = point_functional(model)
+        z = self.stiffness.new_vector()
+        self.stiffness.solve(self.c, z)
+        self.z = z.array_r.copy()
+        self.setup_seconds = time.perf_counter() - start
+
+    @property
+    def dofs(self) -> int:
+        return self.model.dofs
+
+    def dot(self, a: np.ndarray, b: np.ndarray) -> float:
+        return self.comm.allreduce(float(a @ b), op=MPI.SUM)
+
+    def _times(self, A: PETSc.Mat, x: np.ndarray) -> np.ndarray:
+        self._x.array[:] = x
+        A.mult(self._x, self._y)
+        return self._y.array_r.copy()
+
+    def mass_times(self, x: np.ndarray) -> np.ndarray:
+        return self._times(self.M, x)
+
+    def tip_deflection(self, u: np.ndarray) -> float:
+        return self.dot(self.c.array_r, u)
+
+    def static_response(self, F: np.ndarray) -> np.ndarray:
+        """u = K_s^{-1} F (owned values), the supported static solve."""
+        self._x.array[:] = F
+        self.stiffness.solve(self._x, self._y)
+        return self._y.array_r.copy()
+
+    def eigenvectors(self, count: int) -> np.ndarray:
+        """The first `count` converged eigenvectors of T = K_s^{-1} M (columns, owned rows), by SLEPc."""
+        from slepc4py import SLEPc
+        n = self.n_local
+        N = self.comm.allreduce(n, op=MPI.SUM)
+        T = PETSc.Mat().createPython([(n, N), (n, N)], comm=self.comm)
+        T.setPythonContext(_ShiftInvert(self.stiffness, self.M))
+        T.setUp()
+        eps = SLEPc.EPS().create(self.comm)
+        eps.setOperators(T)
+        eps.setProblemType(SLEPc.EPS.ProblemType.NHEP)
+        eps.setWhichEigenpairs(SLEPc.EPS.Which.LARGEST_MAGNITUDE)
+        eps.setDimensions(count, max(2 * count + 10, 20))
+        eps.setTolerances(EIGEN_TOLERANCE, 1000)
+        eps.solve()
+        found = eps.getConverged()
+        if found < count:
+            raise ProblemError(f"SLEPc converged {found} of {count} modes of level {self.level!r}; "
+                               "ask for fewer modes")
+        x = self.stiffness.new_vector()
+        X = np.empty((n, found))
+        for i in range(found):
+            eps.getEigenpair(i, x)
+            X[:, i] = x.array_r
+        eps.destroy()
+        T.destroy()
+        return X
+
+    def modes(self, count: int) -> tuple[np.ndarray, np.ndarray]:
+        """(omega, Phi) of the first `count` modes, ascending, M-orthonormal (Rayleigh-Ritz)."""
+        X = self.eigenvectors(count)
+        KX = np.column_stack([self._times(self.K, x) for x in X.T])
+        MX = np.column_stack([self.mass_times(x) for x in X.T])
+        Kr = self.comm.allreduce(X.T @ KX, op=MPI.SUM)
+        Mr = self.comm.allreduce(X.T @ MX, op=MPI.SUM)
+        values, V = scipy.linalg.eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T))
+        keep = np.argsort(values)[:count]
+        return np.sqrt(np.maximum(values[keep], 0.0)), X @ V[:, keep]
+
+    def in_plane_share(self, Phi: np.ndarray) -> np.ndarray:
+        """Per mode, the share of its kinetic energy phi^T M phi in u_x and u_y."""
+        out = []
+        for phi in Phi.T:
+            Mphi = self.mass_times(phi)
+            z = phi.copy()
+            z[0::3] = z[1::3] = 0.0
+            out.append(1.0 - self.dot(z, Mphi) / self.dot(phi, Mphi))
+        return np.array(out)
+
+    def modal_data(self, count: int) -> dict:
+        """The modal data of the module docstring for the first `count` modes (JSON-ready)."""
+        start = time.perf_counter()
+        omega, Phi = self.modes(count)
+        eigen_seconds = time.perf_counter() - start
+        proj = lambda F: self.comm.allreduce(Phi.T @ F, op=MPI.SUM)
+        MJPhi = np.column_stack([self.mass_times(J(phi)) for phi in Phi.T])
+        MPPhi = np.column_stack([self.mass_times(P(phi)) for phi in Phi.T])
+        tip = self.comm.allreduce(self.c.array_r @ Phi, op=MPI.SUM)
+        data = {
+            "level": self.level, "support": self.support, "dofs": self.dofs, "ranks": self.comm.size,
+            "tip_mass": self.boom.tip_mass, "count": count,
+            "omega": omega.tolist(), "frequency_hz": (omega / (2 * math.pi)).tolist(),
+            "in_plane_share": self.in_plane_share(Phi).tolist(),
+            "tip": tip.tolist(),
+            "load": {name: proj(F).tolist() for name, F in self.loads.items()},
+            "G": proj(MJPhi).tolist(), "Pm": proj(MPPhi).tolist(),
+            "static": {name: self.dot(self.z, F) for name, F in self.loads.items()},
+            "static_J": self.comm.allreduce(self.z @ MJPhi, op=MPI.SUM).tolist(),
+            "static_P": self.comm.allreduce(self.z @ MPPhi, op=MPI.SUM).tolist(),
+            "setup_seconds": self.setup_seconds, "eigen_seconds": eigen_seconds,
+        }
+        return data
+
+
+def natural_modes(boom: Boom, level: str, count: int = 4, support: str = "rigid-arm",
+                  model: ModalModel | None = None):
+    """[(Hz, kind, in-plane share)] of the first `count` modes of the supported solid boom at rest."""
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+        raise ProblemError(f"count must be a positive whole number, got {count!r}")
+    model = model or ModalModel(boom, level, support)
+    omega, Phi = model.modes(count)
+    share = model.in_plane_share(Phi)
+    return [(w / (2 * math.pi), "in-plane" if s > 0.5 else "out-of-plane", s) for w, s in zip(omega, share)]
+
+
+def natural_frequencies(boom: Boom, level: str, count: int = 4, support: str = "rigid-arm",
+                        model: ModalModel | None = None) -> list[tuple[float, str]]:
+    """The first `count` natural frequencies (Hz), each labelled "in-plane" or "out-of-plane"."""
+    return [(f, kind) for f, kind, _ in natural_modes(boom, level, count, support, model)]

@@ -1,0 +1,146 @@
+"""The supports of the solid boom, written once: x = B^{-1} b on the admissible space.
+
+Every solid model of this package (statics, the modal reference, the Newmark cross-check, the
+eigenvalues) solves with a symmetric operator B (the stiffness K, the mass M, or K + c M) restricted
+to the displacements that the supports admit (BENCHMARK.md sec. 2 and 6). This module is the only
+place where those supports become linear algebra.
+
+"rigid-arm" (the default, reference/solid.py): the A1 face moves with a rigid, massless arm hinged at
+O = (0, -H, 0), u = theta e_z x (X - O) = (-theta (y + H), 0, 0) on x = 0 with theta free; the A2
+section is pinned by its mean displacement, G_x . u = G_y . u = 0 (G_i . u: the mean of u_i over A2).
+Realized exactly by superposition on the problem clamped at A1 (B_c: B with u = 0 on A1):
+
+    u = u_c + theta u_theta + F_x u_Gx + F_y u_Gy,     B_c u_c = b,
+    u_theta: the B-harmonic lift of the arm rotation theta = 1,   u_Gi = B_c^{-1} G_i,
+    theta u_theta^T B u_theta - F_x G_x . u_theta - F_y G_y . u_theta = b . u_theta   (no moment at O),
+    G_x . u = G_y . u = 0                                                            (A2 pinned),
+
+with F_x, F_y the pin forces (N) and b . u_theta the virtual work of the load in the arm rotation.
+"stiff-arm" and "clamped" are homogeneous Dirichlet sets (reference/solid.py: Model.dirichlet).
+
+The result is the exact solution of B x = b on the admissible space: the operator b -> x is
+symmetric (it is Z (Z^T B Z)^{-1} Z^T for a basis Z of that space), which the modal reference uses
+to turn a functional into a load (tests/test_supports.py checks it).
+
+One MUMPS LU (`lu`) per operator, set up once and reused for every solve.
+"""
+from __future__ import annotations
+
+import numpy as np
+import ufl
+from dolfinx import fem, la
+from dolfinx.fem import petsc as fem_petsc
+from petsc4py import PETSc
+
+from ancf.problem import ProblemError
+from meshes.boom_mesh import A2
+
+
+def lu(A: PETSc.Mat, comm) -> PETSc.KSP:
+    """A direct solver for A: MUMPS LU in a KSP that is set up (factorized) once."""
+    ksp = PETSc.KSP().create(comm)
+    ksp.setOperators(A)
+    ksp.setType("preonly")
+    ksp.getPC().setType("lu")
+    ksp.getPC().setFactorSolverType("mumps")
+    ksp.setUp()
+    return ksp
+
+
+def assembled(form, bcs=(), diagonal: float = 1.0) -> PETSc.Mat:
+    A = fem_petsc.assemble_matrix(form, bcs=list(bcs), diagonal=diagonal)
+    A.assemble()
+    return A
+
+
+def new_vector(V) -> PETSc.Vec:
+    return la.create_petsc_vector(V.dofmap.index_map, V.dofmap.index_map_bs)
+
+
+def arm_rotation(model) -> fem.Function:
+    """theta = 1 of the rigid arm: e_z x (X - O) = (-(y + H), x, 0), interpolated (exact in Q2)."""
+    H = model.boom.hinge_offset
+    f = fem.Function(model.V)
+    f.interpolate(lambda x: np.vstack([-(x[1] + H), x[0], np.zeros_like(x[1])]))
+    return f
+
+
+def pin_functionals(model) -> list[PETSc.Vec]:
+    """G_x, G_y: G_i . u is the mean of u_i over the A2 section (1 N spread uniformly over it)."""
+    v = ufl.TestFunction(model.V)
+    out = []
+    for i in (0, 1):
+        G = fem_petsc.assemble_vector(fem.form(v("+")[i] / model.boom.area * model.dS(A2)))
+        G.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        out.append(G)
+    return out
+
+
+class Supported:
+    """x = B^{-1} b on the admissible space of model.support, for the bilinear form `form` of B."""
+
+    def __init__(self, model, form):
+        self.model, self.form = model, form
+        self.bcs = model.dirichlet()        # rigid-arm: u = 0 on A1 (the clamped problem)
+        self.B = assembled(form, self.bcs)
+        self.ksp = lu(self.B, model.comm)
+        self.work = self.new_vector()
+        self.rigid_arm = model.support == "rigid-arm"
+        if self.rigid_arm:
+            self._superposition()
+
+    def new_vector(self) -> PETSc.Vec:
+        return new_vector(self.model.V)
+
+    def _superposition(self):
+        model = self.model
+        B_full = assembled(self.form)                      # no boundary conditions: the energy
+        lift = arm_rotation(model)
+        bc = [fem.dirichletbc(lift, model.a1_dofs())]
+        b = self.new_vector()
+        b.set(0.0)
+        fem_petsc.apply_lifting(b, [self.form], [bc])
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem_petsc.set_bc(b, bc)
+        self.u_theta = self.new_vector()
+        self._clamped_solve(b, self.u_theta)
+        Bu = self.new_vector()
+        B_full.mult(self.u_theta, Bu)
+        B_full.destroy()
+        self.G = pin_functionals(model)
+        self.u_G = []
+        for G in self.G:
+            uG = self.new_vector()
+            self._clamped_solve(G, uG)
+            self.u_G.append(uG)
+        ut, (Gx, Gy), (uGx, uGy) = self.u_theta, self.G, self.u_G
+        self.matrix = np.array([[ut.dot(Bu), -Gx.dot(ut), -Gy.dot(ut)],
+                                [Gx.dot(ut), Gx.dot(uGx), Gx.dot(uGy)],
+                                [Gy.dot(ut), Gy.dot(uGx), Gy.dot(uGy)]])
+
+    def _clamped_solve(self, b: PETSc.Vec, x: PETSc.Vec) -> None:
+        """x = B_c^{-1} b, b's Dirichlet rows already set."""
+        self.ksp.solve(b, x)
+        reason = self.ksp.getConvergedReason()
+        if reason < 0:
+            raise ProblemError(f"linear solve failed (KSP reason {reason}); the supports may not hold "
+                               "the boom (a rigid-body motion left free)")
+
+    def solve(self, b: PETSc.Vec, x: PETSc.Vec) -> np.ndarray:
+        """x = B^{-1} b on the admissible space; b is a full load vector (its A1 rows included).
+
+        Returns the support unknowns (theta, F_x, F_y) of the rigid arm, empty for Dirichlet supports."""
+        b.copy(self.work)
+        fem_petsc.set_bc(self.work, self.bcs)
+        self._clamped_solve(self.work, x)
+        if not self.rigid_arm:
+            return np.zeros(0)
+        rhs = np.array([b.dot(self.u_theta), -self.G[0].dot(x), -self.G[1].dot(x)])
+        unknowns = np.linalg.solve(self.matrix, rhs)
+        x.maxpy(unknowns, [self.u_theta, *self.u_G])
+        return unknowns
+
+    def destroy(self) -> None:
+        """Free the factorization (PETSc memory is not returned by Python's garbage collector alone)."""
+        self.ksp.destroy()
+        self.B.destroy()
