@@ -335,8 +335,9 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
             raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
     t0 = time.perf_counter()
     state = initial if initial is not None else initial_state(model, profile)
-    breaks = [state.t] + sorted(j for j in profile.jumps if state.t < j < t_end) + [t_end]
-    counts = [max(1, math.ceil((b - a) / dt - 1e-9)) for a, b in zip(breaks[:-1], breaks[1:])]
+    levels = luffing.time_levels(profile, t_end, dt, state.t)
+    breaks = [a for a, _, _ in levels] + [t_end]
+    counts = [count for _, _, count in levels]
     n = sum(counts) + 1
     t, phi, w, res = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     its, lam = np.zeros(n, dtype=int), np.empty((n, cons.N_CONSTRAINTS))

@@ -71,3 +71,10 @@ PROFILES = {p.name: p for p in (PAPER, SMOOTHED)}
 def held(phi: float) -> Profile:
     """The boom held at a constant angle phi (no luffing): for free vibration."""
     return Profile(f"held at {phi:g} rad", lambda t, after=False: (phi, 0.0, 0.0), ())
+
+
+def time_levels(profile: Profile, t_end: float, dt: float, t0: float = 0.0) -> list[tuple[float, float, int]]:
+    """(start, end, steps) of each interval between velocity jumps: whole numbers of equal steps of at
+    most dt, so that every jump is a time level (every model of the suite steps on these levels)."""
+    breaks = [t0] + sorted(j for j in profile.jumps if t0 < j < t_end) + [t_end]
+    return [(a, b, max(1, math.ceil((b - a) / dt - 1e-9))) for a, b in zip(breaks[:-1], breaks[1:])]

@@ -115,30 +115,39 @@ class ModalModel:
 
     def __init__(self, boom: Boom, level: str, support: str = "rigid-arm"):
         start = time.perf_counter()
-        self.boom, self.level, self.support = boom, level, support
+        self.level, self.support = level, support
         self.model = model = Model(boom, level, support)
         self.comm = model.comm
         k_form = stiffness_form(model)
-        self.stiffness = Supported(model, k_form)          # K_s^{-1}: one factorization
+        self.stiffness = Supported(model, k_form)          # K_s^{-1}: one factorization for every tip mass
         self.K = assembled(k_form)
-        self.M = assembled(fem.form(mass_ufl(model)))
-        self.n_local = self.M.getLocalSize()[0]
+        self.n_local = self.K.getLocalSize()[0]
         self._x, self._y = self.stiffness.new_vector(), self.stiffness.new_vector()
         r = fem.Function(model.V)
         H = boom.hinge_offset
         r.interpolate(lambda x: np.vstack([x[0], x[1] + H, x[2]]))
-        r = r.vector.array_r.copy()
-        unit = {name: load_vector(model, load).array_r.copy() for name, load in unit_loads(boom).items()}
-        m = boom.tip_mass
-        self.loads = {"gravity_x": unit["gravity_x"] + m * unit["tip_x"],
-                      "gravity_y": unit["gravity_y"] + m * unit["tip_y"],
-                      "moment": unit["moment"],
-                      "euler": self.mass_times(J(r)), "centrifugal": self.mass_times(P(r))}
+        self.r = r.vector.array_r.copy()
+        self.unit = {name: load_vector(model, load).array_r.copy() for name, load in unit_loads(boom).items()}
         self.c = point_functional(model)
         z = self.stiffness.new_vector()
         self.stiffness.solve(self.c, z)
         self.z = z.array_r.copy()
+        self.M = None
+        self.set_tip_mass(boom.tip_mass)
         self.setup_seconds = time.perf_counter() - start
+
+    def set_tip_mass(self, tip_mass: float) -> None:
+        """M and the loads of the boom with this tip mass (K and its factorization stay)."""
+        model = self.model
+        model.boom = self.boom = model.boom.with_(tip_mass=tip_mass)
+        if self.M is not None:
+            self.M.destroy()
+        self.M = assembled(fem.form(mass_ufl(model)))
+        unit, m = self.unit, tip_mass
+        self.loads = {"gravity_x": unit["gravity_x"] + m * unit["tip_x"],
+                      "gravity_y": unit["gravity_y"] + m * unit["tip_y"],
+                      "moment": unit["moment"],
+                      "euler": self.mass_times(J(self.r)), "centrifugal": self.mass_times(P(self.r))}
 
     @property
     def dofs(self) -> int:
@@ -253,3 +262,81 @@ def natural_frequencies(boom: Boom, level: str, count: int = 4, support: str = "
                         model: ModalModel | None = None) -> list[tuple[float, str]]:
     """The first `count` natural frequencies (Hz), each labelled "in-plane" or "out-of-plane"."""
     return [(f, kind) for f, kind, _ in natural_modes(boom, level, count, support, model)]
+
+
+# --- Command line: the modal data of one level for several tip masses -----------------------------
+
+def modal_records(boom: Boom, level: str, masses, count: int, support: str = "rigid-arm", progress=None) -> dict:
+    """{"masses": {m: modal data}, ...} of one level: one factorization of K, one eigen solve per mass."""
+    say = progress or (lambda text: None)
+    start = time.perf_counter()
+    model = ModalModel(boom.with_(tip_mass=float(masses[0])), level, support)
+    say(f"level {level}: {model.dofs} dofs on {model.comm.size} rank(s), K factorized "
+        f"in {model.setup_seconds:.1f} s")
+    records = {}
+    for m in masses:
+        model.set_tip_mass(float(m))
+        records[f"{float(m):g}"] = data = model.modal_data(count)
+        say(f"level {level}, tip mass {float(m):g} kg: {count} modes in {data['eigen_seconds']:.1f} s, "
+            f"{data['frequency_hz'][0]:.4f} .. {data['frequency_hz'][-1]:.1f} Hz")
+    return {"level": level, "support": support, "dofs": model.dofs, "ranks": model.comm.size, "count": count,
+            "setup_seconds": model.setup_seconds, "seconds": time.perf_counter() - start, "masses": records}
+
+
+def main(argv=None) -> int:
+    import argparse
+    import json
+    import sys
+    from pathlib import Path
+
+    from meshes.boom_mesh import LEVELS, level_cells
+    from reference.solid import SUPPORTS, write_json
+
+    comm = MPI.COMM_WORLD
+    say = (lambda text: print(text, flush=True)) if comm.rank == 0 else (lambda text: None)
+
+    class Parser(argparse.ArgumentParser):
+        def error(self, message):
+            raise ProblemError(message)
+
+    parser = Parser(prog="python -m reference.modal", description="Modes and modal data of the solid boom "
+                    "(reference/modal.py), for the modal reference of the luffing motion")
+    parser.add_argument("--level", default="coarse", help=f"mesh level ({', '.join(LEVELS)})")
+    parser.add_argument("--masses", default="0", help="comma-separated tip masses, kg")
+    parser.add_argument("--modes", type=int, default=20, help="number of modes")
+    parser.add_argument("--support", default="rigid-arm", help=f"one of {', '.join(SUPPORTS)}")
+    parser.add_argument("--boom", help="JSON object of ancf.problem.Boom fields (default: the paper's boom)")
+    parser.add_argument("--json", help="write the modal data to this file (atomically)")
+    try:
+        args = parser.parse_args(argv)
+        level_cells(args.level)
+        if args.support not in SUPPORTS:
+            raise ProblemError(f"unknown support {args.support!r}; valid supports are {', '.join(SUPPORTS)}")
+        try:
+            masses = [float(x) for x in args.masses.split(",") if x.strip()]
+        except ValueError:
+            raise ProblemError(f"--masses expects comma-separated numbers of kg, got {args.masses!r}") from None
+        if not masses or any(not math.isfinite(m) or m < 0 for m in masses):
+            raise ProblemError(f"--masses must be zero or positive kg, got {args.masses!r}")
+        if args.modes < 1:
+            raise ProblemError(f"--modes must be a positive whole number, got {args.modes}")
+        from ancf.problem import boom_from_dict
+        boom = boom_from_dict(json.loads(args.boom)) if args.boom else Boom()
+        result = modal_records(boom, args.level, masses, args.modes, args.support, progress=say)
+    except ProblemError as err:
+        if comm.rank == 0:
+            print(f"error: {err}", file=sys.stderr, flush=True)
+        return 2
+    if comm.rank == 0:
+        if args.json:
+            write_json(Path(args.json), result)
+            say(f"wrote {args.json}")
+        else:
+            for m, d in result["masses"].items():
+                say(f"tip mass {m} kg: " + ", ".join(f"{f:.4f}" for f in d["frequency_hz"][:8]) + " Hz ...")
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+    sys.exit(main())

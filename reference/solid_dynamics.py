@@ -390,13 +390,6 @@ class DynamicSolidResult:
         return self.loop_time / max(1, self.t.size - 1)
 
 
-def time_levels(t0: float, t_end: float, dt: float, jumps) -> list[tuple[float, float, int]]:
-    """(start, end, steps) of each interval between velocity jumps: whole numbers of equal steps of at
-    most dt, so that every jump is a time level (as ancf.dynamics.simulate)."""
-    breaks = [t0] + sorted(j for j in jumps if t0 < j < t_end) + [t_end]
-    return [(a, b, max(1, math.ceil((b - a) / dt - 1e-9))) for a, b in zip(breaks[:-1], breaks[1:])]
-
-
 def simulate(boom: Boom, level: str, profile="paper", dt: float = 1e-3, t_end: float = 10.0,
              support: str = DEFAULT_SUPPORT, progress=None, tol: float | None = None,
              start_loads: Boom | None = None, model: DynamicSolid | None = None) -> DynamicSolidResult:
@@ -412,7 +405,7 @@ def simulate(boom: Boom, level: str, profile="paper", dt: float = 1e-3, t_end: f
     model = model or DynamicSolid(boom, level, support)
     if (model.boom, model.level, model.support) != (boom, level, support):
         raise ProblemError("the given DynamicSolid is not the model of (boom, level, support)")
-    intervals = time_levels(0.0, t_end, dt, prof.jumps)
+    intervals = luffing.time_levels(prof, t_end, dt)
     phi0 = prof(0.0)[0]
     state = model.static_state(phi0, start_loads)
     for a, b, count in intervals:

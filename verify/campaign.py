@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -117,7 +118,7 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         nonlinear_level=ref.get("nonlinear_level", ""), judged_by=judged_by, gated_nodes=gated,
         tolerance=float(tol), reference_error_target=float(acc.get("reference_error_target", 0.001)),
         support_target=float(acc.get("support_target", 0.001)),
-        dynamic=load_dynamic(dynamic, src), quick=quick, split_study=_split_study_settings(data, quick, src))
+        dynamic=load_dynamic(dynamic, src, ranks=_ranks(ref, src)), quick=quick, split_study=_split_study_settings(data, quick, src))
 
 
 def _split_study_settings(data: dict, quick: bool, src: str) -> dict | None:
@@ -131,28 +132,45 @@ def _split_study_settings(data: dict, quick: bool, src: str) -> dict | None:
     return split_study.load_study(table, src)
 
 
+def _ranks(ref: dict, src: str) -> int:
+    ranks = ref.get("ranks", 1)
+    if isinstance(ranks, bool) or not isinstance(ranks, int) or not 1 <= ranks <= 64:
+        raise CampaignError(f"{src}: [reference] ranks must be a whole number of MPI ranks from 1 to 64 "
+                            f"(each solid subprocess runs under mpirun -n ranks), got {ranks!r}")
+    return ranks
+
+
 class Runner:
-    """Runs units of work through the cache, with progress lines and their times."""
+    """Runs units of work through the cache, with progress lines and their times (thread-safe: the
+    solid's subprocesses run in a thread beside the ANCF runs)."""
 
     def __init__(self, cache: ResultCache, force: bool, progress):
-        self.cache, self.force, self.progress = cache, force, progress
+        self.cache, self.force, self._progress = cache, force, progress
         self.steps, self.reused = 0, 0
+        self._lock = threading.Lock()
+
+    def progress(self, text: str) -> None:
+        with self._lock:
+            self._progress(text)
 
     def __call__(self, label: str, kind: str, inputs: dict, code: str, compute):
         key = case_key(kind, inputs, code)
-        self.steps += 1
+        with self._lock:
+            self.steps += 1
+            step = self.steps
         record = None if self.force else self.cache.get(key)
         if record is not None:
-            self.reused += 1
-            self.progress(f"[{self.steps:3d}] {label}: cached")
+            with self._lock:
+                self.reused += 1
+            self.progress(f"[{step:3d}] {label}: cached")
             return record
-        self.progress(f"[{self.steps:3d}] {label} ...")
+        self.progress(f"[{step:3d}] {label} ...")
         t0 = time.perf_counter()
         record = compute()
         record["seconds"] = record.get("seconds", time.perf_counter() - t0)
         record["cache_key"] = key
         self.cache.put(key, record)
-        self.progress(f"      done in {time.perf_counter() - t0:.1f} s")
+        self.progress(f"      [{step:3d}] done in {time.perf_counter() - t0:.1f} s")
         return record
 
 
@@ -227,7 +245,11 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
         except RuntimeError as err:          # a figure is not worth the campaign: say so, go on
             progress(f"      {err}")
             render = {"error": str(err)}
-    dynamic = run_dynamic(c.dynamic, c.boom, runner, progress) if c.dynamic else None
+    dynamic = None
+    if c.dynamic:
+        t_dyn = time.time()
+        dynamic = run_dynamic(c.dynamic, c.boom, runner, runner.progress)
+        dynamic["wall_seconds"] = time.time() - t_dyn
     study = (split_study.run_study(c.split_study, c, runner, boom_inputs,
                                    source_digest(*ANCF_CODE, "verify/split_study.py"))
              if c.split_study else None)
@@ -238,4 +260,11 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
             "split_study": study,
             "code": {"ancf": ancf_code, "solid": solid_code},
             "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
-                    "reused": runner.reused}}
+                    "reused": runner.reused, "peak_memory_bytes": _peak_memory()}}
+
+
+def _peak_memory() -> dict:
+    """Peak resident memory of this process and of its largest finished subprocess (bytes)."""
+    import resource
+    return {"campaign_process": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+            "largest_subprocess": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024}

@@ -57,7 +57,21 @@ def provenance(results: dict) -> dict:
                    f"supports {results['campaign']['support']}"},
         "campaign_wall_seconds": results["run"]["wall_seconds"],
         "steps": results["run"]["steps"], "reused_from_cache": results["run"]["reused"],
+        **_dynamic_provenance(results),
     }
+
+
+def _dynamic_provenance(results: dict) -> dict:
+    """The dynamic part's wall time (this run, cached steps included as reused) and peak memory."""
+    dyn = results.get("dynamic")
+    if not dyn:
+        return {}
+    memory = results["run"].get("peak_memory_bytes", {})
+    return {"dynamic_wall_seconds": dyn.get("wall_seconds"),
+            "dynamic_reference": {level: {"dofs": rec["dofs"], "ranks": rec["ranks"], "modes": rec["count"],
+                                          "seconds": rec["seconds"], "cache_key": rec.get("cache_key")}
+                                  for level, rec in dyn.get("modal", {}).items()},
+            "peak_memory_gb": {k: round(v / 2 ** 30, 2) for k, v in memory.items()}}
 
 
 # --- Figures -------------------------------------------------------------------------------------
@@ -232,7 +246,7 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
             for m in d["tip_masses"]:
                 figures[f"dynamic_{profile}_m{m:g}.png"] = figure_dynamic_history(dyn, profile, m)
                 figures[f"dynamic_{profile}_m{m:g}_stages.png"] = figure_dynamic_history(dyn, profile, m, window="stages")
-        dyn_rows, dyn_unc = dynamic_part.comparison(dyn), dynamic_part.reference_uncertainty(dyn)
+        dyn_rows, dyn_unc = dynamic_part.comparison(dyn), dynamic_part.reference_error(dyn)
     if results.get("render") and "png_base64" in results["render"]:
         figures["solid_and_ancf_3d.png"] = base64.b64decode(results["render"]["png_base64"])
     figures = {k: v for k, v in figures.items() if v is not None}
@@ -272,13 +286,11 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
     md += [""] + split_md
     if dyn:
         md += ["", "## Dynamics: the luffing motion", "", DYNAMIC_TEXT, ""] + frequency_table(dyn)
-        md += ["", f"Per stage against the 3D solid ({dyn['campaign']['judged_by']} level):", ""]
+        md += ["", f"Per stage against the 3D solid ({dyn['campaign']['judged_by']} level, modal):", ""]
         md += dynamic_table(dyn_rows, dyn["campaign"]["compared_nodes"]) if dyn_rows else [
             "No dynamic 3D reference was run in this campaign."]
         if dyn_unc:
-            md += ["", "The reference's uncertainty (other solid levels against the judged one):", ""]
-            md += dynamic_table([{**r, "n_nodes": r["level"], "frequency_error": None, "frequency": None} for r in dyn_unc],
-                                [r["level"] for r in dyn_unc], model_column="solid level")
+            md += ["", REFERENCE_ERROR_TEXT, ""] + reference_error_table(dyn_unc, c["reference_error_target"])
     md += ["", "## Figures", ""] + [f"![{k}]({k})" for k in figures]
     md += ["", "## Provenance", "", "```", json.dumps(prov, indent=1), "```", ""]
 
@@ -296,10 +308,8 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
                     + (_md_to_html_table(dynamic_table(dyn_rows, dyn["campaign"]["compared_nodes"])) if dyn_rows
                        else "<p>No dynamic 3D reference was run in this campaign.</p>"))
         if dyn_unc:
-            dyn_html += ("<p>The reference's uncertainty: other solid levels against the judged one.</p>"
-                         + _md_to_html_table(dynamic_table(
-                             [{**r, "n_nodes": r["level"], "frequency_error": None, "frequency": None} for r in dyn_unc],
-                             [r["level"] for r in dyn_unc], model_column="solid level")))
+            dyn_html += ("<h3>The dynamic reference's own error</h3><p>" + html.escape(REFERENCE_ERROR_TEXT) + "</p>"
+                         + _md_to_html_table(reference_error_table(dyn_unc, c["reference_error_target"])))
     write_text_atomic(out / "index.html", _html(c, verdict, passed, facts, rows, results, ref, supports,
                                                 gaps, figures, prov, dyn_html + _md_section_html(split_md)))
     return out
@@ -322,7 +332,10 @@ DYNAMIC_TEXT = (
     "the angular velocity), then holds. The velocity steps at t = 0 and 5 s are impulses: ANCF-FFR solves the "
     "impulsive momentum balance M dv = C_e^T Lambda with C_e (v + dv) = -C_t for the velocity just after each "
     "step, then restarts Newmark (beta = 1/4, gamma = 1/2) from consistent accelerations; the 3D solid, in the "
-    "rotating boom frame, applies the impulse of the Euler load -rho dOmega x (X - O) the same way. The smoothed "
+    "rotating boom frame, takes the impulse of the Euler load -rho dOmega x (X - O) exactly: its reference is a "
+    "modal superposition (reference/modal.py, reference/modal_response.py) of the supported solid's first modes "
+    "with a static correction for the rest, each mode integrated in closed form between the profile's breaks "
+    "(no time step), Coriolis and centrifugal couplings kept as dense modal matrices. The smoothed "
     "profile ramps the velocity over 0.5 s and has no impulse. w(t) is measured against the rigid boom at phi(t).")
 
 
@@ -389,8 +402,8 @@ def figure_dynamic_history(dyn, profile, mass, window=None):
             ax.plot(t[m], 1e3 * np.asarray(r["w"])[m], lw=0.9, label=f"ANCF N = {r['n_nodes']}")
         for r in solid:
             t = np.asarray(r["t"]); m = (t >= a) & (t <= b)
-            ax.plot(t[m], 1e3 * np.asarray(r["w"])[m], "k-" if r["level"] == dyn["campaign"]["judged_by"] else "k:",
-                    lw=1.8, alpha=0.7, label=f"3D solid, {r['level']}")
+            ax.plot(t[m], 1e3 * np.asarray(r["w"])[m], "k-", lw=1.8, alpha=0.7,
+                    label=f"3D solid, {r['level']}, {r['modes']} modes")
         ax.set(title=title, xlabel="t (s)", ylabel="w (mm)")
         ax.grid(alpha=0.3)
     axes.ravel()[0].legend(fontsize=7)
@@ -399,15 +412,40 @@ def figure_dynamic_history(dyn, profile, mass, window=None):
     return _png(fig)
 
 
+REFERENCE_ERROR_TEXT = (
+    "Each ingredient of the modal reference's own error is the largest difference over the stage between two "
+    "resolutions of it, as a percentage of the reference's swing (max w - min w over the run): modes (2 K against "
+    "4 K modes), mesh (the judged level against the check level, K modes on both; the finer of the two is the "
+    "more accurate, so this bounds the coarser one's error) and time (the closed-form integration against "
+    "DOP853). Total: their sum, judged against the target.")
+
+
+def reference_error_table(rows, target):
+    """Per (profile, mass, stage): each ingredient and the total, % of the swing, against the target."""
+    names = [n for n in ("modes", "mesh", "time") if any(n in r for r in rows)]
+    lines = ["| profile | m (kg) | stage | swing (mm) | " + " | ".join(f"{n} (% of swing)" for n in names)
+             + f" | total (%) | below {100 * target:g} % |", "|---|---|---|---|" + "---|" * (len(names) + 2)]
+    for r in rows:
+        lines.append(f"| {r['profile']} | {r['tip_mass']:g} | {r['stage']} | {1e3 * r['swing']:.2f} | "
+                     + " | ".join(_fmt(100 * r[n] if n in r else None, '.4f') for n in names)
+                     + f" | {100 * r['total']:.4f} | {'yes' if r['total'] < target else 'FAIL'} |")
+    if rows:
+        what = rows[0]["what"]
+        lines += ["", "Resolutions compared: " + "; ".join(f"{n}: {what[n]}" for n in names if n in what) + "."]
+    return lines
+
+
 def dynamic_table(rows, compared_nodes, model_column="N"):
-    lines = [f"| profile | m (kg) | {model_column} | stage | max error / ref. amplitude (%) | amplitude error (%) "
-             "| frequency model (Hz) | frequency ref. (Hz) | frequency error (%) | phase lag (ms) | phase lag (deg) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [f"| profile | m (kg) | {model_column} | stage | max error / swing (%) | max error / stage amplitude (%) "
+             "| amplitude error (%) | frequency model (Hz) | frequency ref. (Hz) | frequency error (%) "
+             "| phase lag (ms) | phase lag (deg) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r["n_nodes"] not in compared_nodes:
             continue
         fe = r["frequency_error"]
         lines.append(f"| {r['profile']} | {r['tip_mass']:g} | {r['n_nodes']} | {r['stage']} | "
+                     f"{_fmt(100 * r['max_error_swing'] if 'max_error_swing' in r else None, '.2f')} | "
                      f"{100 * r['max_error']:.2f} | {100 * r['amplitude_error']:.2f} | {_fmt(r['frequency'], '.3f')} | "
                      f"{_fmt(r['frequency_ref'], '.3f')} | {_fmt(100 * fe if fe is not None else None, '.2f')} | "
                      f"{1e3 * r['phase_lag_s']:.1f} | {_fmt(r['phase_lag_deg'], '.1f')} |")
