@@ -285,3 +285,28 @@ def reference_error(dyn: dict) -> list[dict]:
                          "what": {name: parts[name]["what"] for name in parts},
                          "total": sum(p["error_swing"] for p in parts.values()), "swing": ref["swing"]})
     return rows
+
+
+# The dynamic gate: the luffing motion of the gated N against the modal reference. Tolerances (the
+# campaign's [acceptance] table may override them): the first in-plane frequency, the largest error of
+# the starting stage (before phase accumulates) as a fraction of the swing, and the amplitude while luffing.
+DYNAMIC_TOLERANCES = {"frequency": 0.005, "starting": 0.02, "luffing_amplitude": 0.02}
+
+
+def dynamic_gate(rows: list[dict], n_nodes: int, tolerances: dict = DYNAMIC_TOLERANCES) -> tuple[bool, list[str]]:
+    """(passed, what failed) of the dynamic criteria for N = n_nodes over every profile and mass."""
+    failing = []
+    for r in (r for r in rows if r["n_nodes"] == n_nodes):
+        where = f"N={n_nodes} {r['profile']} m={r['tip_mass']:g} kg {r['stage']}"
+        f, f_ref = r["model_frequency"], r["reference_frequency"]
+        if r["stage"] == "starting":
+            if f and f_ref and abs(f - f_ref) / f_ref >= tolerances["frequency"]:
+                failing.append(f"{where}: first in-plane frequency {f:.4f} Hz against {f_ref:.4f} Hz "
+                               f"({100 * (f - f_ref) / f_ref:+.2f} %, tolerance {100 * tolerances['frequency']:g} %)")
+            if r["max_error_swing"] >= tolerances["starting"]:
+                failing.append(f"{where}: max error {100 * r['max_error_swing']:.2f} % of the swing "
+                               f"(tolerance {100 * tolerances['starting']:g} %)")
+        if r["stage"] == "luffing" and abs(r["amplitude_error"]) >= tolerances["luffing_amplitude"]:
+            failing.append(f"{where}: amplitude error {100 * r['amplitude_error']:+.2f} % "
+                           f"(tolerance {100 * tolerances['luffing_amplitude']:g} %)")
+    return not failing, failing

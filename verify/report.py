@@ -271,6 +271,18 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
     ]
     if results.get("render") and "error" in results["render"]:
         facts.append(results["render"]["error"])
+    if dyn_rows:
+        d_ok, d_failing = dynamic_part.dynamic_gate(dyn_rows, c["gated_nodes"])
+        tol = dynamic_part.DYNAMIC_TOLERANCES
+        facts.append(f"Dynamic gate, N = {c['gated_nodes']} against the modal 3D reference: "
+                     + ("PASS" if d_ok else "FAIL (" + "; ".join(d_failing) + ")")
+                     + f" (first in-plane frequency within {100 * tol['frequency']:g} %, starting stage within "
+                     f"{100 * tol['starting']:g} % of the swing, luffing amplitude within {100 * tol['luffing_amplitude']:g} %).")
+    if dyn_unc:
+        worst = max(dyn_unc, key=lambda r: r["total"])
+        facts.append(f"The dynamic reference's own estimated error: at most {100 * worst['total']:.3f} % of the swing "
+                     f"({worst['profile']} profile, {worst['tip_mass']:g} kg, {worst['stage']}; target "
+                     f"{100 * c['reference_error_target']:g} %).")
     if gaps:
         (a, m), g = max(gaps.items(), key=lambda kv: abs(kv[1]["gap"]))
         facts.append(f"Geometric nonlinearity (total-Lagrangian solid, {results['nonlinear']['level']} level, "

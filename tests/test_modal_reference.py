@@ -1,0 +1,170 @@
+"""The modal dynamic reference (reference/modal.py, reference/modal_response.py, verify/dynamic.py).
+
+Run: cd /work/main && .venv/bin/python -m pytest tests/test_modal_reference.py
+"""
+import math
+
+import numpy as np
+import pytest
+
+from ancf import dynamics, luffing
+from ancf.assembly import assemble
+from ancf.problem import Boom
+from reference import solid
+from reference.modal import ModalModel
+from reference.modal_response import tip_history
+from tests.cli import run_module
+from verify import dynamic as dynamic_part
+from verify.config import CampaignError
+
+pytestmark = pytest.mark.solid
+
+PAPER = Boom()
+
+
+@pytest.fixture(scope="module")
+def coarse():
+    """The coarse level's modal model (0 kg) and its data with 40 modes."""
+    model = ModalModel(PAPER, "coarse")
+    return model, model.modal_data(40)
+
+
+def test_supported_solve_is_symmetric(coarse):
+    """a . K_s^{-1} b = b . K_s^{-1} a: what turns the tip functional into a load (reference/supports.py).
+    Random loads on every dof, the A1 face and the A2 section included; round-off of LU is ~1e-12."""
+    model, _ = coarse
+    rng = np.random.default_rng(1)
+    a, b = rng.standard_normal((2, model.n_local))
+    lhs, rhs = a @ model.static_response(b), b @ model.static_response(a)
+    assert abs(lhs - rhs) < 1e-9 * abs(lhs)
+
+
+def test_tip_functional_is_the_point_value(coarse):
+    """c . u is u_y at (L, 0, 0) (Model.tip_deflection, dolfinx's point evaluation) for a static solution."""
+    model, _ = coarse
+    u = model.static_response(model.loads["gravity_y"])
+    model.model.tip_point  # the same point
+    from dolfinx import fem
+    f = fem.Function(model.model.V)
+    f.vector.array[:] = u
+    f.x.scatter_forward()
+    assert model.tip_deflection(u) == pytest.approx(model.model.tip_deflection(f), rel=1e-12)
+
+
+@pytest.mark.parametrize("K", [2, 40])
+def test_start_is_the_static_reference_for_any_mode_count(coarse, K):
+    """At rest the static correction makes w exact whatever K: w(0) = the static solid at phi = 0
+    (reference/solid.direct_tip_deflection, one direct solve of the same level and supports)."""
+    _, data = coarse
+    w0 = tip_history(data, luffing.PAPER, np.array([0.0]), K)[0]
+    assert w0 == pytest.approx(solid.direct_tip_deflection(PAPER, "coarse", 0.0, 0.0), rel=1e-9)
+
+
+def test_held_boom_stays_static(coarse):
+    """Held at phi = 0 from its static state, the modal boom does not move (closed form: x = x_p)."""
+    _, data = coarse
+    t = np.linspace(0.0, 2.0, 401)
+    w = tip_history(data, luffing.held(0.0), t)
+    assert np.max(np.abs(w - w[0])) < 1e-12 * abs(w[0])
+
+
+def test_modes_are_orthonormal_and_couplings_have_their_symmetry(coarse):
+    """Phi^T M J Phi is skew (J is e_z x, M = M_1 (x) I_3), Phi^T M P Phi symmetric with entries <= 1."""
+    _, data = coarse
+    G, Pm = np.array(data["G"]), np.array(data["Pm"])
+    assert np.max(np.abs(G + G.T)) < 1e-10 * np.max(np.abs(G))
+    assert np.max(np.abs(Pm - Pm.T)) < 1e-10 and np.max(np.abs(Pm)) <= 1.0 + 1e-10
+    assert np.all(np.diff(data["omega"]) >= 0)
+
+
+@pytest.mark.parametrize("profile", ["paper", "smoothed"])
+def test_closed_form_agrees_with_dop853(coarse, profile):
+    """The closed form (expm between breaks, impulses exact) against scipy's DOP853 at rtol 1e-10 over
+    1.2 s (the start, a ramp of the smoothed profile): within 1e-6 of the swing."""
+    _, data = coarse
+    t = np.arange(0, 1201) * 1e-3
+    a = tip_history(data, luffing.PROFILES[profile], t, 12)
+    b = tip_history(data, luffing.PROFILES[profile], t, 12, integrator="dop853", rtol=1e-10)
+    assert np.max(np.abs(a - b)) < 1e-6 * (a.max() - a.min())
+
+
+def test_newmark_solid_converges_to_the_modal_reference(coarse):
+    """The cross-check of issue 9: the Newmark solid (reference/solid_dynamics.py, the same level and
+    supports) over 1 s of the paper profile at dt = 1, 0.5, 0.25 ms approaches the modal reference
+    (40 modes). Newmark's trapezoidal rule is second order for smooth motion, first order across the
+    impulses (the restart); the modes above ~30 Hz that the impulse excites are dephased by its period
+    error (omega dt)^2 / 12, so the full gap falls slowly, the gap below 30 Hz at about order 1.
+    Measured: full gap 0.67, 0.48, 0.35 mm; below 30 Hz 0.24, 0.10, 0.05 mm."""
+    from reference import solid_dynamics as sd
+    _, data = coarse
+    model = sd.DynamicSolid(PAPER, "coarse")
+
+    def low(t, x, cutoff=30.0):
+        trend = np.linspace(x[0], x[-1], x.size)
+        X = np.fft.rfft(x - trend)
+        X[np.fft.rfftfreq(x.size, t[1] - t[0]) > cutoff] = 0.0
+        return np.fft.irfft(X, x.size) + trend
+
+    full, filtered = [], []
+    for dt in (1e-3, 5e-4, 2.5e-4):
+        r = sd.simulate(PAPER, "coarse", "paper", dt=dt, t_end=1.0, model=model)
+        gap = r.w - tip_history(data, luffing.PAPER, r.t)
+        full.append(np.max(np.abs(gap)))
+        filtered.append(np.max(np.abs(low(r.t, gap))))
+        print(f"dt = {dt:g} s: max gap {1e3 * full[-1]:.4f} mm, below 30 Hz {1e3 * filtered[-1]:.4f} mm")
+    order = 0.5 * np.log2(filtered[0] / filtered[2])         # observed over dt = 1 -> 0.25 ms
+    assert full[0] > full[1] > full[2]
+    assert filtered[0] > filtered[1] > filtered[2]
+    assert order > 0.8, order
+    assert filtered[-1] < 1e-3 * 0.16          # below 0.1 % of the swing (0.16 m) at the finest dt
+
+
+def test_modal_cli_refuses_bad_input():
+    out = run_module("reference.modal", "--level", "nowhere", timeout=120)
+    assert out.returncode == 2 and "unknown mesh level 'nowhere'" in out.stderr
+    out = run_module("reference.modal", "--masses", "-3", timeout=120)
+    assert out.returncode == 2 and "--masses must be zero or positive" in out.stderr
+
+
+@pytest.mark.parametrize("table, message", [
+    ({"solid_levels": ["coarse"]}, "dynamic.solid_levels is gone"),
+    ({"reference_level": "paper", "check_level": "paper"}, "must differ from reference_level"),
+    ({"reference_level": "paper", "modes": 1}, "dynamic.modes must be a whole number"),
+    ({"reference_level": "nowhere"}, "unknown level 'nowhere'"),
+    ({"check_level": "fine"}, "needs a dynamic.reference_level"),
+])
+def test_bad_dynamic_reference_settings_are_explained(table, message):
+    with pytest.raises(CampaignError, match=message):
+        dynamic_part.load_dynamic(table, "test.toml")
+
+
+# --- The dynamic CI gate: N = 28 against the modal reference on the paper level ---------------------
+
+@pytest.fixture(scope="module")
+def gate_reference():
+    """The paper level's modal reference (32 modes, 0 kg, paper profile, 6 s: start, luffing, braking),
+    computed as the campaign does (a subprocess), and the campaign's time levels."""
+    d = dynamic_part.DynamicCampaign(node_counts=(28,), tip_masses=(0.0,), profiles=("paper",), dt=1e-3,
+                                     t_end=6.0, compared_nodes=(28,), reference_level="paper", modes=8)
+    data = dynamic_part.modal_run(PAPER, "paper", [0.0], 32, 1, progress=print)["masses"]["0"]
+    ref = dynamic_part.reference_response(d, data, None, "paper")
+    ref.update(tip_mass=0.0, profile="paper", first_in_plane_frequency=dynamic_part._first_in_plane(data))
+    return d, ref
+
+
+def _gate(d, ref, boom):
+    run = dynamic_part.ancf_run(boom, 28, "paper", d.dt, d.t_end)
+    dyn = {"runs": {"ancf": [{"n_nodes": 28, "tip_mass": 0.0, "profile": "paper", **run}], "solid": [ref]}}
+    return dynamic_part.dynamic_gate(dynamic_part.comparison(dyn), 28)
+
+
+def test_dynamic_gate_passes_for_28_nodes(gate_reference):
+    passed, failing = _gate(*gate_reference, PAPER)
+    assert passed, failing
+
+
+@pytest.mark.parametrize("factor", [1.02, 0.98])
+def test_dynamic_gate_fails_for_a_perturbed_stiffness(gate_reference, factor):
+    """E off by 2 % moves the first frequency by 1 %: the gate must say so."""
+    passed, failing = _gate(*gate_reference, PAPER.with_(youngs_modulus=factor * PAPER.youngs_modulus))
+    assert not passed and any("frequency" in f for f in failing)
