@@ -32,3 +32,40 @@ def test_stage_metrics_of_a_scaled_and_shifted_copy():
     assert steady["frequency_error"] == pytest.approx(0.0, abs=1e-3)
     assert 0.0 < steady["max_error"] < 0.2
     assert set(rows) == {"starting", "luffing", "braking", "steady"}
+
+
+# --- errors relative to the swing, and after the phase is aligned -------------------------------------
+
+def test_a_pure_time_shift_is_all_phase():
+    f, tau = 2.0, 0.02                       # 14.4 deg of the period: a large plain error
+    ref = -0.1 + 0.02 * np.sin(2 * np.pi * f * T)
+    model = -0.1 + 0.02 * np.sin(2 * np.pi * f * (T - tau))
+    steady = {r["stage"]: r for r in stage_metrics(T, model, T, ref, f)}["steady"]
+    # closed form: max |sin(x - d) - sin x| = 2 sin(d / 2), d = 2 pi f tau
+    assert steady["max_error"] == pytest.approx(2 * np.sin(np.pi * f * tau), rel=1e-3)
+    assert steady["aligned_error"] < 1e-3 * steady["max_error"]
+    assert steady["aligned_shift_s"] == pytest.approx(tau, abs=1e-5)
+    # swing of the whole reference: 0.04 m; the stage amplitude: 0.02 m
+    assert steady["swing_ref"] == pytest.approx(0.04, rel=1e-6)
+    assert steady["max_error_swing"] == pytest.approx(steady["max_error"] / 2, rel=1e-9)
+
+
+def test_a_scaled_amplitude_is_not_phase():
+    f = 2.0
+    ref = -0.1 + 0.02 * np.sin(2 * np.pi * f * T)
+    model = -0.1 + 0.021 * np.sin(2 * np.pi * f * T)
+    for r in stage_metrics(T, model, T, ref, f):
+        if r["stage"] == "braking" or r["stage"] == "steady":
+            # any shift d only adds: |1.05 e^{i d} - 1| >= 0.05
+            assert r["aligned_error"] == pytest.approx(r["max_error"], rel=1e-4)   # sampled peaks
+            assert r["aligned_error"] == pytest.approx(0.05, rel=1e-3)
+            assert abs(r["aligned_shift_s"]) < 1e-4         # a tenth of a sample: the minimum is flat
+
+
+def test_swing_given_by_the_caller_and_stage_amplitude_are_different_scales():
+    f = 2.0
+    ref = np.where(T < 5.0, -0.1 * T / 5.0, -0.1) + 0.001 * np.sin(2 * np.pi * f * T)
+    model = ref + 1e-4
+    rows = {r["stage"]: r for r in stage_metrics(T, model, T, ref, f, swing=0.5)}
+    assert rows["steady"]["max_error_swing"] == pytest.approx(1e-4 / 0.5, rel=1e-6)
+    assert rows["steady"]["max_error"] == pytest.approx(1e-4 / 0.001, rel=1e-3)

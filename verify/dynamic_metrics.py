@@ -10,7 +10,17 @@ braking 5-5.5 s, steady-state vibration 5.5-10 s. Per stage and model, against t
   upward crossings of the stage mean (None when fewer than two periods fit in the stage);
 - phase lag: the time shift that best aligns w with w_ref (cross-correlation of the detrended
   signals, refined by a parabola through the peak), in seconds and in degrees of the reference's
-  first-mode period.
+  first-mode period;
+- errors relative to the reference's swing, swing = max w_ref - min w_ref over the whole run
+  (0..t_end): `max_error_swing` = max |w - w_ref| over the stage / swing. The stage amplitude is a
+  poor denominator where the reference barely moves (e.g. a near-cancelled post-braking vibration);
+  the swing is one scale for every stage;
+- phase-aligned error: the max |w(t + tau) - w_ref(t)| over the stage after the time shift tau that
+  minimizes it (searched over shifts within half a reference period either way; the same sign
+  convention as the phase lag, which it refines from a correlation to the max norm), relative to the stage amplitude (`aligned_error`) and to the swing
+  (`aligned_error_swing`), with tau as `aligned_shift_s` (positive when w lags). A pure phase error
+  leaves it near zero; an amplitude or shape error stays in it. Before t = 0 w is at rest (its
+  first value); stage points whose t + tau falls beyond the recorded run are left out.
 """
 from __future__ import annotations
 
@@ -57,10 +67,39 @@ def resample(t_from, w_from, t_to):
     return np.interp(t_to, t_from, w_from)
 
 
-def stage_metrics(t, w, t_ref, w_ref, reference_frequency):
-    """One row per stage for a model's w(t) against the reference (both resampled on t_ref)."""
-    w = resample(np.asarray(t), np.asarray(w), np.asarray(t_ref))
-    t_ref, w_ref = np.asarray(t_ref), np.asarray(w_ref)
+def shifted_error(t, w, ts, rs, tau):
+    """max |w(ts + tau) - rs| with w interpolated on its own samples (t, w); before t[0] w is at
+    rest (its first value), and points with ts + tau beyond t[-1] are left out."""
+    keep = ts + tau <= t[-1] + 1e-12
+    if not keep.any():
+        return math.inf
+    return float(np.max(np.abs(np.interp(ts[keep] + tau, t, w) - rs[keep])))
+
+
+def aligned_shift(t, w, ts, rs, start, half_width, samples=81):
+    """The shift tau in [start - half_width, start + half_width] that minimizes shifted_error: a
+    grid, then a bounded scalar search around its best point. Returns (tau, error)."""
+    from scipy.optimize import minimize_scalar
+    if half_width <= 0:
+        return start, shifted_error(t, w, ts, rs, start)
+    grid = start + np.linspace(-half_width, half_width, samples)
+    errs = np.array([shifted_error(t, w, ts, rs, tau) for tau in grid])
+    k = int(np.argmin(errs))
+    step = grid[1] - grid[0]
+    best = minimize_scalar(lambda tau: shifted_error(t, w, ts, rs, tau), method="bounded",
+                           bounds=(grid[k] - step, grid[k] + step), options={"xatol": 1e-7})
+    return (float(best.x), float(best.fun)) if best.fun < errs[k] else (float(grid[k]), float(errs[k]))
+
+
+def stage_metrics(t, w, t_ref, w_ref, reference_frequency, swing=None, stages=STAGES):
+    """One row per stage for a model's w(t) against the reference (both resampled on t_ref).
+
+    swing: the reference's max - min over the whole run; by default that of the w_ref given (pass it
+    when w_ref is a shorter piece of a longer run). stages: (name, start, end) triples."""
+    t, w_own = np.asarray(t, dtype=float), np.asarray(w, dtype=float)
+    t_ref, w_ref = np.asarray(t_ref, dtype=float), np.asarray(w_ref, dtype=float)
+    w = resample(t, w_own, t_ref)
+    swing = float(np.ptp(w_ref)) if swing is None else float(swing)
     period = 1.0 / reference_frequency if reference_frequency else None
     rows = []
     for name, start, end in STAGES:
@@ -71,7 +110,10 @@ def stage_metrics(t, w, t_ref, w_ref, reference_frequency):
         amp_ref = 0.5 * (rs.max() - rs.min())
         amp = 0.5 * (ws.max() - ws.min())
         f, f_ref = crossing_frequency(ts, ws), crossing_frequency(ts, rs)
-        lag = phase_lag(ts, ws, rs, max_lag=0.5 * period if period else 0.25)
+        half = 0.5 * period if period else 0.25
+        lag = phase_lag(ts, ws, rs, max_lag=half)
+        tau, aligned = aligned_shift(t, w_own, ts, rs, 0.0, half)
+        max_abs = float(np.max(np.abs(ws - rs)))
         rows.append({
             "stage": name, "start": start, "end": end,
             "max_error": float(np.max(np.abs(ws - rs)) / amp_ref) if amp_ref > 0 else math.nan,
@@ -80,5 +122,10 @@ def stage_metrics(t, w, t_ref, w_ref, reference_frequency):
             "frequency": f, "frequency_ref": f_ref,
             "frequency_error": (f - f_ref) / f_ref if f and f_ref else None,
             "phase_lag_s": lag, "phase_lag_deg": 360.0 * lag / period if period else None,
+            "swing_ref": swing,
+            "max_error_swing": max_abs / swing if swing > 0 else math.nan,
+            "aligned_shift_s": tau, "aligned_abs_error": aligned,
+            "aligned_error": aligned / amp_ref if amp_ref > 0 else math.nan,
+            "aligned_error_swing": aligned / swing if swing > 0 else math.nan,
         })
     return rows
