@@ -36,6 +36,8 @@ class DynamicCampaign:
     judged_by: str
     compared_nodes: tuple
     uncertainty: dict | None = None   # one shorter run on a finer level: {level, profile, tip_mass, t_end}
+    decomposition_nodes: tuple = ()   # verify/ancf_convergence.py: N of the decomposition study (() = off)
+    decomposition_limit: int = 400    # the N that stands for the converged ANCF there
 
 
 def load_dynamic(table: dict, source: str) -> DynamicCampaign | None:
@@ -76,9 +78,12 @@ def load_dynamic(table: dict, source: str) -> DynamicCampaign | None:
                 or not 0 < unc["t_end"] <= t_end or not levels:
             raise CampaignError(f"{source}: dynamic.uncertainty {unc} must name a level, one of the profiles and "
                         "tip masses of [dynamic], a t_end within it, and solid_levels must not be empty")
+    from .ancf_convergence import load_settings
+    decomposition_nodes, decomposition_limit = load_settings(table, source)
     return DynamicCampaign(node_counts=nodes, tip_masses=masses,
                            profiles=profiles, dt=float(dt), t_end=float(t_end), solid_levels=levels,
-                           judged_by=judged_by, compared_nodes=compared, uncertainty=unc)
+                           judged_by=judged_by, compared_nodes=compared, uncertainty=unc,
+                           decomposition_nodes=decomposition_nodes, decomposition_limit=decomposition_limit)
 
 
 def _series(t, w, phi=None):

@@ -1,0 +1,283 @@
+"""The ANCF side of the dynamic gap, decomposed: spatial (N) and temporal (dt) parts, phase and model.
+
+Usage (from verify/campaign.py and verify/report.py):
+
+    from verify import ancf_convergence
+    study = ancf_convergence.run_study(c.dynamic, c.boom, runner, progress)   # cached units; {} if off
+    rows = ancf_convergence.decomposition(study, reference_runs)            # solid records, see below
+    md += ancf_convergence.report_lines(rows, study)
+
+`reference_runs`: records shaped like the solid records of verify/dynamic.py, dicts with "tip_mass",
+"profile", "t", "w" and "first_in_plane_frequency" (the judged level's runs, or a stand-in). The
+campaign's [dynamic] table sets `decomposition_nodes` (paper.toml: [22, 28, 100, 200]; absent or []
+the study is off, as [quick] does with dynamic_decomposition_nodes = []) and `decomposition_limit` (400): the
+N that stands for the converged ANCF.
+
+What is run, per profile and tip mass of [dynamic], to its t_end: ancf.dynamics.simulate for every
+N of decomposition_nodes and for the limit at the campaign's dt, and at dt / FINE_FACTOR (dt / 4) for
+the N of TEMPORAL_NODES that are in decomposition_nodes (28 and 200). Reduced from "every N at both
+steps" because a 10 s run at dt / 4 costs several times a run at dt (N = 400 at dt / 4 the most) and
+the whole of it would run for minutes on a 2-core machine; the trapezoidal rule's period error,
+(omega dt)^2 / 12 for the first mode, does not depend on N, which the two N show. The limit runs
+at dt only. Every run is one cached unit (kind "ancf-convergence"), w recorded every RECORD_EVERY-th
+time level as in verify/dynamic.py.
+
+Per (profile, mass, N, stage), `decomposition` gives (verify/dynamic_metrics.stage_metrics, every
+error relative to the reference's swing, max w_ref - min w_ref over its run):
+
+* gap: N at dt against the reference (max error; error after the best time shift, `aligned`);
+* spatial part: N against the limit at the same dt;
+* temporal part: N at dt against N at dt / 4 (where run);
+* the first in-plane frequency of N (ancf.dynamics.natural_modes at phi = 0, in-plane share > 0.5),
+  its error against the reference's, and the post-braking amplitude error that this frequency error
+  alone predicts (verify/post_braking: A = 2 a |H| |sin(pi f T)|, a ~ 1 / f), beside the measured one.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ancf import dynamics, luffing
+from ancf.assembly import assemble
+from ancf.problem import check_nodes
+
+from . import dynamic_metrics, post_braking
+from .cache import source_digest
+from .config import CampaignError
+
+DEFAULT_NODES = (22, 28, 100, 200)
+DEFAULT_LIMIT = 400
+TEMPORAL_NODES = (28, 200)      # N run at dt / FINE_FACTOR as well (the module docstring says why)
+FINE_FACTOR = 4
+RECORD_EVERY = 5                # as verify/dynamic.py: every 5th time level
+PAPER_CLAIM = "are almost completely aligned"   # the paper on its 22- and 28-node dynamic results
+ALIGNED_BELOW = 0.02            # ours: a max gap under 2 % of the swing reads as one line on a figure
+
+
+def load_settings(table: dict, source: str) -> tuple[tuple, int]:
+    """decomposition_nodes and decomposition_limit of a [dynamic] table, checked. Without the key
+    the study is off (opt-in: a campaign file names its N, as verify/campaigns/paper.toml does)."""
+    nodes, limit = table.get("decomposition_nodes", []), table.get("decomposition_limit", DEFAULT_LIMIT)
+    if not isinstance(nodes, list) or not all(isinstance(n, int) and not isinstance(n, bool) for n in nodes):
+        raise CampaignError(f"{source}: dynamic.decomposition_nodes must be a list of ints, got {nodes!r}")
+    if isinstance(limit, bool) or not isinstance(limit, int):
+        raise CampaignError(f"{source}: dynamic.decomposition_limit must be an int, got {limit!r}")
+    for n in nodes + [limit]:
+        try:
+            check_nodes(n)
+        except ValueError as err:
+            raise CampaignError(f"{source}: dynamic.decomposition_*: {err}") from None
+    if nodes and limit <= max(nodes):
+        raise CampaignError(f"{source}: dynamic.decomposition_limit = {limit} must exceed every "
+                            f"decomposition_nodes entry, got {nodes}")
+    return tuple(nodes), limit
+
+
+def ancf_unit(boom, n_nodes: int, profile: str, dt: float, t_end: float) -> dict:
+    """One run: w(t) every RECORD_EVERY-th level, wall time, the first in-plane frequency."""
+    model = assemble(boom, n_nodes)
+    result = dynamics.simulate(model, luffing.PROFILES[profile], dt=dt, t_end=t_end)
+    modes = dynamics.natural_modes(model, 0.0, count=4)
+    in_plane = [float(f) for f, share in zip(modes.frequencies, modes.in_plane_fraction) if share > 0.5]
+    return {"t": result.t[::RECORD_EVERY].tolist(), "w": result.tip_deflection[::RECORD_EVERY].tolist(),
+            "seconds": result.seconds, "frequencies": [float(f) for f in modes.frequencies],
+            "first_in_plane_frequency": in_plane[0] if in_plane else None}
+
+
+def planned_runs(nodes, limit, dt, temporal_nodes=TEMPORAL_NODES, fine_factor=FINE_FACTOR):
+    """(N, dt) of the study: every N and the limit at dt, the temporal N at dt / fine_factor."""
+    runs = [(n, dt) for n in tuple(nodes) + (limit,)]
+    return runs + [(n, dt / fine_factor) for n in nodes if n in temporal_nodes]
+
+
+def run_study(d, boom, runner, progress=print, temporal_nodes=TEMPORAL_NODES,
+              fine_factor=FINE_FACTOR) -> dict:
+    """All runs of the decomposition for a verify.dynamic.DynamicCampaign d; {} when the study is off.
+
+    d needs profiles, tip_masses, dt, t_end and decomposition_nodes / decomposition_limit (defaults
+    DEFAULT_NODES, DEFAULT_LIMIT where d lacks them)."""
+    nodes = tuple(getattr(d, "decomposition_nodes", DEFAULT_NODES))
+    limit = int(getattr(d, "decomposition_limit", DEFAULT_LIMIT))
+    if not nodes:
+        return {}
+    boom_inputs, code = dataclasses.asdict(boom), source_digest("ancf")
+    plan = planned_runs(nodes, limit, d.dt, temporal_nodes, fine_factor)
+    runs = []
+    for profile in d.profiles:
+        for m in d.tip_masses:
+            b = boom.with_(tip_mass=m)
+            for n, dt in plan:
+                inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "profile": profile, "dt": dt,
+                          "t_end": d.t_end, "every": RECORD_EVERY, "record": 1}
+                rec = runner(f"ANCF convergence N={n:3d} dt={dt:g} s m={m:g} kg {profile}", "ancf-convergence",
+                             inputs, code, lambda: ancf_unit(b, n, profile, dt, d.t_end))
+                runs.append({"n_nodes": n, "tip_mass": m, "profile": profile, "dt": dt, **rec})
+    return {"settings": {"nodes": list(nodes), "limit": limit, "dt": d.dt, "fine_dt": d.dt / fine_factor,
+                         "temporal_nodes": [n for n in nodes if n in temporal_nodes], "t_end": d.t_end,
+                         "profiles": list(d.profiles), "tip_masses": list(d.tip_masses)},
+            "runs": runs}
+
+
+def _pick(runs, **keys):
+    hits = [r for r in runs if all(r[k] == v for k, v in keys.items())]
+    return max(hits, key=lambda r: r["t"][-1]) if hits else None
+
+
+def _stages(a, b, f_ref, swing, on_own_times=False):
+    """stage_metrics of run a against run b, by stage name (over b's horizon).
+
+    on_own_times: compare at a's recorded times (b interpolated there), not at b's: for b a run at a
+    finer step, whose records include a's times, so that no interpolation of a enters the error."""
+    if on_own_times:
+        ta = np.asarray(a["t"])
+        ta = ta[ta <= b["t"][-1] + 1e-12]
+        b = {"t": ta, "w": np.interp(ta, b["t"], b["w"])}
+    rows = dynamic_metrics.stage_metrics(a["t"], a["w"], b["t"], b["w"], f_ref, swing=swing)
+    return {r["stage"]: r for r in rows}
+
+
+def predicted_amplitude_error(f: float, f_ref: float, profile: str) -> float:
+    """(A(f) - A(f_ref)) / A(f_ref) of the post-braking amplitude from the frequency alone, with
+    a ~ 1 / f (a frequency moved through the stiffness), verify/post_braking."""
+    t_r = post_braking.profile_ramp(profile)
+    ratio = post_braking.amplitude_factor(f, t_r=t_r) / post_braking.amplitude_factor(f_ref, t_r=t_r)
+    return ratio * f_ref / f - 1.0
+
+
+def decomposition(ancf_runs, reference_runs) -> list[dict]:
+    """Rows per (profile, mass, N, stage), N over the study's nodes and its limit; see the module doc.
+
+    ancf_runs: run_study's dict (or its "runs" list); reference_runs: solid-shaped records."""
+    settings = ancf_runs.get("settings", {}) if isinstance(ancf_runs, dict) else {}
+    runs = ancf_runs.get("runs", []) if isinstance(ancf_runs, dict) else list(ancf_runs)
+    if not runs:
+        return []
+    dt = settings.get("dt", max(r["dt"] for r in runs))
+    limit = settings.get("limit", max(r["n_nodes"] for r in runs))
+    rows = []
+    for ref in reference_runs:
+        profile, m = ref["profile"], ref["tip_mass"]
+        if ref is not _pick(reference_runs, profile=profile, tip_mass=m):
+            continue                                   # the longest reference of (profile, mass) only
+        f_ref = ref["first_in_plane_frequency"]
+        swing = float(np.ptp(ref["w"]))
+        lim = _pick(runs, profile=profile, tip_mass=m, n_nodes=limit, dt=dt)
+        nodes = sorted({r["n_nodes"] for r in runs if r["profile"] == profile and r["tip_mass"] == m})
+        for n in nodes:
+            run = _pick(runs, profile=profile, tip_mass=m, n_nodes=n, dt=dt)
+            if run is None:
+                continue
+            fine = [r for r in runs if r["profile"] == profile and r["tip_mass"] == m and r["n_nodes"] == n
+                    and r["dt"] < dt]
+            fine = min(fine, key=lambda r: r["dt"]) if fine else None
+            gap = _stages(run, ref, f_ref, swing)
+            spatial = _stages(run, lim, f_ref, swing) if lim is not None and n != limit else {}
+            temporal = _stages(run, fine, f_ref, swing, on_own_times=True) if fine is not None else {}
+            f = run["first_in_plane_frequency"]
+            for stage, g in gap.items():
+                s, tm = spatial.get(stage), temporal.get(stage)
+                rows.append({
+                    "profile": profile, "tip_mass": m, "n_nodes": n, "stage": stage,
+                    "start": g["start"], "end": g["end"], "dt": dt, "fine_dt": fine["dt"] if fine else None,
+                    "swing_ref": swing, "amplitude_ref": g["amplitude_ref"],
+                    "gap_swing": g["max_error_swing"], "gap_aligned_swing": g["aligned_error_swing"],
+                    "gap_stage": g["max_error"], "gap_aligned_stage": g["aligned_error"],
+                    "amplitude_error": g["amplitude_error"], "phase_lag_deg": g["phase_lag_deg"],
+                    "aligned_shift_s": g["aligned_shift_s"],
+                    "spatial_swing": s["max_error_swing"] if s else None,
+                    "spatial_aligned_swing": s["aligned_error_swing"] if s else None,
+                    "temporal_swing": tm["max_error_swing"] if tm else None,
+                    "temporal_aligned_swing": tm["aligned_error_swing"] if tm else None,
+                    "frequency": f, "frequency_ref": f_ref,
+                    "frequency_limit": lim["first_in_plane_frequency"] if lim else None,
+                    "frequency_error": (f - f_ref) / f_ref if f and f_ref else None,
+                    "predicted_amplitude_error": predicted_amplitude_error(f, f_ref, profile)
+                    if f and f_ref else None,
+                    "sensitivity": post_braking.stiffness_sensitivity(f_ref, t_r=post_braking.profile_ramp(profile))
+                    if f_ref else None,
+                    "seconds": run["seconds"], "fine_seconds": fine["seconds"] if fine else None,
+                })
+    return rows
+
+
+def _pct(x, digits=2):
+    return "–" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.{digits}f}"
+
+
+def _table(rows) -> list[str]:
+    head = ("| N | f₁ (Hz) | f₁ − f_ref (%) | stage | gap max (% swing) | gap aligned (% swing) | "
+            "amplitude error (%) | phase lag (deg) | spatial, N vs limit (% swing) | spatial aligned (% swing) "
+            "| temporal, dt vs dt/4 (% swing) | predicted post-braking amplitude error from f₁ (%) |")
+    out = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in rows:
+        steady = r["stage"] == "steady"
+        lag = r["phase_lag_deg"]
+        out.append(f"| {r['n_nodes']} | {r['frequency']:.5f} | {_pct(r['frequency_error'], 3)} | {r['stage']} "
+                   f"| {_pct(r['gap_swing'])} | {_pct(r['gap_aligned_swing'])} | {_pct(r['amplitude_error'], 1)} "
+                   f"| {'–' if lag is None else f'{lag:.1f}'} | {_pct(r['spatial_swing'])} "
+                   f"| {_pct(r['spatial_aligned_swing'])} | {_pct(r['temporal_swing'])} "
+                   f"| {_pct(r['predicted_amplitude_error'], 1) if steady else ''} |")
+    return out
+
+
+def _text(rows, settings) -> list[str]:
+    """2-3 sentences per (profile, mass), computed from the rows."""
+    by_n = {}
+    for r in rows:
+        by_n.setdefault(r["n_nodes"], {})[r["stage"]] = r
+    ns = sorted(by_n)
+    limit = settings.get("limit", ns[-1])
+    any_row = rows[0]
+    f_ref, s = any_row["frequency_ref"], any_row["sensitivity"]
+    paper_ns = [n for n in (22, 28) if n in by_n]
+    parts = []
+    for n in paper_ns:
+        stage_txt = ", ".join(
+            f"{st} {_pct(r['gap_swing'], 1)} % ({_pct(r['gap_aligned_swing'], 1)} % aligned)"
+            for st, r in by_n[n].items())
+        verdict = [st for st, r in by_n[n].items() if r["gap_swing"] is not None and r["gap_swing"] >= ALIGNED_BELOW]
+        parts.append(f"N = {n}: max gap per stage, % of the swing: {stage_txt}; "
+                     + ("every stage within " if not verdict else "not within ")
+                     + f"{100 * ALIGNED_BELOW:g} % of the swing"
+                     + (f" in {', '.join(verdict)}" if verdict else "") + ".")
+    text = [f"The paper says the 22- and 28-node results \"{PAPER_CLAIM}\" with the reference; we measure "
+            + " ".join(parts) if parts else "No 22- or 28-node run in this study."]
+    if limit in by_n:
+        lim = by_n[limit]
+        fe = lim[next(iter(lim))]["frequency_error"]
+        st = lim.get("steady")
+        text.append(f"The converged ANCF (N = {limit}) has f₁ = {lim[next(iter(lim))]['frequency']:.5f} Hz, "
+                    f"{_pct(fe, 3)} % from the reference's {f_ref:.5f} Hz (the target: within about 0.02 %)"
+                    + (f"; its post-braking gap is {_pct(st['gap_swing'])} % of the swing, "
+                       f"{_pct(st['gap_stage'], 1)} % of the post-braking amplitude "
+                       f"({_pct(st['gap_aligned_stage'], 1)} % once the phase is aligned)" if st else "") + ".")
+    if s is not None:
+        text.append(f"Sensitivity: d ln A / d ln f₁ = {s:.1f} for the post-braking amplitude A at the reference's "
+                    f"f₁ (f₁ T = {f_ref * post_braking.T_BRAKE:.3f} with T = {post_braking.T_BRAKE:g} s), so a "
+                    f"0.3 % frequency error alone moves A by about {abs(s) * 0.3:.0f} %: a steady-stage amplitude "
+                    "error near the predicted column is phase (the frequency), the rest is model.")
+    return [" ".join(text)]
+
+
+def report_lines(rows, study=None) -> list[str]:
+    """Markdown: per profile and tip mass a table (units in the headers) and the text."""
+    if not rows:
+        return ["The ANCF decomposition study was not run in this campaign (no decomposition_nodes or no reference)."]
+    settings = (study or {}).get("settings", {})
+    md = ["## The ANCF side, decomposed", "",
+          f"Gap to the reference split into the spatial part (N against N = {settings.get('limit', '?')} at the "
+          f"same dt = {settings.get('dt', rows[0]['dt']):g} s) and the temporal part (dt against dt / "
+          f"{FINE_FACTOR}, run for N = {', '.join(str(n) for n in settings.get('temporal_nodes', [])) or '–'} only; "
+          f"N = {settings.get('limit', '?')} at dt only, to keep the study near a minute). Errors are max |Δw| over "
+          "the stage relative to the reference's swing (max w − min w over the run); \"aligned\" is the same after "
+          "the best time shift (within half a period). The predicted column is the post-braking amplitude error "
+          "that the f₁ error alone causes (verify/post_braking.py).", ""]
+    groups = {}
+    for r in rows:
+        groups.setdefault((r["profile"], r["tip_mass"]), []).append(r)
+    for (profile, m), group in groups.items():
+        md += [f"### {profile} profile, tip mass {m:g} kg (swing {1e3 * group[0]['swing_ref']:.2f} mm)", ""]
+        md += _table(group) + [""] + _text(group, settings) + [""]
+    return md
