@@ -80,3 +80,15 @@ def test_settings_are_checked():
         ac.load_settings({"decomposition_nodes": [22, 400]}, "x")
     with pytest.raises(CampaignError, match="list of ints"):
         ac.load_settings({"decomposition_nodes": [22.5]}, "x")
+
+
+@pytest.mark.parametrize("n, m", [(10, 0.0), (28, 50.0)])
+def test_sparse_modes_are_the_dense_ones(n, m):
+    from ancf import dynamics
+    from ancf.assembly import assemble
+    model = assemble(Boom(tip_mass=m), n)
+    dense = dynamics.natural_modes(model, 0.0, count=4)
+    f, share = ac.sparse_modes(model, 0.0, count=4)
+    # the dense eigh of the whole spectrum (omega^2 over ~10 decades) keeps ~8 digits of the lowest
+    assert f == pytest.approx(dense.frequencies, rel=1e-6)
+    assert share == pytest.approx(dense.in_plane_fraction, abs=1e-6)

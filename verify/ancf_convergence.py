@@ -28,7 +28,8 @@ error relative to the reference's swing, max w_ref - min w_ref over its run):
 * gap: N at dt against the reference (max error; error after the best time shift, `aligned`);
 * spatial part: N against the limit at the same dt;
 * temporal part: N at dt against N at dt / 4 (where run);
-* the first in-plane frequency of N (ancf.dynamics.natural_modes at phi = 0, in-plane share > 0.5),
+* the first in-plane frequency of N (ancf.dynamics.natural_modes' problem at phi = 0, by sparse
+  shift-invert in `sparse_modes`, in-plane share > 0.5),
   its error against the reference's, and the post-braking amplitude error that this frequency error
   alone predicts (verify/post_braking: A = 2 a |H| |sin(pi f T)|, a ~ 1 / f), beside the measured one.
 """
@@ -75,14 +76,42 @@ def load_settings(table: dict, source: str) -> tuple[tuple, int]:
     return tuple(nodes), limit
 
 
+def sparse_modes(model, phi: float = 0.0, count: int = 4):
+    """ancf.dynamics.natural_modes' problem (K_g x = omega^2 M x on the null space of C_e) by sparse
+    shift-invert Lanczos instead of a dense eigh: at N = 400 (4800 unknowns) the dense solve costs
+    most of a minute, this a fraction of a second. Returns (Hz ascending, in-plane shares)."""
+    import scipy.linalg as sla
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+    from ancf import constraints as cons
+    from ancf.assembly import node_dofs
+    n = model.n_dof
+    cdofs = cons.constraint_dofs(model)
+    N9 = sla.null_space(cons.constraint_jacobian(model, model.reference_coordinates(phi)))
+    free = np.setdiff1d(np.arange(n), cdofs)
+    rows = np.concatenate([free, np.repeat(cdofs, N9.shape[1])])
+    cols = np.concatenate([np.arange(free.size), free.size + np.tile(np.arange(N9.shape[1]), cdofs.size)])
+    T = sp.csc_matrix((np.concatenate([np.ones(free.size), N9.ravel()]), (rows, cols)),
+                      shape=(n, free.size + N9.shape[1]))
+    K = (T.T @ model.stiffness_global(phi) @ T).tocsc()
+    M = (T.T @ model.mass_matrix @ T).tocsc()
+    K, M = 0.5 * (K + K.T), 0.5 * (M + M.T)
+    omega2, z = spla.eigsh(K, k=count, M=M, sigma=0.0, which="LM")
+    order = np.argsort(omega2)
+    omega2, shapes = omega2[order], T @ z[:, order]
+    r = shapes[np.concatenate([node_dofs(i) for i in range(model.n_nodes)])].reshape(-1, 3, count)
+    share = np.sum(r[:, :2] ** 2, axis=(0, 1)) / np.sum(r ** 2, axis=(0, 1))
+    return np.sqrt(np.maximum(omega2, 0.0)) / (2 * math.pi), share
+
+
 def ancf_unit(boom, n_nodes: int, profile: str, dt: float, t_end: float) -> dict:
     """One run: w(t) every RECORD_EVERY-th level, wall time, the first in-plane frequency."""
     model = assemble(boom, n_nodes)
     result = dynamics.simulate(model, luffing.PROFILES[profile], dt=dt, t_end=t_end)
-    modes = dynamics.natural_modes(model, 0.0, count=4)
-    in_plane = [float(f) for f, share in zip(modes.frequencies, modes.in_plane_fraction) if share > 0.5]
+    freqs, shares = sparse_modes(model, 0.0, count=4)
+    in_plane = [float(f) for f, share in zip(freqs, shares) if share > 0.5]
     return {"t": result.t[::RECORD_EVERY].tolist(), "w": result.tip_deflection[::RECORD_EVERY].tolist(),
-            "seconds": result.seconds, "frequencies": [float(f) for f in modes.frequencies],
+            "seconds": result.seconds, "frequencies": [float(f) for f in freqs],
             "first_in_plane_frequency": in_plane[0] if in_plane else None}
 
 
@@ -110,7 +139,7 @@ def run_study(d, boom, runner, progress=print, temporal_nodes=TEMPORAL_NODES,
             b = boom.with_(tip_mass=m)
             for n, dt in plan:
                 inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "profile": profile, "dt": dt,
-                          "t_end": d.t_end, "every": RECORD_EVERY, "record": 1}
+                          "t_end": d.t_end, "every": RECORD_EVERY, "record": 2}   # 2: sparse_modes
                 rec = runner(f"ANCF convergence N={n:3d} dt={dt:g} s m={m:g} kg {profile}", "ancf-convergence",
                              inputs, code, lambda: ancf_unit(b, n, profile, dt, d.t_end))
                 runs.append({"n_nodes": n, "tip_mass": m, "profile": profile, "dt": dt, **rec})
