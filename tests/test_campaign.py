@@ -113,7 +113,6 @@ tip_masses = [0.0]
 profiles = ["smoothed"]
 dt = 2e-3
 t_end = 0.6
-solid_levels = []
 """
     c = _campaign(tmp_path, text)
     assert c.dynamic.profiles == ("smoothed",) and c.dynamic.compared_nodes == ()
@@ -130,7 +129,8 @@ solid_levels = []
     ('profiles = ["sudden"]', "unknown profile"),
     ("dt = -1", "dt must be a positive number"),
     ("node_counts = [4.5, 10]", "dynamic.node_counts must be a list of ints"),   # not truncated to 4
-    ('solid_levels = ["huge"]', "unknown level"),
+    ('reference_level = "huge"', "unknown level"),
+    ('solid_levels = ["coarse"]', "dynamic.solid_levels is gone"),
 ])
 def test_bad_dynamic_tables_are_explained(tmp_path, line, message):
     with pytest.raises(CampaignError, match=message):

@@ -58,6 +58,8 @@ class DynamicCampaign:
     modes: int = 16                   # K: judged with 4 K, modes ingredient 2 K against 4 K
     check_rtol: float = 1e-9          # the time ingredient: DOP853 at this tolerance
     ranks: int = 1                    # MPI ranks of each solid subprocess
+    decomposition_nodes: tuple = ()   # verify/ancf_convergence.py: N of the decomposition study (() = off)
+    decomposition_limit: int = 400    # the N that stands for the converged ANCF there
 
     @property
     def judged_by(self) -> str:
@@ -103,9 +105,12 @@ def load_dynamic(table: dict, source: str, ranks: int = 1) -> DynamicCampaign | 
                             f"uses 4 K modes), got {modes!r}")
     compared = tuple(int(n) for n in table.get("compared_nodes", [n for n in nodes if n >= 22]))
     masses = listed("tip_masses", float, [0.0, 50.0])
+    from .ancf_convergence import load_settings
+    decomposition_nodes, decomposition_limit = load_settings(table, source)
     return DynamicCampaign(node_counts=nodes, tip_masses=masses, profiles=profiles, dt=float(dt),
                            t_end=float(t_end), compared_nodes=compared, reference_level=level,
-                           check_level=check, modes=modes, check_rtol=float(rtol), ranks=ranks)
+                           check_level=check, modes=modes, check_rtol=float(rtol), ranks=ranks,
+                           decomposition_nodes=decomposition_nodes, decomposition_limit=decomposition_limit)
 
 
 def _series(t, w, phi=None):
@@ -226,6 +231,8 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                     rec = runner(f"ANCF dynamics N={n:3d} m={m:g} kg {profile}", "ancf-dynamic", inputs,
                                  ancf_code, lambda: ancf_run(b, n, profile, d.dt, d.t_end))
                     runs["ancf"].append({"n_nodes": n, "tip_mass": m, "profile": profile, **rec})
+        from . import ancf_convergence
+        study = ancf_convergence.run_study(d, boom, runner, progress)    # also beside the solid
         for f in futures.values():
             f.result()
     if d.reference_level:
@@ -247,7 +254,7 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                                       "frequencies": [[f, "in-plane" if s > 0.5 else "out-of-plane"] for f, s in
                                                       zip(judged["frequency_hz"][:6], judged["in_plane_share"][:6])],
                                       **rec})
-    return {"campaign": dataclasses.asdict(d) | {"judged_by": d.judged_by}, "runs": runs,
+    return {"campaign": dataclasses.asdict(d) | {"judged_by": d.judged_by}, "runs": runs, "decomposition": study,
             "modal": {level: {k: v for k, v in rec.items() if k != "masses"} for level, rec in modal.items()}}
 
 

@@ -303,6 +303,12 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
             "No dynamic 3D reference was run in this campaign."]
         if dyn_unc:
             md += ["", REFERENCE_ERROR_TEXT, ""] + reference_error_table(dyn_unc, c["reference_error_target"])
+    decomposition_md = []
+    if dyn and dyn.get("decomposition"):
+        from . import ancf_convergence
+        decomposition_md = ancf_convergence.report_lines(
+            ancf_convergence.decomposition(dyn["decomposition"], dyn["runs"]["solid"]), dyn["decomposition"])
+        md += [""] + decomposition_md
     md += ["", "## Figures", ""] + [f"![{k}]({k})" for k in figures]
     md += ["", "## Provenance", "", "```", json.dumps(prov, indent=1), "```", ""]
 
@@ -323,7 +329,8 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
             dyn_html += ("<h3>The dynamic reference's own error</h3><p>" + html.escape(REFERENCE_ERROR_TEXT) + "</p>"
                          + _md_to_html_table(reference_error_table(dyn_unc, c["reference_error_target"])))
     write_text_atomic(out / "index.html", _html(c, verdict, passed, facts, rows, results, ref, supports,
-                                                gaps, figures, prov, dyn_html + _md_section_html(split_md)))
+                                                gaps, figures, prov, dyn_html + _md_section_html(decomposition_md)
+                                                + _md_section_html(split_md)))
     return out
 
 
