@@ -15,7 +15,7 @@ NODES, LIMIT = (4, 8, 16), 48
 
 def _campaign(dt):
     return DynamicCampaign(node_counts=(4,), tip_masses=(0.0,), profiles=("paper",), dt=dt, t_end=0.6,
-                           solid_levels=(), judged_by="", compared_nodes=(), decomposition_nodes=NODES,
+                           compared_nodes=(), decomposition_nodes=NODES,
                            decomposition_limit=LIMIT)
 
 
