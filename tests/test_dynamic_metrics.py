@@ -69,3 +69,14 @@ def test_swing_given_by_the_caller_and_stage_amplitude_are_different_scales():
     rows = {r["stage"]: r for r in stage_metrics(T, model, T, ref, f, swing=0.5)}
     assert rows["steady"]["max_error_swing"] == pytest.approx(1e-4 / 0.5, rel=1e-6)
     assert rows["steady"]["max_error"] == pytest.approx(1e-4 / 0.001, rel=1e-3)
+
+
+def test_time_scaling_by_the_frequency_ratio_aligns_a_detuned_vibration():
+    f_ref, f = 2.0, 2.006                     # 0.3 % off: 8 s later the phase is 17 deg off
+    ref = -0.1 + 0.02 * np.sin(2 * np.pi * f_ref * T)
+    model = -0.1 + 0.02 * np.sin(2 * np.pi * f * T)
+    steady = {r["stage"]: r for r in stage_metrics(T, model, T, ref, f_ref, model_frequency=f)}["steady"]
+    assert steady["max_error_swing"] > 0.1
+    assert steady["aligned_error_swing"] > 0.02           # one shift cannot align a drifting phase
+    assert steady["scaled_error_swing"] < 1e-3
+    assert stage_metrics(T, model, T, ref, f_ref)[0]["scaled_error_swing"] is None

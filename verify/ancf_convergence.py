@@ -154,7 +154,7 @@ def _pick(runs, **keys):
     return max(hits, key=lambda r: r["t"][-1]) if hits else None
 
 
-def _stages(a, b, f_ref, swing, on_own_times=False):
+def _stages(a, b, f_ref, swing, on_own_times=False, f_model=None):
     """stage_metrics of run a against run b, by stage name (over b's horizon).
 
     on_own_times: compare at a's recorded times (b interpolated there), not at b's: for b a run at a
@@ -163,7 +163,8 @@ def _stages(a, b, f_ref, swing, on_own_times=False):
         ta = np.asarray(a["t"])
         ta = ta[ta <= b["t"][-1] + 1e-12]
         b = {"t": ta, "w": np.interp(ta, b["t"], b["w"])}
-    rows = dynamic_metrics.stage_metrics(a["t"], a["w"], b["t"], b["w"], f_ref, swing=swing)
+    rows = dynamic_metrics.stage_metrics(a["t"], a["w"], b["t"], b["w"], f_ref, swing=swing,
+                                         model_frequency=f_model)
     return {r["stage"]: r for r in rows}
 
 
@@ -201,10 +202,11 @@ def decomposition(ancf_runs, reference_runs) -> list[dict]:
             fine = [r for r in runs if r["profile"] == profile and r["tip_mass"] == m and r["n_nodes"] == n
                     and r["dt"] < dt]
             fine = min(fine, key=lambda r: r["dt"]) if fine else None
-            gap = _stages(run, ref, f_ref, swing)
-            spatial = _stages(run, lim, f_ref, swing) if lim is not None and n != limit else {}
-            temporal = _stages(run, fine, f_ref, swing, on_own_times=True) if fine is not None else {}
             f = run["first_in_plane_frequency"]
+            gap = _stages(run, ref, f_ref, swing, f_model=f)
+            spatial = (_stages(run, lim, lim["first_in_plane_frequency"], swing, f_model=f)
+                       if lim is not None and n != limit else {})
+            temporal = _stages(run, fine, f_ref, swing, on_own_times=True) if fine is not None else {}
             for stage, g in gap.items():
                 s, tm = spatial.get(stage), temporal.get(stage)
                 rows.append({
@@ -212,11 +214,13 @@ def decomposition(ancf_runs, reference_runs) -> list[dict]:
                     "start": g["start"], "end": g["end"], "dt": dt, "fine_dt": fine["dt"] if fine else None,
                     "swing_ref": swing, "amplitude_ref": g["amplitude_ref"],
                     "gap_swing": g["max_error_swing"], "gap_aligned_swing": g["aligned_error_swing"],
+                    "gap_scaled_swing": g["scaled_error_swing"],
                     "gap_stage": g["max_error"], "gap_aligned_stage": g["aligned_error"],
                     "amplitude_error": g["amplitude_error"], "phase_lag_deg": g["phase_lag_deg"],
                     "aligned_shift_s": g["aligned_shift_s"],
                     "spatial_swing": s["max_error_swing"] if s else None,
                     "spatial_aligned_swing": s["aligned_error_swing"] if s else None,
+                    "spatial_scaled_swing": s["scaled_error_swing"] if s else None,
                     "temporal_swing": tm["max_error_swing"] if tm else None,
                     "temporal_aligned_swing": tm["aligned_error_swing"] if tm else None,
                     "frequency": f, "frequency_ref": f_ref,
@@ -237,6 +241,7 @@ def _pct(x, digits=2):
 
 def _table(rows) -> list[str]:
     head = ("| N | f₁ (Hz) | f₁ − f_ref (%) | stage | gap max (% swing) | gap aligned (% swing) | "
+            "gap, time scaled by f_ref / f₁ (% swing) | "
             "amplitude error (%) | phase lag (deg) | spatial, N vs limit (% swing) | spatial aligned (% swing) "
             "| temporal, dt vs dt/4 (% swing) | predicted post-braking amplitude error from f₁ (%) |")
     out = [head, "|" + "---|" * (head.count("|") - 1)]
@@ -244,49 +249,77 @@ def _table(rows) -> list[str]:
         steady = r["stage"] == "steady"
         lag = r["phase_lag_deg"]
         out.append(f"| {r['n_nodes']} | {r['frequency']:.5f} | {_pct(r['frequency_error'], 3)} | {r['stage']} "
-                   f"| {_pct(r['gap_swing'])} | {_pct(r['gap_aligned_swing'])} | {_pct(r['amplitude_error'], 1)} "
+                   f"| {_pct(r['gap_swing'])} | {_pct(r['gap_aligned_swing'])} | {_pct(r['gap_scaled_swing'])} "
+                   f"| {_pct(r['amplitude_error'], 1)} "
                    f"| {'–' if lag is None else f'{lag:.1f}'} | {_pct(r['spatial_swing'])} "
                    f"| {_pct(r['spatial_aligned_swing'])} | {_pct(r['temporal_swing'])} "
                    f"| {_pct(r['predicted_amplitude_error'], 1) if steady else ''} |")
     return out
 
 
+def _stage_list(stages, keys):
+    return ", ".join(f"{st} " + " / ".join(_pct(r[k], 1) for k in keys) for st, r in stages.items())
+
+
+def _temporal_note(by_n, settings) -> str:
+    """What the largest N run at dt / 4 says of the temporal part after braking."""
+    ns = [n for n in settings.get("temporal_nodes", []) if n in by_n and "steady" in by_n[n]]
+    if not ns:
+        return ""
+    r = by_n[max(ns)]["steady"]
+    return (f", against a temporal part (N = {max(ns)}, dt against dt / {FINE_FACTOR}) of "
+            f"{_pct(r['temporal_swing'])} % of the swing")
+
+
 def _text(rows, settings) -> list[str]:
-    """2-3 sentences per (profile, mass), computed from the rows."""
+    """The paragraph under a (profile, mass) table, computed from its rows."""
     by_n = {}
     for r in rows:
         by_n.setdefault(r["n_nodes"], {})[r["stage"]] = r
-    ns = sorted(by_n)
-    limit = settings.get("limit", ns[-1])
-    any_row = rows[0]
-    f_ref, s = any_row["frequency_ref"], any_row["sensitivity"]
+    limit = settings.get("limit", max(by_n))
+    first = rows[0]
+    f_ref, sens = first["frequency_ref"], first["sensitivity"]
+    text = []
     paper_ns = [n for n in (22, 28) if n in by_n]
-    parts = []
-    for n in paper_ns:
-        stage_txt = ", ".join(
-            f"{st} {_pct(r['gap_swing'], 1)} % ({_pct(r['gap_aligned_swing'], 1)} % aligned)"
-            for st, r in by_n[n].items())
-        verdict = [st for st, r in by_n[n].items() if r["gap_swing"] is not None and r["gap_swing"] >= ALIGNED_BELOW]
-        parts.append(f"N = {n}: max gap per stage, % of the swing: {stage_txt}; "
-                     + ("every stage within " if not verdict else "not within ")
-                     + f"{100 * ALIGNED_BELOW:g} % of the swing"
-                     + (f" in {', '.join(verdict)}" if verdict else "") + ".")
-    text = [f"The paper says the 22- and 28-node results \"{PAPER_CLAIM}\" with the reference; we measure "
-            + " ".join(parts) if parts else "No 22- or 28-node run in this study."]
+    if paper_ns:
+        text.append(f"The paper says the 22- and 28-node results \"{PAPER_CLAIM}\" with the reference; per stage we "
+                    "measure the max gap in % of the swing / after the best time shift / with time scaled by "
+                    "the frequency ratio: " + "; ".join(
+                        f"N = {n}: " + _stage_list(by_n[n], ("gap_swing", "gap_aligned_swing", "gap_scaled_swing"))
+                        for n in paper_ns) + ".")
+        n = paper_ns[-1]
+        within = [st for st, r in by_n[n].items() if r["gap_swing"] is not None and r["gap_swing"] < ALIGNED_BELOW]
+        text.append(f"At N = {n}, {', '.join(within) if within else 'no stage'} within {100 * ALIGNED_BELOW:g} % of "
+                    "the swing (our reading of \"aligned\" on a figure of the swing's height).")
+        steady = by_n[n].get("steady")
+        if steady and steady["predicted_amplitude_error"] is not None:
+            measured, predicted = steady["amplitude_error"], steady["predicted_amplitude_error"]
+            if abs(measured) < 0.05 and abs(predicted) < 0.05:
+                kind = "both small"
+            elif abs(measured - predicted) <= 0.3 * abs(measured):
+                kind = "phase: its f₁ error explains it"
+            else:
+                kind = "not only phase: its f₁ error does not explain it"
+            text.append(f"Its steady-stage gap of {_pct(steady['gap_swing'], 1)} % of the swing has a spatial part of "
+                        f"{_pct(steady['spatial_swing'], 1)} % (against N = {limit}) and a temporal part of "
+                        f"{_pct(steady['temporal_swing'], 1)} %; its f₁ is {_pct(steady['frequency_error'], 3)} % off the "
+                        f"reference's, which predicts a post-braking amplitude error of {_pct(predicted, 1)} % against "
+                        f"the {_pct(measured, 1)} % measured: {kind}.")
     if limit in by_n:
         lim = by_n[limit]
-        fe = lim[next(iter(lim))]["frequency_error"]
         st = lim.get("steady")
-        text.append(f"The converged ANCF (N = {limit}) has f₁ = {lim[next(iter(lim))]['frequency']:.5f} Hz, "
-                    f"{_pct(fe, 3)} % from the reference's {f_ref:.5f} Hz (the target: within about 0.02 %)"
-                    + (f"; its post-braking gap is {_pct(st['gap_swing'])} % of the swing, "
-                       f"{_pct(st['gap_stage'], 1)} % of the post-braking amplitude "
-                       f"({_pct(st['gap_aligned_stage'], 1)} % once the phase is aligned)" if st else "") + ".")
-    if s is not None:
-        text.append(f"Sensitivity: d ln A / d ln f₁ = {s:.1f} for the post-braking amplitude A at the reference's "
-                    f"f₁ (f₁ T = {f_ref * post_braking.T_BRAKE:.3f} with T = {post_braking.T_BRAKE:g} s), so a "
-                    f"0.3 % frequency error alone moves A by about {abs(s) * 0.3:.0f} %: a steady-stage amplitude "
-                    "error near the predicted column is phase (the frequency), the rest is model.")
+        any_stage = next(iter(lim.values()))
+        text.append(f"The converged ANCF (N = {limit}) has f₁ = {any_stage['frequency']:.5f} Hz, "
+                    f"{_pct(any_stage['frequency_error'], 3)} % from the reference's {f_ref:.5f} Hz (expected: within "
+                    "about 0.02 %)" + (f"; its post-braking gap is {_pct(st['gap_swing'])} % of the swing, "
+                                      f"{_pct(st['gap_stage'], 1)} % of the post-braking amplitude "
+                                      f"({_pct(st['gap_aligned_stage'], 1)} % once the phase is aligned)"
+                                      + _temporal_note(by_n, settings) if st else "") + ".")
+    if sens is not None:
+        text.append(f"Sensitivity: d ln A / d ln f₁ = {sens:.1f} for the post-braking amplitude A at the reference's f₁ "
+                    f"(f₁ T = {f_ref * post_braking.T_BRAKE:.3f}, T = {post_braking.T_BRAKE:g} s), so a 0.3 % frequency "
+                    f"error alone moves A by about {abs(sens) * 0.3:.0f} %; a steady-stage amplitude error near the "
+                    "predicted column is phase, the rest is model.")
     return [" ".join(text)]
 
 
@@ -301,7 +334,9 @@ def report_lines(rows, study=None) -> list[str]:
           f"{FINE_FACTOR}, run for N = {', '.join(str(n) for n in settings.get('temporal_nodes', [])) or '–'} only; "
           f"N = {settings.get('limit', '?')} at dt only, to keep the study near a minute). Errors are max |Δw| over "
           "the stage relative to the reference's swing (max w − min w over the run); \"aligned\" is the same after "
-          "the best time shift (within half a period). The predicted column is the post-braking amplitude error "
+          "the best time shift (within half a period); \"time scaled\" compares w(t f_ref / f₁) with the reference, "
+          "which aligns a vibration of the wrong frequency over a whole stage. The predicted column is the post-braking "
+          "amplitude error "
           "that the f₁ error alone causes (verify/post_braking.py).", ""]
     groups = {}
     for r in rows:

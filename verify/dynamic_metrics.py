@@ -20,7 +20,12 @@ braking 5-5.5 s, steady-state vibration 5.5-10 s. Per stage and model, against t
   convention as the phase lag, which it refines from a correlation to the max norm), relative to the stage amplitude (`aligned_error`) and to the swing
   (`aligned_error_swing`), with tau as `aligned_shift_s` (positive when w lags). A pure phase error
   leaves it near zero; an amplitude or shape error stays in it. Before t = 0 w is at rest (its
-  first value); stage points whose t + tau falls beyond the recorded run are left out.
+  first value); stage points whose t + tau falls beyond the recorded run are left out;
+- time-scaled error (when the model's own first-mode frequency f is given): max |w(t f_ref / f) -
+  w_ref(t)| over the stage, relative to the swing (`scaled_error_swing`): a vibration started at
+  t = 0 with the wrong frequency is aligned over the whole stage, where one shift aligns it at one
+  instant only. The slow part of w (phi(t)) is scaled too, which costs of order (f / f_ref - 1) t
+  times its rate.
 """
 from __future__ import annotations
 
@@ -91,18 +96,21 @@ def aligned_shift(t, w, ts, rs, start, half_width, samples=81):
     return (float(best.x), float(best.fun)) if best.fun < errs[k] else (float(grid[k]), float(errs[k]))
 
 
-def stage_metrics(t, w, t_ref, w_ref, reference_frequency, swing=None, stages=STAGES):
+def stage_metrics(t, w, t_ref, w_ref, reference_frequency, swing=None, stages=STAGES, model_frequency=None):
     """One row per stage for a model's w(t) against the reference (both resampled on t_ref).
 
     swing: the reference's max - min over the whole run; by default that of the w_ref given (pass it
-    when w_ref is a shorter piece of a longer run). stages: (name, start, end) triples."""
+    when w_ref is a shorter piece of a longer run). stages: (name, start, end) triples.
+    model_frequency: the model's first-mode frequency, for the time-scaled error (else None)."""
     t, w_own = np.asarray(t, dtype=float), np.asarray(w, dtype=float)
     t_ref, w_ref = np.asarray(t_ref, dtype=float), np.asarray(w_ref, dtype=float)
     w = resample(t, w_own, t_ref)
     swing = float(np.ptp(w_ref)) if swing is None else float(swing)
     period = 1.0 / reference_frequency if reference_frequency else None
+    scale = reference_frequency / model_frequency if reference_frequency and model_frequency else None
+    w_scaled = resample(t, w_own, t_ref * scale) if scale else None
     rows = []
-    for name, start, end in STAGES:
+    for name, start, end in stages:
         m = stage_mask(t_ref, start, end)
         if m.sum() < 3:
             continue
@@ -127,5 +135,6 @@ def stage_metrics(t, w, t_ref, w_ref, reference_frequency, swing=None, stages=ST
             "aligned_shift_s": tau, "aligned_abs_error": aligned,
             "aligned_error": aligned / amp_ref if amp_ref > 0 else math.nan,
             "aligned_error_swing": aligned / swing if swing > 0 else math.nan,
+            "scaled_error_swing": float(np.max(np.abs(w_scaled[m] - rs)) / swing) if scale and swing > 0 else None,
         })
     return rows
