@@ -7,6 +7,10 @@ Usage (from verify/campaign.py and verify/report.py):
     rows = ancf_convergence.decomposition(study, reference_runs)            # solid records, see below
     md += ancf_convergence.report_lines(rows, study)
 
+From the shell, against reference records in a JSON file (a list of such dicts):
+
+    python -m verify.ancf_convergence --reference-json refs.json [--cache DIR] [--rows-json rows.json]
+
 `reference_runs`: records shaped like the solid records of verify/dynamic.py, dicts with "tip_mass",
 "profile", "t", "w" and "first_in_plane_frequency" (the judged level's runs, or a stand-in). The
 campaign's [dynamic] table sets `decomposition_nodes` (paper.toml: [22, 28, 100, 200]; absent or []
@@ -345,3 +349,36 @@ def report_lines(rows, study=None) -> list[str]:
         md += [f"### {profile} profile, tip mass {m:g} kg (swing {1e3 * group[0]['swing_ref']:.2f} mm)", ""]
         md += _table(group) + [""] + _text(group, settings) + [""]
     return md
+
+
+def main(argv=None) -> int:
+    """Run the study of a campaign file against reference records in a JSON file; print the section."""
+    import argparse
+    import json
+    from pathlib import Path
+
+    from .cache import ResultCache
+    from .campaign import Runner, load_campaign
+    parser = argparse.ArgumentParser(prog="python -m verify.ancf_convergence", description=__doc__.splitlines()[0])
+    parser.add_argument("--campaign", type=Path, default=Path(__file__).parent / "campaigns" / "paper.toml")
+    parser.add_argument("--reference-json", type=Path, required=True,
+                        help="a list of records with tip_mass, profile, t, w, first_in_plane_frequency")
+    parser.add_argument("--cache", type=Path, help="cache directory (default: the campaign cache)")
+    parser.add_argument("--rows-json", type=Path, help="write the decomposition rows here")
+    args = parser.parse_args(argv)
+    c = load_campaign(args.campaign)
+    if c.dynamic is None or not c.dynamic.decomposition_nodes:
+        print(f"{args.campaign}: no [dynamic] decomposition_nodes: nothing to run")
+        return 2
+    runner = Runner(ResultCache(args.cache) if args.cache else ResultCache(), False, print)
+    study = run_study(c.dynamic, c.boom, runner, print)
+    rows = decomposition(study, json.loads(args.reference_json.read_text()))
+    if args.rows_json:
+        args.rows_json.write_text(json.dumps(rows, indent=1))
+    print("\n".join(report_lines(rows, study)))
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+    sys.exit(main())

@@ -20,9 +20,9 @@ which is large where f T is near a whole number (near-cancellation). When f chan
 stiffness (E), a = c g r / omega changes too: d ln a / d ln f = -1, so the stiffness sensitivity is
 pi f T cot(pi f T) - 1. The quasi-static part (gravity turned by phi, w_s cos phi) adds a velocity
 jump w_s sin(phi(T)) r at braking only (sin phi(0) = 0), of the same sign as the braking impulse's,
-so the two free vibrations have amplitudes a and a (1 + rho), rho = |w_s| sin(0.5) / (g_eff L):
-A^2 = a^2 + a^2 (1 + rho)^2 - 2 a^2 (1 + rho) cos(2 pi f T); rho is of order |w_s| / L (under 1 %
-here) and `rho` is a parameter, 0 by default.
+so the two free vibrations have amplitudes a and a (1 + rho), rho = |w_s| sin(phi(T)) r / (a omega)
+the ratio of that velocity jump to the impulse's: A^2 = a^2 + a^2 (1 + rho)^2 - 2 a^2 (1 + rho)
+cos(2 pi f T). rho is of order |w_s| / L, small for this boom; `rho` is a parameter, 0 by default.
 
 Smoothed profile: each jump is spread into a half-sine pulse of phi_ddot of duration t_r with the same
 integral r; the stop pulse is the start pulse shifted by T with the opposite sign, so the same
