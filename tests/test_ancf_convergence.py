@@ -92,3 +92,10 @@ def test_sparse_modes_are_the_dense_ones(n, m):
     # the dense eigh of the whole spectrum (omega^2 over ~10 decades) keeps ~8 digits of the lowest
     assert f == pytest.approx(dense.frequencies, rel=1e-6)
     assert share == pytest.approx(dense.in_plane_fraction, abs=1e-6)
+
+
+def test_a_reference_without_a_frequency_still_reports(studies):
+    out, reference, _ = studies
+    rows = ac.decomposition(out[1e-3], [{**reference[0], "first_in_plane_frequency": None}])
+    assert rows and all(r["frequency_error"] is None and r["sensitivity"] is None for r in rows)
+    assert "### paper profile" in "\n".join(ac.report_lines(rows, out[1e-3]))

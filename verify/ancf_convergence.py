@@ -21,9 +21,10 @@ What is run, per profile and tip mass of [dynamic], to its t_end: ancf.dynamics.
 N of decomposition_nodes and for the limit at the campaign's dt, and at dt / FINE_FACTOR (dt / 4) for
 the N of TEMPORAL_NODES that are in decomposition_nodes (28 and 200). Reduced from "every N at both
 steps" because a 10 s run at dt / 4 costs several times a run at dt (N = 400 at dt / 4 the most) and
-the whole of it would run for minutes on a 2-core machine; the trapezoidal rule's period error,
-(omega dt)^2 / 12 for the first mode, does not depend on N, which the two N show. The limit runs
-at dt only. Every run is one cached unit (kind "ancf-convergence"), w recorded every RECORD_EVERY-th
+the whole of it would run for minutes on a 2-core machine. The trapezoidal rule's relative period
+error, (omega dt)^2 / 12, is negligible for the first mode at dt = 1 ms and does not depend on N; the
+temporal part comes from the higher modes the impulses excite, and the two N show how it varies
+with N. The limit runs at dt only. Every run is one cached unit (kind "ancf-convergence"), w recorded every RECORD_EVERY-th
 time level as in verify/dynamic.py.
 
 Per (profile, mass, N, stage), `decomposition` gives (verify/dynamic_metrics.stage_metrics, every
@@ -314,12 +315,13 @@ def _text(rows, settings) -> list[str]:
         st = lim.get("steady")
         any_stage = next(iter(lim.values()))
         text.append(f"The converged ANCF (N = {limit}) has f₁ = {any_stage['frequency']:.5f} Hz, "
-                    f"{_pct(any_stage['frequency_error'], 3)} % from the reference's {f_ref:.5f} Hz (expected: within "
+                    f"{_pct(any_stage['frequency_error'], 3)} % from the reference's "
+                    f"{'–' if f_ref is None else f'{f_ref:.5f}'} Hz (expected: within "
                     "about 0.02 %)" + (f"; its post-braking gap is {_pct(st['gap_swing'])} % of the swing, "
                                       f"{_pct(st['gap_stage'], 1)} % of the post-braking amplitude "
                                       f"({_pct(st['gap_aligned_stage'], 1)} % once the phase is aligned)"
                                       + _temporal_note(by_n, settings) if st else "") + ".")
-    if sens is not None:
+    if sens is not None and f_ref:
         text.append(f"Sensitivity: d ln A / d ln f₁ = {sens:.1f} for the post-braking amplitude A at the reference's f₁ "
                     f"(f₁ T = {f_ref * post_braking.T_BRAKE:.3f}, T = {post_braking.T_BRAKE:g} s), so a 0.3 % frequency "
                     f"error alone moves A by about {abs(sens) * 0.3:.0f} %; a steady-stage amplitude error near the "

@@ -20,7 +20,8 @@ braking 5-5.5 s, steady-state vibration 5.5-10 s. Per stage and model, against t
   convention as the phase lag, which it refines from a correlation to the max norm), relative to the stage amplitude (`aligned_error`) and to the swing
   (`aligned_error_swing`), with tau as `aligned_shift_s` (positive when w lags). A pure phase error
   leaves it near zero; an amplitude or shape error stays in it. Before t = 0 w is at rest (its
-  first value); stage points whose t + tau falls beyond the recorded run are left out;
+  first value); stage points whose t + tau falls beyond the recorded run are left out (shifts that
+  would leave out most of the stage are not considered);
 - time-scaled error (when the model's own first-mode frequency f is given): max |w(t f_ref / f) -
   w_ref(t)| over the stage, relative to the swing (`scaled_error_swing`): a vibration started at
   t = 0 with the wrong frequency is aligned over the whole stage, where one shift aligns it at one
@@ -74,9 +75,10 @@ def resample(t_from, w_from, t_to):
 
 def shifted_error(t, w, ts, rs, tau):
     """max |w(ts + tau) - rs| with w interpolated on its own samples (t, w); before t[0] w is at
-    rest (its first value), and points with ts + tau beyond t[-1] are left out."""
+    rest (its first value), and points with ts + tau beyond t[-1] are left out (inf when that is
+    most of them)."""
     keep = ts + tau <= t[-1] + 1e-12
-    if not keep.any():
+    if keep.sum() < max(1, ts.size // 2):          # a shift that leaves out most of the stage: refused
         return math.inf
     return float(np.max(np.abs(np.interp(ts[keep] + tau, t, w) - rs[keep])))
 
@@ -91,6 +93,8 @@ def aligned_shift(t, w, ts, rs, start, half_width, samples=81):
     errs = np.array([shifted_error(t, w, ts, rs, tau) for tau in grid])
     k = int(np.argmin(errs))
     step = grid[1] - grid[0]
+    if not (0 < k < samples - 1 and np.isfinite(errs[k - 1]) and np.isfinite(errs[k + 1])):
+        return float(grid[k]), float(errs[k])
     best = minimize_scalar(lambda tau: shifted_error(t, w, ts, rs, tau), method="bounded",
                            bounds=(grid[k] - step, grid[k] + step), options={"xatol": 1e-7})
     return (float(best.x), float(best.fun)) if best.fun < errs[k] else (float(grid[k]), float(errs[k]))
