@@ -341,7 +341,9 @@ def report_lines(rows, study=None) -> list[str]:
           f"N = {settings.get('limit', '?')} at dt only, to keep the study near a minute). Errors are max |Δw| over "
           "the stage relative to the reference's swing (max w − min w over the run); \"aligned\" is the same after "
           "the best time shift (within half a period); \"time scaled\" compares w(t f_ref / f₁) with the reference, "
-          "which aligns a vibration of the wrong frequency over a whole stage. The predicted column is the post-braking "
+          "which aligns the vibration started at t = 0 over a whole stage (starting, luffing); after braking two "
+          "vibrations started 5 s apart are superposed and no one shift or scaling aligns both, so there the "
+          "amplitude error and the predicted column say what the frequency does. The predicted column is the post-braking "
           "amplitude error "
           "that the f₁ error alone causes (verify/post_braking.py).", ""]
     groups = {}
