@@ -56,9 +56,16 @@ def arm_cells(ny: int, boom: Boom) -> tuple[int, int]:
     return ny, max(1, math.ceil((boom.hinge_offset - boom.height / 2) / cell))
 
 
-def mesh_parameters(level: str, boom: Boom, arm: bool) -> dict:
+def mesh_parameters(level: str, boom: Boom, arm: bool, half: bool = False) -> dict:
     """Everything that shapes the mesh file; its hash names the cache entry."""
     nx, ny, nz = level_cells(level)
+    if half:
+        if arm:
+            raise ProblemError("the symmetric half mesh (z >= 0) has no meshed arm")
+        if nz % 2:
+            raise ProblemError(f"level {level!r} has {nz} cells across the width: the symmetric half "
+                               "needs an even count (a mesh plane at z = 0)")
+        nz //= 2
     if arm and boom.hinge_offset <= boom.height / 2:
         raise ProblemError(
             f"hinge_offset ({boom.hinge_offset} m) must exceed half the height ({boom.height / 2} m) "
@@ -66,22 +73,25 @@ def mesh_parameters(level: str, boom: Boom, arm: bool) -> dict:
     return {"version": GENERATOR_VERSION, "level": level, "cells": [nx, ny, nz],
             "length": boom.length, "height": boom.height, "width": boom.width,
             "pin_distance": boom.pin_distance, "hinge_offset": boom.hinge_offset if arm else None,
-            "arm": arm}
+            "arm": arm} | ({"half": True} if half else {})
 
 
-def mesh_file(level: str, boom: Boom, arm: bool = False) -> Path:
-    """Path of the .msh file of `level` for `boom`, generated on rank 0 if it is not cached."""
+def mesh_file(level: str, boom: Boom, arm: bool = False, half: bool = False) -> Path:
+    """Path of the .msh file of `level` for `boom`, generated on rank 0 if it is not cached.
+
+    half: only z >= 0 (the level's cells across the width halved), for the symmetric half model of
+    reference/solid.py (every load and support of the rigid-arm boom is symmetric about z = 0)."""
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD
-    params = mesh_parameters(level, boom, arm)
+    params = mesh_parameters(level, boom, arm, half)
     key = hashlib.sha1(json.dumps(params, sort_keys=True).encode()).hexdigest()[:12]
     nx, ny, nz = params["cells"]
-    path = CACHE / f"boom-{level}-{nx}x{ny}x{nz}{'-arm' if arm else ''}-{key}.msh"
+    path = CACHE / f"boom-{level}-{nx}x{ny}x{nz}{'-arm' if arm else ''}{'-half' if half else ''}-{key}.msh"
     error = None
     if comm.rank == 0 and not path.exists():
         try:
-            _generate(path, boom, (nx, ny, nz), arm)
+            _generate(path, boom, (nx, ny, nz), arm, half)
         except Exception as err:  # reported on every rank below
             error = f"mesh generation for level {level!r} failed: {err}"
     error = comm.bcast(error, root=0)
@@ -90,7 +100,7 @@ def mesh_file(level: str, boom: Boom, arm: bool = False) -> Path:
     return path
 
 
-def _generate(path: Path, boom: Boom, cells: tuple[int, int, int], arm: bool) -> None:
+def _generate(path: Path, boom: Boom, cells: tuple[int, int, int], arm: bool, half: bool = False) -> None:
     """Build the boxes, fragment them into one conforming model, mesh transfinitely, write atomically."""
     import gmsh
 
@@ -103,7 +113,8 @@ def _generate(path: Path, boom: Boom, cells: tuple[int, int, int], arm: bool) ->
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.model.add("boom")
         occ = gmsh.model.occ
-        boxes = [occ.addBox(0, -h / 2, -w / 2, x2, h, w), occ.addBox(x2, -h / 2, -w / 2, L - x2, h, w)]
+        z0, wz = (0.0, w / 2) if half else (-w / 2, w)          # the width spanned: z0 .. z0 + wz
+        boxes = [occ.addBox(0, -h / 2, z0, x2, h, wz), occ.addBox(x2, -h / 2, z0, L - x2, h, wz)]
         if arm:
             boxes += [occ.addBox(-h, -h / 2, -w / 2, h, h, w), occ.addBox(-h, -H, -w / 2, h, H - h / 2, w)]
         occ.fragment([(3, boxes[0])], [(3, b) for b in boxes[1:]])
@@ -133,13 +144,13 @@ def _generate(path: Path, boom: Boom, cells: tuple[int, int, int], arm: bool) ->
         def volumes_in(xmin, xmax):
             eps = 1e-6 * L
             return [t for _, t in model.getEntitiesInBoundingBox(
-                xmin - eps, -H - eps, -w / 2 - eps, xmax + eps, h / 2 + eps, w / 2 + eps, 3)]
+                xmin - eps, -H - eps, z0 - eps, xmax + eps, h / 2 + eps, z0 + wz + eps, 3)]
 
         def section_at(x):
             """Facets of the boom section x = const (the arm's face below it is not included)."""
             eps = 1e-6 * L
             return [t for _, t in model.getEntitiesInBoundingBox(
-                x - eps, -h / 2 - eps, -w / 2 - eps, x + eps, h / 2 + eps, w / 2 + eps, 2)]
+                x - eps, -h / 2 - eps, z0 - eps, x + eps, h / 2 + eps, z0 + wz + eps, 2)]
 
         model.addPhysicalGroup(3, volumes_in(0, L), BOOM)
         if arm:

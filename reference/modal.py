@@ -12,7 +12,9 @@ with r = X - O, J w = e_z x w, P w = (w_x, w_y, 0), F_x, F_y the unit gravity lo
 weight included) and the supports of reference/supports.py. This module reduces it to modal data;
 reference/modal_response.py integrates the modal equations and knows nothing of dolfinx.
 
-Modes: K phi_i = omega_i^2 M phi_i on the admissible space, the first `count` by SLEPc (Krylov-Schur
+Modes: K phi_i = omega_i^2 M phi_i on the admissible space (of the symmetric half model for the
+luffing: every load is symmetric about z = 0, so only the symmetric, in-plane modes are excited and
+only they are computed), the first `count` by SLEPc (Krylov-Schur
 on the shift-invert operator T = K_s^{-1} M about 0, K_s^{-1} the supported solve), then a
 Rayleigh-Ritz step on the converged vectors (Phi^T K Phi, Phi^T M Phi, scipy eigh), so that Phi is
 M-orthonormal to round-off and omega_i are Ritz values. Modal data, all small dense arrays:
@@ -42,7 +44,7 @@ from petsc4py import PETSc
 
 from ancf.problem import Boom, ProblemError
 from meshes.boom_mesh import ARM, BOOM, TIP
-from reference.solid import Model, epsilon, load_vector, sigma, unit_loads
+from reference.solid import HALF_SUPPORTS, Model, epsilon, load_vector, sigma, unit_loads
 from reference.supports import Supported, assembled, new_vector
 
 LOADS = ("gravity_x", "gravity_y", "moment", "euler", "centrifugal")   # F_x, F_y, F_M, M J r, M P r
@@ -85,9 +87,9 @@ def point_functional(model: Model, component: int = 1) -> PETSc.Vec:
     V = model.V
     c = new_vector(V)
     c.set(0.0)
+    f = fem.Function(V)                               # collective: on every rank
     if model.tip_cell:
         cell = model.tip_cell[0]
-        f = fem.Function(V)
         with c.localForm() as local:
             for node in V.dofmap.cell_dofs(cell):
                 dof = 3 * node + component
@@ -113,10 +115,12 @@ class _ShiftInvert:
 class ModalModel:
     """K, M (with the supports), the fixed loads and the eigen solver of one (boom, level, support)."""
 
-    def __init__(self, boom: Boom, level: str, support: str = "rigid-arm"):
+    def __init__(self, boom: Boom, level: str, support: str = "rigid-arm", half: bool | None = None):
+        """half: the symmetric half model (reference/solid.py Model), whose modes are the in-plane ones
+        that the luffing loads excite; default for the symmetric supports (HALF_SUPPORTS)."""
         start = time.perf_counter()
         self.level, self.support = level, support
-        self.model = model = Model(boom, level, support)
+        self.model = model = Model(boom, level, support, half=support in HALF_SUPPORTS if half is None else half)
         self.comm = model.comm
         k_form = stiffness_form(model)
         self.stiffness = Supported(model, k_form)          # K_s^{-1}: one factorization for every tip mass
@@ -249,10 +253,11 @@ class ModalModel:
 
 def natural_modes(boom: Boom, level: str, count: int = 4, support: str = "rigid-arm",
                   model: ModalModel | None = None):
-    """[(Hz, kind, in-plane share)] of the first `count` modes of the supported solid boom at rest."""
+    """[(Hz, kind, in-plane share)] of the first `count` modes of the supported solid boom at rest,
+    in- and out-of-plane (the whole section is meshed)."""
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
         raise ProblemError(f"count must be a positive whole number, got {count!r}")
-    model = model or ModalModel(boom, level, support)
+    model = model or ModalModel(boom, level, support, half=False)
     omega, Phi = model.modes(count)
     share = model.in_plane_share(Phi)
     return [(w / (2 * math.pi), "in-plane" if s > 0.5 else "out-of-plane", s) for w, s in zip(omega, share)]

@@ -61,9 +61,11 @@ from ancf.problem import (PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError
                           check_angle, load_boom)
 from meshes import boom_mesh
 from meshes.boom_mesh import A1, A2, ARM, BOOM, LEVELS, TIP, level_cells, mesh_file
+from reference.convergence import richardson  # noqa: F401 (part of this module's API)
 from reference.supports import Supported
 
 SUPPORTS = ("rigid-arm", "stiff-arm", "clamped")
+HALF_SUPPORTS = ("rigid-arm", "clamped")  # symmetric about z = 0: solved on the half model (Model, half=True)
 ARM_STIFFNESS = 1000.0                # E_arm / E of the meshed arm
 QUADRATURE = {"quadrature_degree": 4}  # exact for Q2 stiffness on box cells; the default is 5x slower
 UNIT_CASES = ("gravity_x", "gravity_y", "tip_x", "tip_y", "moment")
@@ -152,13 +154,23 @@ def case_load(boom: Boom, phi: float, tip_mass: float) -> Load:
 # --- The discrete model ----------------------------------------------------------------------------
 
 class Model:
-    """Mesh, Q2 space, measures and the load form of one (boom, level, support)."""
+    """Mesh, Q2 space, measures and the load form of one (boom, level, support).
 
-    def __init__(self, boom: Boom, level: str, support: str):
+    half=True: the symmetric half z >= 0 with u_z = 0 on z = 0 (meshes/boom_mesh.py, half=True). Every
+    load and support of "rigid-arm" and "clamped" is symmetric about z = 0, so the full model's
+    solution is symmetric and its half solves this model exactly (same nodes, same Q2 space), at about
+    a quarter of the factorization's work. Sections and loads are then halves: area h w / 2, and the
+    traction of M_B carries M_B / 2 (check_sections); the response is the full model's. Its modes are
+    the symmetric (in-plane) ones only: the antisymmetric ones are not excited by symmetric loads."""
+
+    def __init__(self, boom: Boom, level: str, support: str, half: bool = False):
         if support not in SUPPORTS:
             raise ProblemError(f"unknown support {support!r}; valid supports are {', '.join(SUPPORTS)}")
-        self.boom, self.level, self.support = boom, level, support
-        self.mesh, cell_tags, facet_tags = read_mesh(mesh_file(level, boom, arm=support == "stiff-arm"))
+        if half and support == "stiff-arm":
+            raise ProblemError("the stiff-arm support is meshed in full (half=False)")
+        self.boom, self.level, self.support, self.half = boom, level, support, half
+        self.mesh_path = mesh_file(level, boom, arm=support == "stiff-arm", half=half)
+        self.mesh, cell_tags, facet_tags = read_mesh(self.mesh_path)
         msh = self.mesh
         self.comm = msh.comm
         self.V = fem.VectorFunctionSpace(msh, ("Lagrange", 2))
@@ -204,12 +216,13 @@ class Model:
     def check_sections(self):
         """The tagged faces are where they should be: area h w, and M_B's traction has resultant M_B."""
         boom = self.boom
+        share = 0.5 if self.half else 1.0                  # the half model carries half of each section
         y = ufl.SpatialCoordinate(self.mesh)[1]
         one = ufl.as_ufl(1.0)
-        checks = {"A2 area": (self.scalar(one * self.dS(A2)), boom.area),
-                  "tip area": (self.scalar(one * self.ds(TIP)), boom.area),
+        checks = {"A2 area": (self.scalar(one * self.dS(A2)), share * boom.area),
+                  "tip area": (self.scalar(one * self.ds(TIP)), share * boom.area),
                   # (r x t)_z = -y t_x with t_x = -M_B y / I_z: the resultant moment is M_B
-                  "A2 moment per M_B": (self.scalar(y("+") ** 2 / boom.second_moment * self.dS(A2)), 1.0),
+                  "A2 moment per M_B": (self.scalar(y("+") ** 2 / boom.second_moment * self.dS(A2)), share),
                   "A2 force per M_B": (self.scalar(y("+") / boom.second_moment * self.dS(A2)), 0.0)}
         for name, (value, expected) in checks.items():
             if abs(value - expected) > 1e-9 * max(abs(expected), 1.0):
@@ -243,10 +256,20 @@ class Model:
             bcs += [fem.dirichletbc(zero, self.line_dofs(pin, self.V.sub(i)), self.V.sub(i)) for i in (0, 1)]
         else:
             bcs = [fem.dirichletbc(np.zeros(3, dtype=PETSc.ScalarType), self.a1_dofs(), self.V)]
+        bcs += self.symmetry()
         for bc in bcs:
             if self.comm.allreduce(len(bc.dof_indices()[0]), op=MPI.SUM) == 0:
                 raise ProblemError(f"support {self.support!r}: a Dirichlet set is empty on level {self.level!r}")
         return bcs
+
+    def symmetry(self) -> list:
+        """u_z = 0 on the plane z = 0 of the half model (none for the full one)."""
+        if not self.half:
+            return []
+        tol = 1e-8 * self.boom.length
+        facets = dolfinx.mesh.locate_entities_boundary(self.mesh, 2, lambda x: np.isclose(x[2], 0.0, atol=tol))
+        dofs = fem.locate_dofs_topological(self.V.sub(2), 2, facets)
+        return [fem.dirichletbc(PETSc.ScalarType(0.0), dofs, self.V.sub(2))]
 
     def a1_dofs(self):
         return fem.locate_dofs_topological(self.V, 2, self.facet_tags.indices[self.facet_tags.values == A1])
@@ -283,10 +306,11 @@ class LinearSolid:
 
 
 class StaticSolver:
-    """Tip deflection of any load, with the supports of the model applied."""
+    """Tip deflection of any load, with the supports of the model applied (the symmetric half model
+    where the support is symmetric, HALF_SUPPORTS; `half=False` meshes the whole section)."""
 
-    def __init__(self, boom: Boom, level: str, support: str):
-        self.model = Model(boom, level, support)
+    def __init__(self, boom: Boom, level: str, support: str, half: bool | None = None):
+        self.model = Model(boom, level, support, half=support in HALF_SUPPORTS if half is None else half)
         self.solid = LinearSolid(self.model)
 
     def response(self, load: Load) -> float:
@@ -394,27 +418,6 @@ def nonlinear_tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DE
 
 
 # --- Mesh convergence ------------------------------------------------------------------------------
-
-def richardson(h: np.ndarray, f: np.ndarray) -> tuple[float, float | None]:
-    """(extrapolated value, observed order p) of f(h) = f0 + C h^p from three levels h1 > h2 > h3.
-
-    p solves (f1 - f2) / (f2 - f3) = (h1^p - h2^p) / (h2^p - h3^p) (bisection on [0.5, 10]);
-    without monotone convergence there is no order: the finest value and p = None.
-    """
-    (h1, h2, h3), (f1, f2, f3) = h, f
-    if (f1 - f2) * (f2 - f3) <= 0.0:
-        return f3, None
-    ratio = (f1 - f2) / (f2 - f3)
-    g = lambda p: (h1 ** p - h2 ** p) / (h2 ** p - h3 ** p) - ratio
-    lo, hi = 0.5, 10.0
-    if g(lo) * g(hi) > 0.0:
-        return f3, None
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if g(lo) * g(mid) > 0.0 else (lo, mid)
-    p = 0.5 * (lo + hi)
-    return f3 + (f3 - f2) / ((h2 / h3) ** p - 1.0), p
-
 
 @dataclass(frozen=True)
 class Convergence:

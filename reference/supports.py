@@ -96,7 +96,7 @@ class Supported:
         model = self.model
         B_full = assembled(self.form)                      # no boundary conditions: the energy
         lift = arm_rotation(model)
-        bc = [fem.dirichletbc(lift, model.a1_dofs())]
+        bc = [fem.dirichletbc(lift, model.a1_dofs())] + model.symmetry()
         b = self.new_vector()
         b.set(0.0)
         fem_petsc.apply_lifting(b, [self.form], [bc])

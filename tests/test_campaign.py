@@ -129,7 +129,7 @@ t_end = 0.6
     ('profiles = ["sudden"]', "unknown profile"),
     ("dt = -1", "dt must be a positive number"),
     ("node_counts = [4.5, 10]", "dynamic.node_counts must be a list of ints"),   # not truncated to 4
-    ('reference_level = "huge"', "unknown level"),
+    ('levels = ["huge"]', "must be a list of mesh levels"),
     ('solid_levels = ["coarse"]', "dynamic.solid_levels is gone"),
 ])
 def test_bad_dynamic_tables_are_explained(tmp_path, line, message):

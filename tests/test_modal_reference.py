@@ -128,10 +128,11 @@ def test_modal_cli_refuses_bad_input():
 
 @pytest.mark.parametrize("table, message", [
     ({"solid_levels": ["coarse"]}, "dynamic.solid_levels is gone"),
-    ({"reference_level": "paper", "check_level": "paper"}, "must differ from reference_level"),
-    ({"reference_level": "paper", "modes": 1}, "dynamic.modes must be a whole number"),
-    ({"reference_level": "nowhere"}, "unknown level 'nowhere'"),
-    ({"check_level": "fine"}, "needs a dynamic.reference_level"),
+    ({"levels": ["paper", "paper"]}, "coarse to fine without repeats"),
+    ({"levels": ["fine", "paper"]}, "coarse to fine without repeats"),
+    ({"levels": ["paper"], "modes": 1}, "dynamic.modes must be a whole number"),
+    ({"levels": ["nowhere"]}, "must be a list of mesh levels"),
+    ({"levels": "paper"}, "must be a list of mesh levels"),
 ])
 def test_bad_dynamic_reference_settings_are_explained(table, message):
     with pytest.raises(CampaignError, match=message):
@@ -145,9 +146,9 @@ def gate_reference():
     """The paper level's modal reference (32 modes, 0 kg, paper profile, 6 s: start, luffing, braking),
     computed as the campaign does (a subprocess), and the campaign's time levels."""
     d = dynamic_part.DynamicCampaign(node_counts=(28,), tip_masses=(0.0,), profiles=("paper",), dt=1e-3,
-                                     t_end=6.0, compared_nodes=(28,), reference_level="paper", modes=8)
+                                     t_end=6.0, compared_nodes=(28,), levels=("paper",), modes=8)
     data = dynamic_part.modal_run(PAPER, "paper", [0.0], 32, 1, progress=print)["masses"]["0"]
-    ref = dynamic_part.reference_response(d, data, None, "paper")
+    ref = dynamic_part.reference_response(d, [data], "paper")
     ref.update(tip_mass=0.0, profile="paper", first_in_plane_frequency=dynamic_part._first_in_plane(data))
     return d, ref
 
@@ -168,3 +169,28 @@ def test_dynamic_gate_fails_for_a_perturbed_stiffness(gate_reference, factor):
     """E off by 2 % moves the first frequency by 1 %: the gate must say so."""
     passed, failing = _gate(*gate_reference, PAPER.with_(youngs_modulus=factor * PAPER.youngs_modulus))
     assert not passed and any("frequency" in f for f in failing)
+
+
+def test_half_model_gives_the_full_models_statics():
+    """The symmetric half (z >= 0, u_z = 0 on z = 0) against the whole section, coarse level, one case
+    with every load (30 deg, 50 kg, M_B). The discrete problems are equivalent; what differs is LU
+    round-off in another ordering of an ill-conditioned K (L / h = 78): seen 8e-9 (coarse) and 4e-8
+    (paper) relative. Bound 1e-7, two decades below the static reference's own error estimate."""
+    load = solid.case_load(PAPER, math.radians(30.0), 50.0)
+    half = solid.StaticSolver(PAPER, "coarse", "rigid-arm", half=True)
+    full = solid.StaticSolver(PAPER, "coarse", "rigid-arm", half=False)
+    assert half.model.dofs < 0.7 * full.model.dofs
+    assert half.response(load) == pytest.approx(full.response(load), rel=1e-7)
+
+
+@pytest.mark.mpi
+def test_modal_reference_serial_and_two_ranks_agree():
+    """[reference] ranks: the modal data on 2 MPI ranks (python -m reference.modal under mpirun, as the
+    campaign runs it) give the serial w(t) to 1e-8 of the swing (coarse level, 10 modes, 0 kg, the
+    paper profile over 2 s). Ranks change MUMPS's ordering and SLEPc's reductions: round-off only."""
+    records = {ranks: dynamic_part.modal_run(PAPER, "coarse", [0.0], 10, ranks, progress=print)["masses"]["0"]
+               for ranks in (1, 2)}
+    assert records[2]["ranks"] == 2
+    t = np.arange(0, 2001) * 1e-3
+    w1, w2 = (tip_history(records[r], luffing.PAPER, t) for r in (1, 2))
+    assert np.max(np.abs(w1 - w2)) < 1e-8 * (w1.max() - w1.min())

@@ -178,7 +178,7 @@ def _solid_units(boom: Boom, level: str, support: str) -> dict:
     from meshes.boom_mesh import level_cells, mesh_file
     from reference import solid
     run = solid.unit_tip_deflections(boom, level, support)
-    mesh = mesh_file(level, boom, arm=(support == "stiff-arm"))
+    mesh = mesh_file(level, boom, arm=(support == "stiff-arm"), half=support in solid.HALF_SUPPORTS)
     return {"level": level, "support": support, "unit": run.unit, "dofs": run.dofs, "ranks": run.ranks,
             "seconds": run.wall_time, "cells": list(level_cells(level)), "mesh": mesh.name}
 

@@ -2,19 +2,22 @@
 
 ANCF-FFR: w(t) for every (N, tip mass, profile) with ancf.dynamics (Newmark, dt).
 
-The reference: the 3D solid by modal superposition (reference/modal.py for the modes, one
-subprocess per mesh level so that its memory is returned and it can run under `mpirun -n ranks`;
-reference/modal_response.py for w(t), exact between the profile's breaks, impulses exact). The
-judged reference is `reference_level` with 4 K modes (K = `modes`). Its own error is estimated per
-stage, ingredient by ingredient, each from two resolutions:
+The reference: the 3D solid by modal superposition (reference/modal.py for the modes, on the
+symmetric half model, one subprocess per mesh level so that its memory is returned and it can run
+under `mpirun -n ranks`; reference/modal_response.py for w(t), exact between the profile's breaks,
+impulses exact). `levels` go from coarse to fine; the judged reference is the finest with 4 K modes
+(K = `modes`), the others have K. Its own error is estimated per stage, ingredient by ingredient,
+each from two (or three) resolutions:
 
-    modes: 2 K against 4 K modes (same level),
-    mesh:  `reference_level` against `check_level` (K modes on both),
+    modes: 2 K against 4 K modes (the judged level),
+    mesh:  the two finest levels, K modes on both: factor * max |w_fine - w_next| with the factor
+           of reference/convergence.finest_error_bound (the grid convergence index, with the order
+           observed in the first in-plane frequency over the three finest levels; 1 with two levels),
     time:  the closed form against DOP853 at `check_rtol` (K modes, the judged level),
 
-each as max |w_a - w_b| over the stage relative to the reference's swing (max w - min w over the
-run); their sum is the estimate that [acceptance] reference_error_target judges. Every run is one
-cached unit of work (verify/cache.py); the solid's subprocesses run beside the ANCF runs.
+each as a fraction of the reference's swing (max w - min w over the run); their sum is the estimate
+that [acceptance] reference_error_target judges. Every run is one cached unit of work
+(verify/cache.py); the solid's subprocesses run beside the ANCF runs.
 """
 from __future__ import annotations
 
@@ -53,9 +56,8 @@ class DynamicCampaign:
     dt: float
     t_end: float
     compared_nodes: tuple
-    reference_level: str = ""         # the judged modal reference ("" = no solid)
-    check_level: str = ""             # the mesh ingredient of its error
-    modes: int = 16                   # K: judged with 4 K, modes ingredient 2 K against 4 K
+    levels: tuple = ()                # solid levels, coarse to fine; the finest is judged (() = no solid)
+    modes: int = 12                   # K: judged with 4 K, modes ingredient 2 K against 4 K
     check_rtol: float = 1e-9          # the time ingredient: DOP853 at this tolerance
     ranks: int = 1                    # MPI ranks of each solid subprocess
     decomposition_nodes: tuple = ()   # verify/ancf_convergence.py: N of the decomposition study (() = off)
@@ -63,7 +65,7 @@ class DynamicCampaign:
 
     @property
     def judged_by(self) -> str:
-        return self.reference_level
+        return self.levels[-1] if self.levels else ""
 
 
 def load_dynamic(table: dict, source: str, ranks: int = 1) -> DynamicCampaign | None:
@@ -74,7 +76,8 @@ def load_dynamic(table: dict, source: str, ranks: int = 1) -> DynamicCampaign | 
     for old in ("solid_levels", "judged_by", "uncertainty"):
         if old in table:
             raise CampaignError(f"{source}: dynamic.{old} is gone: the dynamic reference is modal, set "
-                                "reference_level, check_level and modes in [dynamic] (see verify/campaigns/paper.toml)")
+                                "levels (coarse to fine, the finest judged) and modes in [dynamic] "
+                                "(see verify/campaigns/paper.toml)")
     listed = lambda key, kind, default: numbers(table, key, source, kind, default, name=f"dynamic.{key}")
     nodes = listed("node_counts", int, [4, 10, 16, 22, 28])
     for n in nodes:
@@ -90,16 +93,15 @@ def load_dynamic(table: dict, source: str, ranks: int = 1) -> DynamicCampaign | 
     for key, value in (("dt", dt), ("t_end", t_end), ("check_rtol", rtol)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or not math.isfinite(value):
             raise CampaignError(f"{source}: dynamic.{key} must be a positive number, got {value!r}")
-    level, check = table.get("reference_level", ""), table.get("check_level", "")
-    for key, value in (("reference_level", level), ("check_level", check)):
-        if value and value not in LEVELS:
-            raise CampaignError(f"{source}: dynamic.{key}: unknown level {value!r}; levels are {', '.join(LEVELS)}")
-    if check and not level:
-        raise CampaignError(f"{source}: dynamic.check_level needs a dynamic.reference_level")
-    if level and check == level:
-        raise CampaignError(f"{source}: dynamic.check_level must differ from reference_level ({level!r}): "
-                            "the mesh ingredient of the reference's error compares two levels")
-    modes = table.get("modes", 16)
+    levels = table.get("levels", [])
+    if not isinstance(levels, list) or any(lv not in LEVELS for lv in levels):
+        raise CampaignError(f"{source}: dynamic.levels must be a list of mesh levels ({', '.join(LEVELS)}), "
+                            f"got {levels!r}")
+    from meshes.boom_mesh import level_cells
+    cells = [level_cells(lv)[0] for lv in levels]
+    if cells != sorted(set(cells)):
+        raise CampaignError(f"{source}: dynamic.levels must go from coarse to fine without repeats, got {levels!r}")
+    modes = table.get("modes", 12)
     if isinstance(modes, bool) or not isinstance(modes, int) or not 2 <= modes <= 200:
         raise CampaignError(f"{source}: dynamic.modes must be a whole number from 2 to 200 (K: the reference "
                             f"uses 4 K modes), got {modes!r}")
@@ -108,8 +110,8 @@ def load_dynamic(table: dict, source: str, ranks: int = 1) -> DynamicCampaign | 
     from .ancf_convergence import load_settings
     decomposition_nodes, decomposition_limit = load_settings(table, source)
     return DynamicCampaign(node_counts=nodes, tip_masses=masses, profiles=profiles, dt=float(dt),
-                           t_end=float(t_end), compared_nodes=compared, reference_level=level,
-                           check_level=check, modes=modes, check_rtol=float(rtol), ranks=ranks,
+                           t_end=float(t_end), compared_nodes=compared, levels=tuple(levels),
+                           modes=modes, check_rtol=float(rtol), ranks=ranks,
                            decomposition_nodes=decomposition_nodes, decomposition_limit=decomposition_limit)
 
 
@@ -176,31 +178,43 @@ def _times(d: DynamicCampaign, profile: str) -> np.ndarray:
     return np.concatenate(parts)
 
 
-def reference_response(d: DynamicCampaign, judged: dict, check: dict | None, profile: str) -> dict:
-    """The judged w(t) and its error ingredients for one (profile, tip mass); numpy only."""
+def reference_response(d: DynamicCampaign, records: list[dict], profile: str) -> dict:
+    """The judged w(t) and its error ingredients for one (profile, tip mass); numpy only.
+
+    records: the modal data of d.levels for this tip mass, coarse to fine (the last has 4 K modes)."""
+    from meshes.boom_mesh import level_cells
+    from reference.convergence import finest_error_bound
     from reference.modal_response import tip_history
     prof = luffing.PROFILES[profile]
     t = _times(d, profile)
+    judged = records[-1]
     K = judged["count"] // 4
     w = tip_history(judged, prof, t)                                   # 4 K modes
-    pairs = {"modes": (f"{2 * K} against {4 * K} modes", tip_history(judged, prof, t, 2 * K), w)}
     w_K = tip_history(judged, prof, t, K)
-    if check is not None:
-        pairs["mesh"] = (f"{judged['level']} against {check['level']} level, {K} modes",
-                         w_K, tip_history(check, prof, t, K))
-    pairs["time"] = (f"closed form against DOP853 at rtol {d.check_rtol:g}, {K} modes", w_K,
+    pairs = {"modes": (f"{2 * K} against {4 * K} modes, {judged['level']} level", 1.0,
+                       tip_history(judged, prof, t, 2 * K), w)}
+    if len(records) > 1:
+        h = [1.0 / level_cells(r["level"])[0] for r in records]
+        factor, order = finest_error_bound(h, [_first_in_plane(r) for r in records])
+        how = (f"{factor:.2f} x ({records[-2]['level']} against {judged['level']}), the grid convergence index "
+               f"of order {order:.2f} observed in the first in-plane frequency over "
+               f"{', '.join(r['level'] for r in records[-3:])}" if order is not None else
+               f"{records[-2]['level']} against {judged['level']} (no observed order: the difference itself)")
+        pairs["mesh"] = (how + f", {K} modes", factor, tip_history(records[-2], prof, t, K), w_K)
+    pairs["time"] = (f"closed form against DOP853 at rtol {d.check_rtol:g}, {K} modes", 1.0, w_K,
                      tip_history(judged, prof, t, K, integrator="dop853", rtol=d.check_rtol))
     swing = float(w.max() - w.min())
     ingredients = []
-    for name, (what, a, b) in pairs.items():
+    for name, (what, factor, a, b) in pairs.items():
         for stage, start, end in dynamic_metrics.STAGES:
             m = dynamic_metrics.stage_mask(t, start, end)
             if m.sum() < 3:
                 continue
-            gap = float(np.max(np.abs(a[m] - b[m])))
+            gap = factor * float(np.max(np.abs(a[m] - b[m])))
             ingredients.append({"ingredient": name, "what": what, "stage": stage, "max_abs_error": gap,
                                 "error_swing": gap / swing})
-    return {**_series(t, w), "swing": swing, "ingredients": ingredients}
+    return {**_series(t, w), "swing": swing, "ingredients": ingredients,
+            "level_frequencies": {r["level"]: _first_in_plane(r) for r in records}}
 
 
 def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
@@ -209,14 +223,14 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
     runs = {"ancf": [], "solid": []}
     modal = {}
     K = d.modes
-    levels = [(d.reference_level, 4 * K)] + ([(d.check_level, K)] if d.check_level else [])
+    levels = [(lv, 4 * K if lv == d.judged_by else K) for lv in d.levels]
     with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool:
         futures = {}
-        if d.reference_level:
+        if levels:
             def solid_units():
-                for level, count in levels:
+                for level, count in reversed(levels):          # the judged (longest) first
                     inputs = {"boom": boom_inputs, "level": level, "masses": list(d.tip_masses), "count": count,
-                              "support": "rigid-arm"}
+                              "support": "rigid-arm", "half": True}
                     modal[level] = runner(f"solid modes {level} ({count} modes, m = "
                                           f"{', '.join(f'{m:g}' for m in d.tip_masses)} kg)", "solid-modes",
                                           inputs, source_digest(*MODAL_CODE),
@@ -235,20 +249,18 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
         study = ancf_convergence.run_study(d, boom, runner, progress)    # also beside the solid
         for f in futures.values():
             f.result()
-    if d.reference_level:
-        judged_level = modal[d.reference_level]
+    if levels:
         for profile in d.profiles:
             for m in d.tip_masses:
                 key = f"{m:g}"
-                judged = judged_level["masses"][key]
-                check = modal[d.check_level]["masses"][key] if d.check_level else None
-                inputs = {"judged": judged_level["cache_key"], "check": modal.get(d.check_level, {}).get("cache_key"),
-                          "tip_mass": m, "profile": profile, "dt": d.dt, "t_end": d.t_end,
-                          "rtol": d.check_rtol, "every": RECORD_EVERY}
-                rec = runner(f"solid modal response {d.reference_level} m={m:g} kg {profile}", "solid-response",
-                             inputs, source_digest(*RESPONSE_CODE),
-                             lambda: reference_response(d, judged, check, profile))
-                runs["solid"].append({"tip_mass": m, "profile": profile, "level": d.reference_level,
+                records = [modal[lv]["masses"][key] for lv in d.levels]
+                judged = records[-1]
+                inputs = {"modal": [modal[lv]["cache_key"] for lv in d.levels], "tip_mass": m, "profile": profile,
+                          "dt": d.dt, "t_end": d.t_end, "rtol": d.check_rtol, "every": RECORD_EVERY}
+                rec = runner(f"solid modal response {d.judged_by} m={m:g} kg {profile}", "solid-response",
+                             inputs, source_digest(*RESPONSE_CODE, "reference/convergence.py"),
+                             lambda: reference_response(d, records, profile))
+                runs["solid"].append({"tip_mass": m, "profile": profile, "level": d.judged_by,
                                       "modes": judged["count"], "dofs": judged["dofs"], "ranks": judged["ranks"],
                                       "first_in_plane_frequency": _first_in_plane(judged),
                                       "frequencies": [[f, "in-plane" if s > 0.5 else "out-of-plane"] for f, s in

@@ -26,7 +26,7 @@ def _campaign_cases(results):
 def reference_values(results: dict) -> dict:
     """(angle, mass) -> {w, error, order, levels}: the truth each ANCF case is judged by.
 
-    'extrapolated': Richardson from the three finest levels (reference.solid.richardson, mesh size
+    'extrapolated': Richardson from the three finest levels (reference.convergence.richardson, mesh size
     h = 1 / n_x); its error estimate is the distance of the finest level to it (conservative: the
     extrapolated value is closer than that). With two levels, the finest level is the reference and
     its error is estimated by assuming order 2.
@@ -35,7 +35,7 @@ def reference_values(results: dict) -> dict:
     levels = list(c["solid_levels"])
     if not levels:
         return {}
-    from reference.solid import richardson
+    from reference.convergence import richardson
     per_level = solid_cases(results)
     h = [1.0 / results["solid_levels"][lv]["cells"][0] for lv in levels]
     out = {}

@@ -26,7 +26,7 @@ def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float
     import dolfinx.plot
     from reference.solid import StaticSolver, case_load
     b = boom.with_(tip_mass=tip_mass)
-    solver = StaticSolver(b, level, "rigid-arm")
+    solver = StaticSolver(b, level, "rigid-arm", half=False)    # the picture shows the whole section
     F = solver.solid.load_vector(case_load(b, math.radians(angle_deg), tip_mass))
     u = solver.solid.solve(F)
     topology, cell_types, points = dolfinx.plot.create_vtk_mesh(solver.model.V)
