@@ -20,13 +20,13 @@ from ancf.split import check_p
 from ancf.statics import check_method
 from reference import beam_theory
 
-from . import ancf_cases, split_study
+from . import ancf_cases, solid_process, split_study
 from .dynamic import load_dynamic, run_dynamic
 from .cache import ResultCache, case_key, source_digest
 from .config import CampaignError, numbers, read_campaign_file
 
 ANCF_CODE = ("ancf",)
-SOLID_CODE = ("reference/solid.py", "meshes", "ancf/problem.py")
+SOLID_CODE = ("reference/solid.py", "reference/supports.py", "reference/convergence.py", "meshes", "ancf/problem.py")
 
 
 @dataclass(frozen=True)
@@ -50,6 +50,7 @@ class Campaign:
     reference_error_target: float
     support_target: float
     dynamic: object = None          # verify.dynamic.DynamicCampaign, from the [dynamic] table
+    ranks: int = 1                  # [reference] ranks: MPI ranks of each solid subprocess
     quick: bool = False
     split_study: dict | None = None  # verify.split_study settings, from the [split_study] table
 
@@ -118,7 +119,7 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         nonlinear_level=ref.get("nonlinear_level", ""), judged_by=judged_by, gated_nodes=gated,
         tolerance=float(tol), reference_error_target=float(acc.get("reference_error_target", 0.001)),
         support_target=float(acc.get("support_target", 0.001)),
-        dynamic=load_dynamic(dynamic, src, ranks=_ranks(ref, src)), quick=quick, split_study=_split_study_settings(data, quick, src))
+        dynamic=load_dynamic(dynamic, src, ranks=_ranks(ref, src)), ranks=_ranks(ref, src), quick=quick, split_study=_split_study_settings(data, quick, src))
 
 
 def _split_study_settings(data: dict, quick: bool, src: str) -> dict | None:
@@ -174,13 +175,17 @@ class Runner:
         return record
 
 
-def _solid_units(boom: Boom, level: str, support: str) -> dict:
+def _solid_units(boom: Boom, level: str, support: str, ranks: int, progress) -> dict:
+    """The five unit load cases of one level (reference/solid.py), in a subprocess (verify/solid_process.py)."""
     from meshes.boom_mesh import level_cells, mesh_file
-    from reference import solid
-    run = solid.unit_tip_deflections(boom, level, support)
-    mesh = mesh_file(level, boom, arm=(support == "stiff-arm"), half=support in solid.HALF_SUPPORTS)
-    return {"level": level, "support": support, "unit": run.unit, "dofs": run.dofs, "ranks": run.ranks,
-            "seconds": run.wall_time, "cells": list(level_cells(level)), "mesh": mesh.name}
+    from reference.solid import HALF_SUPPORTS
+    args = ["--levels", level, "--level", level, "--support", support, "--nonlinear-level", "none", "--no-cache"]
+    args += [f"--set={name}={value!r}" for name, value in dataclasses.asdict(boom).items()]
+    out = solid_process.run("reference.solid", args, ranks, lambda s: None, f"the solid of level {level!r}")
+    run = out["runs"][0]
+    mesh = mesh_file(level, boom, arm=(support == "stiff-arm"), half=support in HALF_SUPPORTS)
+    return {"level": level, "support": support, "unit": run["unit"], "dofs": run["dofs"], "ranks": run["ranks"],
+            "seconds": run["wall_time"], "cells": list(level_cells(level)), "mesh": mesh.name}
 
 
 def _nonlinear(boom: Boom, level: str, angles, masses) -> dict:
@@ -213,13 +218,13 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
     for level in c.solid_levels:
         inputs = {"boom": boom_inputs, "level": level, "support": c.support}
         solid_levels[level] = runner(f"solid {level} ({c.support})", "solid-units", inputs, solid_code,
-                                     lambda: _solid_units(c.boom, level, c.support))
+                                     lambda: _solid_units(c.boom, level, c.support, c.ranks, progress))
     support_check = None
     if c.check_support and c.solid_levels:
         level = "paper" if "paper" in c.solid_levels else c.solid_levels[-1]
         inputs = {"boom": boom_inputs, "level": level, "support": c.check_support}
         support_check = runner(f"solid {level} ({c.check_support})", "solid-units", inputs, solid_code,
-                               lambda: _solid_units(c.boom, level, c.check_support))
+                               lambda: _solid_units(c.boom, level, c.check_support, c.ranks, progress))
     nonlinear = None
     if c.nonlinear_level:
         # "record" versions the layout written by _nonlinear (this file is not part of SOLID_CODE)

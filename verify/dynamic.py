@@ -25,12 +25,7 @@ import concurrent.futures
 import dataclasses
 import json
 import math
-import os
-import subprocess
-import sys
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -38,9 +33,9 @@ from ancf import dynamics, luffing
 from ancf.assembly import assemble
 from ancf.problem import Boom, check_nodes
 
-from . import dynamic_metrics
+from . import dynamic_metrics, solid_process
 from .config import CampaignError, numbers
-from .cache import ROOT, source_digest
+from .cache import source_digest
 
 MODAL_CODE = ("reference/modal.py", "reference/supports.py", "reference/solid.py", "meshes", "ancf/problem.py")
 RESPONSE_CODE = ("reference/modal_response.py", "ancf/luffing.py", "verify/dynamic.py")
@@ -135,36 +130,11 @@ def ancf_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float) ->
             "first_in_plane_frequency": in_plane[0] if in_plane else None}
 
 
-def modal_command(boom: Boom, level: str, masses, count: int, ranks: int, out: Path) -> list[str]:
-    cmd = [sys.executable, "-m", "reference.modal", "--level", level, "--masses", ",".join(f"{m:g}" for m in masses),
-           "--modes", str(count), "--boom", json.dumps(dataclasses.asdict(boom)), "--json", str(out)]
-    if ranks > 1:
-        cmd = ["mpirun", "-n", str(ranks)] + cmd
-    return cmd
-
-
 def modal_run(boom: Boom, level: str, masses, count: int, ranks: int, progress) -> dict:
-    """The modal data of one level for every tip mass, computed in a subprocess (its memory returns)."""
-    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1")
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "modal.json"
-        proc = subprocess.Popen(modal_command(boom, level, masses, count, ranks, out), cwd=ROOT, env=env,
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        lines = []
-        for line in proc.stdout:
-            line = line.rstrip()
-            if line.startswith("INFO:"):          # FFCx's compiler log
-                continue
-            lines.append(line)
-            progress(f"      {line}")
-        if proc.wait() != 0 or not out.is_file():
-            raise RuntimeError(f"the modal solid of level {level!r} failed (exit {proc.returncode}): "
-                               + " / ".join(lines[-3:]))
-        record = json.loads(out.read_text())
-    import resource
-    record["peak_memory_bytes"] = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
-    return record
+    """The modal data of one level for every tip mass, computed in a subprocess (verify/solid_process.py)."""
+    args = ["--level", level, "--masses", ",".join(f"{m:g}" for m in masses), "--modes", str(count),
+            "--boom", json.dumps(dataclasses.asdict(boom))]
+    return solid_process.run("reference.modal", args, ranks, progress, f"the modal solid of level {level!r}")
 
 
 def _first_in_plane(data: dict) -> float | None:
