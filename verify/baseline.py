@@ -52,13 +52,17 @@ def differences(new: dict, old: dict) -> list[str]:
     moved = []
     for part, rtol in RTOL.items():
         a, b = new.get(part, {}), old.get(part, {})
+        # A quantity a million times smaller than the part's largest (the solid's tip response to an
+        # axial tip force, ~1e-10 m/N against ~0.1 m) carries the round-off of the largest: it is
+        # judged on that scale, not on its own.
+        floor = 1e-6 * max((abs(v) for v in b.values()), default=0.0)
         for key in sorted(set(a) | set(b)):
             if key not in b:
                 moved.append(f"{part} {key}: new quantity {a[key]:.9e} (not in the baseline)")
             elif key not in a:
                 moved.append(f"{part} {key}: in the baseline ({b[key]:.9e}) but no longer computed")
             else:
-                scale = max(abs(b[key]), 1e-12)
+                scale = max(abs(b[key]), floor, 1e-12)
                 if not math.isclose(a[key], b[key], rel_tol=rtol, abs_tol=rtol * scale):
                     moved.append(f"{part} {key}: {b[key]:.9e} -> {a[key]:.9e} "
                                  f"(relative change {(a[key] - b[key]) / scale:+.2e}, tolerance {rtol:.0e})")
