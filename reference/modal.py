@@ -48,7 +48,7 @@ from reference.solid import HALF_SUPPORTS, Model, epsilon, load_vector, sigma, u
 from reference.supports import Supported, assembled, new_vector
 
 LOADS = ("gravity_x", "gravity_y", "moment", "euler", "centrifugal")   # F_x, F_y, F_M, M J r, M P r
-EIGEN_TOLERANCE = 1e-10
+EIGEN_TOLERANCE = 1e-12
 
 
 def J(w: np.ndarray) -> np.ndarray:

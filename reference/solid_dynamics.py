@@ -98,7 +98,7 @@ from petsc4py import PETSc
 from ancf import luffing
 from ancf.problem import Boom, ProblemError
 from meshes.boom_mesh import A2, ARM, BOOM, LEVELS, TIP, level_cells
-from reference.solid import SUPPORTS, LinearSolid, Model, case_load, epsilon, sigma, unit_loads
+from reference.solid import HALF_SUPPORTS, SUPPORTS, LinearSolid, Model, case_load, epsilon, sigma, unit_loads
 from reference.supports import Supported
 
 BETA, GAMMA = 0.25, 0.5                  # Newmark, the trapezoidal rule (as ancf.dynamics)
@@ -143,7 +143,7 @@ class DynamicSolid:
             raise ProblemError(f"unknown support {support!r}; valid supports are {', '.join(SUPPORTS)}")
         level_cells(level)
         self.boom, self.level, self.support = boom, level, support
-        self.model = model = Model(boom, level, support)
+        self.model = model = Model(boom, level, support, half=support in HALF_SUPPORTS)   # as the statics
         self.comm = model.comm
         mesh, V = model.mesh, model.V
         self.static = LinearSolid(model)                       # K factorized: the static start

@@ -187,10 +187,12 @@ def test_half_model_gives_the_full_models_statics():
 def test_modal_reference_serial_and_two_ranks_agree():
     """[reference] ranks: the modal data on 2 MPI ranks (python -m reference.modal under mpirun, as the
     campaign runs it) give the serial w(t) to 1e-8 of the swing (coarse level, 10 modes, 0 kg, the
-    paper profile over 2 s). Ranks change MUMPS's ordering and SLEPc's reductions: round-off only."""
+    paper profile over 2 s). Ranks change MUMPS's ordering and SLEPc's reductions: round-off only
+    (seen 3e-10 of the swing with reference.modal.EIGEN_TOLERANCE = 1e-12; 1e-10 left 2e-8)."""
     records = {ranks: dynamic_part.modal_run(PAPER, "coarse", [0.0], 10, ranks, progress=print)["masses"]["0"]
                for ranks in (1, 2)}
     assert records[2]["ranks"] == 2
     t = np.arange(0, 2001) * 1e-3
     w1, w2 = (tip_history(records[r], luffing.PAPER, t) for r in (1, 2))
+    print(f"serial against 2 ranks: max |dw| = {np.max(np.abs(w1 - w2)):.2e} m, swing {w1.max() - w1.min():.4f} m")
     assert np.max(np.abs(w1 - w2)) < 1e-8 * (w1.max() - w1.min())

@@ -103,8 +103,9 @@ def test_impulse_at_start(model):
     dv = model.impulse(state, jump)
     rigid = -jump * (model.Jr + model.J(state.u))
     b = PAPER
+    # points with z >= 0: the model is the symmetric half (reference/solid.py, Model(half=True))
     far = np.array([[0.9, 0.0, 0.0], [b.pin_distance - 0.5, 0.03, 0.02], [b.pin_distance + 0.5, 0.0, 0.0],
-                    [4.8, -0.05, 0.0], [b.length, 0.0, 0.0], [b.length, 0.05, -0.05]])
+                    [4.8, -0.05, 0.0], [b.length, 0.0, 0.0], [b.length, 0.05, 0.05]])
     scale = abs(jump) * b.length
     err = model.point_values(dv - rigid, far)
     assert np.max(np.abs(err)) < 1e-6 * scale
@@ -115,7 +116,7 @@ def test_impulse_at_start(model):
     model.s_vec.array[:] = dv
     for G in ops.G:                                     # the mean relative velocity of A2 is zero
         assert abs(G.dot(model.s_vec)) < 1e-10 * pin_scale
-    face = np.array([[0.0, -0.05, -0.05], [0.0, 0.0, 0.0], [0.0, 0.05, 0.03]])
+    face = np.array([[0.0, -0.05, 0.05], [0.0, 0.0, 0.0], [0.0, 0.05, 0.03]])
     vf = model.point_values(dv, face)
     alpha = -vf[:, 0] / (face[:, 1] + b.hinge_offset)               # u_t = alpha e_z x (X - O) on A1
     assert np.ptp(alpha) < 1e-9 * abs(jump) and np.max(np.abs(vf[:, 1:])) < 1e-9 * scale
