@@ -372,20 +372,27 @@ class Modes:
     in_plane_fraction: np.ndarray    # share of the nodes' position motion in the luffing plane
 
 
-def natural_modes(model: BoomModel, phi: float = 0.0, count: int = 3) -> Modes:
-    """K_g x = omega^2 M x on the null space of C_e at the rigid configuration e0(phi).
-
-    C_e touches only `constraint_dofs`; an orthonormal basis T of its null space is the identity on
-    all other coordinates and an orthonormal null-space basis of the 7 x 9 block on those. The
-    projected problem T^T K_g T z = omega^2 T^T M T z is solved densely (scipy.linalg.eigh)."""
+def constraint_null_basis(model: BoomModel, phi: float = 0.0) -> sp.csc_matrix:
+    """An orthonormal basis T of the null space of C_e at e0(phi) (sparse, 12 N x (12 N - 7)): the
+    identity on the coordinates the constraints do not touch, a dense null-space basis of the 7 x 9
+    block on those they do."""
     n = model.n_dof
     cdofs = cons.constraint_dofs(model)
     N9 = sla.null_space(cons.constraint_jacobian(model, model.reference_coordinates(phi)))
     free = np.setdiff1d(np.arange(n), cdofs)
     rows = np.concatenate([free, np.repeat(cdofs, N9.shape[1])])
     cols = np.concatenate([np.arange(free.size), free.size + np.tile(np.arange(N9.shape[1]), cdofs.size)])
-    T = sp.csc_matrix((np.concatenate([np.ones(free.size), N9.ravel()]), (rows, cols)),
-                      shape=(n, free.size + N9.shape[1]))
+    return sp.csc_matrix((np.concatenate([np.ones(free.size), N9.ravel()]), (rows, cols)),
+                         shape=(n, free.size + N9.shape[1]))
+
+
+def natural_modes(model: BoomModel, phi: float = 0.0, count: int = 3) -> Modes:
+    """K_g x = omega^2 M x on the null space of C_e at the rigid configuration e0(phi).
+
+    C_e touches only `constraint_dofs`; an orthonormal basis T of its null space is the identity on
+    all other coordinates and an orthonormal null-space basis of the 7 x 9 block on those. The
+    projected problem T^T K_g T z = omega^2 T^T M T z is solved densely (scipy.linalg.eigh)."""
+    T = constraint_null_basis(model, phi)
     K = (T.T @ model.stiffness_global(phi) @ T).toarray()
     M = (T.T @ model.mass_matrix @ T).toarray()
     omega2, z = sla.eigh(0.5 * (K + K.T), 0.5 * (M + M.T), subset_by_index=[0, count - 1])

@@ -85,19 +85,10 @@ def sparse_modes(model, phi: float = 0.0, count: int = 4):
     """ancf.dynamics.natural_modes' problem (K_g x = omega^2 M x on the null space of C_e) by sparse
     shift-invert Lanczos instead of a dense eigh: at N = 400 (4800 unknowns) the dense solve costs
     most of a minute, this a fraction of a second. Returns (Hz ascending, in-plane shares)."""
-    import scipy.linalg as sla
-    import scipy.sparse as sp
     import scipy.sparse.linalg as spla
-    from ancf import constraints as cons
     from ancf.assembly import node_dofs
-    n = model.n_dof
-    cdofs = cons.constraint_dofs(model)
-    N9 = sla.null_space(cons.constraint_jacobian(model, model.reference_coordinates(phi)))
-    free = np.setdiff1d(np.arange(n), cdofs)
-    rows = np.concatenate([free, np.repeat(cdofs, N9.shape[1])])
-    cols = np.concatenate([np.arange(free.size), free.size + np.tile(np.arange(N9.shape[1]), cdofs.size)])
-    T = sp.csc_matrix((np.concatenate([np.ones(free.size), N9.ravel()]), (rows, cols)),
-                      shape=(n, free.size + N9.shape[1]))
+    from ancf.dynamics import constraint_null_basis
+    T = constraint_null_basis(model, phi)
     K = (T.T @ model.stiffness_global(phi) @ T).tocsc()
     M = (T.T @ model.mass_matrix @ T).tocsc()
     K, M = 0.5 * (K + K.T), 0.5 * (M + M.T)
