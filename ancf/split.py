@@ -38,7 +38,6 @@ eq. 37 without approximation (condensation is exact).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np

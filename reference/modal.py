@@ -44,10 +44,9 @@ from petsc4py import PETSc
 
 from ancf.problem import Boom, ProblemError
 from meshes.boom_mesh import ARM, BOOM, TIP
-from reference.solid import HALF_SUPPORTS, Model, epsilon, load_vector, sigma, unit_loads
+from reference.solid import Model, load_vector, stiffness_ufl, unit_loads
 from reference.supports import Supported, assembled, new_vector
 
-LOADS = ("gravity_x", "gravity_y", "moment", "euler", "centrifugal")   # F_x, F_y, F_M, M J r, M P r
 EIGEN_TOLERANCE = 1e-12
 
 
@@ -65,9 +64,12 @@ def P(w: np.ndarray) -> np.ndarray:
     return out
 
 
-def stiffness_form(model: Model):
-    u, v = ufl.TrialFunction(model.V), ufl.TestFunction(model.V)
-    return fem.form(ufl.inner(sigma(u, model.E, model.boom.poisson_ratio), epsilon(v)) * model.dx)
+def hinge_vector(model: Model) -> np.ndarray:
+    """r = X - O (owned nodal values, interleaved): the position from the hinge O = (0, -H, 0)."""
+    r = fem.Function(model.V)
+    H = model.boom.hinge_offset
+    r.interpolate(lambda x: np.vstack([x[0], x[1] + H, x[2]]))
+    return r.vector.array_r.copy()
 
 
 def mass_ufl(model: Model):
@@ -116,21 +118,18 @@ class ModalModel:
     """K, M (with the supports), the fixed loads and the eigen solver of one (boom, level, support)."""
 
     def __init__(self, boom: Boom, level: str, support: str = "rigid-arm", half: bool | None = None):
-        """half: the symmetric half model (reference/solid.py Model), whose modes are the in-plane ones
-        that the luffing loads excite; default for the symmetric supports (HALF_SUPPORTS)."""
+        """half: as for reference/solid.py's Model (the symmetric half, whose modes are the in-plane
+        ones that the luffing loads excite, by default where the support allows it)."""
         start = time.perf_counter()
         self.level, self.support = level, support
-        self.model = model = Model(boom, level, support, half=support in HALF_SUPPORTS if half is None else half)
+        self.model = model = Model(boom, level, support, half=half)
         self.comm = model.comm
-        k_form = stiffness_form(model)
+        k_form = fem.form(stiffness_ufl(model))
         self.stiffness = Supported(model, k_form)          # K_s^{-1}: one factorization for every tip mass
         self.K = assembled(k_form)
         self.n_local = self.K.getLocalSize()[0]
         self._x, self._y = self.stiffness.new_vector(), self.stiffness.new_vector()
-        r = fem.Function(model.V)
-        H = boom.hinge_offset
-        r.interpolate(lambda x: np.vstack([x[0], x[1] + H, x[2]]))
-        self.r = r.vector.array_r.copy()
+        self.r = hinge_vector(model)
         self.unit = {name: load_vector(model, load).array_r.copy() for name, load in unit_loads(boom).items()}
         self.c = point_functional(model)
         z = self.stiffness.new_vector()

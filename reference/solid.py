@@ -163,9 +163,12 @@ class Model:
     traction of M_B carries M_B / 2 (check_sections); the response is the full model's. Its modes are
     the symmetric (in-plane) ones only: the antisymmetric ones are not excited by symmetric loads."""
 
-    def __init__(self, boom: Boom, level: str, support: str, half: bool = False):
+    def __init__(self, boom: Boom, level: str, support: str, half: bool | None = None):
+        """half: None (the default) for the half model exactly where the support is symmetric
+        (HALF_SUPPORTS); False meshes the whole section."""
         if support not in SUPPORTS:
             raise ProblemError(f"unknown support {support!r}; valid supports are {', '.join(SUPPORTS)}")
+        half = support in HALF_SUPPORTS if half is None else half
         if half and support == "stiff-arm":
             raise ProblemError("the stiff-arm support is meshed in full (half=False)")
         self.boom, self.level, self.support, self.half = boom, level, support, half
@@ -277,6 +280,12 @@ class Model:
 
 # --- Linear statics: one factorization, many load cases --------------------------------------------
 
+def stiffness_ufl(model: Model):
+    """a(u, v) = int sigma(u) : eps(v) dx, the stiffness of every solid model."""
+    u, v = ufl.TrialFunction(model.V), ufl.TestFunction(model.V)
+    return ufl.inner(sigma(u, model.E, model.boom.poisson_ratio), epsilon(v)) * model.dx
+
+
 def load_vector(model: Model, load: Load) -> PETSc.Vec:
     """F_i = l(v_i), assembled without any boundary condition."""
     model.set_load(load)
@@ -290,8 +299,7 @@ class LinearSolid:
 
     def __init__(self, model: Model):
         self.model = model
-        u, v = ufl.TrialFunction(model.V), ufl.TestFunction(model.V)
-        self.a_form = fem.form(ufl.inner(sigma(u, model.E, model.boom.poisson_ratio), epsilon(v)) * model.dx)
+        self.a_form = fem.form(stiffness_ufl(model))
         self.supported = Supported(model, self.a_form)
 
     def load_vector(self, load: Load):
@@ -306,11 +314,10 @@ class LinearSolid:
 
 
 class StaticSolver:
-    """Tip deflection of any load, with the supports of the model applied (the symmetric half model
-    where the support is symmetric, HALF_SUPPORTS; `half=False` meshes the whole section)."""
+    """Tip deflection of any load, with the supports of the model applied (`half` as for Model)."""
 
     def __init__(self, boom: Boom, level: str, support: str, half: bool | None = None):
-        self.model = Model(boom, level, support, half=support in HALF_SUPPORTS if half is None else half)
+        self.model = Model(boom, level, support, half=half)
         self.solid = LinearSolid(self.model)
 
     def response(self, load: Load) -> float:
@@ -329,6 +336,7 @@ class TipDeflections:
     ranks: int
     wall_time: float           # s, mesh read, assembly, factorization and all solves
     unit: dict = dataclasses.field(default_factory=dict)  # unit case -> w per unit coefficient (linear)
+    mesh: str = ""             # the mesh file's name (meshes/cache/)
 
     def __getitem__(self, case):
         return self.deflections[case]
@@ -352,7 +360,7 @@ def unit_tip_deflections(boom: Boom, level: str, support: str = "rigid-arm") -> 
     solver = StaticSolver(boom, level, support)
     unit = {name: solver.response(load) for name, load in unit_loads(boom).items()}
     return TipDeflections(level, support, {}, solver.model.dofs, MPI.COMM_WORLD.size,
-                          time.perf_counter() - start, unit)
+                          time.perf_counter() - start, unit, solver.model.mesh_path.name)
 
 
 def combine(unit: dict, angle_deg: float, tip_mass: float) -> float:
@@ -480,14 +488,14 @@ def cached(kind: str, boom: Boom, args: dict, compute):
 
 def result_to_json(r: TipDeflections) -> dict:
     return {"level": r.level, "support": r.support, "dofs": r.dofs, "ranks": r.ranks,
-            "wall_time": r.wall_time, "unit": r.unit,
+            "wall_time": r.wall_time, "unit": r.unit, "mesh": r.mesh,
             "deflections": [{"angle_deg": a, "tip_mass": m, "w": w} for (a, m), w in r.deflections.items()]}
 
 
 def result_from_json(d: dict) -> TipDeflections:
     return TipDeflections(d["level"], d["support"],
                           {(c["angle_deg"], c["tip_mass"]): c["w"] for c in d["deflections"]},
-                          d["dofs"], d["ranks"], d["wall_time"], d["unit"])
+                          d["dofs"], d["ranks"], d["wall_time"], d["unit"], d.get("mesh", ""))
 
 
 def write_json(path: Path, data) -> None:

@@ -89,7 +89,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import ufl
 from dolfinx import fem, la
 from dolfinx.fem import petsc as fem_petsc
 from mpi4py import MPI
@@ -97,8 +96,9 @@ from petsc4py import PETSc
 
 from ancf import luffing
 from ancf.problem import Boom, ProblemError
-from meshes.boom_mesh import A2, ARM, BOOM, LEVELS, TIP, level_cells
-from reference.solid import HALF_SUPPORTS, SUPPORTS, LinearSolid, Model, case_load, epsilon, sigma, unit_loads
+from meshes.boom_mesh import LEVELS, level_cells
+from reference.modal import J, P, hinge_vector, mass_ufl
+from reference.solid import SUPPORTS, LinearSolid, Model, case_load, stiffness_ufl, unit_loads
 from reference.supports import Supported
 
 BETA, GAMMA = 0.25, 0.5                  # Newmark, the trapezoidal rule (as ancf.dynamics)
@@ -143,19 +143,13 @@ class DynamicSolid:
             raise ProblemError(f"unknown support {support!r}; valid supports are {', '.join(SUPPORTS)}")
         level_cells(level)
         self.boom, self.level, self.support = boom, level, support
-        self.model = model = Model(boom, level, support, half=support in HALF_SUPPORTS)   # as the statics
+        self.model = model = Model(boom, level, support)   # the half model where the statics use it
         self.comm = model.comm
         mesh, V = model.mesh, model.V
         self.static = LinearSolid(model)                       # K factorized: the static start
 
-        u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
-        self.k_ufl = ufl.inner(sigma(u, model.E, boom.poisson_ratio), epsilon(v)) * model.dx
-        m_ufl = boom.density * ufl.inner(u, v) * model.dx(BOOM)
-        if support == "stiff-arm":
-            m_ufl += boom.density * ufl.inner(u, v) * model.dx(ARM)
-        if boom.tip_mass > 0.0:
-            m_ufl += boom.tip_mass / boom.area * ufl.inner(u, v) * model.ds(TIP)
-        self.m_ufl = m_ufl
+        self.k_ufl = stiffness_ufl(model)
+        self.m_ufl = m_ufl = mass_ufl(model)
         self.m_form = fem.form(m_ufl)
         self.K = fem_petsc.assemble_matrix(fem.form(self.k_ufl))
         self.K.assemble()
@@ -174,10 +168,7 @@ class DynamicSolid:
 
         # work vectors, the nodal fields r = X - O, J r, P r
         self.s_vec, self.b_vec, self.x_vec, self.tmp = (self._vec() for _ in range(4))
-        H = boom.hinge_offset
-        r = fem.Function(V)
-        r.interpolate(lambda x: np.vstack([x[0], x[1] + H, x[2]]))
-        self.r = r.vector.array_r.copy()
+        self.r = hinge_vector(model)
         self.Jr, self.Pr = self.J(self.r), self.P(self.r)
         self.u_fun = fem.Function(V)
 
@@ -196,19 +187,8 @@ class DynamicSolid:
         V = self.model.V
         return la.create_petsc_vector(V.dofmap.index_map, V.dofmap.index_map_bs)
 
-    @staticmethod
-    def J(w: np.ndarray) -> np.ndarray:
-        """e_z x w on interleaved (x, y, z) dof values."""
-        out = np.zeros_like(w)
-        out[0::3], out[1::3] = -w[1::3], w[0::3]
-        return out
-
-    @staticmethod
-    def P(w: np.ndarray) -> np.ndarray:
-        """-e_z x (e_z x w) = (w_x, w_y, 0)."""
-        out = w.copy()
-        out[2::3] = 0.0
-        return out
+    J = staticmethod(J)        # e_z x w and -e_z x (e_z x w) on dof values (reference/modal.py)
+    P = staticmethod(P)
 
     def max_abs(self, x: np.ndarray) -> float:
         return self.comm.allreduce(float(np.max(np.abs(x))) if x.size else 0.0, op=MPI.MAX)

@@ -20,7 +20,7 @@ with F_x, F_y the pin forces (N) and b . u_theta the virtual work of the load in
 
 The result is the exact solution of B x = b on the admissible space: the operator b -> x is
 symmetric (it is Z (Z^T B Z)^{-1} Z^T for a basis Z of that space), which the modal reference uses
-to turn a functional into a load (tests/test_supports.py checks it).
+to turn a functional into a load (tests/test_modal_reference.py checks it).
 
 One MUMPS LU (`lu`) per operator, set up once and reused for every solve.
 """

@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ancf import dynamics, luffing
-from ancf.assembly import assemble
+from ancf import luffing
 from ancf.problem import Boom
 from reference import solid
 from reference.modal import ModalModel
@@ -43,7 +42,6 @@ def test_tip_functional_is_the_point_value(coarse):
     """c . u is u_y at (L, 0, 0) (Model.tip_deflection, dolfinx's point evaluation) for a static solution."""
     model, _ = coarse
     u = model.static_response(model.loads["gravity_y"])
-    model.model.tip_point  # the same point
     from dolfinx import fem
     f = fem.Function(model.model.V)
     f.vector.array[:] = u

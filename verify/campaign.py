@@ -177,15 +177,13 @@ class Runner:
 
 def _solid_units(boom: Boom, level: str, support: str, ranks: int, progress) -> dict:
     """The five unit load cases of one level (reference/solid.py), in a subprocess (verify/solid_process.py)."""
-    from meshes.boom_mesh import level_cells, mesh_file
-    from reference.solid import HALF_SUPPORTS
+    from meshes.boom_mesh import level_cells
     args = ["--levels", level, "--level", level, "--support", support, "--nonlinear-level", "none", "--no-cache"]
     args += [f"--set={name}={value!r}" for name, value in dataclasses.asdict(boom).items()]
     out = solid_process.run("reference.solid", args, ranks, lambda s: None, f"the solid of level {level!r}")
     run = out["runs"][0]
-    mesh = mesh_file(level, boom, arm=(support == "stiff-arm"), half=support in HALF_SUPPORTS)
     return {"level": level, "support": support, "unit": run["unit"], "dofs": run["dofs"], "ranks": run["ranks"],
-            "seconds": run["wall_time"], "cells": list(level_cells(level)), "mesh": mesh.name}
+            "seconds": run["wall_time"], "cells": list(level_cells(level)), "mesh": run["mesh"]}
 
 
 def _nonlinear(boom: Boom, level: str, angles, masses) -> dict:

@@ -40,7 +40,7 @@ from .cache import source_digest
 MODAL_CODE = ("reference/modal.py", "reference/supports.py", "reference/solid.py", "meshes", "ancf/problem.py")
 RESPONSE_CODE = ("reference/modal_response.py", "ancf/luffing.py", "verify/dynamic.py")
 RECORD_EVERY = 5          # store every 5th time level (5 ms at dt = 1 ms); metrics use the stored series
-INGREDIENTS = ("modes", "mesh", "time")
+INGREDIENTS = ("modes", "mesh", "time")     # of the reference's own error, in this order
 
 
 @dataclass(frozen=True)
@@ -254,10 +254,9 @@ def comparison(dyn: dict) -> list[dict]:
         if ref is None:
             continue
         f_ref = ref["first_in_plane_frequency"]
-        for s in dynamic_metrics.stage_metrics(run["t"], run["w"], ref["t"], ref["w"], f_ref):
+        for s in dynamic_metrics.stage_metrics(run["t"], run["w"], ref["t"], ref["w"], f_ref, swing=ref["swing"]):
             rows.append({"profile": run["profile"], "tip_mass": run["tip_mass"], "n_nodes": run["n_nodes"],
-                         "model_frequency": run["first_in_plane_frequency"], "reference_frequency": f_ref,
-                         "max_error_swing": s["max_abs_error"] / ref["swing"], **s})
+                         "model_frequency": run["first_in_plane_frequency"], "reference_frequency": f_ref, **s})
     return rows
 
 
@@ -276,9 +275,9 @@ def reference_error(dyn: dict) -> list[dict]:
     return rows
 
 
-# The dynamic gate: the luffing motion of the gated N against the modal reference. Tolerances (the
-# campaign's [acceptance] table may override them): the first in-plane frequency, the largest error of
-# the starting stage (before phase accumulates) as a fraction of the swing, and the amplitude while luffing.
+# The dynamic gate: the luffing motion of the gated N against the modal reference. Tolerances: the
+# first in-plane frequency, the largest error of the starting stage (before phase accumulates) as a
+# fraction of the swing, and the amplitude while luffing.
 DYNAMIC_TOLERANCES = {"frequency": 0.005, "starting": 0.02, "luffing_amplitude": 0.02}
 
 

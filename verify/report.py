@@ -441,7 +441,7 @@ REFERENCE_ERROR_TEXT = (
 
 def reference_error_table(rows, target):
     """Per (profile, mass, stage): each ingredient and the total, % of the swing, against the target."""
-    names = [n for n in ("modes", "mesh", "time") if any(n in r for r in rows)]
+    names = [n for n in dynamic_part.INGREDIENTS if any(n in r for r in rows)]
     lines = ["| profile | m (kg) | stage | swing (mm) | " + " | ".join(f"{n} (% of swing)" for n in names)
              + f" | total (%) | below {100 * target:g} % |", "|---|---|---|---|" + "---|" * (len(names) + 2)]
     for r in rows:
