@@ -16,7 +16,7 @@ Modes: K phi_i = omega_i^2 M phi_i on the admissible space (of the symmetric hal
 luffing: every load is symmetric about z = 0, so only the symmetric, in-plane modes are excited and
 only they are computed), the first `count` by SLEPc (Krylov-Schur
 on the shift-invert operator T = K_s^{-1} M about 0, K_s^{-1} the supported solve), then a
-Rayleigh-Ritz step on the converged vectors (Phi^T K Phi, Phi^T M Phi, scipy eigh), so that Phi is
+Rayleigh-Ritz step on the converged vectors (of T in the M inner product, scipy eigh), so that Phi is
 M-orthonormal to round-off and omega_i are Ritz values. Modal data, all small dense arrays:
 
     omega (K,)           rad/s
@@ -126,9 +126,8 @@ class ModalModel:
         self.comm = model.comm
         k_form = fem.form(stiffness_ufl(model))
         self.stiffness = Supported(model, k_form)          # K_s^{-1}: one factorization for every tip mass
-        self.K = assembled(k_form)
-        self.n_local = self.K.getLocalSize()[0]
         self._x, self._y = self.stiffness.new_vector(), self.stiffness.new_vector()
+        self.n_local = self._x.getLocalSize()
         self.r = hinge_vector(model)
         self.unit = {name: load_vector(model, load).array_r.copy() for name, load in unit_loads(boom).items()}
         self.c = point_functional(model)
@@ -205,15 +204,19 @@ class ModalModel:
         return X
 
     def modes(self, count: int) -> tuple[np.ndarray, np.ndarray]:
-        """(omega, Phi) of the first `count` modes, ascending, M-orthonormal (Rayleigh-Ritz)."""
+        """(omega, Phi) of the first `count` modes, ascending, M-orthonormal (Rayleigh-Ritz).
+
+        The Ritz step is on T = K_s^{-1} M in the M inner product, X^T M T X v = mu X^T M X v,
+        omega^2 = 1 / mu: through the supported solve, not through products with K, whose round-off
+        (K of this slender boom is ill-conditioned) would move the first frequency by ~1e-10."""
         X = self.eigenvectors(count)
-        KX = np.column_stack([self._times(self.K, x) for x in X.T])
         MX = np.column_stack([self.mass_times(x) for x in X.T])
-        Kr = self.comm.allreduce(X.T @ KX, op=MPI.SUM)
-        Mr = self.comm.allreduce(X.T @ MX, op=MPI.SUM)
-        values, V = scipy.linalg.eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T))
-        keep = np.argsort(values)[:count]
-        return np.sqrt(np.maximum(values[keep], 0.0)), X @ V[:, keep]
+        TX = np.column_stack([self.static_response(m) for m in MX.T])
+        Ar = self.comm.allreduce(MX.T @ TX, op=MPI.SUM)
+        Br = self.comm.allreduce(X.T @ MX, op=MPI.SUM)
+        mu, V = scipy.linalg.eigh(0.5 * (Ar + Ar.T), 0.5 * (Br + Br.T))
+        keep = np.argsort(mu)[::-1][:count]                  # the largest mu: the lowest frequencies
+        return 1.0 / np.sqrt(mu[keep]), X @ V[:, keep]
 
     def in_plane_share(self, Phi: np.ndarray) -> np.ndarray:
         """Per mode, the share of its kinetic energy phi^T M phi in u_x and u_y."""

@@ -186,7 +186,8 @@ def test_modal_reference_serial_and_two_ranks_agree():
     """[reference] ranks: the modal data on 2 MPI ranks (python -m reference.modal under mpirun, as the
     campaign runs it) give the serial w(t) to 1e-8 of the swing (coarse level, 10 modes, 0 kg, the
     paper profile over 2 s). Ranks change MUMPS's ordering and SLEPc's reductions: round-off only
-    (seen 3e-10 of the swing with reference.modal.EIGEN_TOLERANCE = 1e-12; 1e-10 left 2e-8)."""
+    (seen 2e-11 of the swing, the same in every run, with the Ritz step through the supported solve;
+    through products with the ill-conditioned K it varied from run to run up to 2e-8)."""
     records = {ranks: dynamic_part.modal_run(PAPER, "coarse", [0.0], 10, ranks, progress=print)["masses"]["0"]
                for ranks in (1, 2)}
     assert records[2]["ranks"] == 2
