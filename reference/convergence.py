@@ -1,11 +1,72 @@
-"""Mesh convergence of a quantity over a family of levels (numpy only, no dolfinx): one rule for the
-static and the dynamic reference's own error."""
+"""Mesh convergence of a quantity over a family of levels (numpy only, no dolfinx): the one rule for
+the static and the dynamic reference's own error.
+
+`estimate` turns a quantity's values on levels h_1 > h_2 > ... (coarse to fine) into a reference
+value and its own estimated relative error:
+
+- three levels or more, converging monotonically with an observed order p: the Richardson value of
+  the three finest, its error the finest level's distance to it ("richardson");
+- three levels or more without monotone convergence: the finest value, its error the spread of the
+  three finest (max - min) / |finest| ("spread"): the levels say the mesh has not settled, and the
+  reference is not better known than that;
+- two levels: the finest value, its error the last change over (h_1 / h_2)^2 - 1, order 2 assumed,
+  not observed ("assumed-order");
+- one level: the value, error unknown (NaN, "none").
+
+The error is never 0 unless the levels agree exactly.
+"""
 from __future__ import annotations
+
+import math
+from dataclasses import dataclass
 
 import numpy as np
 
 # Roache's safety factor of the grid convergence index with three levels and an observed order.
 GCI_SAFETY = 1.25
+ASSUMED_ORDER = 2.0      # Q2 elements' displacement converges at order 2 or better away from singularities
+RULES = {"richardson": "Richardson extrapolation of the three finest levels (observed order)",
+         "spread": "no monotone convergence: the spread of the three finest levels",
+         "assumed-order": f"two levels, order {ASSUMED_ORDER:g} assumed (not observed)",
+         "none": "one level: no estimate of its own error"}
+
+
+@dataclass(frozen=True)
+class Estimate:
+    value: float              # the reference value: extrapolated, or the finest level's
+    error: float              # its own estimated error, relative to |value| (NaN: unknown)
+    order: float | None       # the observed order of convergence (None: not observed)
+    rule: str                 # the key of RULES that gave `error`
+
+    @property
+    def converged(self) -> bool:
+        """Monotone convergence was observed (the only rule that needs no assumption)."""
+        return self.rule == "richardson"
+
+
+def estimate(h, f) -> Estimate:
+    """The reference value of f on levels h (coarse to fine) and its own error, by the rules above."""
+    h, f = np.asarray(h, dtype=float), np.asarray(f, dtype=float)
+    if f.size == 0 or f.size != h.size:
+        raise ValueError(f"estimate needs one value per level, got {f.size} values for {h.size} levels")
+    finest = float(f[-1])
+    if f.size == 1:
+        return Estimate(finest, math.nan, None, "none")
+    if f.size == 2:
+        change = abs(f[1] - f[0]) / ((h[0] / h[1]) ** ASSUMED_ORDER - 1.0)
+        return Estimate(finest, change / abs(finest), None, "assumed-order")
+    w, p = richardson(h[-3:], f[-3:])
+    if p is None:
+        return Estimate(finest, float(np.ptp(f[-3:])) / abs(finest), None, "spread")
+    return Estimate(float(w), abs(finest - w) / abs(w), p, "richardson")
+
+
+def level_estimate(h, f, index: int) -> Estimate:
+    """Level `index` itself as the reference: its distance to `estimate(h, f)` plus that one's error."""
+    best = estimate(h, f)
+    value = float(np.asarray(f, dtype=float)[index])
+    distance = abs(value - best.value) / abs(best.value)
+    return Estimate(value, distance + best.error, best.order, best.rule)
 
 
 def richardson(h: np.ndarray, f: np.ndarray) -> tuple[float, float | None]:

@@ -61,14 +61,14 @@ from ancf.problem import (PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError
                           check_angle, load_boom)
 from meshes import boom_mesh
 from meshes.boom_mesh import A1, A2, ARM, BOOM, LEVELS, TIP, level_cells, mesh_file
-from reference.convergence import richardson  # noqa: F401 (part of this module's API)
+from reference.convergence import estimate
+from reference.load_cases import combine
 from reference.supports import Supported
 
 SUPPORTS = ("rigid-arm", "stiff-arm", "clamped")
 HALF_SUPPORTS = ("rigid-arm", "clamped")  # symmetric about z = 0: solved on the half model (Model, half=True)
 ARM_STIFFNESS = 1000.0                # E_arm / E of the meshed arm
 QUADRATURE = {"quadrature_degree": 4}  # exact for Q2 stiffness on box cells; the default is 5x slower
-UNIT_CASES = ("gravity_x", "gravity_y", "tip_x", "tip_y", "moment")
 CACHE = Path(__file__).resolve().parents[1] / "reports" / "cache" / "solid"
 
 
@@ -132,17 +132,11 @@ class Load:
 
 
 def unit_loads(boom: Boom) -> dict[str, Load]:
-    """The five unit cases whose combination (`coefficients`) is every static case."""
+    """The five unit cases whose combination (reference/load_cases.py) is every static case."""
     weight = boom.density * boom.gravity
     return {"gravity_x": Load(body=(-weight, 0.0, 0.0)), "gravity_y": Load(body=(0.0, -weight, 0.0)),
             "tip_x": Load(tip=(-boom.gravity, 0.0, 0.0)), "tip_y": Load(tip=(0.0, -boom.gravity, 0.0)),
             "moment": Load(moment=boom.bending_moment)}
-
-
-def coefficients(phi: float, tip_mass: float) -> dict[str, float]:
-    """Weights of the unit cases at angle phi (rad) and tip mass m: g_local / g = -(sin phi, cos phi)."""
-    s, c = math.sin(phi), math.cos(phi)
-    return {"gravity_x": s, "gravity_y": c, "tip_x": tip_mass * s, "tip_y": tip_mass * c, "moment": 1.0}
 
 
 def case_load(boom: Boom, phi: float, tip_mass: float) -> Load:
@@ -363,12 +357,6 @@ def unit_tip_deflections(boom: Boom, level: str, support: str = "rigid-arm") -> 
                           time.perf_counter() - start, unit, solver.model.mesh_path.name)
 
 
-def combine(unit: dict, angle_deg: float, tip_mass: float) -> float:
-    """w(phi, m) = sum of the unit cases with `coefficients`."""
-    c = coefficients(math.radians(angle_deg), tip_mass)
-    return sum(c[name] * unit[name] for name in UNIT_CASES)
-
-
 def static_tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DEG,
                            tip_masses=PAPER_TIP_MASSES, support: str = "rigid-arm") -> TipDeflections:
     """Linear tip deflection w (m) for every angle (degrees) and tip mass (kg), one factorization."""
@@ -440,11 +428,10 @@ class Convergence:
 
 def convergence(boom: Boom, levels=tuple(LEVELS), angles_deg=PAPER_ANGLES_DEG, tip_masses=PAPER_TIP_MASSES,
                 support: str = "rigid-arm", run=None) -> Convergence:
-    """w on each level and the Richardson extrapolation (mesh size h = 1 / nx of the level family).
+    """w on each level and the reference value of reference.convergence.estimate (h = 1 / nx).
 
-    The estimated error of a level is its distance to the extrapolated value. Without an order (fewer
-    than three levels, or non-monotone values) the finest level stands for the limit, and its own
-    error estimate is its change from the level before (NaN with a single level).
+    The estimated error of a level is its distance to the reference value; the finest level's is the
+    estimate's own error (the one rule of reference/convergence.py).
     """
     run = run or static_tip_deflections
     levels = tuple(levels)
@@ -456,11 +443,10 @@ def convergence(boom: Boom, levels=tuple(LEVELS), angles_deg=PAPER_ANGLES_DEG, t
     for case in runs[0].deflections:
         f = np.array([r.deflections[case] for r in runs])
         values[case] = tuple(f)
-        w0, p = richardson(h[-3:], f[-3:]) if len(levels) >= 3 else (f[-1], None)
-        extrapolated[case], order[case] = w0, p
-        e = abs(f - w0) / abs(w0)
-        if p is None:  # the finest level: its last change, or nothing to say with one level
-            e[-1] = abs(f[-1] - f[-2]) / abs(f[-1]) if len(f) > 1 else math.nan
+        est = estimate(h, f)
+        extrapolated[case], order[case] = est.value, est.order
+        e = abs(f - est.value) / abs(est.value)
+        e[-1] = est.error
         error[case] = tuple(e)
     return Convergence(levels, values, extrapolated, order, error, runs)
 

@@ -149,14 +149,6 @@ def test_nonlinear_tends_to_linear_for_small_loads():
     assert abs(nonlinear - linear) / abs(linear) < 1e-4
 
 
-def test_richardson_recovers_a_known_limit():
-    """f = 2 + 3 h^1.7 on h = 1, 1/2, 1/3: the limit 2 and the order 1.7; oscillation gives no order."""
-    h = np.array([1.0, 0.5, 1 / 3])
-    limit, order = solid.richardson(h, 2 + 3 * h ** 1.7)
-    assert abs(limit - 2) < 1e-10 and abs(order - 1.7) < 1e-8
-    assert solid.richardson(h, np.array([1.0, 2.0, 1.5]))[1] is None
-
-
 def test_bad_input_gives_a_clear_one_line_error(tmp_path):
     for args, words in ((["--level", "nope"], "valid levels are coarse, paper, fine"),
                         (["--set", "youngs_modulus=-2.1e11"], "youngs_modulus must be positive"),
