@@ -40,9 +40,7 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -56,6 +54,7 @@ from scipy.linalg import lapack
 from . import constraints as cons
 from . import luffing
 from . import split
+from .files import write_text_atomic
 from .assembly import BoomModel, assemble, node_dofs, rotate, unrotate
 from .problem import Boom, frame
 from .statics import ConvergenceError
@@ -409,22 +408,13 @@ def natural_frequencies(model: BoomModel, phi: float = 0.0, count: int = 3) -> n
 
 
 def write_csv(result: DynamicResult, path) -> None:
-    """w(t) as CSV, written atomically (temp file in the same directory, then os.replace)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(f"# ANCF-FFR, N = {result.n_nodes}, profile {result.profile}, "
-                    f"dt = {result.dt:g} s, {result.method}\n")
-            f.write("t,phi,w,constraint_residual,iterations\n")
-            for row in zip(result.t, result.phi, result.tip_deflection, result.constraint_residual,
-                           result.iterations):
-                f.write(f"{row[0]:.9g},{row[1]:.12g},{row[2]:.12e},{row[3]:.3e},{row[4]:d}\n")
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    """w(t) as CSV, written atomically (ancf/files.py)."""
+    lines = [f"# ANCF-FFR, N = {result.n_nodes}, profile {result.profile}, dt = {result.dt:g} s, {result.method}",
+             "t,phi,w,constraint_residual,iterations"]
+    lines += [f"{row[0]:.9g},{row[1]:.12g},{row[2]:.12e},{row[3]:.3e},{row[4]:d}"
+              for row in zip(result.t, result.phi, result.tip_deflection, result.constraint_residual,
+                             result.iterations)]
+    write_text_atomic(path, "\n".join(lines) + "\n")
 
 
 def benchmark(out=sys.stdout) -> None:

@@ -16,9 +16,9 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 from pathlib import Path
 
+from ancf.files import atomic_path
 from ancf.problem import Boom, ProblemError
 
 GENERATOR_VERSION = 1
@@ -164,9 +164,7 @@ def _generate(path: Path, boom: Boom, cells: tuple[int, int, int], arm: bool, ha
         types = model.mesh.getElementTypes(3)
         if list(types) != [12]:
             raise RuntimeError(f"expected only 27-node hexahedra (gmsh type 12), got types {list(types)}")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.stem}.{os.getpid()}.msh")
-        gmsh.write(str(tmp))
-        os.replace(tmp, path)
+        with atomic_path(path, keep_suffix=True) as tmp:      # gmsh picks the format by the suffix
+            gmsh.write(str(tmp))
     finally:
         gmsh.finalize()

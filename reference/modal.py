@@ -46,6 +46,7 @@ from ancf.problem import Boom, ProblemError
 from meshes.boom_mesh import ARM, BOOM, TIP
 from reference.solid import Model, load_vector, stiffness_ufl, unit_loads
 from reference.supports import Supported, assembled, new_vector
+from reference.versions import imported_versions
 
 EIGEN_TOLERANCE = 1e-12
 
@@ -287,7 +288,8 @@ def modal_records(boom: Boom, level: str, masses, count: int, support: str = "ri
         say(f"level {level}, tip mass {float(m):g} kg: {count} modes in {data['eigen_seconds']:.1f} s, "
             f"{data['frequency_hz'][0]:.4f} .. {data['frequency_hz'][-1]:.1f} Hz")
     return {"level": level, "support": support, "dofs": model.dofs, "ranks": model.comm.size, "count": count,
-            "setup_seconds": model.setup_seconds, "seconds": time.perf_counter() - start, "masses": records}
+            "setup_seconds": model.setup_seconds, "seconds": time.perf_counter() - start, "masses": records,
+            "mesh": model.model.mesh_path.name, "versions": imported_versions()}
 
 
 def main(argv=None) -> int:

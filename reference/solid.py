@@ -40,7 +40,6 @@ import dataclasses
 import hashlib
 import json
 import math
-import os
 import sys
 import time
 from dataclasses import dataclass
@@ -57,12 +56,14 @@ from dolfinx.io import gmshio
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from ancf.files import write_text_atomic
 from ancf.problem import (PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, boom_from_dict,
                           check_angle, load_boom)
 from meshes import boom_mesh
 from meshes.boom_mesh import A1, A2, ARM, BOOM, LEVELS, TIP, level_cells, mesh_file
 from reference.convergence import estimate
 from reference.load_cases import combine
+from reference.versions import imported_versions
 from reference.supports import Supported
 
 SUPPORTS = ("rigid-arm", "stiff-arm", "clamped")
@@ -485,12 +486,8 @@ def result_from_json(d: dict) -> TipDeflections:
 
 
 def write_json(path: Path, data) -> None:
-    """Write atomically: a temporary file in the same directory, then rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(data, indent=1))
-    os.replace(tmp, path)
+    """Write atomically (ancf/files.py)."""
+    write_text_atomic(path, json.dumps(data, indent=1))
 
 
 def report(conv: Convergence, level: str, nonlinear: TipDeflections | None, linear_stiff: TipDeflections | None):
@@ -572,7 +569,7 @@ def main(argv=None) -> int:
                                      for lv, e in zip(conv.levels, conv.error[(a, m)])},
                            **({"nonlinear": nonlinear[(a, m)], "linear_same_level": linear_stiff[(a, m)]}
                               if nonlinear else {})} for a, m in conv.values],
-                "runs": [result_to_json(r) for r in conv.runs],
+                "runs": [result_to_json(r) for r in conv.runs], "versions": imported_versions(),
                 "nonlinear": result_to_json(nonlinear) if nonlinear else None})
     return 0
 

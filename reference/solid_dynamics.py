@@ -81,12 +81,9 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from dolfinx import fem, la
@@ -95,6 +92,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from ancf import luffing
+from ancf.files import write_text_atomic
 from ancf.problem import Boom, ProblemError
 from meshes.boom_mesh import LEVELS, level_cells
 from reference.modal import J, P, hinge_vector, mass_ufl
@@ -424,21 +422,11 @@ def simulate(boom: Boom, level: str, profile="paper", dt: float = 1e-3, t_end: f
 # --- Command line ----------------------------------------------------------------------------------
 
 def write_csv(result: DynamicSolidResult, path) -> None:
-    """t, phi, w as CSV, written atomically (temp file in the same directory, then os.replace)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(f"# 3D solid, level {result.level} ({result.dofs} dofs), support {result.support}, "
-                    f"profile {result.profile}, tip mass {result.tip_mass:g} kg, dt = {result.dt:g} s\n")
-            f.write("t,phi,w\n")
-            for row in zip(result.t, result.phi, result.w):
-                f.write(f"{row[0]:.9g},{row[1]:.12g},{row[2]:.12e}\n")
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    """t, phi, w as CSV, written atomically (ancf/files.py)."""
+    lines = [f"# 3D solid, level {result.level} ({result.dofs} dofs), support {result.support}, "
+             f"profile {result.profile}, tip mass {result.tip_mass:g} kg, dt = {result.dt:g} s", "t,phi,w"]
+    lines += [f"{row[0]:.9g},{row[1]:.12g},{row[2]:.12e}" for row in zip(result.t, result.phi, result.w)]
+    write_text_atomic(path, "\n".join(lines) + "\n")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -4,6 +4,7 @@ import dataclasses
 import pytest
 
 from ancf.problem import Boom
+from verify import ancf_cases
 from verify import ancf_convergence as ac
 from verify.cache import ResultCache
 from verify.campaign import Runner
@@ -88,7 +89,7 @@ def test_sparse_modes_are_the_dense_ones(n, m):
     from ancf.assembly import assemble
     model = assemble(Boom(tip_mass=m), n)
     dense = dynamics.natural_modes(model, 0.0, count=4)
-    f, share = ac.sparse_modes(model, 0.0, count=4)
+    f, share = ancf_cases.sparse_modes(model, 0.0, count=4)
     # the dense eigh of the whole spectrum (omega^2 over ~10 decades) keeps ~8 digits of the lowest
     assert f == pytest.approx(dense.frequencies, rel=1e-6)
     assert share == pytest.approx(dense.in_plane_fraction, abs=1e-6)

@@ -6,6 +6,7 @@ import pytest
 from verify.cache import ResultCache
 from verify.campaign import CampaignError, load_campaign, run_campaign
 from verify.report import write_report
+from verify.verdict import evaluate
 
 ANCF_ONLY = """
 [campaign]
@@ -30,7 +31,7 @@ def _campaign(tmp_path, text=ANCF_ONLY, quick=False):
 
 
 def test_paper_campaign_file_is_valid():
-    from verify.__main__ import DEFAULT_CAMPAIGN
+    from verify.campaign import DEFAULT_CAMPAIGN
     full, quick = load_campaign(DEFAULT_CAMPAIGN), load_campaign(DEFAULT_CAMPAIGN, quick=True)
     assert full.node_counts == (4, 10, 16, 22, 28) and full.gated_nodes == 28 and full.tolerance == 0.01
     assert len(full.cases()) == 10 and quick.cases() == full.cases()          # ANCF cases are cheap
@@ -94,15 +95,19 @@ def test_an_interrupted_run_keeps_what_finished(tmp_path):
 def test_report_of_an_ancf_only_campaign(tmp_path):
     c = _campaign(tmp_path)
     results = run_campaign(c, cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
-    out = write_report(results, tmp_path / "report")
+    out = write_report(results, evaluate(results), tmp_path / "report")
     for name in ("index.html", "summary.md", "cases.csv", "results.json", "deflection_m0.png",
                  "deflection_m50.png", "error_vs_nodes.png"):
         assert (out / name).stat().st_size > 0, name
     data = json.loads((out / "results.json").read_text())
-    assert len(data["comparison"]) == 8 and data["passed"] is True
+    # Beam theory has no estimate of its own error: it judges nothing, and the verdict says so.
+    verdict = data["verdict"]
+    assert len(verdict["static"]["rows"]) == 8 and verdict["passed"] is False
+    assert any("not judged" in n for n in verdict["notes"])
+    assert all("own error unknown" in f for f in verdict["failing"])
     html = (out / "index.html").read_text()
     assert html.count("data:image/png;base64,") == 3 and "Acceptance at N = 10" in html
-    assert "git_commit" in html and "dolfinx" in html
+    assert results["provenance"]["git_commit"] in html and "FAIL" in html
 
 
 def test_dynamic_part_of_a_campaign_and_its_report(tmp_path):
@@ -120,7 +125,7 @@ t_end = 0.6
     runs = results["dynamic"]["runs"]["ancf"]
     assert [r["n_nodes"] for r in runs] == [4, 10]
     assert runs[0]["t"][-1] == pytest.approx(0.6) and runs[1]["max_constraint_residual"] < 1e-12
-    out = write_report(results, tmp_path / "report")
+    out = write_report(results, evaluate(results), tmp_path / "report")
     assert (out / "dynamic_smoothed_m0.png").stat().st_size > 0
     assert "Dynamics: the luffing motion" in (out / "summary.md").read_text()
 
@@ -153,5 +158,5 @@ dynamic_tip_masses = [0.0]
     assert all(r["w_ancf"] == r["w_split"] != r["w_newton"] for r in results["ancf"])   # the judged method
     study = results["split_study"]
     assert [r["n_nodes"] for r in study["static"]["sweep"]] == [4, 50] and len(study["dynamic"]) == 1
-    md = (write_report(results, tmp_path / "report") / "summary.md").read_text()
+    md = (write_report(results, evaluate(results), tmp_path / "report") / "summary.md").read_text()
     assert "## The paper's split iteration against Newton" in md and "| 0.6 |" in md

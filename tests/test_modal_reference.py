@@ -13,6 +13,7 @@ from reference import solid
 from reference.modal import ModalModel
 from reference.modal_response import tip_history
 from tests.cli import run_module
+from verify import ancf_cases, solid_process
 from verify import dynamic as dynamic_part
 from verify.config import CampaignError
 
@@ -141,20 +142,27 @@ def test_bad_dynamic_reference_settings_are_explained(table, message):
 
 @pytest.fixture(scope="module")
 def gate_reference():
-    """The paper level's modal reference (32 modes, 0 kg, paper profile, 6 s: start, luffing, braking),
-    computed as the campaign does (a subprocess), and the campaign's time levels."""
+    """The quick campaign's modal reference (the paper level with 32 modes, the coarse with 8; 0 kg,
+    paper profile, 6 s: start, luffing, braking), computed as the campaign does (subprocesses), and
+    the campaign's time levels."""
     d = dynamic_part.DynamicCampaign(node_counts=(28,), tip_masses=(0.0,), profiles=("paper",), dt=1e-3,
-                                     t_end=6.0, compared_nodes=(28,), levels=("paper",), modes=8)
-    data = dynamic_part.modal_run(PAPER, "paper", [0.0], 32, 1, progress=print)["masses"]["0"]
-    ref = dynamic_part.reference_response(d, [data], "paper")
-    ref.update(tip_mass=0.0, profile="paper", first_in_plane_frequency=dynamic_part._first_in_plane(data))
+                                     t_end=6.0, compared_nodes=(28,), levels=("coarse", "paper"), modes=8)
+    records = [solid_process.modal_units(PAPER, level, [0.0], count, 1, progress=print)["masses"]["0"]
+               for level, count in (("coarse", 8), ("paper", 32))]
+    ref = dynamic_part.reference_response(d, records, "paper")
+    ref.update(tip_mass=0.0, profile="paper", first_in_plane_frequency=dynamic_part._first_in_plane(records[-1]))
     return d, ref
 
 
 def _gate(d, ref, boom):
-    run = dynamic_part.ancf_run(boom, 28, "paper", d.dt, d.t_end)
+    from verify.campaign import DYNAMIC_TOLERANCES
+    from verify.verdict import dynamic_verdict
+    run = ancf_cases.dynamic_run(boom, 28, "paper", d.dt, d.t_end)
     dyn = {"runs": {"ancf": [{"n_nodes": 28, "tip_mass": 0.0, "profile": "paper", **run}], "solid": [ref]}}
-    return dynamic_part.dynamic_gate(dynamic_part.comparison(dyn), 28)
+    results = {"campaign": {"gated_nodes": 28, "dynamic_tolerances": DYNAMIC_TOLERANCES,
+                            "reference_error_target": 0.001}, "dynamic": dyn}
+    verdict = dynamic_verdict(results)
+    return verdict["passed"], verdict["failing"]
 
 
 def test_dynamic_gate_passes_for_28_nodes(gate_reference):
@@ -188,7 +196,7 @@ def test_modal_reference_serial_and_two_ranks_agree():
     paper profile over 2 s). Ranks change MUMPS's ordering and SLEPc's reductions: round-off only
     (seen 2e-11 of the swing, the same in every run, with the Ritz step through the supported solve;
     through products with the ill-conditioned K it varied from run to run up to 2e-8)."""
-    records = {ranks: dynamic_part.modal_run(PAPER, "coarse", [0.0], 10, ranks, progress=print)["masses"]["0"]
+    records = {ranks: solid_process.modal_units(PAPER, "coarse", [0.0], 10, ranks, progress=print)["masses"]["0"]
                for ranks in (1, 2)}
     assert records[2]["ranks"] == 2
     t = np.arange(0, 2001) * 1e-3

@@ -5,7 +5,6 @@ Run: cd /work/main && .venv/bin/python -m pytest tests/test_solid.py
 import json
 import math
 
-import numpy as np
 import pytest
 
 from ancf.problem import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError

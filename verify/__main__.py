@@ -1,10 +1,13 @@
-"""Command line of the verification suite.
+"""Command line of the verification suite: `boomcheck` (or `python -m verify`).
 
-    python -m verify campaign [FILE] [--quick] [--force] [--out DIR]   the campaign and its report
-    python -m verify table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--angles DEG ...]
-                                                                        the ANCF static table (mm)
-    python -m verify benchmark [--repeat N] [--json FILE]               static solver figures
-    python -m verify baseline [--write]                                 regression baseline
+    boomcheck campaign [FILE] [--quick] [--force] [--out DIR] [--verbose]   the campaign and its report
+    boomcheck report RESULTS_JSON [--out DIR]        rebuild a report from its results.json (no dolfinx)
+    boomcheck table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--angles DEG ...]
+                                                                             the ANCF static table (mm)
+    boomcheck benchmark [--repeat N] [--json FILE]                           static solver figures
+    boomcheck baseline [--write]                                             regression baseline
+
+Exit status: 0 pass (or done), 1 the verdict or the baseline failed, 2 bad input, 130 interrupted.
 """
 from __future__ import annotations
 
@@ -21,9 +24,11 @@ from ancf.problem import (PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_
 from ancf.split import check_p
 from ancf.statics import ConvergenceError, check_method
 
-from .cache import ROOT, write_text_atomic
+from ancf.files import write_text_atomic
 
-DEFAULT_CAMPAIGN = ROOT / "verify" / "campaigns" / "paper.toml"
+from .cache import ROOT
+from .campaign import DEFAULT_CAMPAIGN
+
 
 
 def _p_value(text) -> float:
@@ -34,24 +39,43 @@ def _p_value(text) -> float:
     return check_p(value)
 
 
+def _print_verdict(verdict: dict) -> None:
+    from .verdict import headline
+    for line in verdict["notes"]:
+        print(f"note: {line}")
+    for line in verdict["small_deformation"]:
+        print(f"warning: {line}")
+    for line in verdict["failing"]:
+        print(f"FAIL {line}")
+    print(headline(verdict))
+
+
 def cmd_campaign(args) -> int:
     from .campaign import load_campaign, run_campaign
-    from .metrics import comparison, gate
     from .report import write_report
+    from .solid_process import compiler_log
+    from .verdict import evaluate
+    compiler_log(args.verbose)
     campaign = load_campaign(args.file, quick=args.quick)
     print(f"Campaign {campaign.name}: {campaign.title}")
     t0 = time.perf_counter()
     results = run_campaign(campaign, force=args.force, progress=lambda s: print(s, flush=True))
-    out = write_report(results, args.out)
-    passed, failing = gate(comparison(results))
+    verdict = evaluate(results)
+    out = write_report(results, verdict, args.out)
     print(f"\nReport: {out / 'index.html'} (and summary.md, cases.csv, results.json)")
     print(f"Wall time {time.perf_counter() - t0:.1f} s; {results['run']['reused']} of "
           f"{results['run']['steps']} steps from the cache")
-    for r in failing:
-        print(f"FAIL N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg: "
-              f"error {100 * r['rel_error']:.3f} % >= {100 * campaign.tolerance:g} %")
-    print("PASS" if passed else "FAIL", f"(N = {campaign.gated_nodes}, tolerance {100 * campaign.tolerance:g} %)")
-    return 0 if passed else 1
+    _print_verdict(verdict)
+    return 0 if verdict["passed"] else 1
+
+
+def cmd_report(args) -> int:
+    from .report import load_results, write_report
+    results, verdict = load_results(args.results)
+    out = write_report(results, verdict, args.out or args.results.resolve().parent)
+    print(f"Report: {out / 'index.html'} (rebuilt from {args.results}; the verdict as stored)")
+    _print_verdict(verdict)
+    return 0 if verdict["passed"] else 1
 
 
 def parse_angles(words) -> tuple:
@@ -111,30 +135,43 @@ def cmd_baseline(args) -> int:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m verify", description=__doc__,
+    prog = "boomcheck" if Path(sys.argv[0]).name == "boomcheck" else "python -m verify"
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("campaign", help="run a campaign and write its report")
-    p.add_argument("file", nargs="?", default=DEFAULT_CAMPAIGN, type=Path)
-    p.add_argument("--quick", action="store_true", help="only the campaign's [quick] subset")
+    p = sub.add_parser("campaign", help="run a campaign and write its report",
+                       description="Run every model on every case of a campaign file (cached, resumable) and "
+                       "write its report; exit 1 when the verdict fails.")
+    p.add_argument("file", nargs="?", default=DEFAULT_CAMPAIGN, type=Path,
+                   help="campaign file (TOML; default verify/campaigns/paper.toml)")
+    p.add_argument("--quick", action="store_true", help="only the campaign's [quick] subset (what CI gates on)")
     p.add_argument("--force", action="store_true", help="recompute everything, ignoring the cache")
     p.add_argument("--out", type=Path, default=None, help="report directory (default reports/<name>)")
+    p.add_argument("--verbose", action="store_true", help="also show FFCx's compiler log")
     p.set_defaults(run=cmd_campaign)
-    p = sub.add_parser("table", help="print the ANCF static table and write it as CSV")
-    p.add_argument("--csv", type=Path, default=ROOT / "reports" / "ancf_static_table.csv")
-    p.add_argument("--config", type=Path, default=None, help="TOML file with a [boom] variant")
+    p = sub.add_parser("report", help="rebuild a report from its results.json (needs no dolfinx)",
+                       description="Rebuild index.html, summary.md, cases.csv and the figures from a stored "
+                       "results.json, with the verdict as it was computed; exit 1 when that verdict failed.")
+    p.add_argument("results", type=Path, help="a campaign's results.json (reports/<name>/results.json)")
+    p.add_argument("--out", type=Path, default=None, help="report directory (default: the file's directory)")
+    p.set_defaults(run=cmd_report)
+    p = sub.add_parser("table", help="print the ANCF static table (mm) and write it as CSV (m, s)")
+    p.add_argument("--csv", type=Path, default=ROOT / "reports" / "ancf_static_table.csv",
+                   help="CSV file to write (lengths in m, times in s; default reports/ancf_static_table.csv)")
+    p.add_argument("--config", type=Path, default=None,
+                   help="TOML file with a [boom] variant (SI units: m, Pa, kg/m^3, kg, N m)")
     p.add_argument("--method", default="newton",
                    help="whose w the table prints: newton, split-iteration (the paper's) or partitioned-newton")
-    p.add_argument("--p", default="0", help="the paper's splitting parameter in [0, 1) (eqs. 52-56)")
+    p.add_argument("--p", default="0", help="the paper's splitting parameter in [0, 1) (eqs. 52-56), dimensionless")
     p.add_argument("--angles", nargs="+", default=None, metavar="DEG",
                    help="boom angles in degrees (default: the paper's 0 15 30 45 60)")
     p.set_defaults(run=cmd_table)
-    p = sub.add_parser("benchmark", help="timings of the static solver")
-    p.add_argument("--repeat", type=int, default=5)
-    p.add_argument("--json", type=Path, default=None, help="also write the figures to this JSON file")
+    p = sub.add_parser("benchmark", help="timings of the static solver (s)")
+    p.add_argument("--repeat", type=int, default=5, help="repetitions of each timing (the best is shown)")
+    p.add_argument("--json", type=Path, default=None, help="also write the figures (s) to this JSON file")
     p.set_defaults(run=cmd_benchmark)
-    p = sub.add_parser("baseline", help="compare with (or --write) the committed regression baseline")
-    p.add_argument("--write", action="store_true")
+    p = sub.add_parser("baseline", help="compare the quick campaign with (or --write) the committed regression baseline")
+    p.add_argument("--write", action="store_true", help="rewrite verify/baseline/paper-quick.json after an intended change")
     p.set_defaults(run=cmd_baseline)
     args = parser.parse_args(argv)
     try:

@@ -1,18 +1,32 @@
-"""The ANCF-FFR side of the static campaign: tip deflections by every static method of ancf.statics.
+"""The ANCF-FFR side of the campaign: the records of its static cases and of its luffing runs.
 
-w_newton is exact Newton, w_split the paper's split iteration of section 2.5 (an approximation; its
-p is the paper's), w_partitioned our coordinate-partitioned Newton; w_ancf is the campaign's chosen
-method, the one the reference judges.
+Static: w_newton is exact Newton, w_split the paper's split iteration of section 2.5 (an
+approximation; its p is the paper's), w_partitioned our coordinate-partitioned Newton; w_ancf is the
+campaign's chosen method, the one the reference judges.
+
+Dynamic: w(t) and phi(t) of ancf.dynamics.simulate every RECORD_EVERY-th time level, and the first
+natural frequencies at phi = 0 (`sparse_modes`). The dynamic campaign and the ANCF convergence study
+share these records (`dynamic_unit`: one kind, one set of inputs), so a run both need is run once.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
-from ancf.assembly import assemble
+import numpy as np
+
+from ancf import dynamics, luffing
+from ancf.assembly import assemble, node_dofs
 from ancf.problem import Boom
 from ancf.split import check_p
 from ancf.statics import check_method, newton, partitioned_newton, split_iteration
+
+from .cache import source_digest
+
+# The code behind this module's records: the solver and this module.
+SOURCES = ("ancf", "verify/ancf_cases.py")
+RECORD_EVERY = 5          # store every 5th time level (5 ms at dt = 1 ms); metrics use the stored series
 
 
 def case_record(model, angle_deg: float, method: str = "newton", p: float = 0.0,
@@ -63,3 +77,52 @@ def static_table(boom: Boom, node_counts, angles_deg, tip_masses, method: str = 
             t_asm = (time.perf_counter() - t0) / len(angles_deg)
             rows += [case_record(model, a, method, p, t_asm) for a in angles_deg]
     return rows
+
+
+# --- Dynamics --------------------------------------------------------------------------------------
+
+def series(t, w, phi=None) -> dict:
+    """A history as stored in a record: every RECORD_EVERY-th time level."""
+    out = {"t": np.asarray(t)[::RECORD_EVERY].tolist(), "w": np.asarray(w)[::RECORD_EVERY].tolist()}
+    if phi is not None:
+        out["phi"] = np.asarray(phi)[::RECORD_EVERY].tolist()
+    return out
+
+
+def sparse_modes(model, phi: float = 0.0, count: int = 4):
+    """ancf.dynamics.natural_modes' problem (K_g x = omega^2 M x on the null space of C_e) by sparse
+    shift-invert Lanczos instead of a dense eigh: at N = 400 (4800 unknowns) the dense solve costs
+    most of a minute, this a fraction of a second. Returns (Hz ascending, in-plane shares)."""
+    import scipy.sparse.linalg as spla
+    T = dynamics.constraint_null_basis(model, phi)
+    K = (T.T @ model.stiffness_global(phi) @ T).tocsc()
+    M = (T.T @ model.mass_matrix @ T).tocsc()
+    K, M = 0.5 * (K + K.T), 0.5 * (M + M.T)
+    omega2, z = spla.eigsh(K, k=count, M=M, sigma=0.0, which="LM")
+    order = np.argsort(omega2)
+    omega2, shapes = omega2[order], T @ z[:, order]
+    r = shapes[np.concatenate([node_dofs(i) for i in range(model.n_nodes)])].reshape(-1, 3, count)
+    share = np.sum(r[:, :2] ** 2, axis=(0, 1)) / np.sum(r ** 2, axis=(0, 1))
+    return np.sqrt(np.maximum(omega2, 0.0)) / (2 * math.pi), share
+
+
+def dynamic_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float) -> dict:
+    """One luffing run's record: w(t), phi(t), cost, constraint residual, first natural frequencies."""
+    model = assemble(boom, n_nodes)
+    result = dynamics.simulate(model, luffing.PROFILES[profile], dt=dt, t_end=t_end)
+    freqs, shares = sparse_modes(model, 0.0, count=4)
+    in_plane = [float(f) for f, share in zip(freqs, shares) if share > 0.5]
+    return {**series(result.t, result.tip_deflection, result.phi), "seconds": result.seconds,
+            "iterations_per_step": float(np.mean(result.iterations[1:])),
+            "max_constraint_residual": float(np.max(result.constraint_residual)),
+            "frequencies": [float(f) for f in freqs], "in_plane_fraction": [float(x) for x in shares],
+            "first_in_plane_frequency": in_plane[0] if in_plane else None}
+
+
+def dynamic_unit(runner, boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float, label: str = "") -> dict:
+    """dynamic_run through the campaign's Runner (boom carries the tip mass), labelled."""
+    inputs = {"boom": dataclasses.asdict(boom), "n_nodes": n_nodes, "profile": profile, "dt": dt,
+              "t_end": t_end, "every": RECORD_EVERY}
+    label = label or f"ANCF dynamics N={n_nodes:3d} dt={dt:g} s m={boom.tip_mass:g} kg {profile}"
+    return runner(label, "ancf-dynamic", inputs, source_digest(*SOURCES),
+                  lambda: dynamic_run(boom, n_nodes, profile, dt, t_end))

@@ -24,8 +24,8 @@ steps" because a 10 s run at dt / 4 costs several times a run at dt (N = 400 at 
 the whole of it would run for minutes on a 2-core machine. The trapezoidal rule's relative period
 error, (omega dt)^2 / 12, is negligible for the first mode at dt = 1 ms and does not depend on N; the
 temporal part comes from the higher modes the impulses excite, and the two N show how it varies
-with N. The limit runs at dt only. Every run is one cached unit (kind "ancf-convergence"), w recorded every RECORD_EVERY-th
-time level as in verify/dynamic.py.
+with N. The limit runs at dt only. Every run is one cached unit, the same record as the dynamic
+campaign's (verify/ancf_cases.dynamic_unit): a run both need is run once.
 
 Per (profile, mass, N, stage), `decomposition` gives (verify/dynamic_metrics.stage_metrics, every
 error relative to the reference's swing, max w_ref - min w_ref over its run):
@@ -34,30 +34,25 @@ error relative to the reference's swing, max w_ref - min w_ref over its run):
 * spatial part: N against the limit at the same dt;
 * temporal part: N at dt against N at dt / 4 (where run);
 * the first in-plane frequency of N (ancf.dynamics.natural_modes' problem at phi = 0, by sparse
-  shift-invert in `sparse_modes`, in-plane share > 0.5),
+  shift-invert in verify/ancf_cases.sparse_modes, in-plane share > 0.5),
   its error against the reference's, and the post-braking amplitude error that this frequency error
   alone predicts (verify/post_braking: A = 2 a |H| |sin(pi f T)|, a ~ 1 / f), beside the measured one.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 
-from ancf import dynamics, luffing
-from ancf.assembly import assemble
 from ancf.problem import check_nodes
 
-from . import dynamic_metrics, post_braking
-from .cache import source_digest
+from . import ancf_cases, dynamic_metrics, post_braking
 from .config import CampaignError
 
 DEFAULT_NODES = (22, 28, 100, 200)
 DEFAULT_LIMIT = 400
 TEMPORAL_NODES = (28, 200)      # N run at dt / FINE_FACTOR as well (the module docstring says why)
 FINE_FACTOR = 4
-RECORD_EVERY = 5                # as verify/dynamic.py: every 5th time level
 PAPER_CLAIM = "are almost completely aligned"   # the paper on its 22- and 28-node dynamic results
 ALIGNED_BELOW = 0.02            # ours: a max gap under 2 % of the swing reads as one line on a figure
 
@@ -81,36 +76,6 @@ def load_settings(table: dict, source: str) -> tuple[tuple, int]:
     return tuple(nodes), limit
 
 
-def sparse_modes(model, phi: float = 0.0, count: int = 4):
-    """ancf.dynamics.natural_modes' problem (K_g x = omega^2 M x on the null space of C_e) by sparse
-    shift-invert Lanczos instead of a dense eigh: at N = 400 (4800 unknowns) the dense solve costs
-    most of a minute, this a fraction of a second. Returns (Hz ascending, in-plane shares)."""
-    import scipy.sparse.linalg as spla
-    from ancf.assembly import node_dofs
-    from ancf.dynamics import constraint_null_basis
-    T = constraint_null_basis(model, phi)
-    K = (T.T @ model.stiffness_global(phi) @ T).tocsc()
-    M = (T.T @ model.mass_matrix @ T).tocsc()
-    K, M = 0.5 * (K + K.T), 0.5 * (M + M.T)
-    omega2, z = spla.eigsh(K, k=count, M=M, sigma=0.0, which="LM")
-    order = np.argsort(omega2)
-    omega2, shapes = omega2[order], T @ z[:, order]
-    r = shapes[np.concatenate([node_dofs(i) for i in range(model.n_nodes)])].reshape(-1, 3, count)
-    share = np.sum(r[:, :2] ** 2, axis=(0, 1)) / np.sum(r ** 2, axis=(0, 1))
-    return np.sqrt(np.maximum(omega2, 0.0)) / (2 * math.pi), share
-
-
-def ancf_unit(boom, n_nodes: int, profile: str, dt: float, t_end: float) -> dict:
-    """One run: w(t) every RECORD_EVERY-th level, wall time, the first in-plane frequency."""
-    model = assemble(boom, n_nodes)
-    result = dynamics.simulate(model, luffing.PROFILES[profile], dt=dt, t_end=t_end)
-    freqs, shares = sparse_modes(model, 0.0, count=4)
-    in_plane = [float(f) for f, share in zip(freqs, shares) if share > 0.5]
-    return {"t": result.t[::RECORD_EVERY].tolist(), "w": result.tip_deflection[::RECORD_EVERY].tolist(),
-            "seconds": result.seconds, "frequencies": [float(f) for f in freqs],
-            "first_in_plane_frequency": in_plane[0] if in_plane else None}
-
-
 def planned_runs(nodes, limit, dt, temporal_nodes=TEMPORAL_NODES, fine_factor=FINE_FACTOR):
     """(N, dt) of the study: every N and the limit at dt, the temporal N at dt / fine_factor."""
     runs = [(n, dt) for n in tuple(nodes) + (limit,)]
@@ -127,17 +92,12 @@ def run_study(d, boom, runner, progress=print, temporal_nodes=TEMPORAL_NODES,
     limit = int(getattr(d, "decomposition_limit", DEFAULT_LIMIT))
     if not nodes:
         return {}
-    boom_inputs, code = dataclasses.asdict(boom), source_digest("ancf")
     plan = planned_runs(nodes, limit, d.dt, temporal_nodes, fine_factor)
     runs = []
     for profile in d.profiles:
         for m in d.tip_masses:
-            b = boom.with_(tip_mass=m)
             for n, dt in plan:
-                inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "profile": profile, "dt": dt,
-                          "t_end": d.t_end, "every": RECORD_EVERY, "record": 2}   # 2: sparse_modes
-                rec = runner(f"ANCF convergence N={n:3d} dt={dt:g} s m={m:g} kg {profile}", "ancf-convergence",
-                             inputs, code, lambda: ancf_unit(b, n, profile, dt, d.t_end))
+                rec = ancf_cases.dynamic_unit(runner, boom.with_(tip_mass=m), n, profile, dt, d.t_end)
                 runs.append({"n_nodes": n, "tip_mass": m, "profile": profile, "dt": dt, **rec})
     return {"settings": {"nodes": list(nodes), "limit": limit, "dt": d.dt, "fine_dt": d.dt / fine_factor,
                          "temporal_nodes": [n for n in nodes if n in temporal_nodes], "t_end": d.t_end,

@@ -17,7 +17,9 @@ from pathlib import Path
 from ancf import dynamics, luffing
 from ancf.assembly import assemble
 
-from .cache import ROOT, write_json_atomic
+from ancf.files import write_json_atomic
+
+from .cache import ROOT
 
 BASELINE = ROOT / "verify" / "baseline" / "paper-quick.json"
 # Tolerances: ANCF is deterministic numpy/scipy (differences are round-off, ~1e-12); the solid goes
@@ -35,10 +37,12 @@ def dynamic_samples(boom) -> dict:
     return {f"t={t:.2f}": float(w) for t, w in zip(r.t[::every], r.tip_deflection[::every])}
 
 
-def snapshot(results: dict, boom) -> dict:
+def snapshot(results: dict, verdict: dict, boom) -> dict:
+    """The numbers held against the baseline: the judged ANCF w of every case (from the verdict's rows),
+    the solid's unit responses, an ANCF luffing history."""
     return {
-        "ancf": {f"N={r['n_nodes']} phi={r['angle_deg']:g} m={r['tip_mass']:g}": r["w_newton"]
-                 for r in results["ancf"]},
+        "ancf": {f"N={r['n_nodes']} phi={r['angle_deg']:g} m={r['tip_mass']:g}": r["w_ancf"]
+                 for r in verdict["static"]["rows"]},
         "solid": {f"{level} {name}": value for level, rec in results["solid_levels"].items()
                   for name, value in rec["unit"].items()},
         "ancf_dynamic": dynamic_samples(boom),
@@ -69,16 +73,18 @@ def differences(new: dict, old: dict) -> list[str]:
     return moved
 
 
-def quick_results(progress=print):
-    from .campaign import load_campaign, run_campaign
-    from .__main__ import DEFAULT_CAMPAIGN
+def quick_results(progress=print, cache=None):
+    """(campaign, results) of the quick campaign without its dynamic part; cache: a verify.cache.ResultCache
+    (default the tree's reports/cache)."""
+    from .campaign import DEFAULT_CAMPAIGN, load_campaign, run_campaign
     c = dataclasses.replace(load_campaign(DEFAULT_CAMPAIGN, quick=True), dynamic=None)
-    return c, run_campaign(c, progress=progress)
+    return c, run_campaign(c, progress=progress, cache=cache)
 
 
 def main(write: bool = False) -> int:
+    from .verdict import evaluate
     c, results = quick_results()
-    snap = snapshot(results, c.boom)
+    snap = snapshot(results, evaluate(results), c.boom)
     if write:
         write_json_atomic(BASELINE, snap)
         print(f"written {BASELINE}")

@@ -1,18 +1,45 @@
-"""Results cached by a hash of their inputs and of the code that computed them; atomic writes.
+"""Results cached by a hash of their inputs, of the code that computed them and of the libraries it
+ran on; atomic writes.
 
-A record is written to a temporary file in the same directory and moved into place with os.replace,
-so an interrupted run leaves either the whole record or nothing.
+A record's key (`case_key`) hashes its kind, its inputs, a digest of the source files that produce it
+(the model's packages and the module that builds the record: each call site of the campaign's Runner
+names them) and the versions of the numerical libraries (`library_versions`): a change to any of them
+recomputes the record. A record is written atomically, so an interrupted run leaves either the whole record or nothing, with
+the usual permissions (ancf/files.py, the one atomic writer).
 """
 from __future__ import annotations
 
+import functools
 import hashlib
+import importlib.metadata
 import json
-import os
-import tempfile
 from pathlib import Path
+
+from ancf.files import write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 CACHE_DIR = ROOT / "reports" / "cache"
+# The libraries whose version is part of every key: (distribution name, name shown).
+LIBRARIES = (("numpy", "numpy"), ("scipy", "scipy"), ("fenics-dolfinx", "dolfinx"), ("fenics-ffcx", "ffcx"),
+             ("fenics-basix", "basix"), ("fenics-ufl", "ufl"), ("petsc4py", "petsc4py"),
+             ("slepc4py", "slepc4py"), ("mpi4py", "mpi4py"))
+
+
+@functools.lru_cache(maxsize=1)
+def library_versions() -> dict:
+    """name -> version of LIBRARIES and gmsh, read without importing dolfinx ("not installed" if absent)."""
+    out = {}
+    for dist, name in LIBRARIES:
+        try:
+            out[name] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    try:                                          # Debian's gmsh has no package metadata
+        import gmsh
+        out["gmsh"] = gmsh.__version__
+    except ImportError:
+        out["gmsh"] = "not installed"
+    return out
 
 
 def source_digest(*sources: str) -> str:
@@ -27,26 +54,9 @@ def source_digest(*sources: str) -> str:
 
 
 def case_key(kind: str, inputs: dict, code: str) -> str:
-    blob = json.dumps({"kind": kind, "inputs": inputs, "code": code}, sort_keys=True, default=str)
+    blob = json.dumps({"kind": kind, "inputs": inputs, "code": code, "libraries": library_versions()},
+                      sort_keys=True, default=str)
     return f"{kind}-{hashlib.sha256(blob.encode()).hexdigest()[:20]}"
-
-
-def write_json_atomic(path: Path, data) -> None:
-    write_text_atomic(path, json.dumps(data, indent=1, sort_keys=True, default=float))
-
-
-def write_text_atomic(path: Path, text, mode: str = "w") -> None:
-    """Write text (or bytes with mode="wb") to a temporary file beside path, then rename it."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, mode) as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
 
 
 class ResultCache:
@@ -56,13 +66,19 @@ class ResultCache:
         self.directory = Path(directory)
 
     def get(self, key: str):
+        """The record, or None when there is none or it is damaged (see `state`)."""
+        return self.load(key)[0]
+
+    def load(self, key: str) -> tuple[dict | None, str]:
+        """(record, state): state "cached", "missing" or "damaged" (unreadable: to be recomputed)."""
         path = self.directory / f"{key}.json"
         if not path.is_file():
-            return None
+            return None, "missing"
         try:
-            return json.loads(path.read_text())
-        except (json.JSONDecodeError, OSError):
-            return None            # a damaged record is recomputed
+            record = json.loads(path.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError, OSError):
+            return None, "damaged"
+        return (record, "cached") if isinstance(record, dict) else (None, "damaged")
 
     def put(self, key: str, record) -> None:
         write_json_atomic(self.directory / f"{key}.json", record)

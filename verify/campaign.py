@@ -21,12 +21,12 @@ from ancf.statics import check_method
 from reference import beam_theory
 
 from . import ancf_cases, solid_process, split_study
+from .provenance import provenance
 from .dynamic import load_dynamic, run_dynamic
 from .cache import ResultCache, case_key, source_digest
 from .config import CampaignError, numbers, read_campaign_file
 
-ANCF_CODE = ("ancf",)
-SOLID_CODE = ("reference/solid.py", "reference/supports.py", "reference/convergence.py", "meshes", "ancf/problem.py")
+DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaigns" / "paper.toml"
 
 
 @dataclass(frozen=True)
@@ -49,6 +49,7 @@ class Campaign:
     tolerance: float
     reference_error_target: float
     support_target: float
+    dynamic_tolerances: dict         # [acceptance] dynamic: frequency, starting, luffing_amplitude (fractions)
     dynamic: object = None          # verify.dynamic.DynamicCampaign, from the [dynamic] table
     ranks: int = 1                  # [reference] ranks: MPI ranks of each solid subprocess
     quick: bool = False
@@ -111,6 +112,7 @@ def load_campaign(path, quick: bool = False) -> Campaign:
     tol = acc.get("tolerance", 0.01)
     if not isinstance(tol, (int, float)) or not 0 < tol < 1:
         raise CampaignError(f"{src}: tolerance must be a fraction in (0, 1), got {tol!r}")
+    dynamic_tolerances = _dynamic_tolerances(acc, src)
     return Campaign(
         name=head.get("name", path.stem) + ("-quick" if quick else ""), title=head.get("title", path.stem),
         source=src, boom=boom, angles_deg=angles, tip_masses=masses, node_counts=node_counts,
@@ -118,8 +120,26 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         support=ref.get("support", "rigid-arm"), check_support=ref.get("check_support", ""),
         nonlinear_level=ref.get("nonlinear_level", ""), judged_by=judged_by, gated_nodes=gated,
         tolerance=float(tol), reference_error_target=float(acc.get("reference_error_target", 0.001)),
-        support_target=float(acc.get("support_target", 0.001)),
+        support_target=float(acc.get("support_target", 0.001)), dynamic_tolerances=dynamic_tolerances,
         dynamic=load_dynamic(dynamic, src, ranks=_ranks(ref, src)), ranks=_ranks(ref, src), quick=quick, split_study=_split_study_settings(data, quick, src))
+
+
+# The dynamic gate's tolerances when [acceptance] dynamic does not set them (verify/verdict.py says how
+# each is measured): the first in-plane frequency, the starting stage's max error as a fraction of the
+# swing (before phase accumulates), the luffing stage's amplitude.
+DYNAMIC_TOLERANCES = {"frequency": 0.005, "starting": 0.02, "luffing_amplitude": 0.02}
+
+
+def _dynamic_tolerances(acc: dict, src: str) -> dict:
+    table = acc.get("dynamic", {})
+    if not isinstance(table, dict) or set(table) - set(DYNAMIC_TOLERANCES):
+        raise CampaignError(f"{src}: [acceptance] dynamic takes {', '.join(DYNAMIC_TOLERANCES)} (fractions), "
+                            f"got {table!r}")
+    out = DYNAMIC_TOLERANCES | table
+    for key, value in out.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < 1:
+            raise CampaignError(f"{src}: [acceptance] dynamic.{key} must be a fraction in (0, 1), got {value!r}")
+    return {k: float(v) for k, v in out.items()}
 
 
 def _split_study_settings(data: dict, quick: bool, src: str) -> dict | None:
@@ -159,13 +179,16 @@ class Runner:
         with self._lock:
             self.steps += 1
             step = self.steps
-        record = None if self.force else self.cache.get(key)
+        record, state = (None, "forced") if self.force else self.cache.load(key)
         if record is not None:
             with self._lock:
                 self.reused += 1
             self.progress(f"[{step:3d}] {label}: cached")
             return record
-        self.progress(f"[{step:3d}] {label} ...")
+        if state == "damaged":
+            self.progress(f"[{step:3d}] {label}: the cached record {key}.json is damaged; recomputed ...")
+        else:
+            self.progress(f"[{step:3d}] {label} ...")
         t0 = time.perf_counter()
         record = compute()
         record["seconds"] = record.get("seconds", time.perf_counter() - t0)
@@ -173,17 +196,6 @@ class Runner:
         self.cache.put(key, record)
         self.progress(f"      [{step:3d}] done in {time.perf_counter() - t0:.1f} s")
         return record
-
-
-def _solid_units(boom: Boom, level: str, support: str, ranks: int, progress) -> dict:
-    """The five unit load cases of one level (reference/solid.py), in a subprocess (verify/solid_process.py)."""
-    from meshes.boom_mesh import level_cells
-    args = ["--levels", level, "--level", level, "--support", support, "--nonlinear-level", "none", "--no-cache"]
-    args += [f"--set={name}={value!r}" for name, value in dataclasses.asdict(boom).items()]
-    out = solid_process.run("reference.solid", args, ranks, lambda s: None, f"the solid of level {level!r}")
-    run = out["runs"][0]
-    return {"level": level, "support": support, "unit": run["unit"], "dofs": run["dofs"], "ranks": run["ranks"],
-            "seconds": run["wall_time"], "cells": list(level_cells(level)), "mesh": run["mesh"]}
 
 
 def _nonlinear(boom: Boom, level: str, angles, masses) -> dict:
@@ -199,7 +211,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
     """All results of a campaign as plain data (JSON-ready); see verify/report.py for their use."""
     runner = Runner(cache or ResultCache(), force, progress)
     boom_inputs = dataclasses.asdict(c.boom)
-    ancf_code, solid_code = source_digest(*ANCF_CODE), source_digest(*SOLID_CODE)
+    ancf_code, solid_code = source_digest(*ancf_cases.SOURCES), source_digest(*solid_process.STATIC_SOURCES)
     started = time.time()
 
     ancf = []
@@ -207,7 +219,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
         for n in c.node_counts:
             for a in c.angles_deg:
                 inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "angle_deg": a, "p": c.p,
-                          "method": c.method, "record": 2}
+                          "method": c.method}
                 ancf.append(runner(f"ANCF N={n:3d} phi={a:4.1f} deg m={m:g} kg", "ancf-static", inputs,
                                    ancf_code, lambda: ancf_cases.static_case(c.boom.with_(tip_mass=m), n, a,
                                                                              c.method, c.p)))
@@ -216,18 +228,18 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
     for level in c.solid_levels:
         inputs = {"boom": boom_inputs, "level": level, "support": c.support}
         solid_levels[level] = runner(f"solid {level} ({c.support})", "solid-units", inputs, solid_code,
-                                     lambda: _solid_units(c.boom, level, c.support, c.ranks, progress))
+                                     lambda: solid_process.static_units(c.boom, level, c.support, c.ranks))
     support_check = None
     if c.check_support and c.solid_levels:
         level = "paper" if "paper" in c.solid_levels else c.solid_levels[-1]
         inputs = {"boom": boom_inputs, "level": level, "support": c.check_support}
         support_check = runner(f"solid {level} ({c.check_support})", "solid-units", inputs, solid_code,
-                               lambda: _solid_units(c.boom, level, c.check_support, c.ranks, progress))
+                               lambda: solid_process.static_units(c.boom, level, c.check_support, c.ranks))
     nonlinear = None
     if c.nonlinear_level:
-        # "record" versions the layout written by _nonlinear (this file is not part of SOLID_CODE)
-        inputs = {"boom": boom_inputs, "level": c.nonlinear_level, "cases": c.cases(), "record": 2}
-        nonlinear = runner(f"nonlinear solid {c.nonlinear_level}", "solid-nonlinear", inputs, solid_code,
+        inputs = {"boom": boom_inputs, "level": c.nonlinear_level, "cases": c.cases()}
+        nonlinear = runner(f"nonlinear solid {c.nonlinear_level}", "solid-nonlinear", inputs,
+                           source_digest(*solid_process.STATIC_SOURCES, "verify/campaign.py"),
                            lambda: _nonlinear(c.boom, c.nonlinear_level, c.angles_deg, c.tip_masses))
 
     beam = [{"angle_deg": a, "tip_mass": m,
@@ -243,7 +255,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
         inputs = {"boom": boom_inputs, "level": c.solid_levels[0], "case": case, "n": c.gated_nodes}
         try:
             render = runner(f"3D picture ({c.solid_levels[0]} level)", "render", inputs,
-                            source_digest(*SOLID_CODE, "ancf", "verify/render.py"),
+                            source_digest(*solid_process.STATIC_SOURCES, "ancf", "verify/render.py"),
                             lambda: picture(c.boom, c.solid_levels[0], *case, n_nodes=c.gated_nodes))
         except RuntimeError as err:          # a figure is not worth the campaign: say so, go on
             progress(f"      {err}")
@@ -254,9 +266,9 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
         dynamic = run_dynamic(c.dynamic, c.boom, runner, runner.progress)
         dynamic["wall_seconds"] = time.time() - t_dyn
     study = (split_study.run_study(c.split_study, c, runner, boom_inputs,
-                                   source_digest(*ANCF_CODE, "verify/split_study.py"))
+                                   source_digest("ancf", "verify/split_study.py"))
              if c.split_study else None)
-    return {"campaign": {k: v for k, v in dataclasses.asdict(c).items() if k not in ("boom", "dynamic")}
+    results = {"campaign": {k: v for k, v in dataclasses.asdict(c).items() if k not in ("boom", "dynamic")}
             | {"boom": boom_inputs},
             "ancf": ancf, "solid_levels": solid_levels, "support_check": support_check,
             "nonlinear": nonlinear, "beam_theory": beam, "dynamic": dynamic, "render": render,
@@ -264,6 +276,8 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
             "code": {"ancf": ancf_code, "solid": solid_code},
             "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
                     "reused": runner.reused, "peak_memory_bytes": _peak_memory()}}
+    results["provenance"] = provenance(results)
+    return results
 
 
 def _peak_memory() -> dict:

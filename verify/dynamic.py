@@ -23,23 +23,22 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
-import json
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ancf import dynamics, luffing
-from ancf.assembly import assemble
+from ancf import luffing
 from ancf.problem import Boom, check_nodes
 
-from . import dynamic_metrics, solid_process
+from . import ancf_cases, dynamic_metrics, solid_process
 from .config import CampaignError, numbers
 from .cache import source_digest
 
-MODAL_CODE = ("reference/modal.py", "reference/supports.py", "reference/solid.py", "meshes", "ancf/problem.py")
-RESPONSE_CODE = ("reference/modal_response.py", "ancf/luffing.py", "verify/dynamic.py")
-RECORD_EVERY = 5          # store every 5th time level (5 ms at dt = 1 ms); metrics use the stored series
+# The code behind the reference's w(t) records (reference_response): its integrator, the rule for its
+# own error, this module and the stage definitions and storage it uses.
+RESPONSE_CODE = ("reference/modal_response.py", "reference/convergence.py", "ancf/luffing.py", "verify/dynamic.py",
+                 "verify/dynamic_metrics.py", "verify/ancf_cases.py")
 INGREDIENTS = ("modes", "mesh", "time")     # of the reference's own error, in this order
 
 
@@ -110,33 +109,6 @@ def load_dynamic(table: dict, source: str, ranks: int = 1) -> DynamicCampaign | 
                            decomposition_nodes=decomposition_nodes, decomposition_limit=decomposition_limit)
 
 
-def _series(t, w, phi=None):
-    out = {"t": np.asarray(t)[::RECORD_EVERY].tolist(), "w": np.asarray(w)[::RECORD_EVERY].tolist()}
-    if phi is not None:
-        out["phi"] = np.asarray(phi)[::RECORD_EVERY].tolist()
-    return out
-
-
-def ancf_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float) -> dict:
-    model = assemble(boom, n_nodes)
-    result = dynamics.simulate(model, luffing.PROFILES[profile], dt=dt, t_end=t_end)
-    modes = dynamics.natural_modes(model, 0.0, count=4)
-    in_plane = [float(f) for f, share in zip(modes.frequencies, modes.in_plane_fraction) if share > 0.5]
-    return {**_series(result.t, result.tip_deflection, result.phi), "seconds": result.seconds,
-            "iterations_per_step": float(np.mean(result.iterations[1:])),
-            "max_constraint_residual": float(np.max(result.constraint_residual)),
-            "frequencies": [float(f) for f in modes.frequencies],
-            "in_plane_fraction": [float(x) for x in modes.in_plane_fraction],
-            "first_in_plane_frequency": in_plane[0] if in_plane else None}
-
-
-def modal_run(boom: Boom, level: str, masses, count: int, ranks: int, progress) -> dict:
-    """The modal data of one level for every tip mass, computed in a subprocess (verify/solid_process.py)."""
-    args = ["--level", level, "--masses", ",".join(f"{m:g}" for m in masses), "--modes", str(count),
-            "--boom", json.dumps(dataclasses.asdict(boom))]
-    return solid_process.run("reference.modal", args, ranks, progress, f"the modal solid of level {level!r}")
-
-
 def _first_in_plane(data: dict) -> float | None:
     return next((f for f, s in zip(data["frequency_hz"], data["in_plane_share"]) if s > 0.5), None)
 
@@ -153,7 +125,7 @@ def reference_response(d: DynamicCampaign, records: list[dict], profile: str) ->
 
     records: the modal data of d.levels for this tip mass, coarse to fine (the last has 4 K modes)."""
     from meshes.boom_mesh import level_cells
-    from reference.convergence import finest_error_bound
+    from reference.convergence import estimate, finest_error_bound
     from reference.modal_response import tip_history
     prof = luffing.PROFILES[profile]
     t = _times(d, profile)
@@ -163,8 +135,8 @@ def reference_response(d: DynamicCampaign, records: list[dict], profile: str) ->
     w_K = tip_history(judged, prof, t, K)
     pairs = {"modes": (f"{2 * K} against {4 * K} modes, {judged['level']} level", 1.0,
                        tip_history(judged, prof, t, 2 * K), w)}
+    h = [1.0 / level_cells(r["level"])[0] for r in records]
     if len(records) > 1:
-        h = [1.0 / level_cells(r["level"])[0] for r in records]
         factor, order = finest_error_bound(h, [_first_in_plane(r) for r in records])
         how = (f"{factor:.2f} x ({records[-2]['level']} against {judged['level']}), the grid convergence index "
                f"of order {order:.2f} observed in the first in-plane frequency over "
@@ -183,13 +155,16 @@ def reference_response(d: DynamicCampaign, records: list[dict], profile: str) ->
             gap = factor * float(np.max(np.abs(a[m] - b[m])))
             ingredients.append({"ingredient": name, "what": what, "stage": stage, "max_abs_error": gap,
                                 "error_swing": gap / swing})
-    return {**_series(t, w), "swing": swing, "ingredients": ingredients,
-            "level_frequencies": {r["level"]: _first_in_plane(r) for r in records}}
+    freqs = [_first_in_plane(r) for r in records]
+    f_est = estimate(h, freqs) if len(records) > 1 and None not in freqs else None
+    return {**ancf_cases.series(t, w), "swing": swing, "ingredients": ingredients,
+            "level_frequencies": {r["level"]: f for r, f in zip(records, freqs)},
+            # the judged first in-plane frequency's own error (reference/convergence.py, the one rule)
+            "frequency_error": {"error": f_est.error, "rule": f_est.rule, "order": f_est.order} if f_est else None}
 
 
 def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
     boom_inputs = dataclasses.asdict(boom)
-    ancf_code = source_digest("ancf")
     runs = {"ancf": [], "solid": []}
     modal = {}
     K = d.modes
@@ -203,17 +178,14 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                               "support": "rigid-arm", "half": True}
                     modal[level] = runner(f"solid modes {level} ({count} modes, m = "
                                           f"{', '.join(f'{m:g}' for m in d.tip_masses)} kg)", "solid-modes",
-                                          inputs, source_digest(*MODAL_CODE),
-                                          lambda: modal_run(boom, level, d.tip_masses, count, d.ranks, progress))
+                                          inputs, source_digest(*solid_process.MODAL_SOURCES),
+                                          lambda: solid_process.modal_units(boom, level, d.tip_masses, count,
+                                                                            d.ranks, progress))
             futures["solid"] = pool.submit(solid_units)
         for profile in d.profiles:                 # the ANCF runs on this core meanwhile
             for m in d.tip_masses:
-                b = boom.with_(tip_mass=m)
                 for n in d.node_counts:
-                    inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "profile": profile,
-                              "dt": d.dt, "t_end": d.t_end, "every": RECORD_EVERY}
-                    rec = runner(f"ANCF dynamics N={n:3d} m={m:g} kg {profile}", "ancf-dynamic", inputs,
-                                 ancf_code, lambda: ancf_run(b, n, profile, d.dt, d.t_end))
+                    rec = ancf_cases.dynamic_unit(runner, boom.with_(tip_mass=m), n, profile, d.dt, d.t_end)
                     runs["ancf"].append({"n_nodes": n, "tip_mass": m, "profile": profile, **rec})
         from . import ancf_convergence
         study = ancf_convergence.run_study(d, boom, runner, progress)    # also beside the solid
@@ -226,9 +198,9 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                 records = [modal[lv]["masses"][key] for lv in d.levels]
                 judged = records[-1]
                 inputs = {"modal": [modal[lv]["cache_key"] for lv in d.levels], "tip_mass": m, "profile": profile,
-                          "dt": d.dt, "t_end": d.t_end, "rtol": d.check_rtol, "every": RECORD_EVERY}
+                          "dt": d.dt, "t_end": d.t_end, "rtol": d.check_rtol}
                 rec = runner(f"solid modal response {d.judged_by} m={m:g} kg {profile}", "solid-response",
-                             inputs, source_digest(*RESPONSE_CODE, "reference/convergence.py"),
+                             inputs, source_digest(*RESPONSE_CODE),
                              lambda: reference_response(d, records, profile))
                 runs["solid"].append({"tip_mass": m, "profile": profile, "level": d.judged_by,
                                       "modes": judged["count"], "dofs": judged["dofs"], "ranks": judged["ranks"],
@@ -273,28 +245,3 @@ def reference_error(dyn: dict) -> list[dict]:
                          "what": {name: parts[name]["what"] for name in parts},
                          "total": sum(p["error_swing"] for p in parts.values()), "swing": ref["swing"]})
     return rows
-
-
-# The dynamic gate: the luffing motion of the gated N against the modal reference. Tolerances: the
-# first in-plane frequency, the largest error of the starting stage (before phase accumulates) as a
-# fraction of the swing, and the amplitude while luffing.
-DYNAMIC_TOLERANCES = {"frequency": 0.005, "starting": 0.02, "luffing_amplitude": 0.02}
-
-
-def dynamic_gate(rows: list[dict], n_nodes: int, tolerances: dict = DYNAMIC_TOLERANCES) -> tuple[bool, list[str]]:
-    """(passed, what failed) of the dynamic criteria for N = n_nodes over every profile and mass."""
-    failing = []
-    for r in (r for r in rows if r["n_nodes"] == n_nodes):
-        where = f"N={n_nodes} {r['profile']} m={r['tip_mass']:g} kg {r['stage']}"
-        f, f_ref = r["model_frequency"], r["reference_frequency"]
-        if r["stage"] == "starting":
-            if f and f_ref and abs(f - f_ref) / f_ref >= tolerances["frequency"]:
-                failing.append(f"{where}: first in-plane frequency {f:.4f} Hz against {f_ref:.4f} Hz "
-                               f"({100 * (f - f_ref) / f_ref:+.2f} %, tolerance {100 * tolerances['frequency']:g} %)")
-            if r["max_error_swing"] >= tolerances["starting"]:
-                failing.append(f"{where}: max error {100 * r['max_error_swing']:.2f} % of the swing "
-                               f"(tolerance {100 * tolerances['starting']:g} %)")
-        if r["stage"] == "luffing" and abs(r["amplitude_error"]) >= tolerances["luffing_amplitude"]:
-            failing.append(f"{where}: amplitude error {100 * r['amplitude_error']:+.2f} % "
-                           f"(tolerance {100 * tolerances['luffing_amplitude']:g} %)")
-    return not failing, failing

@@ -1,9 +1,11 @@
-"""From a campaign's raw results to what it is judged by: reference values, errors, pass or fail."""
+"""From a campaign's raw results to the numbers it is judged by: reference values and errors
+(dolfinx-free; verify/verdict.py decides pass or fail)."""
 from __future__ import annotations
 
 import math
 
-ASSUMED_ORDER = 2.0     # for an error estimate from two levels only (no observed order)
+from reference.convergence import estimate, level_estimate
+from reference.load_cases import combine
 
 
 def _key(angle, mass):
@@ -12,7 +14,6 @@ def _key(angle, mass):
 
 def solid_cases(results: dict) -> dict:
     """level -> {(angle, mass): w} from the cached unit load cases (the static problem is linear)."""
-    from reference.solid import combine
     cases = [_key(a, m) for a, m in _campaign_cases(results)]
     return {level: {case: combine(rec["unit"], *case) for case in cases}
             for level, rec in results["solid_levels"].items()}
@@ -24,36 +25,25 @@ def _campaign_cases(results):
 
 
 def reference_values(results: dict) -> dict:
-    """(angle, mass) -> {w, error, order, levels}: the truth each ANCF case is judged by.
+    """(angle, mass) -> {w, error, order, rule, levels}: the truth each ANCF case is judged by.
 
-    'extrapolated': Richardson from the three finest levels (reference.convergence.richardson, mesh size
-    h = 1 / n_x); its error estimate is the distance of the finest level to it (conservative: the
-    extrapolated value is closer than that). With two levels, the finest level is the reference and
-    its error is estimated by assuming order 2.
+    judged_by 'extrapolated': reference.convergence.estimate over the levels (mesh size h = 1 / n_x);
+    a level name: that level, its error its distance to the estimate plus the estimate's own error
+    (reference.convergence.level_estimate). The rule for the error is reference/convergence.py's.
     """
     c = results["campaign"]
     levels = list(c["solid_levels"])
     if not levels:
         return {}
-    from reference.convergence import richardson
     per_level = solid_cases(results)
     h = [1.0 / results["solid_levels"][lv]["cells"][0] for lv in levels]
     out = {}
     for case in per_level[levels[0]]:
         f = [per_level[lv][case] for lv in levels]
-        order = None
-        if c["judged_by"] != "extrapolated":
-            w = per_level[c["judged_by"]][case]
-            error = abs(w - f[-1]) / abs(f[-1]) if c["judged_by"] != levels[-1] else math.nan
-        elif len(levels) >= 3:
-            w, order = richardson(h[-3:], f[-3:])
-            error = abs(f[-1] - w) / abs(w)
-        elif len(levels) == 2:
-            w = f[-1]
-            error = abs(f[1] - f[0]) / ((h[0] / h[1]) ** ASSUMED_ORDER - 1) / abs(w)
-        else:
-            w, error = f[-1], math.nan
-        out[case] = {"w": w, "error": error, "order": order, "levels": dict(zip(levels, f))}
+        est = (estimate(h, f) if c["judged_by"] == "extrapolated"
+               else level_estimate(h, f, levels.index(c["judged_by"])))
+        out[case] = {"w": est.value, "error": est.error, "order": est.order, "rule": est.rule,
+                     "levels": dict(zip(levels, f))}
     return out
 
 
@@ -66,12 +56,10 @@ def comparison(results: dict) -> list[dict]:
     for r in results["ancf"]:
         case = _key(r["angle_deg"], r["tip_mass"])
         w_ref = ref[case]["w"] if case in ref else beam[case]["timoshenko"]
-        error = abs(r["w_ancf"] - w_ref) / abs(w_ref)
-        gated = r["n_nodes"] == c["gated_nodes"]
         rows.append({**r, "w_ref": w_ref, "ref_error": ref.get(case, {}).get("error", math.nan),
+                     "ref_rule": ref.get(case, {}).get("rule", "none"),
                      "reference": "solid" if case in ref else "timoshenko (no solid level)",
-                     "rel_error": error, "gated": gated,
-                     "passed": (error < c["tolerance"]) if gated else None,
+                     "rel_error": abs(r["w_ancf"] - w_ref) / abs(w_ref), "gated": r["n_nodes"] == c["gated_nodes"],
                      "w_euler_bernoulli": beam[case]["euler_bernoulli"],
                      "w_timoshenko": beam[case]["timoshenko"]})
     return rows
@@ -82,7 +70,6 @@ def support_difference(results: dict) -> dict | None:
     check = results.get("support_check")
     if not check:
         return None
-    from reference.solid import combine
     main = results["solid_levels"][check["level"]]
     return {_key(a, m): abs(combine(check["unit"], a, m) / combine(main["unit"], a, m) - 1)
             for a, m in _campaign_cases(results)}
@@ -95,9 +82,3 @@ def nonlinear_gap(results: dict) -> dict | None:
         return None
     return {_key(a, m): {"w_nonlinear": w, "w_linear": w_lin, "gap": (w - w_lin) / abs(w_lin)}
             for a, m, w, w_lin in nl["cases"]}
-
-
-def gate(rows: list[dict]) -> tuple[bool, list[dict]]:
-    """(passed, failing rows): every gated (N = gated_nodes) case below the tolerance."""
-    failing = [r for r in rows if r["gated"] and not r["passed"]]
-    return not failing, failing

@@ -7,13 +7,10 @@ from __future__ import annotations
 
 import base64
 import csv
-import datetime
 import html
 import io
 import json
 import math
-import platform
-import subprocess
 from pathlib import Path
 
 import matplotlib
@@ -24,54 +21,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from . import dynamic as dynamic_part  # noqa: E402
 from . import metrics, split_study  # noqa: E402
-from .cache import ROOT, write_json_atomic, write_text_atomic  # noqa: E402
+from ancf.files import write_json_atomic, write_text_atomic  # noqa: E402
+
+from .cache import ROOT  # noqa: E402
 
 REPORTS = ROOT / "reports"
-
-
-def provenance(results: dict) -> dict:
-    """Date, commit, versions, meshes, solver settings and wall times behind the numbers."""
-    def version(module):
-        try:
-            return __import__(module).__version__
-        except Exception:        # a missing optional package is reported as such
-            return "not installed"
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                                text=True, timeout=10).stdout.strip() or "unknown"
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--", "ancf", "reference", "meshes", "verify"],
-                                    cwd=ROOT, capture_output=True, text=True, timeout=10).stdout.strip())
-    except (OSError, subprocess.SubprocessError):
-        commit, dirty = "unknown", False
-    return {
-        "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-        "git_commit": commit + (" (with uncommitted changes)" if dirty else ""),
-        "code_hash": results["code"],
-        "python": platform.python_version(),
-        "versions": {m: version(m) for m in ("numpy", "scipy", "dolfinx", "gmsh", "matplotlib")},
-        "meshes": {lv: {"cells": rec["cells"], "file": rec["mesh"], "dofs": rec["dofs"],
-                        "ranks": rec["ranks"], "seconds": rec["seconds"]}
-                   for lv, rec in results["solid_levels"].items()},
-        "solver": {"ancf": f"judged: {results['campaign']['method']}; Newton on (e, lambda), tolerance 1e-14 "
-                   f"relative; the paper's split iteration p = {results['campaign']['p']}", "solid": "Q2 Lagrange, small strain, MUMPS LU, "
-                   f"supports {results['campaign']['support']}"},
-        "campaign_wall_seconds": results["run"]["wall_seconds"],
-        "steps": results["run"]["steps"], "reused_from_cache": results["run"]["reused"],
-        **_dynamic_provenance(results),
-    }
-
-
-def _dynamic_provenance(results: dict) -> dict:
-    """The dynamic part's wall time (this run, cached steps included as reused) and peak memory."""
-    dyn = results.get("dynamic")
-    if not dyn:
-        return {}
-    memory = results["run"].get("peak_memory_bytes", {})
-    return {"dynamic_wall_seconds": dyn.get("wall_seconds"),
-            "dynamic_reference": {level: {"dofs": rec["dofs"], "ranks": rec["ranks"], "modes": rec["count"],
-                                          "seconds": rec["seconds"], "cache_key": rec.get("cache_key")}
-                                  for level, rec in dyn.get("modal", {}).items()},
-            "peak_memory_gb": {k: round(v / 2 ** 30, 2) for k, v in memory.items()}}
 
 
 # --- Figures -------------------------------------------------------------------------------------
@@ -159,11 +113,12 @@ def _fmt(x, spec):
 def gated_table(rows):
     """Markdown rows of the N = gated cases: the acceptance table."""
     lines = ["| angle (deg) | tip mass (kg) | w ANCF (mm) | w reference (mm) | reference's own error (%) "
-             "| relative error (%) | result |", "|---|---|---|---|---|---|---|"]
+             "| relative error (%) | error + own error (%) | result |", "|---|---|---|---|---|---|---|---|"]
     for r in sorted((r for r in rows if r["gated"]), key=lambda r: (r["tip_mass"], r["angle_deg"])):
-        lines.append(f"| {r['angle_deg']:g} | {r['tip_mass']:g} | {1e3 * r['w_newton']:.3f} | "
+        lines.append(f"| {r['angle_deg']:g} | {r['tip_mass']:g} | {1e3 * r['w_ancf']:.3f} | "
                      f"{1e3 * r['w_ref']:.3f} | {_fmt(100 * r['ref_error'], '.3f')} | "
-                     f"{100 * r['rel_error']:.3f} | {'pass' if r['passed'] else 'FAIL'} |")
+                     f"{100 * r['rel_error']:.3f} | {_fmt(100 * r['error_bound'], '.3f')} | "
+                     f"{'pass' if r['passed'] else 'FAIL'} |")
     return lines
 
 
@@ -224,37 +179,55 @@ def _md_to_html_table(lines):
 
 # --- The report ----------------------------------------------------------------------------------
 
-def write_report(results: dict, out_dir: Path | None = None) -> Path:
-    """Write index.html, summary.md, cases.csv, results.json and the figures; return the directory."""
+def load_results(path) -> tuple[dict, dict]:
+    """(results, verdict) of a results.json that write_report wrote; ValueError saying what is wrong."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path} does not exist: give the results.json of a campaign's report directory "
+                         "(reports/<name>/results.json)")
+    try:
+        data = json.loads(path.read_text())
+        return data["results"], data["verdict"]
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path} is not valid JSON ({err}); rerun the campaign to write it again") from None
+    except (KeyError, TypeError):
+        raise ValueError(f"{path} is not a campaign's results.json (it needs 'results' and 'verdict'); "
+                         "rerun the campaign with this version to write one") from None
+
+
+def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> Path:
+    """Write index.html, summary.md, cases.csv, results.json and the figures; return the directory.
+
+    verdict: verify.verdict.evaluate(results), computed once by the caller and stored here as it is."""
+    from .verdict import headline
     c = results["campaign"]
     out = Path(out_dir or REPORTS / c["name"])
-    rows = metrics.comparison(results)
-    ref = metrics.reference_values(results)
+    static = verdict["static"]
+    rows = static["rows"]
+    ref = {(r["angle_deg"], r["tip_mass"]): r for r in static["reference"]}
     supports, gaps = metrics.support_difference(results), metrics.nonlinear_gap(results)
-    passed, failing = metrics.gate(rows)
-    prov = provenance(results)
+    passed = verdict["passed"]
+    prov = results["provenance"]
 
     figures = {f"deflection_m{m:g}.png": figure_deflection_vs_angle(rows, m) for m in c["tip_masses"]}
     figures["error_vs_nodes.png"] = figure_error_vs_nodes(rows, c["tolerance"])
     figures["mesh_convergence.png"] = figure_mesh_convergence(results, ref)
     figures["nonlinear_gap.png"] = figure_nonlinear_gap(gaps)
     dyn = results.get("dynamic")
-    dyn_rows, dyn_unc = [], []
+    dyn_verdict = verdict["dynamic"]
+    dyn_rows, dyn_unc = (dyn_verdict["rows"], dyn_verdict["reference_error"]) if dyn_verdict else ([], [])
     if dyn:
         d = dyn["campaign"]
         for profile in d["profiles"]:
             for m in d["tip_masses"]:
                 figures[f"dynamic_{profile}_m{m:g}.png"] = figure_dynamic_history(dyn, profile, m)
                 figures[f"dynamic_{profile}_m{m:g}_stages.png"] = figure_dynamic_history(dyn, profile, m, window="stages")
-        dyn_rows, dyn_unc = dynamic_part.comparison(dyn), dynamic_part.reference_error(dyn)
     if results.get("render") and "png_base64" in results["render"]:
         figures["solid_and_ancf_3d.png"] = base64.b64decode(results["render"]["png_base64"])
     figures = {k: v for k, v in figures.items() if v is not None}
 
-    verdict = (f"PASS: every N = {c['gated_nodes']} case is within {100 * c['tolerance']:g} % of the reference"
-               if passed else f"FAIL: {len(failing)} case(s) at N = {c['gated_nodes']} reach "
-               f"{100 * c['tolerance']:g} %")
-    ref_err = max((r["error"] for r in ref.values() if not math.isnan(r["error"])), default=math.nan)
+    title_line = headline(verdict)
+    ref_err = static["reference_error_max"]
     split_diff = max(abs(r["split_minus_newton"] / r["w_newton"]) for r in rows)
     facts = [
         f"Campaign `{c['name']}` from `{Path(c['source']).name}`: {len(rows)} ANCF cases "
@@ -262,7 +235,9 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
         f"tip mass {', '.join(f'{m:g}' for m in c['tip_masses'])} kg).",
         f"Reference: 3D Q2 solid in dolfinx, levels {', '.join(c['solid_levels']) or 'none'}, judged by "
         f"{c['judged_by']}; its largest estimated own error: {_fmt(100 * ref_err, '.4f')} % "
-        f"(target {100 * c['reference_error_target']:g} %).",
+        f"(target {100 * c['reference_error_target']:g} %), by "
+        + "; ".join(static["reference_rules"].values()) + ". A case passes when its error plus the "
+        "reference's own error is below the tolerance.",
         f"The paper's split iteration (p = {c['p']:g}) against exact Newton: largest |w_split - w_Newton| / |w| "
         f"= {split_diff:.1e} (its truncation error). The gate judges {c['method']}.",
         f"Supports: {c['support']}; second realization {c['check_support'] or 'not run'}"
@@ -271,13 +246,13 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
     ]
     if results.get("render") and "error" in results["render"]:
         facts.append(results["render"]["error"])
-    if dyn_rows:
-        d_ok, d_failing = dynamic_part.dynamic_gate(dyn_rows, c["gated_nodes"])
-        tol = dynamic_part.DYNAMIC_TOLERANCES
+    if dyn_verdict:
+        tol = dyn_verdict["tolerances"]
         facts.append(f"Dynamic gate, N = {c['gated_nodes']} against the modal 3D reference: "
-                     + ("PASS" if d_ok else "FAIL (" + "; ".join(d_failing) + ")")
+                     + ("PASS" if dyn_verdict["passed"] else "FAIL (" + "; ".join(dyn_verdict["failing"]) + ")")
                      + f" (first in-plane frequency within {100 * tol['frequency']:g} %, starting stage within "
-                     f"{100 * tol['starting']:g} % of the swing, luffing amplitude within {100 * tol['luffing_amplitude']:g} %).")
+                     f"{100 * tol['starting']:g} % of the swing, luffing amplitude within {100 * tol['luffing_amplitude']:g} %, "
+                     "each with the reference's own error added).")
     if dyn_unc:
         worst = max(dyn_unc, key=lambda r: r["total"])
         facts.append(f"The dynamic reference's own estimated error: at most {100 * worst['total']:.3f} % of the swing "
@@ -289,7 +264,13 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
                      f"{results['nonlinear']['support']} supports) moves w by up to {100 * g['gap']:+.2f} % "
                      f"(at {a:g} deg, {m:g} kg): what the small-deformation assumption of ANCF-FFR costs. "
                      "The gate judges ANCF-FFR against the linear solid, the same physics.")
-    md = [f"# {c['title']}", "", f"**{verdict}**", ""] + [f"- {f}" for f in facts] + [
+    facts += verdict["notes"]
+    if verdict["small_deformation"]:
+        facts.append(f"Beyond the small-deformation assumption ({len(verdict['small_deformation'])} cases): "
+                     + "; ".join(verdict["small_deformation"][:5]) + ("; ..." if len(verdict["small_deformation"]) > 5 else ""))
+    if not passed:
+        facts += [f"FAIL {f}" for f in verdict["failing"]]
+    md = [f"# {c['title']}", "", f"**{title_line}**", ""] + [f"- {f}" for f in facts] + [
         "", f"## Acceptance: N = {c['gated_nodes']} against the reference (tolerance {100 * c['tolerance']:g} %)", ""]
     md += gated_table(rows) + ["", "## The reference: 3D solid per mesh level, extrapolation, beam theory", ""]
     md += reference_table(results, ref, supports, gaps)
@@ -310,14 +291,13 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
             ancf_convergence.decomposition(dyn["decomposition"], dyn["runs"]["solid"]), dyn["decomposition"])
         md += [""] + decomposition_md
     md += ["", "## Figures", ""] + [f"![{k}]({k})" for k in figures]
-    md += ["", "## Provenance", "", "```", json.dumps(prov, indent=1), "```", ""]
+    md += ["", "## Provenance", "", "```", json.dumps(prov, indent=1, sort_keys=True), "```", ""]
 
     out.mkdir(parents=True, exist_ok=True)
     for name, png in figures.items():
         write_text_atomic(out / name, png, mode="wb")
     _write_csv(out / "cases.csv", rows)
-    write_json_atomic(out / "results.json", {"results": results, "provenance": prov, "passed": passed,
-                                              "comparison": rows})
+    write_json_atomic(out / "results.json", {"results": results, "verdict": verdict})
     write_text_atomic(out / "summary.md", "\n".join(md))
     dyn_html = ""
     if dyn:
@@ -328,15 +308,15 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
         if dyn_unc:
             dyn_html += ("<h3>The dynamic reference's own error</h3><p>" + html.escape(REFERENCE_ERROR_TEXT) + "</p>"
                          + _md_to_html_table(reference_error_table(dyn_unc, c["reference_error_target"])))
-    write_text_atomic(out / "index.html", _html(c, verdict, passed, facts, rows, results, ref, supports,
+    write_text_atomic(out / "index.html", _html(c, title_line, passed, facts, rows, results, ref, supports,
                                                 gaps, figures, prov, dyn_html + _md_section_html(decomposition_md)
                                                 + _md_section_html(split_md)))
     return out
 
 
 def _write_csv(path, rows):
-    fields = ["n_nodes", "angle_deg", "tip_mass", "w_newton", "w_split", "split_minus_newton", "w_ref",
-              "ref_error", "rel_error", "gated", "passed", "w_euler_bernoulli", "w_timoshenko",
+    fields = ["n_nodes", "angle_deg", "tip_mass", "method", "w_ancf", "w_newton", "w_split", "split_minus_newton",
+              "w_ref", "ref_error", "ref_rule", "rel_error", "error_bound", "gated", "passed", "w_euler_bernoulli", "w_timoshenko",
               "newton_iterations", "split_iterations", "newton_residual", "split_residual"]
     buf = io.StringIO()
     buf.write("# lengths in m, errors as fractions; w is the tip deflection along e_y(phi)\n")
@@ -392,7 +372,7 @@ def _html(c, verdict, passed, facts, rows, results, ref, supports, gaps, figures
              "<h2>The reference</h2>", _md_to_html_table(reference_table(results, ref, supports, gaps)),
              "<h2>Every ANCF case</h2>", _md_to_html_table(all_cases_table(rows)), dyn_html,
              "".join(img(k, captions.get(k, k)) for k in figures if k.startswith("dynamic_")),
-             f"<h2>Provenance</h2><pre>{html.escape(json.dumps(prov, indent=1))}</pre></body></html>"]
+             f"<h2>Provenance</h2><pre>{html.escape(json.dumps(prov, indent=1, sort_keys=True))}</pre></body></html>"]
     return "".join(parts)
 
 

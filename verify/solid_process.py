@@ -1,13 +1,17 @@
 """The solid's units of work in their own processes: `python -m <module> ... --json FILE`, under
-`mpirun -n ranks` when the campaign's [reference] ranks asks for more than one.
+`mpirun -n ranks` when the campaign's [reference] ranks asks for more than one, and the records the
+campaign caches from them (`static_units`, `modal_units`).
 
 A subprocess returns its memory (PETSc's and MUMPS's are not given back to the system by a Python
 process that goes on), keeps dolfinx's MPI out of the campaign process, and lets one setting spread
-the solid over ranks. Its lines are passed on as progress (FFCx's compiler log left out).
+the solid over ranks. Its lines are passed on as progress; FFCx's compiler log (the C compiler's
+command lines, logged as INFO by the JIT) is left out unless VERBOSE (the command line's --verbose).
 """
 from __future__ import annotations
 
+import dataclasses
 import json
+import logging
 import os
 import subprocess
 import sys
@@ -15,6 +19,31 @@ import tempfile
 from pathlib import Path
 
 from .cache import ROOT
+
+# The code behind each kind of record (verify/cache.py keys them by it): the model and this module.
+STATIC_SOURCES = ("reference/solid.py", "reference/supports.py", "reference/load_cases.py",
+                  "reference/convergence.py", "meshes", "ancf/problem.py", "ancf/files.py", "verify/solid_process.py")
+MODAL_SOURCES = ("reference/modal.py", "reference/supports.py", "reference/solid.py", "meshes", "ancf/problem.py",
+                 "ancf/files.py", "verify/solid_process.py")
+VERBOSE = False
+
+
+def compiler_log(verbose: bool) -> None:
+    """Show FFCx's compiler log (in this process and the subprocesses) only when verbose."""
+    global VERBOSE
+    VERBOSE = verbose
+    root = logging.getLogger()
+    for f in [f for f in root.filters if isinstance(f, _CompilerLog)]:
+        root.removeFilter(f)
+    if not verbose:
+        root.addFilter(_CompilerLog())
+
+
+class _CompilerLog(logging.Filter):
+    """Drops the INFO records of the root logger: the compiler command lines that the JIT logs."""
+
+    def filter(self, record):
+        return record.levelno > logging.INFO
 
 
 def command(module: str, args: list[str], ranks: int, out: Path) -> list[str]:
@@ -33,10 +62,29 @@ def run(module: str, args: list[str], ranks: int, progress, what: str) -> dict:
         lines = []
         for line in proc.stdout:
             line = line.rstrip()
-            if line.startswith("INFO:"):          # FFCx's compiler log
+            if line.startswith("INFO:") and not VERBOSE:          # FFCx's compiler log
                 continue
             lines.append(line)
             progress(f"      {line}")
         if proc.wait() != 0 or not out.is_file():
             raise RuntimeError(f"{what} failed (exit {proc.returncode}): " + " / ".join(lines[-3:]))
         return json.loads(out.read_text())
+
+
+def static_units(boom, level: str, support: str, ranks: int) -> dict:
+    """The record of one level's five unit load cases (reference/solid.py), from a subprocess."""
+    from meshes.boom_mesh import level_cells
+    args = ["--levels", level, "--level", level, "--support", support, "--nonlinear-level", "none", "--no-cache"]
+    args += [f"--set={name}={value!r}" for name, value in dataclasses.asdict(boom).items()]
+    out = run("reference.solid", args, ranks, lambda s: None, f"the solid of level {level!r}")
+    unit = out["runs"][0]
+    return {"level": level, "support": support, "unit": unit["unit"], "dofs": unit["dofs"], "ranks": unit["ranks"],
+            "seconds": unit["wall_time"], "cells": list(level_cells(level)), "mesh": unit["mesh"],
+            "versions": out.get("versions", {})}
+
+
+def modal_units(boom, level: str, masses, count: int, ranks: int, progress) -> dict:
+    """The modal data of one level for every tip mass (reference/modal.py), from a subprocess."""
+    args = ["--level", level, "--masses", ",".join(f"{m:g}" for m in masses), "--modes", str(count),
+            "--boom", json.dumps(dataclasses.asdict(boom))]
+    return run("reference.modal", args, ranks, progress, f"the modal solid of level {level!r}")

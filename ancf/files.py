@@ -1,0 +1,51 @@
+"""The one atomic writer of the suite: a result file is whole or absent, never half-written.
+
+A file is written to a temporary name beside its path (same directory; ending in .tmp, or in the
+path's own suffix for writers that go by it, like gmsh) and moved into place with os.replace; on an error or
+an interruption the temporary file is removed. The file gets the permissions of a plain open() under
+the process's umask (0644 under the usual 022), not mkstemp's private 0600.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _umask()
+
+
+@contextlib.contextmanager
+def atomic_path(path, keep_suffix: bool = False):
+    """A temporary path beside `path` to write to; moved onto `path` when the block ends without error."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
+                               suffix=path.suffix if keep_suffix else ".tmp")
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_text_atomic(path, text, mode: str = "w") -> None:
+    """Write text (or bytes with mode="wb") atomically."""
+    with atomic_path(path) as tmp, open(tmp, mode) as f:
+        f.write(text)
+
+
+def write_json_atomic(path, data) -> None:
+    write_text_atomic(path, json.dumps(data, indent=1, sort_keys=True, default=float))

@@ -1,0 +1,98 @@
+"""The campaign cache cannot serve stale results: records are keyed by the code that builds them and
+by the library versions; damaged records are named and recomputed; files are whole and readable."""
+import json
+import os
+import shutil
+
+import pytest
+
+from verify import cache
+from verify.cache import ResultCache, case_key, library_versions
+from verify.campaign import load_campaign, run_campaign
+
+CAMPAIGN = """
+[campaign]
+name = "tiny"
+title = "ANCF only, one case"
+[static]
+angles_deg = [30]
+tip_masses = [0.0]
+node_counts = [4]
+[reference]
+solid_levels = []
+[acceptance]
+gated_nodes = 4
+tolerance = 0.5
+"""
+
+
+def _run(tmp_path, cache_dir, lines=None):
+    f = tmp_path / "c.toml"
+    f.write_text(CAMPAIGN)
+    return run_campaign(load_campaign(f), cache=ResultCache(cache_dir),
+                        progress=(lines.append if lines is not None else lambda s: None))
+
+
+def test_changing_a_record_builder_recomputes_the_record(tmp_path, monkeypatch):
+    """The code digest reads the tree at ROOT: a copy of the code in which verify/ancf_cases.py (the
+    builder of the static ANCF records, not the solver) gains a line recomputes the record."""
+    root = tmp_path / "tree"
+    for part in ("ancf", "verify", "reference", "meshes"):
+        shutil.copytree(cache.ROOT / part, root / part, ignore=shutil.ignore_patterns("__pycache__", "cache"))
+    monkeypatch.setattr(cache, "ROOT", root)
+    first = _run(tmp_path, tmp_path / "cache")
+    assert first["run"]["reused"] == 0
+    assert _run(tmp_path, tmp_path / "cache")["run"]["reused"] == 1
+    with open(root / "verify" / "ancf_cases.py", "a") as f:
+        f.write("\n# a change to the record builder\n")
+    again = _run(tmp_path, tmp_path / "cache")
+    assert again["run"]["reused"] == 0 and again["ancf"][0]["cache_key"] != first["ancf"][0]["cache_key"]
+
+
+def test_keys_depend_on_the_library_versions(monkeypatch):
+    key = case_key("k", {"a": 1}, "code")
+    versions = dict(library_versions())
+    monkeypatch.setattr(cache, "library_versions", lambda: versions | {"numpy": "0.0.1"})
+    assert case_key("k", {"a": 1}, "code") != key
+
+
+def test_library_versions_are_read_without_importing_dolfinx():
+    import subprocess
+    import sys
+    code = ("import sys; from verify.cache import library_versions; v = library_versions(); "
+            "assert 'dolfinx' not in sys.modules, 'dolfinx imported'; print(v['dolfinx'], v['numpy'])")
+    out = subprocess.run([sys.executable, "-c", code], cwd=cache.ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    import numpy
+    assert out.stdout.split()[1] == numpy.__version__
+
+
+@pytest.mark.parametrize("damage", [b"{\"half a rec", b"\xff\xfe", b"[1, 2]"])
+def test_a_damaged_record_is_named_and_recomputed(tmp_path, damage):
+    cache_dir = tmp_path / "cache"
+    first = _run(tmp_path, cache_dir)
+    key = first["ancf"][0]["cache_key"]
+    (cache_dir / f"{key}.json").write_bytes(damage)
+    lines = []
+    again = _run(tmp_path, cache_dir, lines)
+    assert again["run"]["reused"] == 0
+    assert any(f"{key}.json is damaged; recomputed" in line for line in lines), lines
+    assert json.loads((cache_dir / f"{key}.json").read_text())["w_ancf"] == first["ancf"][0]["w_ancf"]
+
+
+def test_written_files_get_the_umasks_permissions(tmp_path):
+    from ancf.files import write_text_atomic
+    mask = os.umask(0)
+    os.umask(mask)
+    write_text_atomic(tmp_path / "a.txt", "x")
+    assert (tmp_path / "a.txt").stat().st_mode & 0o777 == 0o666 & ~mask
+    assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]           # no temporary file left
+
+
+def test_an_interrupted_write_leaves_nothing(tmp_path):
+    from ancf.files import atomic_path
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_path(tmp_path / "r.json") as tmp:
+            tmp.write_text("{\"partial\"")
+            raise KeyboardInterrupt
+    assert list(tmp_path.iterdir()) == []

@@ -1,0 +1,150 @@
+"""The verdict of a campaign, computed once from its results: every pass or fail of the suite is here.
+
+`evaluate(results)` gives the rows, the reference values with their own error, what passed and what
+failed; results.json stores it, and the report, the command line and the baseline read it from there.
+
+One rule for every criterion: it passes when the measured error plus the reference's own estimated
+error, in the same measure, is below its tolerance, so that the true error is below the tolerance as
+far as the reference can tell. A reference whose own error is unknown judges nothing: the criterion
+fails and says why. The reference's own error comes from reference/convergence.py (static and
+frequency) and from verify/dynamic.py's ingredients (w(t)); a reference that did not converge
+monotonically is judged with the spread of its levels, and the verdict says so.
+
+Static (N = gated_nodes): |w_ANCF - w_ref| / |w_ref| + error(w_ref) < tolerance, per angle and mass.
+Dynamic (N = gated_nodes, per profile and tip mass, against the modal reference):
+  first in-plane frequency: |f - f_ref| / f_ref + error(f_ref) < frequency,
+  starting stage: max |w - w_ref| / swing + reference error / swing < starting,
+  luffing stage amplitude: |A - A_ref| / A_ref + reference error / A_ref < luffing_amplitude,
+with the tolerances of the campaign's [acceptance] (verify/campaign.py).
+"""
+from __future__ import annotations
+
+import math
+
+from reference.convergence import RULES
+
+from . import metrics
+
+DYNAMIC_CRITERIA = ("frequency", "starting", "luffing_amplitude")
+
+
+def _bounded(measured: float, own: float | None, tolerance: float) -> tuple[bool, float]:
+    """(passed, bound) of the one rule; an unknown own error (None or NaN) fails."""
+    bound = measured + (math.nan if own is None else own)
+    return bool(bound < tolerance), bound       # NaN < x is False
+
+
+def _pct(x) -> str:
+    return "unknown" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.3f} %"
+
+
+def static_verdict(results: dict) -> dict:
+    c = results["campaign"]
+    tol = c["tolerance"]
+    rows = metrics.comparison(results)
+    failing = []
+    for r in rows:
+        r["passed"], r["error_bound"] = (_bounded(r["rel_error"], r["ref_error"], tol) if r["gated"]
+                                         else (None, None))
+        if r["gated"] and not r["passed"]:
+            failing.append(f"N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg: error "
+                           f"{_pct(r['rel_error'])} + the reference's own error {_pct(r['ref_error'])} "
+                           f"= {_pct(r['error_bound'])}, not below {100 * tol:g} %")
+    reference = [{"angle_deg": a, "tip_mass": m, **v} for (a, m), v in metrics.reference_values(results).items()]
+    notes = []
+    rules = sorted({v["rule"] for v in reference})
+    for rule in rules:
+        count = sum(v["rule"] == rule for v in reference)
+        if rule == "spread":
+            notes.append(f"Judged with an unconverged reference: in {count} of {len(reference)} cases the solid "
+                         "levels do not converge monotonically, and the reference's own error is taken as the "
+                         "spread of the levels.")
+        elif rule == "assumed-order":
+            notes.append(f"The reference's own error assumes order 2 (two levels; no order observed) in {count} cases.")
+        elif rule == "none":
+            notes.append("One solid level: the reference's own error is unknown, so it judges nothing.")
+    if not reference:
+        notes.append("No solid level: the cases are compared with Timoshenko beam theory, whose own error is "
+                     "not estimated, so they are not judged.")
+    errors = [v["error"] for v in reference if not math.isnan(v["error"])]
+    worst = max(errors, default=math.nan)
+    if errors and worst >= c["reference_error_target"]:
+        notes.append(f"The reference's largest own error, {_pct(worst)}, is above its target "
+                     f"{100 * c['reference_error_target']:g} %.")
+    return {"tolerance": tol, "gated_nodes": c["gated_nodes"], "rows": rows, "reference": reference,
+            "reference_rules": {rule: RULES[rule] for rule in rules}, "reference_error_max": worst,
+            "notes": notes, "passed": not failing, "failing": failing}
+
+
+def dynamic_verdict(results: dict) -> dict | None:
+    """The luffing motion of N = gated_nodes against the modal reference; None without one."""
+    from . import dynamic
+    dyn = results.get("dynamic")
+    if not dyn or not dyn["runs"]["solid"]:
+        return None
+    c = results["campaign"]
+    tol, n = c["dynamic_tolerances"], c["gated_nodes"]
+    rows, own = dynamic.comparison(dyn), dynamic.reference_error(dyn)
+    own_by = {(r["profile"], r["tip_mass"], r["stage"]): r["total"] for r in own}
+    f_own = {(r["profile"], r["tip_mass"]): (r.get("frequency_error") or {}).get("error")
+             for r in dyn["runs"]["solid"]}
+    failing, checks = [], []
+    for r in (r for r in rows if r["n_nodes"] == n):
+        key, where = (r["profile"], r["tip_mass"]), f"N={n} {r['profile']} m={r['tip_mass']:g} kg"
+        ref_own = own_by.get((*key, r["stage"]))
+        if r["stage"] == "starting":
+            f, f_ref = r["model_frequency"], r["reference_frequency"]
+            measured = abs(f - f_ref) / f_ref if f and f_ref else math.nan
+            checks.append((where, "frequency", f"first in-plane frequency {f or math.nan:.4f} Hz against "
+                           f"{f_ref or math.nan:.4f} Hz", measured, f_own.get(key)))
+            checks.append((where, "starting", "starting stage, max error of the swing", r["max_error_swing"], ref_own))
+        if r["stage"] == "luffing":
+            amp_own = ref_own * r["swing_ref"] / r["amplitude_ref"] if ref_own is not None and r["amplitude_ref"] else None
+            checks.append((where, "luffing_amplitude", "luffing stage amplitude", abs(r["amplitude_error"]), amp_own))
+    results_rows = []
+    for where, criterion, what, measured, ref_own in checks:
+        passed, bound = _bounded(measured, ref_own, tol[criterion])
+        results_rows.append({"where": where, "criterion": criterion, "what": what, "measured": measured,
+                             "reference_error": ref_own, "bound": bound, "tolerance": tol[criterion], "passed": passed})
+        if not passed:
+            failing.append(f"{where}: {what}: error {_pct(measured)} + the reference's own error {_pct(ref_own)} "
+                           f"= {_pct(bound)}, not below {100 * tol[criterion]:g} %")
+    if not checks:
+        failing.append(f"N={n}: no dynamic run of the gated N against the reference (dynamic.node_counts)")
+    notes = []
+    over = [r for r in own if r["total"] >= c["reference_error_target"]]
+    if over:
+        worst = max(over, key=lambda r: r["total"])
+        notes.append(f"The dynamic reference's own error is above its target {100 * c['reference_error_target']:g} % "
+                     f"of the swing in {len(over)} of {len(own)} stages (at most {_pct(worst['total'])}: "
+                     f"{worst['profile']} profile, {worst['tip_mass']:g} kg, {worst['stage']}).")
+    return {"tolerances": tol, "gated_nodes": n, "rows": rows, "reference_error": own, "checks": results_rows,
+            "notes": notes, "passed": not failing, "failing": failing}
+
+
+def small_deformation_notes(results: dict) -> list[str]:
+    """The ANCF cases whose deflection is beyond the small-deformation assumption (ancf's own word)."""
+    return [f"N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg: {r['small_deformation_warning']}"
+            for r in results["ancf"] if r.get("small_deformation_warning")]
+
+
+def evaluate(results: dict) -> dict:
+    """The one verdict of a campaign's results (JSON-ready)."""
+    static = static_verdict(results)
+    dyn = dynamic_verdict(results)
+    parts = {"static": static, "dynamic": dyn}
+    failing = [f for part in parts.values() if part for f in part["failing"]]
+    return {**parts, "passed": not failing, "failing": failing,
+            "notes": static["notes"] + (dyn["notes"] if dyn else []),
+            "small_deformation": small_deformation_notes(results)}
+
+
+def headline(verdict: dict) -> str:
+    """The verdict in one line, as the report and the command line print it."""
+    s = verdict["static"]
+    parts = [f"N = {s['gated_nodes']} within {100 * s['tolerance']:g} % of the static reference"]
+    if verdict["dynamic"]:
+        parts.append("the luffing motion within its tolerances")
+    if verdict["passed"]:
+        return "PASS: " + " and ".join(parts) + ", the reference's own error included"
+    return f"FAIL: {len(verdict['failing'])} criteria not met (" + "; ".join(parts) + " required)"
