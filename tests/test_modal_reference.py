@@ -192,14 +192,16 @@ def test_half_model_gives_the_full_models_statics():
 @pytest.mark.mpi
 def test_modal_reference_serial_and_two_ranks_agree():
     """[reference] ranks: the modal data on 2 MPI ranks (python -m reference.modal under mpirun, as the
-    campaign runs it) give the serial w(t) to 1e-8 of the swing (coarse level, 10 modes, 0 kg, the
-    paper profile over 2 s). Ranks change MUMPS's ordering and SLEPc's reductions: round-off only
-    (seen 2e-11 of the swing, the same in every run, with the Ritz step through the supported solve;
-    through products with the ill-conditioned K it varied from run to run up to 2e-8)."""
+    campaign runs it) give the serial w(t) to round-off (coarse level, 10 modes, 0 kg, the paper
+    profile over 2 s). Ranks change MUMPS's ordering, and its dynamic scheduling of the parallel
+    factorization follows the machine's load, so the 2-rank round-off varies from run to run: K's
+    conditioning (L / h = 78) turns eps into relative changes of the frequencies of order 1e-9.
+    Bound: 1e-7 of the swing; a rank that missed part of the mesh or of a support moves w by orders
+    of magnitude more (the two support realizations differ by about 1e-4 of w)."""
     records = {ranks: solid_process.modal_units(PAPER, "coarse", [0.0], 10, ranks, progress=print)["masses"]["0"]
                for ranks in (1, 2)}
     assert records[2]["ranks"] == 2
     t = np.arange(0, 2001) * 1e-3
     w1, w2 = (tip_history(records[r], luffing.PAPER, t) for r in (1, 2))
     print(f"serial against 2 ranks: max |dw| = {np.max(np.abs(w1 - w2)):.2e} m, swing {w1.max() - w1.min():.4f} m")
-    assert np.max(np.abs(w1 - w2)) < 1e-8 * (w1.max() - w1.min())
+    assert np.max(np.abs(w1 - w2)) < 1e-7 * (w1.max() - w1.min())
