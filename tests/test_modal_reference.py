@@ -196,8 +196,8 @@ def test_modal_reference_serial_and_two_ranks_agree():
     profile over 2 s). Ranks change MUMPS's ordering, and its dynamic scheduling of the parallel
     factorization follows the machine's load, so the 2-rank round-off varies from run to run: K's
     conditioning (L / h = 78) turns eps into relative changes of the frequencies of order 1e-9.
-    Bound: 1e-7 of the swing; a rank that missed part of the mesh or of a support moves w by orders
-    of magnitude more (the two support realizations differ by about 1e-4 of w)."""
+    Bound: 1e-7 of the swing, still far below any modelling change (a mesh level or a support
+    realization moves w by 1e-5 to 1e-3 of itself)."""
     records = {ranks: solid_process.modal_units(PAPER, "coarse", [0.0], 10, ranks, progress=print)["masses"]["0"]
                for ranks in (1, 2)}
     assert records[2]["ranks"] == 2
