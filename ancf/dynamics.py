@@ -109,6 +109,7 @@ class Newmark:
     e0_bar: np.ndarray       # e0(0): the rigid boom in the floating frame, e0(phi) = P e0_bar
     gravity: np.ndarray      # g as a fixed-frame vector
     split: split.Condensation  # A split by eq. 40, A_RR factorized (the paper's method)
+    constraints: cons.Constraints
 
 
 def newmark(model: BoomModel, dt: float) -> Newmark:
@@ -124,7 +125,8 @@ def newmark(model: BoomModel, dt: float) -> Newmark:
     W = Z[local]
     return Newmark(model=model, dt=float(dt), solve=lu.solve, Z=Z, W=0.5 * (W + W.T), local=local,
                    e0_bar=model.reference_coordinates(0.0),
-                   gravity=np.array([0.0, -model.boom.gravity, 0.0]), split=split.condense(A, model))
+                   gravity=np.array([0.0, -model.boom.gravity, 0.0]), split=split.condense(A, model),
+                   constraints=cons.Constraints.of(model.boom))
 
 
 @dataclass
@@ -136,9 +138,7 @@ class StepEquations:
     x0: np.ndarray           # E^T e0(phi): the rigid configuration's local coordinates
     y_local: np.ndarray      # E^T A_g^{-1} b: the local displacement without local forces
     W_g: np.ndarray          # E^T A_g^{-1} E = R_b W R_b^T (12 x 12)
-    pin: list               # A2's prescribed position at phi (eqs. 34, 35)
-    hinge_offset: float
-    moment: float
+    constraints: cons.Constraints
     length: float            # for the tolerances
 
 
@@ -148,7 +148,7 @@ def _iterate(eq: StepEquations, u_local, lam, tol, max_iter, exact):
     u_local, lam = u_local.copy(), lam.copy()
     matrix = np.zeros((N_LOCAL + cons.N_CONSTRAINTS,) * 2)
     for it in range(max_iter + 1):
-        C, J, g, G = cons.local_terms(eq.x0 + u_local, lam, eq.hinge_offset, eq.pin, eq.moment, exact)
+        C, J, g, G = eq.constraints.terms(eq.x0 + u_local, lam, eq.phi, exact)
         F = u_local - eq.y_local - eq.W_g @ g
         f_res, c_res = np.abs(F).max(), np.abs(C).max()
         if f_res <= tol_u and c_res <= tol_c:
@@ -199,13 +199,13 @@ def check_method(method) -> str:
 def _paper_step(nm: Newmark, eq: StepEquations, R, b_bar, p):
     """Eq. 62 by the paper's split iteration (ancf.split.paper_split): u = e - e0 (fixed frame),
     lambda, the iterations of eq. 56 and max |C| at the result (what the linearization leaves)."""
-    q = split.at_angle(nm.split, R, eq.x0, b_bar, eq.pin, nm.model.boom)
+    q = split.at_angle(nm.split, R, eq.x0, b_bar, eq.phi, nm.model.boom)
     u_D, X, lam, f_X, iterations, settled = split.paper_split(q, p)
     if not settled:
         raise ConvergenceError(f"split-iteration: the fixed point of eq. 56 did not settle at t = {eq.t:.9g} s "
                                f"(p = {p:g}); a p nearer 0 settles faster")
     u = rotate(split.displacement(nm.split, q, u_D, f_X), R)
-    C = cons.local_terms(eq.x0 + u[nm.local], lam, eq.hinge_offset, eq.pin, eq.moment, False)[0]
+    C = eq.constraints.value(eq.x0 + u[nm.local], eq.phi)
     return u, lam, iterations, float(np.abs(C).max())
 
 
@@ -226,11 +226,9 @@ def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: st
     R_b = np.zeros((N_LOCAL, N_LOCAL))
     for i in range(0, N_LOCAL, 3):
         R_b[i:i + 3, i:i + 3] = R
-    boom = model.boom
     y = nm.solve(b.ravel()) if method != "split-iteration" else np.zeros(model.n_dof)   # floating
     eq = StepEquations(t=t, phi=phi, x0=e0[nm.local], y_local=rotate(y[nm.local], R),
-                       W_g=R_b @ nm.W @ R_b.T, pin=cons.pin_position(model, phi).tolist(),
-                       hinge_offset=boom.hinge_offset, moment=boom.bending_moment, length=boom.length)
+                       W_g=R_b @ nm.W @ R_b.T, constraints=nm.constraints, length=model.boom.length)
     if method == "split-iteration":
         u, lam, iterations, residual = _paper_step(nm, eq, R, b.ravel(), p)
     else:
@@ -247,7 +245,8 @@ def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: st
 def _dense_jacobian(model: BoomModel, e):
     """C_e as a dense 7 x 12N matrix (restarts only)."""
     J = np.zeros((cons.N_CONSTRAINTS, model.n_dof))
-    J[:, cons.constraint_dofs(model)] = cons.constraint_jacobian(model, e)
+    local = cons.local_dofs(model)
+    J[:, local] = cons.Constraints.of(model.boom).jacobian(e[local])
     return J
 
 
@@ -268,33 +267,25 @@ def impulse(model: BoomModel, e, v, phi: float, phi_dot_after: float):
     J = _dense_jacobian(model, e)
     M_inv = _mass_solver(model)
     MJ = M_inv(J.T.copy())
-    Lam = np.linalg.solve(J @ MJ, cons.constraint_velocity(model, phi, phi_dot_after) - J @ v)
+    local = cons.local_dofs(model)
+    rate = cons.Constraints.of(model.boom).velocity(e[local], v[local], phi, phi_dot_after)   # dC/dt at v
+    Lam = np.linalg.solve(J @ MJ, -rate)
     return v + MJ @ Lam, Lam
-
-
-def constraint_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot):
-    """gamma_c with C_e a = gamma_c: the second time derivative of C = 0 (eqs. 30-36).
-
-    gamma_c = -(C_e v)_e v - C_tt; only eqs. 30, 31 are curved and only eqs. 34, 35 depend on t,
-    with C_tt = p(phi) phi_dot^2 - p'(phi) phi_ddot for the pin position p(phi)."""
-    vc = v[cons.constraint_dofs(model)]
-    gamma = np.array([-vc @ cons.constraint_hessian(np.eye(cons.N_CONSTRAINTS)[k]) @ vc
-                      for k in range(cons.N_CONSTRAINTS)])
-    gamma[4:6] -= (cons.pin_position(model, phi) * phi_dot**2
-                   - cons.constraint_velocity(model, phi, phi_ddot)[4:6])
-    return gamma
 
 
 def consistent_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot):
     """a and lambda from M a + C_e^T lambda = F(e), C_e a = gamma_c (the index-1 system)."""
     R = frame(phi)
     u = e - rotate(model.reference_coordinates(0.0), R)
+    local, c = cons.local_dofs(model), cons.Constraints.of(model.boom)
     F = model.gravity_force() - rotate(model.stiffness @ unrotate(u, R), R)
-    F[cons.moment_dofs(model)] += cons.moment_force(model, e)
+    F[local] += c.moment_force(e[local])
     J = _dense_jacobian(model, e)
     M_inv = _mass_solver(model)
     MF, MJ = M_inv(F), M_inv(J.T.copy())
-    lam = np.linalg.solve(J @ MJ, J @ MF - constraint_acceleration(model, e, v, phi, phi_dot, phi_ddot))
+    # C_e a = gamma_c: d^2 C / dt^2 = 0 with a = 0 in it is -gamma_c
+    gamma = -c.acceleration(e[local], v[local], np.zeros(cons.N_LOCAL), phi, phi_dot, phi_ddot)
+    lam = np.linalg.solve(J @ MJ, J @ MF - gamma)
     return MF - MJ @ lam, lam
 
 
@@ -350,7 +341,7 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
         if k == 0:
             t[0], phi[0] = state.t, profile(state.t)[0]
             w[0], lam[0] = tip_deflection(model, state.e, phi[0]), state.multipliers
-            res[0] = np.max(np.abs(cons.constraints(model, state.e, phi[0])))
+            res[0] = np.max(np.abs(cons.Constraints.of(model.boom).value(state.e[cons.local_dofs(model)], phi[0])))
         for i in range(count):
             state, its[k + 1], res[k + 1] = newmark_step(nm, state, profile, method, tol, max_iter, p)
             t_exact = b if i == count - 1 else a + (i + 1) * h     # no drift; jumps hit exactly
@@ -374,11 +365,11 @@ class Modes:
 
 def constraint_null_basis(model: BoomModel, phi: float = 0.0) -> sp.csc_matrix:
     """An orthonormal basis T of the null space of C_e at e0(phi) (sparse, 12 N x (12 N - 7)): the
-    identity on the coordinates the constraints do not touch, a dense null-space basis of the 7 x 9
-    block on those they do."""
+    identity on the coordinates the constraints do not touch, a dense null-space basis of the 7 x 12
+    block on the local coordinates."""
     n = model.n_dof
-    cdofs = cons.constraint_dofs(model)
-    N9 = sla.null_space(cons.constraint_jacobian(model, model.reference_coordinates(phi)))
+    cdofs = cons.local_dofs(model)
+    N9 = sla.null_space(cons.Constraints.of(model.boom).jacobian(model.reference_coordinates(phi)[cdofs]))
     free = np.setdiff1d(np.arange(n), cdofs)
     rows = np.concatenate([free, np.repeat(cdofs, N9.shape[1])])
     cols = np.concatenate([np.arange(free.size), free.size + np.tile(np.arange(N9.shape[1]), cdofs.size)])
@@ -389,8 +380,9 @@ def constraint_null_basis(model: BoomModel, phi: float = 0.0) -> sp.csc_matrix:
 def natural_modes(model: BoomModel, phi: float = 0.0, count: int = 3) -> Modes:
     """K_g x = omega^2 M x on the null space of C_e at the rigid configuration e0(phi).
 
-    C_e touches only `constraint_dofs`; an orthonormal basis T of its null space is the identity on
-    all other coordinates and an orthonormal null-space basis of the 7 x 9 block on those. The
+    C_e touches only the 12 local coordinates (ancf.constraints); an orthonormal basis T of its null
+    space is the identity on all other coordinates and an orthonormal null-space basis of the 7 x 12
+    block on those. The
     projected problem T^T K_g T z = omega^2 T^T M T z is solved densely (scipy.linalg.eigh)."""
     T = constraint_null_basis(model, phi)
     K = (T.T @ model.stiffness_global(phi) @ T).toarray()

@@ -22,7 +22,7 @@ N_ELEM = 24      # coordinates per element
 def shape_functions(xi, y, z, l):
     """s_1..s_8 of eqs. 3-10 at xi = x / l, and their derivatives by x, y, z (each shape (..., 8))."""
     xi, y, z = np.broadcast_arrays(np.asarray(xi, float), np.asarray(y, float), np.asarray(z, float))
-    one, zero = np.ones_like(xi), np.zeros_like(xi)
+    zero = np.zeros_like(xi)
     s = np.stack([1 - 3 * xi**2 + 2 * xi**3,
                   l * (xi - 2 * xi**2 + xi**3),
                   y * (1 - xi),
@@ -85,11 +85,6 @@ def scalar_weight(l, h, w, rho):
     xi, y, z, weight = _gauss_box(4, 2, l, h, w)
     s = shape_functions(xi, y, z, l)[0]
     return _read_only(rho * weight @ s)
-
-
-def gravity_force(l, h, w, rho, g_vector):
-    """Element gravity force (eq. 25) for a gravity vector given in the frame of the coordinates."""
-    return np.kron(scalar_weight(l, h, w, rho), np.asarray(g_vector, float))
 
 
 def strain_matrix(xi, y, z, l):

@@ -91,16 +91,36 @@ def frame(phi: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+# The one allowed range of the boom angle phi: [-90, 90] degrees. The equations hold at any angle (the
+# index sets of eq. 40 are regular at every phi); the limit is the machine's. A luffing boom moves
+# between hanging straight down and standing upright: past upright it would lean back over its hinge,
+# which the luffing cylinder pinned at A2 cannot drive. Within it lie the paper's statics (0-60 deg)
+# and its luffing motion (0-0.5 rad). Every command line, campaign file and solver checks angles here.
+ANGLE_LIMIT_DEG = 90.0
+
+
 def check_angle(phi) -> float:
-    """A boom angle in radians, checked."""
+    """A boom angle in radians within +-ANGLE_LIMIT_DEG, checked."""
     if isinstance(phi, bool) or not isinstance(phi, (int, float, np.floating, np.integer)):
         raise ProblemError(f"boom angle must be a number (radians), got {phi!r}")
     phi = float(phi)
     if not math.isfinite(phi):
         raise ProblemError(f"boom angle must be a finite number, got {phi!r}")
-    if abs(phi) > math.pi:
-        raise ProblemError(f"boom angle {phi!r} rad is outside [-pi, pi]; give it in radians")
+    if abs(phi) > math.radians(ANGLE_LIMIT_DEG):
+        raise ProblemError(f"boom angle {phi!r} rad is outside [-pi/2, pi/2] (-{ANGLE_LIMIT_DEG:g} to "
+                           f"{ANGLE_LIMIT_DEG:g} degrees: from hanging down to upright); give it in radians")
     return phi
+
+
+def check_angle_deg(angle, what: str = "boom angle") -> float:
+    """A boom angle in degrees (campaign files, command lines) within +-ANGLE_LIMIT_DEG, checked."""
+    if isinstance(angle, bool) or not isinstance(angle, (int, float, np.floating, np.integer)):
+        raise ProblemError(f"{what} must be a number of degrees, got {angle!r}")
+    angle = float(angle)
+    if not (math.isfinite(angle) and abs(angle) <= ANGLE_LIMIT_DEG):
+        raise ProblemError(f"{what} {angle!r} deg is not within [-{ANGLE_LIMIT_DEG:g}, {ANGLE_LIMIT_DEG:g}] "
+                           "degrees (from hanging down to upright); give boom angles in degrees in that range")
+    return angle
 
 
 def check_nodes(n_nodes) -> int:

@@ -13,7 +13,7 @@ e1, e2, e3, e9, e13, e14, e15 when A2 is node 2); N2, e_R, is the rest. Each set
 A_RR^{-1} is the floating-frame factorization turned by P, once per matrix A for every angle.
 
 The forces of the right side act on 11 of the 12 local coordinates (A1's r, r_y and A2's r, r_y;
-ancf.constraints.local_terms): on all of e_D, and on four of e_R, X = A1's r_y1, r_y2 and A2's
+ancf.constraints): on all of e_D, and on four of e_R, X = A1's r_y1, r_y2 and A2's
 r_y1, r_y2 (the constraint force of eq. 30 and the moment of eq. 29). The rows of eq. 51 then read
 
     e_R:  u_R = y0 + Y u_D + Z f_R(X, u_D, lambda),   y0 = A_RR^{-1} b_R, Y = -A_RR^{-1} A_RD, Z = A_RR^{-1} E_X
@@ -49,7 +49,7 @@ from .assembly import BoomModel, node_dofs
 
 N_DEPENDENT = 7
 N_DELTA = N_DEPENDENT + cons.N_CONSTRAINTS          # delta = (u_D, lambda)
-# positions in the 12 local coordinates [A1 r, A1 r_y, A2 r, A2 r_y] (ancf.constraints.local_terms)
+# positions in the 12 local coordinates [A1 r, A1 r_y, A2 r, A2 r_y] (ancf.constraints.local_dofs)
 D_LOCAL = np.array([0, 1, 2, 5, 6, 7, 8])          # N1 of eq. 40: A1 r1 r2 r3, A1 r_y3, A2 r1 r2 r3
 X_LOCAL = np.array([3, 4, 9, 10])                  # A1 r_y1 r_y2, A2 r_y1 r_y2: the forced part of N2
 
@@ -137,20 +137,19 @@ class Condensed:
     h: np.ndarray             # (7)
     P_D: np.ndarray           # turns e_D
     P_X: np.ndarray           # turns X
-    pin: list                 # A2's prescribed position (eqs. 34, 35)
-    hinge_offset: float
-    moment: float
+    phi: float                # the boom angle of the constraints (eqs. 34, 35)
+    constraints: cons.Constraints
     length: float
 
 
-def at_angle(c: Condensation, R, x0, b_bar, pin, boom) -> Condensed:
+def at_angle(c: Condensation, R, x0, b_bar, phi, boom) -> Condensed:
     """Turn the floating-frame blocks by R = R(phi); b_bar is the right side b in the floating frame."""
     y0 = c.solve_rest(b_bar[c.rest])
     P_D, P_X = _turn_dependent(R), _turn_forced(R)
     return Condensed(x0=x0, y0_bar=y0, y0_X=P_X @ y0[c.forced], Y_X=P_X @ c.Y[c.forced] @ P_D.T,
                      Z_X=P_X @ c.Z[c.forced] @ P_X.T, S=P_D @ c.S @ P_D.T, T=P_D @ c.T @ P_X.T,
-                     h=P_D @ (b_bar[c.dependent] - c.A_DR @ y0), P_D=P_D, P_X=P_X, pin=list(pin),
-                     hinge_offset=boom.hinge_offset, moment=boom.bending_moment, length=boom.length)
+                     h=P_D @ (b_bar[c.dependent] - c.A_DR @ y0), P_D=P_D, P_X=P_X, phi=float(phi),
+                     constraints=cons.Constraints.of(boom), length=boom.length)
 
 
 def displacement(c: Condensation, q: Condensed, u_D, f_X) -> np.ndarray:
@@ -179,7 +178,7 @@ def newton(q: Condensed, u_D, X, lam, tol=1e-14, max_iter=25):
     n = N_DEPENDENT + 4 + cons.N_CONSTRAINTS
     force_scale = max(np.abs(q.S).max(), 1.0)         # balances the force rows against the others
     for it in range(max_iter + 1):
-        C, J, g, G = cons.local_terms(_local(q, u_D, X), lam, q.hinge_offset, q.pin, q.moment, True)
+        C, J, g, G = q.constraints.terms(_local(q, u_D, X), lam, q.phi, exact=True)
         f_R, f_D = g[X_LOCAL], g[D_LOCAL]
         F1 = X - q.y0_X - q.Y_X @ u_D - q.Z_X @ f_R
         F2 = q.S @ u_D + q.T @ f_R - q.h - f_D
@@ -268,7 +267,7 @@ def _moment(q: Condensed, Xc, Xg, XH):
     Returns the (c, g, H) arrays of the two components."""
     w0 = (q.x0[9] + Xc[2]) - 1j * (q.x0[10] + Xc[3])
     wg, wH = Xg[2] - 1j * Xg[3], XH[2] - 1j * XH[3]
-    k = 1j * q.moment
+    k = 1j * q.constraints.moment
     c = k / w0
     g = -k * wg / w0**2
     H = -k * wH / w0**2 + (2 * k / w0**3) * np.outer(wg, wg)
@@ -276,7 +275,8 @@ def _moment(q: Condensed, Xc, Xg, XH):
 
 
 def _arm_force(q: Condensed, u_D: Quadratic, lam: Quadratic) -> Quadratic:
-    """-C_e^T lambda on A1's r_y1, r_y2: lambda_1 (r_2, -r_1) at A1 (eq. 30), exact at second order."""
+    """-C_e^T lambda on A1's r_y1, r_y2: lambda_1 (r_2, -r_1) at A1, the columns of eq. 30 in
+    Constraints.jacobian as polynomials in delta (exact at second order: eq. 30 is bilinear)."""
     r = u_D[0:3] + Quadratic.constant(q.x0[0:3])
     return _stack(lam[0:1].times(r[1:2]), lam[0:1].times(r[0:1]).scale(-1.0))
 
@@ -308,8 +308,8 @@ def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
     f_R = _stack(arm, Quadratic(*_moment(q, Xc, Xg, XH)))
     # the e_D row of eq. 51 and eqs. 30-36, with eq. 57 put in, to first order at delta = 0: there
     # lambda = 0, so f_D = -C_e^T lambda on e_D is C_e(x(0))_D^T (-lambda), and C = C(x(0)) + C_e dx
-    C0, J = cons.local_terms(_local(q, np.zeros(N_DEPENDENT), Xc), np.zeros(cons.N_CONSTRAINTS),
-                             q.hinge_offset, q.pin, q.moment, False)[:2]
+    x_0 = _local(q, np.zeros(N_DEPENDENT), Xc)
+    C0, J = q.constraints.value(x_0, q.phi), q.constraints.jacobian(x_0)
     fD_g = np.hstack([np.zeros((N_DEPENDENT, N_DEPENDENT)), -J[:, D_LOCAL].T])
     C_g = J[:, D_LOCAL] @ u_D.g[:, :] + J[:, X_LOCAL] @ Xg
     rows_c = np.concatenate([q.T @ f_R.c - q.h, C0])

@@ -70,8 +70,8 @@ class _Statics:
         self.e0 = model.reference_coordinates(self.phi)
         self.Q = model.gravity_force()
         self.load_scale = max(np.linalg.norm(self.Q), abs(model.boom.bending_moment) / model.boom.length)
-        self.cdofs = cons.constraint_dofs(model)
-        self.mdofs = cons.moment_dofs(model)
+        self.local = cons.local_dofs(model)
+        self.cons = cons.Constraints.of(model.boom)
 
     def stiffness_force(self, u):
         """K_g u = P K P^T u, without forming K_g."""
@@ -79,14 +79,13 @@ class _Statics:
 
     def force_residual(self, u, lam):
         """r(e, lambda) of eq. 37 at e = e0 + u."""
-        e = self.e0 + u
+        x = (self.e0 + u)[self.local]
         r = self.stiffness_force(u) - self.Q
-        r[self.mdofs] -= cons.moment_force(self.model, e)
-        r[self.cdofs] += cons.constraint_jacobian(self.model, e).T @ lam
+        r[self.local] -= self.cons.moment_force(x) - self.cons.jacobian(x).T @ lam
         return r
 
     def constraints(self, u):
-        return cons.constraints(self.model, self.e0 + u, self.phi)
+        return self.cons.value((self.e0 + u)[self.local], self.phi)
 
     def relative_residual(self, r, u):
         """|r| relative to the loads and the internal forces |K| |u| whose round-off it carries."""
@@ -100,9 +99,8 @@ class _Statics:
     def condensed(self) -> tuple:
         """The condensed eq. 37 at this angle (ancf.split) and the factorization it comes from."""
         c = stiffness_condensation(self.model)
-        local = cons.local_dofs(self.model)
-        q = split.at_angle(c, self.R, self.e0[local], unrotate(self.Q, self.R),
-                           cons.pin_position(self.model, self.phi), self.model.boom)
+        q = split.at_angle(c, self.R, self.e0[self.local], unrotate(self.Q, self.R), self.phi,
+                           self.model.boom)
         return c, q
 
     def solution(self, u, lam, method, iterations, t0, tol, exact=True):
@@ -183,19 +181,20 @@ def split_iteration(model: BoomModel, phi: float, p: float = 0.0, tol: float = 1
     return st.solution(u, lam, f"split-iteration (p={p:g})", it, t0, tol, exact=False)
 
 
-# Index sets of eq. 40 as positions within `constraint_dofs` = [A1 r1 r2 r3, A1 ry1 ry2 ry3, A2 r1 r2 r3]:
+# Index sets of eq. 40 as positions within the local coordinates [A1 r, A1 r_y, A2 r, A2 r_y]:
 # dependent N1 (ancf.split.D_LOCAL; the paper's e1, e2, e3, e9, e13, e14, e15 when A2 is node 2), and
 # A1's r_y1, r_y2, the only independent coordinates in C.
 _DEPENDENT = split.D_LOCAL
 _COUPLED_INDEPENDENT = split.X_LOCAL[:2]
 
 
-def _partitioning(model: BoomModel, e, cdofs):
+def _partitioning(st: _Statics, e):
     """Coordinate partitioning at e: dependent dofs d, independent dofs i, and
     B = [I; -C_d^{-1} C_i] with de = B de_i (first-order Taylor expansion of C = 0)."""
-    J = cons.constraint_jacobian(model, e)
+    model, local = st.model, st.local
+    J = st.cons.jacobian(e[local])
     Cd_inv = np.linalg.inv(J[:, _DEPENDENT])
-    d, coupled = cdofs[_DEPENDENT], cdofs[_COUPLED_INDEPENDENT]
+    d, coupled = local[_DEPENDENT], local[_COUPLED_INDEPENDENT]
     n = model.n_dof
     independent = np.setdiff1d(np.arange(n), d)
     coupling = -Cd_inv @ J[:, _COUPLED_INDEPENDENT]              # d e_d / d e_coupled  (7 x 2)
@@ -232,7 +231,7 @@ def partitioned_newton(model: BoomModel, phi: float, relaxation: float = 1.0, to
         c = st.constraints(u)
         if st.converged(r, c, u, tol) or it == max_iter:
             break
-        d, independent, Cd_inv, B = _partitioning(model, st.e0 + u, st.cdofs)
+        d, independent, Cd_inv, B = _partitioning(st, st.e0 + u)
         reduced = (B.T @ K @ B).tocsc()                                   # ours: reduced stiffness
         step = B @ (relaxation * spla.splu(reduced).solve(-(B.T @ r)))    # ours: relaxed step
         step[d] -= Cd_inv @ c                                             # back onto C = 0
@@ -253,12 +252,3 @@ def check_method(method) -> str:
                          "(split-iteration is the paper's method of section 2.5)")
     return method
 
-
-def solve_static(model: BoomModel, phi: float, method: str = "newton", **options) -> StaticSolution:
-    """Static equilibrium at angle phi (rad) by one of METHODS; options are that method's keywords."""
-    check_method(method)
-    unknown = sorted(set(options) - set(OPTIONS[method]) - {"tol", "max_iter"})
-    if unknown:
-        raise ValueError(f"{method} takes no option {', '.join(unknown)}; its own are "
-                         f"{', '.join(OPTIONS[method]) or 'none'} (p belongs to split-iteration)")
-    return METHODS[method](model, phi, **options)

@@ -58,7 +58,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from ancf.problem import (PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, boom_from_dict,
-                          check_angle, load_boom)
+                          check_angle_deg, load_boom)
 from meshes import boom_mesh
 from meshes.boom_mesh import A1, A2, ARM, BOOM, LEVELS, TIP, level_cells, mesh_file
 from reference.convergence import richardson  # noqa: F401 (part of this module's API)
@@ -345,7 +345,7 @@ class TipDeflections:
 def check_cases(angles_deg, tip_masses) -> tuple[tuple[float, ...], tuple[float, ...]]:
     angles = tuple(float(a) for a in angles_deg)
     for a in angles:
-        check_angle(math.radians(a))
+        check_angle_deg(a)
     masses = tuple(float(m) for m in tip_masses)
     for m in masses:
         if not (math.isfinite(m) and m >= 0.0):

@@ -49,24 +49,6 @@ def test_smoothed_profile_is_c1_and_its_derivatives_are_consistent():
 
 # --- the condensed step equations --------------------------------------------------------------
 
-def test_local_terms_agree_with_the_constraint_module(model10):
-    rng = np.random.default_rng(1)
-    phi = 0.3
-    e = model10.reference_coordinates(phi) + 1e-2 * rng.standard_normal(model10.n_dof)
-    lam = rng.standard_normal(cons.N_CONSTRAINTS) * 1e3
-    local = cons.local_dofs(model10)
-    C, J, g, G = cons.local_terms(e[local], lam, model10.boom.hinge_offset,
-                                 cons.pin_position(model10, phi), model10.boom.bending_moment, True)
-    J9 = cons.constraint_jacobian(model10, e)
-    np.testing.assert_allclose(C, cons.constraints(model10, e, phi), atol=1e-15)
-    np.testing.assert_allclose(J[:, :9], J9, atol=1e-15)
-    assert not J[:, 9:].any()
-    np.testing.assert_allclose(g, np.concatenate([-J9.T @ lam, cons.moment_force(model10, e)]), rtol=1e-13)
-    np.testing.assert_allclose(G[:9, :9], -cons.constraint_hessian(lam), rtol=1e-13)
-    np.testing.assert_allclose(G[9:, 9:], cons.moment_stiffness(model10, e), rtol=1e-13)
-    assert not G[:9, 9:].any()
-
-
 def test_tip_deflection_matches_the_model(model10, paper_run):
     e, phi = paper_run.final.e, paper_run.phi[-1]
     assert dyn.tip_deflection(model10, e, phi) == pytest.approx(model10.tip_deflection(e, phi), abs=1e-14)
@@ -86,11 +68,9 @@ def test_the_step_satisfies_the_full_equations_of_motion(model10, paper_run):
     s, phi = paper_run.final, paper_run.phi[-1]
     m = model10
     u = s.e - m.reference_coordinates(phi)
-    J = np.zeros((cons.N_CONSTRAINTS, m.n_dof))
-    J[:, cons.constraint_dofs(m)] = cons.constraint_jacobian(m, s.e)
-    internal = m.stiffness_global(phi) @ u
-    r = m.mass_matrix @ s.a + internal - m.gravity_force() + J.T @ s.multipliers
-    r[cons.moment_dofs(m)] -= cons.moment_force(m, s.e)
+    local, c = cons.local_dofs(m), cons.Constraints.of(m.boom)
+    r = m.mass_matrix @ s.a + m.stiffness_global(phi) @ u - m.gravity_force()
+    r[local] -= c.moment_force(s.e[local]) - c.jacobian(s.e[local]).T @ s.multipliers
     scale = np.linalg.norm(m.gravity_force()) + np.linalg.norm(abs(m.stiffness_global(phi)) @ abs(u))
     assert np.linalg.norm(r) / scale < 1e-9
 
@@ -133,21 +113,22 @@ def test_impulse_gives_a_velocity_on_the_velocity_constraint(model10):
     s = dyn.initial_state(model10, luffing.PAPER)
     phi, phi_dot, _ = luffing.PAPER(0.0, after=True)
     v, impulses = dyn.impulse(model10, s.e, s.v, phi, phi_dot)
+    local, c = cons.local_dofs(model10), cons.Constraints.of(model10.boom)
     J = np.zeros((cons.N_CONSTRAINTS, model10.n_dof))
-    J[:, cons.constraint_dofs(model10)] = cons.constraint_jacobian(model10, s.e)
-    target = cons.constraint_velocity(model10, phi, phi_dot)
-    np.testing.assert_allclose(J @ v, target, atol=1e-15)
-    assert np.abs(target).max() > 0.1 * 0.29          # the pin is really set in motion (rho phi_dot)
+    J[:, local] = c.jacobian(s.e[local])
+    np.testing.assert_allclose(c.velocity(s.e[local], v[local], phi, phi_dot), 0.0, atol=1e-15)
+    assert np.abs(J @ v).max() > 0.1 * 0.29          # the pin is really set in motion (rho phi_dot)
     # M dv = C_e^T Lambda: the momentum change acts only where the constraints act
     momentum = model10.mass_matrix @ (v - s.v)
     np.testing.assert_allclose(momentum, J.T @ impulses, atol=1e-12 * np.abs(impulses).max())
     # and the restart picks it up, with accelerations on the acceleration-level constraint
     r = dyn.restart(model10, s, luffing.PAPER)
     np.testing.assert_allclose(r.v, v, atol=1e-15)
-    gamma = dyn.constraint_acceleration(model10, r.e, r.v, phi, phi_dot, 0.0)
-    # a = M^{-1} (F - C_e^T lambda) cancels terms ~ |M^{-1} C_e^T lambda| ~ 1e6 (the gradient
-    # coordinates carry little mass), so its round-off is ~ 1e-10
-    np.testing.assert_allclose(J @ r.a, gamma, atol=1e-10)
+    # d^2 C / dt^2 = 0 at the restart's a; a = M^{-1} (F - C_e^T lambda) cancels terms
+    # ~ |M^{-1} C_e^T lambda| ~ 1e6 (the gradient coordinates carry little mass), so its round-off is ~ 1e-10
+    np.testing.assert_allclose(c.acceleration(r.e[local], r.v[local], r.a[local], phi, phi_dot, 0.0), 0.0,
+                               atol=1e-10)
+    assert np.abs(J @ r.a).max() > 1e-3               # not zero for want of a curvature or C_tt
 
 
 def test_results_converge_at_second_order_as_dt_halves(model10):

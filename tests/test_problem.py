@@ -48,3 +48,21 @@ def test_broken_config_files_are_explained(tmp_path, text, message):
 def test_missing_config_file(tmp_path):
     with pytest.raises(ProblemError, match="does not exist"):
         load_boom(tmp_path / "nope.toml")
+
+
+def test_one_angle_range_for_radians_degrees_and_the_command_line():
+    import math
+
+    from ancf.problem import ANGLE_LIMIT_DEG, check_angle, check_angle_deg
+    from tests.cli import run_module
+    limit = math.radians(ANGLE_LIMIT_DEG)
+    assert check_angle(limit) == limit and check_angle(-limit) == -limit          # upright is allowed
+    assert check_angle_deg(ANGLE_LIMIT_DEG) == ANGLE_LIMIT_DEG
+    for bad in (math.nextafter(limit, 4.0), 2.0):
+        with pytest.raises(ProblemError, match="outside"):
+            check_angle(bad)
+    with pytest.raises(ProblemError, match="not within"):
+        check_angle_deg(math.nextafter(ANGLE_LIMIT_DEG, 100.0))
+    # the command line refuses what the solver would refuse, in one line and before any work
+    result = run_module("verify", "table", "--angles", "0", str(ANGLE_LIMIT_DEG + 1), "--csv", "/nonexistent/x.csv")
+    assert result.returncode == 2 and "not within" in result.stderr and "Traceback" not in result.stderr

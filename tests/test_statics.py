@@ -9,7 +9,7 @@ from ancf import constraints as cons
 from ancf.assembly import assemble, node_positions
 from ancf.problem import PAPER, ProblemError
 from ancf import split
-from ancf.statics import ConvergenceError, newton, partitioned_newton, solve_static, split_iteration
+from ancf.statics import ConvergenceError, newton, partitioned_newton, split_iteration
 
 PHI = math.radians(37.0)
 
@@ -28,46 +28,89 @@ def test_node_placement_makes_a2_a_node():
     assert node_positions(PAPER, 4)[1] == 1          # the paper's Fig. 1: A1, A2 and two more nodes
 
 
+def _local(model, e):
+    return e[cons.local_dofs(model)]
+
+
 def test_rigid_configuration_satisfies_the_constraints():
     model = assemble(PAPER, 10)
+    c = cons.Constraints.of(PAPER)
     for phi in np.radians([0, 15, 30, 45, 60]):
-        assert np.abs(cons.constraints(model, model.reference_coordinates(phi), phi)).max() < 1e-15
+        assert np.abs(c.value(_local(model, model.reference_coordinates(phi)), phi)).max() < 1e-15
+    # the pin of eqs. 34, 35 is A2 of the rigid boom: A1 + |A1A2| e_x, A1 = H e_y (BENCHMARK.md sec. 2)
+    R = np.array([[math.cos(PHI), -math.sin(PHI)], [math.sin(PHI), math.cos(PHI)]])
+    np.testing.assert_allclose(c.pin(PHI), R @ [PAPER.pin_distance, PAPER.hinge_offset], rtol=1e-15)
 
 
-def test_constraint_jacobian_and_hessian_against_finite_differences():
+def test_constraint_jacobian_and_curvature_against_finite_differences():
     model = assemble(PAPER, 7)
-    e = _perturbed_state(model, PHI)
-    dofs = cons.constraint_dofs(model)
-    J = cons.constraint_jacobian(model, e)
+    c = cons.Constraints.of(PAPER)
+    x = _local(model, _perturbed_state(model, PHI))
+    J = c.jacobian(x)
     lam = np.random.default_rng(2).standard_normal(7)
-    Hs = cons.constraint_hessian(lam)
+    Hs = c.curvature(lam)
     h = 1e-6
-    for k, dof in enumerate(dofs):
-        ep, em = e.copy(), e.copy()
-        ep[dof] += h; em[dof] -= h
-        fd = (cons.constraints(model, ep, PHI) - cons.constraints(model, em, PHI)) / (2 * h)
-        np.testing.assert_allclose(J[:, k], fd, atol=1e-9)
-        fd_h = (cons.constraint_jacobian(model, ep).T @ lam - cons.constraint_jacobian(model, em).T @ lam) / (2 * h)
-        np.testing.assert_allclose(Hs[:, k], fd_h, atol=1e-8)
+    for k in range(cons.N_LOCAL):
+        xp, xm = x.copy(), x.copy()
+        xp[k] += h; xm[k] -= h
+        # C is at most quadratic: central differences are exact up to round-off
+        np.testing.assert_allclose(J[:, k], (c.value(xp, PHI) - c.value(xm, PHI)) / (2 * h), atol=1e-9)
+        np.testing.assert_allclose(Hs[:, k], (c.jacobian(xp).T @ lam - c.jacobian(xm).T @ lam) / (2 * h),
+                                   atol=1e-8)
+    assert np.array_equal(Hs, Hs.T)
+
+
+def test_constraint_time_derivatives_along_a_trajectory():
+    # x(t), phi(t) smooth and arbitrary: dC/dt and d^2C/dt^2 against central differences of C(x(t), phi(t))
+    model = assemble(PAPER, 7)
+    c = cons.Constraints.of(PAPER)
+    x0 = _local(model, _perturbed_state(model, PHI))
+    rng = np.random.default_rng(3)
+    a1, a2 = rng.standard_normal(12), rng.standard_normal(12)
+    x = lambda t: x0 + a1 * np.sin(t) + a2 * t * t
+    v = lambda t: a1 * np.cos(t) + 2 * a2 * t
+    a = lambda t: -a1 * np.sin(t) + 2 * a2
+    phi = lambda t: PHI + 0.3 * t + 0.7 * t ** 3
+    phi_dot = lambda t: 0.3 + 2.1 * t ** 2
+    phi_ddot = lambda t: 4.2 * t
+    t, h = 0.4, 1e-4
+    C = lambda t: c.value(x(t), phi(t))
+    np.testing.assert_allclose(c.velocity(x(t), v(t), phi(t), phi_dot(t)), (C(t + h) - C(t - h)) / (2 * h),
+                               atol=1e-7)
+    np.testing.assert_allclose(c.acceleration(x(t), v(t), a(t), phi(t), phi_dot(t), phi_ddot(t)),
+                               (C(t + h) - 2 * C(t) + C(t - h)) / h ** 2, atol=1e-5)
 
 
 def test_moment_force_is_the_work_of_the_moment_and_its_derivative():
     model = assemble(PAPER, 7)
-    e = _perturbed_state(model, PHI)
-    mdofs = cons.moment_dofs(model)
-    theta = lambda e: math.atan2(-e[mdofs[0]], e[mdofs[1]])     # rotation of A2's section about r3
+    c = cons.Constraints.of(PAPER)
+    x = _local(model, _perturbed_state(model, PHI))
+    theta = lambda x: math.atan2(-x[9], x[10])      # rotation of A2's section about r3 (eq. 27)
     h = 1e-7
-    Q = cons.moment_force(model, e)
-    dQ = cons.moment_stiffness(model, e)
-    for k, dof in enumerate(mdofs):
-        ep, em = e.copy(), e.copy()
-        ep[dof] += h; em[dof] -= h
-        assert Q[k] == pytest.approx(PAPER.bending_moment * (theta(ep) - theta(em)) / (2 * h), abs=1e-5)
-        np.testing.assert_allclose(dQ[:, k], (cons.moment_force(model, ep) - cons.moment_force(model, em)) / (2 * h),
-                                   atol=1e-3)
+    Q, dQ = c.moment_force(x), c.moment_stiffness(x)
+    for k in range(cons.N_LOCAL):
+        xp, xm = x.copy(), x.copy()
+        xp[k] += h; xm[k] -= h
+        assert Q[k] == pytest.approx(PAPER.bending_moment * (theta(xp) - theta(xm)) / (2 * h), abs=1e-5)
+        np.testing.assert_allclose(dQ[:, k], (c.moment_force(xp) - c.moment_force(xm)) / (2 * h), atol=1e-3)
     # for the rigid boom the section turns by phi and M_B is counter-clockwise about +r3
-    e0 = model.reference_coordinates(PHI)
-    assert theta(e0) == pytest.approx(PHI)
+    assert theta(_local(model, model.reference_coordinates(PHI))) == pytest.approx(PHI)
+
+
+def test_terms_are_the_force_and_tangent_of_newton():
+    # g = Q_M - C_x^T lambda and G = dg/dx, against finite differences of g
+    model = assemble(PAPER, 7)
+    c = cons.Constraints.of(PAPER)
+    x = _local(model, _perturbed_state(model, PHI))
+    lam = 1e3 * np.random.default_rng(4).standard_normal(7)
+    C, J, g, G = c.terms(x, lam, PHI)
+    h = 1e-7
+    for k in range(cons.N_LOCAL):
+        xp, xm = x.copy(), x.copy()
+        xp[k] += h; xm[k] -= h
+        np.testing.assert_allclose(G[:, k], (c.terms(xp, lam, PHI)[2] - c.terms(xm, lam, PHI)[2]) / (2 * h),
+                                   atol=1e-3)
+    assert c.terms(x, lam, PHI, exact=False)[3] is None
 
 
 @pytest.mark.parametrize("tip_mass", [0.0, 50.0])
@@ -80,7 +123,7 @@ def test_newton_reaches_round_off_and_the_partitioned_newton_agrees(tip_mass):
         assert a.iterations <= 4
         # both solve eq. 37; the system is stiff (axial vs bending), so w agrees to ~1e-10
         assert b.tip_deflection == pytest.approx(a.tip_deflection, rel=1e-8)
-        assert np.abs(cons.constraints(model, b.e, phi)).max() < 1e-13
+        assert np.abs(cons.Constraints.of(model.boom).value(_local(model, b.e), phi)).max() < 1e-13
 
 
 @pytest.mark.parametrize("n_nodes, tip_mass", [(4, 0.0), (28, 50.0)])
@@ -101,7 +144,7 @@ def test_the_papers_split_iteration_is_an_approximation_independent_of_p(n_nodes
 
 def _old_dependent_set_jacobian(model, phi):
     """C_e at the rigid boom on the index set used before N1: A1 r2 r3 ry1 ry3 and A2 r."""
-    J = cons.constraint_jacobian(model, model.reference_coordinates(phi))
+    J = cons.Constraints.of(model.boom).jacobian(_local(model, model.reference_coordinates(phi)))
     return J[:, [1, 2, 3, 5, 6, 7, 8]], J[:, split.D_LOCAL]
 
 
@@ -122,18 +165,8 @@ def test_the_papers_index_set_solves_at_75_and_90_degrees_where_the_old_one_is_s
 @pytest.mark.parametrize("bad", [-0.1, 1.0, 1.5, float("nan"), "0.3", True, None])
 def test_a_bad_p_is_refused_with_what_p_means(bad):
     model = assemble(PAPER, 4)
-    for call in (lambda: split_iteration(model, 0.3, p=bad),
-                 lambda: solve_static(model, 0.3, "split-iteration", p=bad)):
-        with pytest.raises(ValueError, match=r"p must be a number in \[0, 1\).*splitting parameter"):
-            call()
-
-
-def test_unknown_methods_and_options_are_refused():
-    model = assemble(PAPER, 4)
-    with pytest.raises(ValueError, match="unknown static method 'split'.*split-iteration"):
-        solve_static(model, 0.3, "split")
-    with pytest.raises(ValueError, match="takes no option p"):
-        solve_static(model, 0.3, "newton", p=0.5)
+    with pytest.raises(ValueError, match=r"p must be a number in \[0, 1\).*splitting parameter"):
+        split_iteration(model, 0.3, p=bad)
 
 
 def test_equilibrium_balances_the_weight():
@@ -142,7 +175,7 @@ def test_equilibrium_balances_the_weight():
     boom = PAPER.with_(tip_mass=50.0, bending_moment=0.0)
     model = assemble(boom, 10)
     s = newton(model, 0.0)
-    J = cons.constraint_jacobian(model, s.e)
+    J = cons.Constraints.of(boom).jacobian(_local(model, s.e))
     reaction = -(J.T @ s.multipliers)                   # force of the supports on A1's r, r_y, A2's r
     weight = (boom.density * boom.area * boom.length + boom.tip_mass) * boom.gravity
     assert reaction[1] + reaction[7] == pytest.approx(weight, rel=1e-10)

@@ -11,13 +11,12 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-import math
 import sys
 import time
 from pathlib import Path
 
 from ancf.problem import (PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES, ProblemError,
-                          load_boom)
+                          check_angle_deg, load_boom)
 from ancf.split import check_p
 from ancf.statics import ConvergenceError, check_method
 
@@ -62,9 +61,7 @@ def parse_angles(words) -> tuple:
             a = float(word)
         except ValueError:
             raise ValueError(f"--angles takes numbers of degrees (e.g. --angles 0 45 90), got {word!r}") from None
-        if not math.isfinite(a) or abs(a) > 180:
-            raise ValueError(f"--angles: {word} is not an angle in [-180, 180] degrees")
-        angles.append(a)
+        angles.append(check_angle_deg(a, "--angles:"))
     if not angles:
         raise ValueError("--angles needs at least one angle in degrees")
     return tuple(angles)

@@ -48,7 +48,7 @@ def per_node_count(node_counts=(4, 10, 16, 22, 28, 50, 100, 200, 400), repeat=5,
         for method in METHODS:
             def solve():
                 statics._CONDENSATIONS.clear()
-                return statics.solve_static(model, phi, method)
+                return statics.METHODS[method](model, phi)
             t, s = _best(solve, repeat)
             row[method] = {"seconds": t, "iterations": s.iterations, "residual": s.residual,
                            "w": s.tip_deflection}
@@ -68,7 +68,7 @@ def paper_table_time(repeat=5, cold=False):
             for n in PAPER_NODE_COUNTS:
                 model = assemble(PAPER.with_(tip_mass=m), n)
                 for a in PAPER_ANGLES_DEG:
-                    statics.solve_static(model, math.radians(a), method)
+                    statics.METHODS[method](model, math.radians(a))
     return {method: _best(lambda: run(method), repeat)[0] for method in METHODS}
 
 

@@ -15,7 +15,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ancf.problem import Boom, ProblemError, boom_from_dict, check_nodes
+from ancf.problem import Boom, ProblemError, boom_from_dict, check_angle_deg, check_nodes
 from ancf.split import check_p
 from ancf.statics import check_method
 from reference import beam_theory
@@ -84,8 +84,11 @@ def load_campaign(path, quick: bool = False) -> Campaign:
     except ProblemError as err:
         raise CampaignError(f"{src}: node_counts: {err}") from None
     angles = numbers(static, "angles_deg", src)
-    if any(not math.isfinite(a) or abs(a) > 90 for a in angles):
-        raise CampaignError(f"{src}: angles_deg must be finite and within [-90, 90] degrees, got {angles}")
+    try:
+        for a in angles:
+            check_angle_deg(a, "angles_deg entry")
+    except ProblemError as err:
+        raise CampaignError(f"{src}: {err}") from None
     masses = numbers(static, "tip_masses", src, default=[0.0])
     if any(not math.isfinite(m) or m < 0 for m in masses):
         raise CampaignError(f"{src}: tip_masses must be zero or positive, got {masses}")
