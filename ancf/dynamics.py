@@ -55,7 +55,7 @@ from scipy.linalg import lapack
 
 from . import constraints as cons
 from . import luffing
-from . import split
+from . import split, stopping
 from .assembly import BoomModel, assemble, node_dofs, rotate, unrotate
 from .problem import Boom, frame
 from .statics import ConvergenceError
@@ -143,15 +143,21 @@ class StepEquations:
 
 
 def _iterate(eq: StepEquations, u_local, lam, tol, max_iter, exact):
-    """Newton (exact = True) or the frozen-tangent Newton on the condensed step equations."""
+    """Newton (exact = True) or the frozen-tangent Newton on the condensed step equations. It stops at
+    |F| <= tol L and |C| <= 1e-14 L, or once both have stopped falling below STUCK L (their round-off
+    floor; ancf.stopping)."""
     tol_u, tol_c = tol * eq.length, 1e-14 * eq.length
     u_local, lam = u_local.copy(), lam.copy()
     matrix = np.zeros((N_LOCAL + cons.N_CONSTRAINTS,) * 2)
+    stagnant = stopping.Stagnation(**stopping.NEWTON) if exact else stopping.Stagnation()
     for it in range(max_iter + 1):
         C, J, g, G = eq.constraints.terms(eq.x0 + u_local, lam, eq.phi, exact)
         F = u_local - eq.y_local - eq.W_g @ g
         f_res, c_res = np.abs(F).max(), np.abs(C).max()
         if f_res <= tol_u and c_res <= tol_c:
+            return u_local, lam, g, it, c_res
+        measure = max(f_res, c_res) / eq.length
+        if stagnant(measure) and measure <= stopping.STUCK:
             return u_local, lam, g, it, c_res
         if it == max_iter:
             break

@@ -45,6 +45,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import constraints as cons
+from . import stopping
 from .assembly import BoomModel, node_dofs
 
 N_DEPENDENT = 7
@@ -170,21 +171,21 @@ def _local(q: Condensed, u_D, X):
 
 # --- exact Newton on the condensed equations -------------------------------------------------------
 
-def newton(q: Condensed, u_D, X, lam, tol=1e-14, max_iter=25):
+def newton(q: Condensed, u_D, X, lam, max_iter=25):
     """Newton on F1 = X - y0_X - Y_X u_D - Z_X f_R = 0, F2 = S u_D + T f_R - h - f_D = 0, C = 0
     (exact tangent: constraint curvature and moment stiffness). Returns u_D, X, lambda, f_R, the
-    iterations and whether it converged (|F1| <= tol L, |C| <= 1e-14 L, Newton step at round-off)."""
+    iterations and whether it converged: its step (u_D, X, lambda, each block relative to itself) fell
+    to ROUND_OFF_STEP, or stagnated below STUCK (ancf.stopping). Whether the result solves eq. 37 is
+    judged on the full equations (ancf.statics)."""
     u_D, X, lam = u_D.copy(), X.copy(), lam.copy()
     n = N_DEPENDENT + 4 + cons.N_CONSTRAINTS
     force_scale = max(np.abs(q.S).max(), 1.0)         # balances the force rows against the others
-    for it in range(max_iter + 1):
+    stagnant, converged = stopping.Stagnation(**stopping.NEWTON), False
+    for it in range(1, max_iter + 1):
         C, J, g, G = q.constraints.terms(_local(q, u_D, X), lam, q.phi, exact=True)
         f_R, f_D = g[X_LOCAL], g[D_LOCAL]
         F1 = X - q.y0_X - q.Y_X @ u_D - q.Z_X @ f_R
         F2 = q.S @ u_D + q.T @ f_R - q.h - f_D
-        if (np.abs(F1).max() <= tol * q.length and np.abs(C).max() <= 1e-14 * q.length
-                and np.abs(F2).max() <= tol * force_scale * q.length) or it == max_iter:
-            break
         G_RD, G_RX = G[np.ix_(X_LOCAL, D_LOCAL)], G[np.ix_(X_LOCAL, X_LOCAL)]
         G_DD, G_DX = G[np.ix_(D_LOCAL, D_LOCAL)], G[np.ix_(D_LOCAL, X_LOCAL)]
         J_D, J_X = J[:, D_LOCAL], J[:, X_LOCAL]       # dg/dlambda = -J^T
@@ -200,7 +201,12 @@ def newton(q: Condensed, u_D, X, lam, tol=1e-14, max_iter=25):
         u_D += step[:7]
         X += step[7:11]
         lam += step[11:]
-    converged = it < max_iter
+        size = max(stopping.relative(step[:7], u_D), stopping.relative(step[7:11], X),
+                   stopping.relative(step[11:], lam))
+        if size <= stopping.ROUND_OFF_STEP or (stagnant(size) and size <= stopping.STUCK):
+            converged = True
+            break
+    f_R = q.constraints.terms(_local(q, u_D, X), lam, q.phi, exact=False)[2][X_LOCAL]
     return u_D, X, lam, f_R, it, converged
 
 
@@ -281,10 +287,20 @@ def _arm_force(q: Condensed, u_D: Quadratic, lam: Quadratic) -> Quadratic:
     return _stack(lam[0:1].times(r[1:2]), lam[0:1].times(r[0:1]).scale(-1.0))
 
 
+def _relative_change(change, value) -> float:
+    """The largest change of a coefficient of the series relative to the coefficient's size (the
+    largest over the 4 components of X), 0 where both vanish."""
+    a, b = np.abs(change).max(axis=0), np.abs(value).max(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(a == 0.0, 0.0, a / b)
+    return float(ratio.max())
+
+
 def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
     """The paper's split iteration (see the module doc). Returns u_D, X, lambda, f_R (all at the
     solved delta; f_R from the second-order series), the number of iterations of eq. 56 and whether
-    its fixed point settled (every coefficient's change below tol of its size) within max_iter."""
+    its fixed point settled within max_iter: every coefficient's change below tol of its size, or
+    stagnant at round-off below STUCK (ancf.stopping)."""
     p = check_p(p)
     u_D = Quadratic.variables(0, N_DEPENDENT)
     lam = Quadratic.variables(N_DEPENDENT, cons.N_CONSTRAINTS)
@@ -294,16 +310,17 @@ def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
     Zc, Zm = q.Z_X[:, :2], q.Z_X[:, 2:]
     base_c, base_g = fixed.c + Zc @ arm.c, fixed.g + Zc @ arm.g           # the part without the moment
     base_H = np.einsum("km,mij->kij", Zc, arm.H)
+    stagnant, settled = stopping.Stagnation(), False
     for it in range(1, max_iter + 1):
         mc, mg, mH = _moment(q, Xc, Xg, XH)
         update = (base_c + Zm @ mc - Xc, base_g + Zm @ mg - Xg,           # eq. 56 with p = 0, minus X
                   base_H + np.einsum("km,mij->kij", Zm, mH) - XH)
         Xc, Xg, XH = (Xc + (1.0 - p) * update[0], Xg + (1.0 - p) * update[1],   # eq. 56
                       XH + (1.0 - p) * update[2])
-        if np.all([np.all(np.abs(a).max(axis=0) <= tol * np.abs(b).max(axis=0))   # stationary,
-                   for a, b in zip(update, (Xc, Xg, XH))]):                        # term by term
+        change = max(_relative_change(a, b) for a, b in zip(update, (Xc, Xg, XH)))   # term by term
+        if change <= tol or (stagnant(change) and change <= stopping.STUCK):           # stationary
+            settled = True
             break
-    settled = it < max_iter
     X = Quadratic(Xc, Xg, XH)
     f_R = _stack(arm, Quadratic(*_moment(q, Xc, Xg, XH)))
     # the e_D row of eq. 51 and eqs. 30-36, with eq. 57 put in, to first order at delta = 0: there

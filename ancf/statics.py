@@ -35,7 +35,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import constraints as cons
-from . import split
+from . import split, stopping
 from .assembly import BoomModel, rotate, unrotate
 from .problem import check_angle, frame
 
@@ -92,9 +92,13 @@ class _Statics:
         internal = _abs_stiffness(self.model) @ np.abs(unrotate(u, self.R))
         return np.linalg.norm(r) / (self.load_scale + np.linalg.norm(internal))
 
-    def converged(self, r, c, u, tol):
-        return (self.relative_residual(r, u) <= tol
-                and np.max(np.abs(c)) <= 1e-14 * self.model.boom.length)
+    def converged(self, r, c, u, tol, at_floor=False):
+        """The force residual within tol and C within 1e-14 L (what the paper's boom reaches), or,
+        once the iteration has stopped falling at its round-off floor, both within STUCK
+        (ancf.stopping: a stiffer or more slender boom's floor is higher)."""
+        bound = stopping.STUCK if at_floor else None
+        force, con = self.relative_residual(r, u), np.max(np.abs(c)) / self.model.boom.length
+        return (force <= tol and con <= 1e-14) or (bound is not None and force <= bound and con <= bound)
 
     def condensed(self) -> tuple:
         """The condensed eq. 37 at this angle (ancf.split) and the factorization it comes from."""
@@ -103,11 +107,12 @@ class _Statics:
                            self.model.boom)
         return c, q
 
-    def solution(self, u, lam, method, iterations, t0, tol, exact=True):
-        """The StaticSolution at u; a method that claims to solve eq. 37 (exact) must have done so."""
+    def solution(self, u, lam, method, iterations, t0, tol, exact=True, at_floor=False):
+        """The StaticSolution at u; a method that claims to solve eq. 37 (exact) must have done so
+        (at_floor: its iteration stopped at round-off, see `converged`)."""
         r, c = self.force_residual(u, lam), self.constraints(u)
         res, c_res = self.relative_residual(r, u), float(np.max(np.abs(c)))
-        if exact and not self.converged(r, c, u, tol):
+        if exact and not self.converged(r, c, u, tol, at_floor):
             raise ConvergenceError(
                 f"{method} did not converge at phi = {np.degrees(self.phi):.6g} deg, "
                 f"N = {self.model.n_nodes} after {iterations} iterations: force residual {res:.3e} "
@@ -159,8 +164,8 @@ def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25)
     st = _Statics(model, phi)
     c, q = st.condensed()
     zero7 = np.zeros(split.N_DEPENDENT)
-    u_D, X, lam, f_X, it, _ = split.newton(q, zero7, np.zeros(4), np.zeros(cons.N_CONSTRAINTS), tol, max_iter)
-    return st.solution(_full_displacement(st, c, q, u_D, X, f_X), lam, "newton", it, t0, tol)
+    u_D, X, lam, f_X, it, at_floor = split.newton(q, zero7, np.zeros(4), np.zeros(cons.N_CONSTRAINTS), max_iter)
+    return st.solution(_full_displacement(st, c, q, u_D, X, f_X), lam, "newton", it, t0, tol, at_floor=at_floor)
 
 
 def split_iteration(model: BoomModel, phi: float, p: float = 0.0, tol: float = 1e-13,
@@ -226,10 +231,13 @@ def partitioned_newton(model: BoomModel, phi: float, relaxation: float = 1.0, to
     K = model.stiffness_global(st.phi)
     n = model.n_dof
     u, lam = np.zeros(n), np.zeros(cons.N_CONSTRAINTS)
+    stagnant, at_floor = stopping.Stagnation(), False
     for it in range(max_iter + 1):
         r = st.force_residual(u, lam)                                     # eq. 37: residual
         c = st.constraints(u)
-        if st.converged(r, c, u, tol) or it == max_iter:
+        measure = max(st.relative_residual(r, u), np.abs(c).max() / model.boom.length)
+        at_floor = stagnant(measure)
+        if st.converged(r, c, u, tol, at_floor) or it == max_iter:
             break
         d, independent, Cd_inv, B = _partitioning(st, st.e0 + u)
         reduced = (B.T @ K @ B).tocsc()                                   # ours: reduced stiffness
@@ -239,7 +247,7 @@ def partitioned_newton(model: BoomModel, phi: float, relaxation: float = 1.0, to
         # the multipliers from the dependent rows, C_d^T lambda = -(r without lambda)_d
         r0 = st.force_residual(u, np.zeros(cons.N_CONSTRAINTS))
         lam = -Cd_inv.T @ r0[d]
-    return st.solution(u, lam, "partitioned-newton", it, t0, tol)
+    return st.solution(u, lam, "partitioned-newton", it, t0, tol, at_floor=at_floor)
 
 
 METHODS = {"newton": newton, "split-iteration": split_iteration, "partitioned-newton": partitioned_newton}
@@ -252,3 +260,45 @@ def check_method(method) -> str:
                          "(split-iteration is the paper's method of section 2.5)")
     return method
 
+
+
+# --- validity: the small-deformation model's range -------------------------------------------------
+# The paper's model is small-deformation: the strain of eqs. 14-16 is linear in the floating frame and
+# the loads act on the undeformed boom. What that leaves out grows with the deformation:
+TARGET_ERROR = 0.05             # the error of the linear model we still call a prediction: five times the
+                                # benchmark's 1 % criterion, so that the paper's boom lies within it
+NONLINEAR_GAP_PER_W_OVER_L = 2.3  # |dw / w| / (|w| / L) of the total-Lagrangian solid against the linear
+                                # one at 60 deg, 0 and 50 kg (campaign, report section on the nonlinear solid)
+MAX_W_OVER_LENGTH = TARGET_ERROR / NONLINEAR_GAP_PER_W_OVER_L
+MAX_SECTION_ROTATION = float(np.sqrt(2.0 * TARGET_ERROR))   # rad: where theta^2 / 2 reaches TARGET_ERROR
+
+
+def section_rotations(model: BoomModel, e: np.ndarray, phi: float) -> np.ndarray:
+    """The rotation of every node's section about r3 against the rigid boom (rad): the angle of r_y
+    from e_y(phi) (eq. 27 at every node)."""
+    r_y = unrotate(e, frame(phi)).reshape(model.n_nodes, 4, 3)[:, 2]   # r_y in the floating frame
+    return np.arctan2(-r_y[:, 0], r_y[:, 1])
+
+
+def small_deformation_warning(model: BoomModel, e: np.ndarray, phi: float) -> str | None:
+    """None if the static solution e at phi lies where the small-deformation model holds, else a
+    plain-language warning.
+
+    Two measures, each bounded where the linear model's error reaches TARGET_ERROR:
+    * |w| / L. Geometric nonlinearity (the axial load on the deflected boom, P-delta) moves w in
+      proportion to |w| / L: both grow with the load over the bending stiffness. The bound is the
+      |w| / L at which the gap measured between the nonlinear and the linear solid (NONLINEAR_GAP_PER_W_OVER_L,
+      at the steepest angle the campaign measures) reaches TARGET_ERROR.
+    * the largest section rotation theta. Small-rotation kinematics drop terms of relative size
+      theta^2 / 2 against the ones kept (cos theta = 1 - theta^2 / 2 + ...); the bound is where that
+      reaches TARGET_ERROR. It catches a boom bent locally (by M_B) while its tip deflection is small.
+    """
+    length = model.boom.length
+    ratio = abs(model.tip_deflection(e, phi)) / length
+    rotation = float(np.abs(section_rotations(model, e, phi)).max())
+    if ratio <= MAX_W_OVER_LENGTH and rotation <= MAX_SECTION_ROTATION:
+        return None
+    return (f"w = {model.tip_deflection(e, phi):.3g} m on a {length:g} m boom (|w| / L = {ratio:.2g}, largest "
+            f"section rotation {rotation:.2g} rad) is beyond the small-deformation model (the paper's): "
+            f"it holds to {100 * TARGET_ERROR:g} % only for |w| / L <= {MAX_W_OVER_LENGTH:.2g} and rotations <= "
+            f"{MAX_SECTION_ROTATION:.2g} rad; this w is not a prediction, stiffen the boom or use a nonlinear model")

@@ -82,7 +82,13 @@ def cmd_table(args) -> int:
             sel = [r for r in rows if r["tip_mass"] == m and r["n_nodes"] == n]
             split = max(abs(r["split_minus_newton"] / r["w_newton"]) for r in sel)
             part = max(abs(r["partitioned_minus_newton"] / r["w_newton"]) for r in sel)
-            print(f"{n:4d} " + " ".join(f"{1e3 * r['w_ancf']:13.4f}" for r in sel) + f"   {split:12.1e} {part:12.1e}")
+            print(f"{n:4d} " + " ".join(f"{1e3 * r['w_ancf']:12.4f}" + ("!" if r["small_deformation_warning"] else " ")
+                                        for r in sel) + f"   {split:12.1e} {part:12.1e}")
+        flagged = [r for r in rows if r["tip_mass"] == m and r["small_deformation_warning"]]
+        if flagged:
+            worst = max(flagged, key=lambda r: r["w_over_length"])
+            print(f"   ! {len(flagged)} of {len(rows) // len(PAPER_TIP_MASSES)} cases; the worst (N = {worst['n_nodes']}, "
+                  f"{worst['angle_deg']:g} deg): {worst['small_deformation_warning']}")
     times = {k: sum(r[f"{k}_seconds"] for r in rows) for k in ("assembly", "newton", "split", "partitioned")}
     print(f"\n{len(rows)} cases, seconds: assembly {times['assembly']:.3f}, Newton {times['newton']:.3f}, "
           f"split iteration {times['split']:.3f}, partitioned Newton {times['partitioned']:.3f}")

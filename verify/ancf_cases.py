@@ -12,7 +12,7 @@ import time
 from ancf.assembly import assemble
 from ancf.problem import Boom
 from ancf.split import check_p
-from ancf.statics import check_method, newton, partitioned_newton, split_iteration
+from ancf.statics import check_method, newton, partitioned_newton, small_deformation_warning, split_iteration
 
 
 def case_record(model, angle_deg: float, method: str = "newton", p: float = 0.0,
@@ -27,6 +27,8 @@ def case_record(model, angle_deg: float, method: str = "newton", p: float = 0.0,
     return {
         "n_nodes": model.n_nodes, "angle_deg": angle_deg, "tip_mass": model.boom.tip_mass,
         "method": method, "p": p, "w_ancf": chosen.tip_deflection,
+        "w_over_length": abs(chosen.tip_deflection) / model.boom.length,
+        "small_deformation_warning": small_deformation_warning(model, chosen.e, phi),
         "w_newton": a.tip_deflection, "w_split": b.tip_deflection,
         "split_minus_newton": b.tip_deflection - a.tip_deflection,
         "w_partitioned": c.tip_deflection, "partitioned_minus_newton": c.tip_deflection - a.tip_deflection,
