@@ -264,13 +264,17 @@ def check_method(method) -> str:
 
 # --- validity: the small-deformation model's range -------------------------------------------------
 # The paper's model is small-deformation: the strain of eqs. 14-16 is linear in the floating frame and
-# the loads act on the undeformed boom. What that leaves out grows with the deformation:
-TARGET_ERROR = 0.05             # the error of the linear model we still call a prediction: five times the
-                                # benchmark's 1 % criterion, so that the paper's boom lies within it
-NONLINEAR_GAP_PER_W_OVER_L = 2.3  # |dw / w| / (|w| / L) of the total-Lagrangian solid against the linear
-                                # one at 60 deg, 0 and 50 kg (campaign, report section on the nonlinear solid)
-MAX_W_OVER_LENGTH = TARGET_ERROR / NONLINEAR_GAP_PER_W_OVER_L
-MAX_SECTION_ROTATION = float(np.sqrt(2.0 * TARGET_ERROR))   # rad: where theta^2 / 2 reaches TARGET_ERROR
+# the loads act on the undeformed boom. What that leaves out grows with the deformation and with the
+# axial load; each measure below is bounded where its share of the linear model's error reaches
+TARGET_ERROR = 0.05             # five times the benchmark's 1 % criterion: an error of a linear answer we
+                                # still call a prediction; the paper's boom lies within it
+MAX_SECTION_ROTATION = float(np.sqrt(2.0 * TARGET_ERROR))   # rad: theta^2 / 2 = TARGET_ERROR
+TIP_SLOPE_PER_W_OVER_L = 1.5    # theta_tip / (w / L) of a cantilever under a tip load (P L^2/2EI, P L^3/3EI)
+MAX_W_OVER_LENGTH = MAX_SECTION_ROTATION / TIP_SLOPE_PER_W_OVER_L
+MAX_AXIAL_RATIO = TARGET_ERROR / (1.0 + TARGET_ERROR)        # n / (1 - n) = TARGET_ERROR
+# (For the paper's boom at 60 deg the axial ratio predicts 1.1 % (0 kg) and 1.4 % (50 kg) against the
+# 1.3 % and 1.7 % by which the total-Lagrangian solid moves w in the campaign: the right size, a little
+# low, because the span A1-A2 is compressed too.)
 
 
 def section_rotations(model: BoomModel, e: np.ndarray, phi: float) -> np.ndarray:
@@ -280,25 +284,37 @@ def section_rotations(model: BoomModel, e: np.ndarray, phi: float) -> np.ndarray
     return np.arctan2(-r_y[:, 0], r_y[:, 1])
 
 
+def axial_load_ratio(boom, phi: float) -> float:
+    """n = P / P_cr of the overhang A2-tip as a cantilever fixed at A2 under the compressive part of its
+    weight and the tip mass's along the boom (0 when they pull, phi < 0): Dunkerley's sum of
+    m g sin(phi) / (pi^2 EI / (4 c^2)) and rho A g sin(phi) c / (7.837 EI / c^2) (Greenhill's column
+    under its own weight), c the overhang. The deflection under an axial load grows as 1 / (1 - n)."""
+    EI, c = boom.youngs_modulus * boom.second_moment, boom.overhang
+    axial = boom.gravity * max(np.sin(phi), 0.0)
+    return float(axial * (boom.tip_mass / (np.pi ** 2 * EI / (4 * c * c))
+                          + boom.density * boom.area * c / (7.837 * EI / (c * c))))
+
+
 def small_deformation_warning(model: BoomModel, e: np.ndarray, phi: float) -> str | None:
     """None if the static solution e at phi lies where the small-deformation model holds, else a
-    plain-language warning.
+    plain-language warning. Three measures, each bounded where its share of the linear model's error
+    reaches TARGET_ERROR:
 
-    Two measures, each bounded where the linear model's error reaches TARGET_ERROR:
-    * |w| / L. Geometric nonlinearity (the axial load on the deflected boom, P-delta) moves w in
-      proportion to |w| / L: both grow with the load over the bending stiffness. The bound is the
-      |w| / L at which the gap measured between the nonlinear and the linear solid (NONLINEAR_GAP_PER_W_OVER_L,
-      at the steepest angle the campaign measures) reaches TARGET_ERROR.
-    * the largest section rotation theta. Small-rotation kinematics drop terms of relative size
-      theta^2 / 2 against the ones kept (cos theta = 1 - theta^2 / 2 + ...); the bound is where that
-      reaches TARGET_ERROR. It catches a boom bent locally (by M_B) while its tip deflection is small.
+    * the largest section rotation theta: small-rotation kinematics drop terms of relative size
+      theta^2 / 2 against the ones kept (cos theta = 1 - theta^2 / 2 + ...);
+    * |w| / L, the same bound carried to the tip through a cantilever's tip slope (1.5 |w| / L); it
+      catches a deflection that the nodes' rotations miss between them;
+    * the axial load ratio n (`axial_load_ratio`): the load along the deflected boom (P-delta), which
+      the linear model leaves out, moves w by about n / (1 - n); it grows as the boom steepens.
     """
-    length = model.boom.length
-    ratio = abs(model.tip_deflection(e, phi)) / length
+    boom = model.boom
+    w = model.tip_deflection(e, phi)
+    ratio, n = abs(w) / boom.length, axial_load_ratio(boom, phi)
     rotation = float(np.abs(section_rotations(model, e, phi)).max())
-    if ratio <= MAX_W_OVER_LENGTH and rotation <= MAX_SECTION_ROTATION:
+    if ratio <= MAX_W_OVER_LENGTH and rotation <= MAX_SECTION_ROTATION and n <= MAX_AXIAL_RATIO:
         return None
-    return (f"w = {model.tip_deflection(e, phi):.3g} m on a {length:g} m boom (|w| / L = {ratio:.2g}, largest "
-            f"section rotation {rotation:.2g} rad) is beyond the small-deformation model (the paper's): "
-            f"it holds to {100 * TARGET_ERROR:g} % only for |w| / L <= {MAX_W_OVER_LENGTH:.2g} and rotations <= "
-            f"{MAX_SECTION_ROTATION:.2g} rad; this w is not a prediction, stiffen the boom or use a nonlinear model")
+    return (f"w = {w:.3g} m on a {boom.length:g} m boom (|w| / L = {ratio:.2g}, largest section rotation "
+            f"{rotation:.2g} rad, axial load {n:.2g} of the buckling load) is beyond the small-deformation "
+            f"model (the paper's), which holds to {100 * TARGET_ERROR:g} % only for |w| / L <= {MAX_W_OVER_LENGTH:.2g}, "
+            f"rotations <= {MAX_SECTION_ROTATION:.2g} rad and axial loads <= {MAX_AXIAL_RATIO:.2g} of buckling: "
+            "this w is not a prediction; stiffen the boom or use a nonlinear model")
