@@ -27,6 +27,27 @@ class ProblemError(ValueError):
     """A problem description that cannot be solved, with the field that is wrong."""
 
 
+# What a Boom may hold, stated once. Magnitudes: no boom lies outside these windows by less than orders
+# of magnitude, and within them the entries of M, K and the loads (products of up to five fields, eqs.
+# 12, 21, 25, 29) stay far inside float64's range, away from overflow and underflow.
+MAGNITUDES = {                       # field: (smallest, largest, unit); zero is allowed where a field may be 0
+    "length": (1e-6, 1e6, "m"), "height": (1e-6, 1e6, "m"), "width": (1e-6, 1e6, "m"),
+    "hinge_offset": (1e-6, 1e6, "m"), "pin_distance": (1e-6, 1e6, "m"),
+    "youngs_modulus": (1e3, 1e15, "Pa"), "density": (1e-3, 1e6, "kg/m^3"),
+    "gravity": (0.0, 1e4, "m/s^2"), "tip_mass": (0.0, 1e12, "kg"), "bending_moment": (0.0, 1e15, "N m"),
+}
+# Ratios: K's condition. The section's bending stiffness against the through-thickness stiffness of
+# the gradient coordinates r_y, r_z falls as (h / L)^4 (eqs. 13-21): at L/h = 1000 it is 1e-12 and
+# leaves w about four of float64's sixteen digits; a deeper section than L/2 is not a beam.
+MAX_SLENDERNESS = 1000.0             # L/h and L/w
+MIN_SLENDERNESS = 2.0
+# The arm (eqs. 30, 31): its Jacobian rows scale with H, the others with 1 and L; an arm longer than
+# the boom is not a hinge offset. The pin: the shortest element over the longest (node placement,
+# BENCHMARK.md section 3) is at least min(|A1A2|, L - |A1A2|) / L.
+HINGE_RATIO = (1e-6, 1.0)            # H / L
+MIN_PIN_RATIO = 1e-3                 # |A1A2| / L and (L - |A1A2|) / L
+
+
 @dataclass(frozen=True)
 class Boom:
     """The boom of BENCHMARK.md section 1 (SI units throughout)."""
@@ -65,6 +86,32 @@ class Boom:
             raise ProblemError(
                 f"pin_distance ({self.pin_distance} m) must be shorter than length ({self.length} m): "
                 "A2 lies between the hinge end A1 and the tip")
+        for name, (low, high, unit) in MAGNITUDES.items():
+            value = abs(getattr(self, name))
+            if value != 0.0 and not low <= value <= high:
+                raise ProblemError(f"{name} = {getattr(self, name)!r} {unit} is outside [{low:g}, {high:g}] {unit}, "
+                                   "the range of any boom in which its matrices fit float64; give it in SI units")
+        for name in ("height", "width"):
+            slender = self.length / getattr(self, name)
+            if not MIN_SLENDERNESS <= slender <= MAX_SLENDERNESS:
+                raise ProblemError(
+                    f"{name} = {getattr(self, name)!r} m makes length / {name} = {slender:.3g}, outside "
+                    f"[{MIN_SLENDERNESS:g}, {MAX_SLENDERNESS:g}]: a beam, and one whose stiffness matrix float64 "
+                    f"can still solve; give {name} between {self.length / MAX_SLENDERNESS:.3g} and "
+                    f"{self.length / MIN_SLENDERNESS:.3g} m")
+        ratio = self.hinge_offset / self.length
+        if not HINGE_RATIO[0] <= ratio <= HINGE_RATIO[1]:
+            raise ProblemError(
+                f"hinge_offset = {self.hinge_offset!r} m is {ratio:.3g} of the length, outside "
+                f"[{HINGE_RATIO[0]:g}, {HINGE_RATIO[1]:g}]: give it between {HINGE_RATIO[0] * self.length:.3g} "
+                f"and {HINGE_RATIO[1] * self.length:.3g} m")
+        shortest = min(self.pin_distance, self.length - self.pin_distance) / self.length
+        if shortest < MIN_PIN_RATIO:
+            raise ProblemError(
+                f"pin_distance = {self.pin_distance!r} m leaves {shortest:.3g} of the length between A2 and "
+                f"{'A1' if self.pin_distance < self.length / 2 else 'the tip'}, below {MIN_PIN_RATIO:g}: the "
+                f"elements' lengths would differ too much; give it between {MIN_PIN_RATIO * self.length:.3g} and "
+                f"{(1 - MIN_PIN_RATIO) * self.length:.3g} m")
 
     # Section properties (rectangle h x w).
     @property
