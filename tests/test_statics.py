@@ -9,6 +9,7 @@ from ancf import constraints as cons
 from ancf.assembly import assemble, node_positions
 from ancf.problem import PAPER, ProblemError
 from ancf import split
+from ancf import statics
 from ancf.statics import ConvergenceError, newton, partitioned_newton, split_iteration
 
 PHI = math.radians(37.0)
@@ -218,3 +219,35 @@ def test_bad_angle_is_rejected(bad):
 def test_too_few_or_non_integer_nodes_are_rejected(bad):
     with pytest.raises(ProblemError, match="nodes"):
         assemble(PAPER, bad)
+
+
+def test_the_small_deformation_judge_warns_on_a_30_m_boom_and_not_on_the_papers():
+    from ancf.statics import small_deformation_warning
+    from verify.ancf_cases import static_case
+    for angle in (0.0, 60.0, 90.0):
+        for m in (0.0, 50.0):
+            record = static_case(PAPER.with_(tip_mass=m), 28, angle)
+            assert record["small_deformation_warning"] is None
+            assert record["w_over_length"] == pytest.approx(abs(record["w_ancf"]) / PAPER.length)
+    long_boom = PAPER.with_(length=30.0, pin_distance=5.0)          # the same 0.1 m section
+    record = static_case(long_boom, 28, 0.0)
+    assert record["w_over_length"] > 0.5                               # w = -25.6 m: meaningless
+    assert "not a prediction" in record["small_deformation_warning"]
+    # each measure alone can raise it: a bend by M_B with little deflection, an upright slender boom
+    from ancf.statics import MAX_SECTION_ROTATION, MAX_W_OVER_LENGTH, section_rotations
+    model = assemble(PAPER.with_(gravity=0.0, bending_moment=5e5, pin_distance=7.0), 28)   # short overhang
+    s = newton(model, 0.0)
+    assert abs(s.tip_deflection) / PAPER.length < MAX_W_OVER_LENGTH
+    assert np.abs(section_rotations(model, s.e, 0.0)).max() > MAX_SECTION_ROTATION
+    assert small_deformation_warning(model, s.e, 0.0)
+    upright = assemble(PAPER.with_(height=0.04, width=0.04, bending_moment=0.0), 28)
+    s = newton(upright, math.radians(90.0))
+    assert abs(s.tip_deflection) < 1e-3 and small_deformation_warning(upright, s.e, s.phi)
+    assert statics.axial_load_ratio(upright.boom, s.phi) > statics.MAX_AXIAL_RATIO
+    # the axial ratio is Greenhill's and Euler's columns: at their critical loads it is 1
+    EI, c = PAPER.youngs_modulus * PAPER.second_moment, PAPER.overhang
+    column = PAPER.with_(density=7.837 * EI / c ** 3 / (PAPER.area * PAPER.gravity))
+    assert statics.axial_load_ratio(column, math.pi / 2) == pytest.approx(1.0, rel=1e-12)
+    tip = PAPER.with_(density=1e-3, tip_mass=math.pi ** 2 * EI / (4 * c * c) / PAPER.gravity)
+    assert statics.axial_load_ratio(tip, math.pi / 2) == pytest.approx(1.0, rel=1e-6)
+    assert statics.axial_load_ratio(PAPER, -0.5) == 0.0                       # hanging down: tension
