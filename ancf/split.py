@@ -174,13 +174,13 @@ def _local(q: Condensed, u_D, X):
 def newton(q: Condensed, u_D, X, lam, max_iter=25):
     """Newton on F1 = X - y0_X - Y_X u_D - Z_X f_R = 0, F2 = S u_D + T f_R - h - f_D = 0, C = 0
     (exact tangent: constraint curvature and moment stiffness). Returns u_D, X, lambda, f_R, the
-    iterations and whether it converged: its step (u_D, X, lambda, each block relative to itself) fell
-    to ROUND_OFF_STEP, or stagnated below STUCK (ancf.stopping). Whether the result solves eq. 37 is
+    iterations and whether it converged: its step (u_D, X, lambda, each block relative to itself)
+    reached round-off, or stagnated below STUCK (ancf.stopping). Whether the result solves eq. 37 is
     judged on the full equations (ancf.statics)."""
     u_D, X, lam = u_D.copy(), X.copy(), lam.copy()
     n = N_DEPENDENT + 4 + cons.N_CONSTRAINTS
     force_scale = max(np.abs(q.S).max(), 1.0)         # balances the force rows against the others
-    stagnant, converged = stopping.Stagnation(**stopping.NEWTON), False
+    stagnant, converged, previous = stopping.Stagnation(**stopping.NEWTON), False, np.inf
     for it in range(1, max_iter + 1):
         C, J, g, G = q.constraints.terms(_local(q, u_D, X), lam, q.phi, exact=True)
         f_R, f_D = g[X_LOCAL], g[D_LOCAL]
@@ -203,9 +203,10 @@ def newton(q: Condensed, u_D, X, lam, max_iter=25):
         lam += step[11:]
         size = max(stopping.relative(step[:7], u_D), stopping.relative(step[7:11], X),
                    stopping.relative(step[11:], lam))
-        if size <= stopping.ROUND_OFF_STEP or (stagnant(size) and size <= stopping.STUCK):
+        if stopping.newton_converged(size, previous) or (stagnant(size) and size <= stopping.STUCK):
             converged = True
             break
+        previous = size
     f_R = q.constraints.terms(_local(q, u_D, X), lam, q.phi, exact=False)[2][X_LOCAL]
     return u_D, X, lam, f_R, it, converged
 

@@ -46,6 +46,13 @@ class Stagnation:
 NEWTON = {"window": 1, "factor": 0.25}   # Stagnation(**NEWTON) for the iterations with an exact tangent
 
 
+def newton_converged(size: float, previous: float) -> bool:
+    """A Newton step of relative size `size` after one of `previous` has converged: it is at round-off
+    itself, or quadratic convergence makes the next one, about size^2 / previous, round-off."""
+    return size <= ROUND_OFF_STEP or (size < previous and size <= STUCK
+                                      and size * size <= ROUND_OFF_STEP * previous)
+
+
 def relative(step, x) -> float:
     """|step| / |x| (inf norms), 0 for a zero step: how far a step moves a block of unknowns."""
     size = float(np.abs(step).max())
