@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import element
-from .problem import Boom, check_nodes, frame
+from .problem import Boom, check_nodes, check_solvable, frame
 
 N_NODE = element.N_NODE
 
@@ -133,7 +133,7 @@ def line_matrices(boom: Boom, x: np.ndarray):
 
 def assemble(boom: Boom, n_nodes: int) -> BoomModel:
     """Assemble M, K and Q_g for the boom of N nodes, the lumped tip mass included."""
-    x, a2 = node_positions(boom, n_nodes)
+    x, a2 = node_positions(check_solvable(boom), n_nodes)
     m, K, q = line_matrices(boom, x)
     tip_r = 4 * (n_nodes - 1)                # the tip's r in the scalar (4 per node) numbering
     m = m.tolil()

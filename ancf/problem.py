@@ -27,7 +27,7 @@ class ProblemError(ValueError):
     """A problem description that cannot be solved, with the field that is wrong."""
 
 
-# What a Boom may hold, stated once. Magnitudes: no boom lies outside these windows by less than orders
+# What an ANCF-FFR model of a Boom needs (check_solvable), stated once. Magnitudes: no boom lies outside these windows by less than orders
 # of magnitude, and within them the entries of M, K and the loads (products of up to five fields, eqs.
 # 12, 21, 25, 29) stay far inside float64's range, away from overflow and underflow.
 MAGNITUDES = {                       # field: (smallest, largest, unit); zero is allowed where a field may be 0
@@ -86,32 +86,6 @@ class Boom:
             raise ProblemError(
                 f"pin_distance ({self.pin_distance} m) must be shorter than length ({self.length} m): "
                 "A2 lies between the hinge end A1 and the tip")
-        for name, (low, high, unit) in MAGNITUDES.items():
-            value = abs(getattr(self, name))
-            if value != 0.0 and not low <= value <= high:
-                raise ProblemError(f"{name} = {getattr(self, name)!r} {unit} is outside [{low:g}, {high:g}] {unit}, "
-                                   "the range of any boom in which its matrices fit float64; give it in SI units")
-        for name in ("height", "width"):
-            slender = self.length / getattr(self, name)
-            if not MIN_SLENDERNESS <= slender <= MAX_SLENDERNESS:
-                raise ProblemError(
-                    f"{name} = {getattr(self, name)!r} m makes length / {name} = {slender:.3g}, outside "
-                    f"[{MIN_SLENDERNESS:g}, {MAX_SLENDERNESS:g}]: a beam, and one whose stiffness matrix float64 "
-                    f"can still solve; give {name} between {self.length / MAX_SLENDERNESS:.3g} and "
-                    f"{self.length / MIN_SLENDERNESS:.3g} m")
-        ratio = self.hinge_offset / self.length
-        if not HINGE_RATIO[0] <= ratio <= HINGE_RATIO[1]:
-            raise ProblemError(
-                f"hinge_offset = {self.hinge_offset!r} m is {ratio:.3g} of the length, outside "
-                f"[{HINGE_RATIO[0]:g}, {HINGE_RATIO[1]:g}]: give it between {HINGE_RATIO[0] * self.length:.3g} "
-                f"and {HINGE_RATIO[1] * self.length:.3g} m")
-        shortest = min(self.pin_distance, self.length - self.pin_distance) / self.length
-        if shortest < MIN_PIN_RATIO:
-            raise ProblemError(
-                f"pin_distance = {self.pin_distance!r} m leaves {shortest:.3g} of the length between A2 and "
-                f"{'A1' if self.pin_distance < self.length / 2 else 'the tip'}, below {MIN_PIN_RATIO:g}: the "
-                f"elements' lengths would differ too much; give it between {MIN_PIN_RATIO * self.length:.3g} and "
-                f"{(1 - MIN_PIN_RATIO) * self.length:.3g} m")
 
     # Section properties (rectangle h x w).
     @property
@@ -131,6 +105,40 @@ class Boom:
     def with_(self, **changes) -> "Boom":
         return dataclasses.replace(self, **changes)
 
+
+
+def check_solvable(boom: Boom) -> Boom:
+    """The boom, if the ANCF-FFR matrices of it are solvable in float64 (MAGNITUDES and the ratios
+    above); else a ProblemError naming the field. Every ANCF model checks it (ancf.assembly.assemble),
+    and so does every configuration file (boom_from_dict), before any work. Boom itself allows more:
+    closed-form beam theory takes its limits (H -> 0, a -> 0, ...) through it."""
+    for name, (low, high, unit) in MAGNITUDES.items():
+        value = abs(getattr(boom, name))
+        if value != 0.0 and not low <= value <= high:
+            raise ProblemError(f"{name} = {getattr(boom, name)!r} {unit} is outside [{low:g}, {high:g}] {unit}, "
+                               "the range of any boom in which its matrices fit float64; give it in SI units")
+    for name in ("height", "width"):
+        slender = boom.length / getattr(boom, name)
+        if not MIN_SLENDERNESS <= slender <= MAX_SLENDERNESS:
+            raise ProblemError(
+                f"{name} = {getattr(boom, name)!r} m makes length / {name} = {slender:.3g}, outside "
+                f"[{MIN_SLENDERNESS:g}, {MAX_SLENDERNESS:g}]: a beam, and one whose stiffness matrix float64 "
+                f"can still solve; give {name} between {boom.length / MAX_SLENDERNESS:.3g} and "
+                f"{boom.length / MIN_SLENDERNESS:.3g} m")
+    ratio = boom.hinge_offset / boom.length
+    if not HINGE_RATIO[0] <= ratio <= HINGE_RATIO[1]:
+        raise ProblemError(
+            f"hinge_offset = {boom.hinge_offset!r} m is {ratio:.3g} of the length, outside "
+            f"[{HINGE_RATIO[0]:g}, {HINGE_RATIO[1]:g}]: give it between {HINGE_RATIO[0] * boom.length:.3g} "
+            f"and {HINGE_RATIO[1] * boom.length:.3g} m")
+    shortest = min(boom.pin_distance, boom.length - boom.pin_distance) / boom.length
+    if shortest < MIN_PIN_RATIO:
+        raise ProblemError(
+            f"pin_distance = {boom.pin_distance!r} m leaves {shortest:.3g} of the length between A2 and "
+            f"{'A1' if boom.pin_distance < boom.length / 2 else 'the tip'}, below {MIN_PIN_RATIO:g}: the "
+            f"elements' lengths would differ too much; give it between {MIN_PIN_RATIO * boom.length:.3g} and "
+            f"{(1 - MIN_PIN_RATIO) * boom.length:.3g} m")
+    return boom
 
 def frame(phi: float) -> np.ndarray:
     """Rotation of the rigid boom frame at angle phi: columns e_x, e_y, e_z (BENCHMARK.md sec. 2)."""
@@ -191,7 +199,7 @@ def boom_from_dict(data: dict, source: str = "configuration") -> Boom:
             f"{source}: unknown field(s) {', '.join(unknown)} in [boom]; known fields are "
             f"{', '.join(sorted(known))}")
     try:
-        return Boom(**data)
+        return check_solvable(Boom(**data))
     except ProblemError as err:
         raise ProblemError(f"{source}: {err}") from None
 

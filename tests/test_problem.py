@@ -95,7 +95,7 @@ def test_at_each_limit_the_solvers_work_and_beyond_it_the_field_is_named(boom, f
             s = method(model, math.radians(30.0))
             assert math.isfinite(s.tip_deflection)
     with pytest.raises(ProblemError, match=field):
-        boom.with_(**{field: beyond})
+        assemble(boom.with_(**{field: beyond}), 4)
 
 
 @pytest.mark.parametrize("field, value", [
@@ -104,9 +104,18 @@ def test_at_each_limit_the_solvers_work_and_beyond_it_the_field_is_named(boom, f
     ("pin_distance", float("inf")), ("width", -0.1),
 ])
 def test_absurd_magnitudes_are_refused_naming_the_field(field, value):
-    with pytest.raises(ProblemError, match=rf"^{field}") as err:
-        Boom(**{field: value})
+    from ancf.assembly import assemble
+    from ancf.problem import boom_from_dict
+    with pytest.raises(ProblemError, match=rf"^configuration: {field}") as err:
+        boom_from_dict({field: value})                   # a configuration file: at once
     assert "\n" not in str(err.value)
+    try:
+        boom = Boom(**{field: value})                    # the API: Boom refuses what no model can take,
+    except ProblemError as err:
+        assert str(err).startswith(field)
+        return
+    with pytest.raises(ProblemError, match=rf"^{field}"):
+        assemble(boom, 4)                                # and an ANCF model what float64 cannot solve
 
 
 BAD_BOOMS = [
