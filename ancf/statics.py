@@ -96,9 +96,10 @@ class _Statics:
         """The force residual within tol and C within 1e-14 L (what the paper's boom reaches), or,
         once the iteration has stopped falling at its round-off floor, both within STUCK
         (ancf.stopping: a stiffer or more slender boom's floor is higher)."""
-        bound = stopping.STUCK if at_floor else None
         force, con = self.relative_residual(r, u), np.max(np.abs(c)) / self.model.boom.length
-        return (force <= tol and con <= 1e-14) or (bound is not None and force <= bound and con <= bound)
+        if force <= tol and con <= 1e-14:
+            return True
+        return at_floor and force <= stopping.STUCK and con <= stopping.STUCK
 
     def condensed(self) -> tuple:
         """The condensed eq. 37 at this angle (ancf.split) and the factorization it comes from."""
