@@ -289,7 +289,7 @@ def consistent_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot):
     J = _dense_jacobian(model, e)
     M_inv = _mass_solver(model)
     MF, MJ = M_inv(F), M_inv(J.T.copy())
-    # C_e a = gamma_c: d^2 C / dt^2 = 0 with a = 0 in it is -gamma_c
+    # C_e a = gamma_c makes d^2 C / dt^2 = C_e a - gamma_c vanish: gamma_c is minus its value at a = 0
     gamma = -c.acceleration(e[local], v[local], np.zeros(cons.N_LOCAL), phi, phi_dot, phi_ddot)
     lam = np.linalg.solve(J @ MJ, J @ MF - gamma)
     return MF - MJ @ lam, lam

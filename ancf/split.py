@@ -140,7 +140,6 @@ class Condensed:
     P_X: np.ndarray           # turns X
     phi: float                # the boom angle of the constraints (eqs. 34, 35)
     constraints: cons.Constraints
-    length: float
 
 
 def at_angle(c: Condensation, R, x0, b_bar, phi, boom) -> Condensed:
@@ -150,7 +149,7 @@ def at_angle(c: Condensation, R, x0, b_bar, phi, boom) -> Condensed:
     return Condensed(x0=x0, y0_bar=y0, y0_X=P_X @ y0[c.forced], Y_X=P_X @ c.Y[c.forced] @ P_D.T,
                      Z_X=P_X @ c.Z[c.forced] @ P_X.T, S=P_D @ c.S @ P_D.T, T=P_D @ c.T @ P_X.T,
                      h=P_D @ (b_bar[c.dependent] - c.A_DR @ y0), P_D=P_D, P_X=P_X, phi=float(phi),
-                     constraints=cons.Constraints.of(boom), length=boom.length)
+                     constraints=cons.Constraints.of(boom))
 
 
 def displacement(c: Condensation, q: Condensed, u_D, f_X) -> np.ndarray:
