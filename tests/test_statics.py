@@ -251,3 +251,15 @@ def test_the_small_deformation_judge_warns_on_a_30_m_boom_and_not_on_the_papers(
     tip = PAPER.with_(density=1e-3, tip_mass=math.pi ** 2 * EI / (4 * c * c) / PAPER.gravity)
     assert statics.axial_load_ratio(tip, math.pi / 2) == pytest.approx(1.0, rel=1e-6)
     assert statics.axial_load_ratio(PAPER, -0.5) == 0.0                       # hanging down: tension
+
+
+def test_the_table_prints_the_warning_beside_the_number(tmp_path):
+    from tests.cli import run_module
+    config = tmp_path / "long.toml"
+    config.write_text("[boom]\nlength = 30.0\npin_distance = 5.0\n")
+    long_boom = run_module("verify", "table", "--config", str(config), "--csv", str(tmp_path / "long.csv"))
+    paper = run_module("verify", "table", "--csv", str(tmp_path / "paper.csv"))
+    assert long_boom.returncode == 0 and paper.returncode == 0
+    row = next(line for line in long_boom.stdout.splitlines() if line.lstrip().startswith("28 "))
+    assert row.count("!") == 5 and "not a prediction" in long_boom.stdout     # every angle marked, and why
+    assert "!" not in paper.stdout and "not a prediction" not in paper.stdout
