@@ -27,6 +27,27 @@ class ProblemError(ValueError):
     """A problem description that cannot be solved, with the field that is wrong."""
 
 
+# What an ANCF-FFR model of a Boom needs (check_solvable), stated once. Magnitudes: no boom lies outside these windows by less than orders
+# of magnitude, and within them the entries of M, K and the loads (products of up to five fields, eqs.
+# 12, 21, 25, 29) stay far inside float64's range, away from overflow and underflow.
+MAGNITUDES = {                       # field: (smallest, largest, unit); zero is allowed where a field may be 0
+    "length": (1e-6, 1e6, "m"), "height": (1e-6, 1e6, "m"), "width": (1e-6, 1e6, "m"),
+    "hinge_offset": (1e-6, 1e6, "m"), "pin_distance": (1e-6, 1e6, "m"),
+    "youngs_modulus": (1e3, 1e15, "Pa"), "density": (1e-3, 1e6, "kg/m^3"),
+    "gravity": (0.0, 1e4, "m/s^2"), "tip_mass": (0.0, 1e12, "kg"), "bending_moment": (0.0, 1e15, "N m"),
+}
+# Ratios: K's condition. The section's bending stiffness against the through-thickness stiffness of
+# the gradient coordinates r_y, r_z falls as (h / L)^4 (eqs. 13-21): at L/h = 1000 it is 1e-12 and
+# leaves w about four of float64's sixteen digits; a deeper section than L/2 is not a beam.
+MAX_SLENDERNESS = 1000.0             # L/h and L/w
+MIN_SLENDERNESS = 2.0
+# The arm (eqs. 30, 31): its Jacobian rows scale with H, the others with 1 and L; an arm longer than
+# the boom is not a hinge offset. The pin: the shortest element over the longest (node placement,
+# BENCHMARK.md section 3) is at least min(|A1A2|, L - |A1A2|) / L.
+HINGE_RATIO = (1e-6, 1.0)            # H / L
+MIN_PIN_RATIO = 1e-3                 # |A1A2| / L and (L - |A1A2|) / L
+
+
 @dataclass(frozen=True)
 class Boom:
     """The boom of BENCHMARK.md section 1 (SI units throughout)."""
@@ -85,22 +106,76 @@ class Boom:
         return dataclasses.replace(self, **changes)
 
 
+
+def check_solvable(boom: Boom) -> Boom:
+    """The boom, if the ANCF-FFR matrices of it are solvable in float64 (MAGNITUDES and the ratios
+    above); else a ProblemError naming the field. Every ANCF model checks it (ancf.assembly.assemble),
+    and so does every configuration file (boom_from_dict), before any work. Boom itself allows more:
+    closed-form beam theory takes its limits (H -> 0, a -> 0, ...) through it."""
+    for name, (low, high, unit) in MAGNITUDES.items():
+        value = abs(getattr(boom, name))
+        if value != 0.0 and not low <= value <= high:
+            raise ProblemError(f"{name} = {getattr(boom, name)!r} {unit} is outside [{low:g}, {high:g}] {unit}, "
+                               "the range of any boom in which its matrices fit float64; give it in SI units")
+    for name in ("height", "width"):
+        slender = boom.length / getattr(boom, name)
+        if not MIN_SLENDERNESS <= slender <= MAX_SLENDERNESS:
+            raise ProblemError(
+                f"{name} = {getattr(boom, name)!r} m makes length / {name} = {slender:.3g}, outside "
+                f"[{MIN_SLENDERNESS:g}, {MAX_SLENDERNESS:g}]: a beam, and one whose stiffness matrix float64 "
+                f"can still solve; give {name} between {boom.length / MAX_SLENDERNESS:.3g} and "
+                f"{boom.length / MIN_SLENDERNESS:.3g} m")
+    ratio = boom.hinge_offset / boom.length
+    if not HINGE_RATIO[0] <= ratio <= HINGE_RATIO[1]:
+        raise ProblemError(
+            f"hinge_offset = {boom.hinge_offset!r} m is {ratio:.3g} of the length, outside "
+            f"[{HINGE_RATIO[0]:g}, {HINGE_RATIO[1]:g}]: give it between {HINGE_RATIO[0] * boom.length:.3g} "
+            f"and {HINGE_RATIO[1] * boom.length:.3g} m")
+    shortest = min(boom.pin_distance, boom.length - boom.pin_distance) / boom.length
+    if shortest < MIN_PIN_RATIO:
+        raise ProblemError(
+            f"pin_distance = {boom.pin_distance!r} m leaves {shortest:.3g} of the length between A2 and "
+            f"{'A1' if boom.pin_distance < boom.length / 2 else 'the tip'}, below {MIN_PIN_RATIO:g}: the "
+            f"elements' lengths would differ too much; give it between {MIN_PIN_RATIO * boom.length:.3g} and "
+            f"{(1 - MIN_PIN_RATIO) * boom.length:.3g} m")
+    return boom
+
 def frame(phi: float) -> np.ndarray:
     """Rotation of the rigid boom frame at angle phi: columns e_x, e_y, e_z (BENCHMARK.md sec. 2)."""
     c, s = math.cos(phi), math.sin(phi)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+# The one allowed range of the boom angle phi: [-90, 90] degrees. The equations hold at any angle (the
+# index sets of eq. 40 are regular at every phi); the limit is the machine's. A luffing boom moves
+# between hanging straight down and standing upright: past upright it would lean back over its hinge,
+# which the luffing cylinder pinned at A2 cannot drive. Within it lie the paper's statics (0-60 deg)
+# and its luffing motion (0-0.5 rad). Every command line, campaign file and solver checks angles here.
+ANGLE_LIMIT_DEG = 90.0
+
+
 def check_angle(phi) -> float:
-    """A boom angle in radians, checked."""
+    """A boom angle in radians within +-ANGLE_LIMIT_DEG, checked."""
     if isinstance(phi, bool) or not isinstance(phi, (int, float, np.floating, np.integer)):
         raise ProblemError(f"boom angle must be a number (radians), got {phi!r}")
     phi = float(phi)
     if not math.isfinite(phi):
         raise ProblemError(f"boom angle must be a finite number, got {phi!r}")
-    if abs(phi) > math.pi:
-        raise ProblemError(f"boom angle {phi!r} rad is outside [-pi, pi]; give it in radians")
+    if abs(phi) > math.radians(ANGLE_LIMIT_DEG):
+        raise ProblemError(f"boom angle {phi!r} rad is outside [-pi/2, pi/2] (-{ANGLE_LIMIT_DEG:g} to "
+                           f"{ANGLE_LIMIT_DEG:g} degrees: from hanging down to upright); give it in radians")
     return phi
+
+
+def check_angle_deg(angle, what: str = "boom angle") -> float:
+    """A boom angle in degrees (campaign files, command lines) within +-ANGLE_LIMIT_DEG, checked."""
+    if isinstance(angle, bool) or not isinstance(angle, (int, float, np.floating, np.integer)):
+        raise ProblemError(f"{what} must be a number of degrees, got {angle!r}")
+    angle = float(angle)
+    if not (math.isfinite(angle) and abs(angle) <= ANGLE_LIMIT_DEG):
+        raise ProblemError(f"{what} {angle!r} deg is not within [-{ANGLE_LIMIT_DEG:g}, {ANGLE_LIMIT_DEG:g}] "
+                           "degrees (from hanging down to upright); give boom angles in degrees in that range")
+    return angle
 
 
 def check_nodes(n_nodes) -> int:
@@ -124,7 +199,7 @@ def boom_from_dict(data: dict, source: str = "configuration") -> Boom:
             f"{source}: unknown field(s) {', '.join(unknown)} in [boom]; known fields are "
             f"{', '.join(sorted(known))}")
     try:
-        return Boom(**data)
+        return check_solvable(Boom(**data))
     except ProblemError as err:
         raise ProblemError(f"{source}: {err}") from None
 

@@ -35,7 +35,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import constraints as cons
-from . import split
+from . import split, stopping
 from .assembly import BoomModel, rotate, unrotate
 from .problem import check_angle, frame
 
@@ -70,8 +70,8 @@ class _Statics:
         self.e0 = model.reference_coordinates(self.phi)
         self.Q = model.gravity_force()
         self.load_scale = max(np.linalg.norm(self.Q), abs(model.boom.bending_moment) / model.boom.length)
-        self.cdofs = cons.constraint_dofs(model)
-        self.mdofs = cons.moment_dofs(model)
+        self.local = cons.local_dofs(model)
+        self.cons = cons.Constraints.of(model.boom)
 
     def stiffness_force(self, u):
         """K_g u = P K P^T u, without forming K_g."""
@@ -79,37 +79,41 @@ class _Statics:
 
     def force_residual(self, u, lam):
         """r(e, lambda) of eq. 37 at e = e0 + u."""
-        e = self.e0 + u
+        x = (self.e0 + u)[self.local]
         r = self.stiffness_force(u) - self.Q
-        r[self.mdofs] -= cons.moment_force(self.model, e)
-        r[self.cdofs] += cons.constraint_jacobian(self.model, e).T @ lam
+        r[self.local] -= self.cons.moment_force(x) - self.cons.jacobian(x).T @ lam
         return r
 
     def constraints(self, u):
-        return cons.constraints(self.model, self.e0 + u, self.phi)
+        return self.cons.value((self.e0 + u)[self.local], self.phi)
 
     def relative_residual(self, r, u):
         """|r| relative to the loads and the internal forces |K| |u| whose round-off it carries."""
         internal = _abs_stiffness(self.model) @ np.abs(unrotate(u, self.R))
         return np.linalg.norm(r) / (self.load_scale + np.linalg.norm(internal))
 
-    def converged(self, r, c, u, tol):
-        return (self.relative_residual(r, u) <= tol
-                and np.max(np.abs(c)) <= 1e-14 * self.model.boom.length)
+    def converged(self, r, c, u, tol, at_floor=False):
+        """The force residual within tol and C within 1e-14 L (what the paper's boom reaches), or,
+        once the iteration has stopped falling at its round-off floor, both within STUCK
+        (ancf.stopping: a stiffer or more slender boom's floor is higher)."""
+        force, con = self.relative_residual(r, u), np.max(np.abs(c)) / self.model.boom.length
+        if force <= tol and con <= 1e-14:
+            return True
+        return at_floor and force <= stopping.STUCK and con <= stopping.STUCK
 
     def condensed(self) -> tuple:
         """The condensed eq. 37 at this angle (ancf.split) and the factorization it comes from."""
         c = stiffness_condensation(self.model)
-        local = cons.local_dofs(self.model)
-        q = split.at_angle(c, self.R, self.e0[local], unrotate(self.Q, self.R),
-                           cons.pin_position(self.model, self.phi), self.model.boom)
+        q = split.at_angle(c, self.R, self.e0[self.local], unrotate(self.Q, self.R), self.phi,
+                           self.model.boom)
         return c, q
 
-    def solution(self, u, lam, method, iterations, t0, tol, exact=True):
-        """The StaticSolution at u; a method that claims to solve eq. 37 (exact) must have done so."""
+    def solution(self, u, lam, method, iterations, t0, tol, exact=True, at_floor=False):
+        """The StaticSolution at u; a method that claims to solve eq. 37 (exact) must have done so
+        (at_floor: its iteration stopped at round-off, see `converged`)."""
         r, c = self.force_residual(u, lam), self.constraints(u)
         res, c_res = self.relative_residual(r, u), float(np.max(np.abs(c)))
-        if exact and not self.converged(r, c, u, tol):
+        if exact and not self.converged(r, c, u, tol, at_floor):
             raise ConvergenceError(
                 f"{method} did not converge at phi = {np.degrees(self.phi):.6g} deg, "
                 f"N = {self.model.n_nodes} after {iterations} iterations: force residual {res:.3e} "
@@ -161,8 +165,8 @@ def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25)
     st = _Statics(model, phi)
     c, q = st.condensed()
     zero7 = np.zeros(split.N_DEPENDENT)
-    u_D, X, lam, f_X, it, _ = split.newton(q, zero7, np.zeros(4), np.zeros(cons.N_CONSTRAINTS), tol, max_iter)
-    return st.solution(_full_displacement(st, c, q, u_D, X, f_X), lam, "newton", it, t0, tol)
+    u_D, X, lam, f_X, it, at_floor = split.newton(q, zero7, np.zeros(4), np.zeros(cons.N_CONSTRAINTS), max_iter)
+    return st.solution(_full_displacement(st, c, q, u_D, X, f_X), lam, "newton", it, t0, tol, at_floor=at_floor)
 
 
 def split_iteration(model: BoomModel, phi: float, p: float = 0.0, tol: float = 1e-13,
@@ -183,19 +187,20 @@ def split_iteration(model: BoomModel, phi: float, p: float = 0.0, tol: float = 1
     return st.solution(u, lam, f"split-iteration (p={p:g})", it, t0, tol, exact=False)
 
 
-# Index sets of eq. 40 as positions within `constraint_dofs` = [A1 r1 r2 r3, A1 ry1 ry2 ry3, A2 r1 r2 r3]:
+# Index sets of eq. 40 as positions within the local coordinates [A1 r, A1 r_y, A2 r, A2 r_y]:
 # dependent N1 (ancf.split.D_LOCAL; the paper's e1, e2, e3, e9, e13, e14, e15 when A2 is node 2), and
 # A1's r_y1, r_y2, the only independent coordinates in C.
 _DEPENDENT = split.D_LOCAL
 _COUPLED_INDEPENDENT = split.X_LOCAL[:2]
 
 
-def _partitioning(model: BoomModel, e, cdofs):
+def _partitioning(st: _Statics, e):
     """Coordinate partitioning at e: dependent dofs d, independent dofs i, and
     B = [I; -C_d^{-1} C_i] with de = B de_i (first-order Taylor expansion of C = 0)."""
-    J = cons.constraint_jacobian(model, e)
+    model, local = st.model, st.local
+    J = st.cons.jacobian(e[local])
     Cd_inv = np.linalg.inv(J[:, _DEPENDENT])
-    d, coupled = cdofs[_DEPENDENT], cdofs[_COUPLED_INDEPENDENT]
+    d, coupled = local[_DEPENDENT], local[_COUPLED_INDEPENDENT]
     n = model.n_dof
     independent = np.setdiff1d(np.arange(n), d)
     coupling = -Cd_inv @ J[:, _COUPLED_INDEPENDENT]              # d e_d / d e_coupled  (7 x 2)
@@ -227,12 +232,15 @@ def partitioned_newton(model: BoomModel, phi: float, relaxation: float = 1.0, to
     K = model.stiffness_global(st.phi)
     n = model.n_dof
     u, lam = np.zeros(n), np.zeros(cons.N_CONSTRAINTS)
+    stagnant, at_floor = stopping.Stagnation(), False
     for it in range(max_iter + 1):
         r = st.force_residual(u, lam)                                     # eq. 37: residual
         c = st.constraints(u)
-        if st.converged(r, c, u, tol) or it == max_iter:
+        measure = max(st.relative_residual(r, u), np.abs(c).max() / model.boom.length)
+        at_floor = stagnant(measure)
+        if st.converged(r, c, u, tol, at_floor) or it == max_iter:
             break
-        d, independent, Cd_inv, B = _partitioning(model, st.e0 + u, st.cdofs)
+        d, independent, Cd_inv, B = _partitioning(st, st.e0 + u)
         reduced = (B.T @ K @ B).tocsc()                                   # ours: reduced stiffness
         step = B @ (relaxation * spla.splu(reduced).solve(-(B.T @ r)))    # ours: relaxed step
         step[d] -= Cd_inv @ c                                             # back onto C = 0
@@ -240,7 +248,7 @@ def partitioned_newton(model: BoomModel, phi: float, relaxation: float = 1.0, to
         # the multipliers from the dependent rows, C_d^T lambda = -(r without lambda)_d
         r0 = st.force_residual(u, np.zeros(cons.N_CONSTRAINTS))
         lam = -Cd_inv.T @ r0[d]
-    return st.solution(u, lam, "partitioned-newton", it, t0, tol)
+    return st.solution(u, lam, "partitioned-newton", it, t0, tol, at_floor=at_floor)
 
 
 METHODS = {"newton": newton, "split-iteration": split_iteration, "partitioned-newton": partitioned_newton}
@@ -254,11 +262,60 @@ def check_method(method) -> str:
     return method
 
 
-def solve_static(model: BoomModel, phi: float, method: str = "newton", **options) -> StaticSolution:
-    """Static equilibrium at angle phi (rad) by one of METHODS; options are that method's keywords."""
-    check_method(method)
-    unknown = sorted(set(options) - set(OPTIONS[method]) - {"tol", "max_iter"})
-    if unknown:
-        raise ValueError(f"{method} takes no option {', '.join(unknown)}; its own are "
-                         f"{', '.join(OPTIONS[method]) or 'none'} (p belongs to split-iteration)")
-    return METHODS[method](model, phi, **options)
+
+# --- validity: the small-deformation model's range -------------------------------------------------
+# The paper's model is small-deformation: the strain of eqs. 14-16 is linear in the floating frame and
+# the loads act on the undeformed boom. What that leaves out grows with the deformation and with the
+# axial load; each measure below is bounded where its share of the linear model's error reaches
+TARGET_ERROR = 0.05             # five times the benchmark's 1 % criterion: an error of a linear answer we
+                                # still call a prediction; the paper's boom lies within it
+MAX_SECTION_ROTATION = float(np.sqrt(2.0 * TARGET_ERROR))   # rad: theta^2 / 2 = TARGET_ERROR
+TIP_SLOPE_PER_W_OVER_L = 1.5    # theta_tip / (w / L) of a cantilever under a tip load (P L^2/2EI, P L^3/3EI)
+MAX_W_OVER_LENGTH = MAX_SECTION_ROTATION / TIP_SLOPE_PER_W_OVER_L
+MAX_AXIAL_RATIO = TARGET_ERROR / (1.0 + TARGET_ERROR)        # n / (1 - n) = TARGET_ERROR
+# (For the paper's boom at 60 deg the axial ratio predicts 1.1 % (0 kg) and 1.4 % (50 kg) against the
+# 1.3 % and 1.7 % by which the total-Lagrangian solid moves w in the campaign: the right size, a little
+# low, because the span A1-A2 is compressed too.)
+
+
+def section_rotations(model: BoomModel, e: np.ndarray, phi: float) -> np.ndarray:
+    """The rotation of every node's section about r3 against the rigid boom (rad): the angle of r_y
+    from e_y(phi) (eq. 27 at every node)."""
+    r_y = unrotate(e, frame(phi)).reshape(model.n_nodes, 4, 3)[:, 2]   # r_y in the floating frame
+    return np.arctan2(-r_y[:, 0], r_y[:, 1])
+
+
+def axial_load_ratio(boom, phi: float) -> float:
+    """n = P / P_cr of the overhang A2-tip as a cantilever fixed at A2 under the compressive part of its
+    weight and the tip mass's along the boom (0 when they pull, phi < 0): Dunkerley's sum of
+    m g sin(phi) / (pi^2 EI / (4 c^2)) and rho A g sin(phi) c / (7.837 EI / c^2) (Greenhill's column
+    under its own weight), c the overhang. The deflection under an axial load grows as 1 / (1 - n)."""
+    EI, c = boom.youngs_modulus * boom.second_moment, boom.overhang
+    axial = boom.gravity * max(np.sin(phi), 0.0)
+    return float(axial * (boom.tip_mass / (np.pi ** 2 * EI / (4 * c * c))
+                          + boom.density * boom.area * c / (7.837 * EI / (c * c))))
+
+
+def small_deformation_warning(model: BoomModel, e: np.ndarray, phi: float) -> str | None:
+    """None if the static solution e at phi lies where the small-deformation model holds, else a
+    plain-language warning. Three measures, each bounded where its share of the linear model's error
+    reaches TARGET_ERROR:
+
+    * the largest section rotation theta: small-rotation kinematics drop terms of relative size
+      theta^2 / 2 against the ones kept (cos theta = 1 - theta^2 / 2 + ...);
+    * |w| / L, the same bound carried to the tip through a cantilever's tip slope (1.5 |w| / L); it
+      catches a deflection that the nodes' rotations miss between them;
+    * the axial load ratio n (`axial_load_ratio`): the load along the deflected boom (P-delta), which
+      the linear model leaves out, moves w by about n / (1 - n); it grows as the boom steepens.
+    """
+    boom = model.boom
+    w = model.tip_deflection(e, phi)
+    ratio, n = abs(w) / boom.length, axial_load_ratio(boom, phi)
+    rotation = float(np.abs(section_rotations(model, e, phi)).max())
+    if ratio <= MAX_W_OVER_LENGTH and rotation <= MAX_SECTION_ROTATION and n <= MAX_AXIAL_RATIO:
+        return None
+    return (f"w = {w:.3g} m on a {boom.length:g} m boom (|w| / L = {ratio:.2g}, largest section rotation "
+            f"{rotation:.2g} rad, axial load {n:.2g} of the buckling load) is beyond the small-deformation "
+            f"model (the paper's), which holds to {100 * TARGET_ERROR:g} % only for |w| / L <= {MAX_W_OVER_LENGTH:.2g}, "
+            f"rotations <= {MAX_SECTION_ROTATION:.2g} rad and axial loads <= {MAX_AXIAL_RATIO:.2g} of buckling: "
+            "this w is not a prediction; stiffen the boom or use a nonlinear model")
