@@ -210,9 +210,11 @@ def _paper_step(nm: Newmark, eq: StepEquations, R, b_bar, p):
 
 
 def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: str = "newton",
-                 tol: float = 1e-14, max_iter: int = 50, p: float = 0.0):
+                 tol: float = 1e-14, max_iter: int = 50, p: float = 0.0, sigma=None):
     """One step t -> t + dt (eqs. 59-62). Returns the new State, iterations, max |C|.
-    p is the paper's splitting parameter (eqs. 52-56), used by method 'split-iteration' only."""
+    p is the paper's splitting parameter (eqs. 52-56), used by method 'split-iteration' only.
+    sigma: the second-order model's ancf.geometric.DynamicSigma (K_sigma u at the predictor on the
+    right side), or None for the paper's linear model."""
     model, dt = nm.model, nm.dt
     t = state.t + dt
     phi = profile(t)[0]
@@ -223,6 +225,8 @@ def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: st
     # b = M (e_hat - e0) / (beta dt^2) + Q_g, turned into the floating frame (M commutes with P)
     b = c0 * (model.mass_scalar @ (d_hat.reshape(-1, 3) @ R)) + np.outer(model.weight_scalar,
                                                                         R.T @ nm.gravity)
+    if sigma is not None:     # second order: A u = b - K_sigma u_hat (ancf.geometric, one factorization)
+        b = b - sigma.force((d_hat + BETA * dt * dt * state.a).reshape(-1, 3) @ R, phi, state.multipliers)
     R_b = np.zeros((N_LOCAL, N_LOCAL))
     for i in range(0, N_LOCAL, 3):
         R_b[i:i + 3, i:i + 3] = R
@@ -285,11 +289,14 @@ def constraint_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot):
     return gamma
 
 
-def consistent_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot):
-    """a and lambda from M a + C_e^T lambda = F(e), C_e a = gamma_c (the index-1 system)."""
+def consistent_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot, sigma=None, multipliers=None):
+    """a and lambda from M a + C_e^T lambda = F(e), C_e a = gamma_c (the index-1 system); with sigma
+    (second order, ancf.geometric) F also carries -K_sigma u, N(x) from the given multipliers."""
     R = frame(phi)
     u = e - rotate(model.reference_coordinates(0.0), R)
     F = model.gravity_force() - rotate(model.stiffness @ unrotate(u, R), R)
+    if sigma is not None:
+        F -= sigma.force(u, phi, multipliers)
     F[cons.moment_dofs(model)] += cons.moment_force(model, e)
     J = _dense_jacobian(model, e)
     M_inv = _mass_solver(model)
@@ -298,20 +305,20 @@ def consistent_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot):
     return MF - MJ @ lam, lam
 
 
-def restart(model: BoomModel, state: State, profile: luffing.Profile) -> State:
+def restart(model: BoomModel, state: State, profile: luffing.Profile, sigma=None) -> State:
     """At the start and at each velocity jump: the impulse (if phi_dot jumps at state.t), then
     consistent accelerations and multipliers from the state just after."""
     phi, phi_dot, phi_ddot = profile(state.t, after=True)
     v = state.v
     if any(abs(state.t - j) <= 1e-12 for j in profile.jumps):
         v, _ = impulse(model, state.e, v, phi, phi_dot)
-    a, lam = consistent_acceleration(model, state.e, v, phi, phi_dot, phi_ddot)
+    a, lam = consistent_acceleration(model, state.e, v, phi, phi_dot, phi_ddot, sigma, state.multipliers)
     return State(t=state.t, e=state.e, v=v, a=a, multipliers=lam)
 
 
-def initial_state(model: BoomModel, profile: luffing.Profile) -> State:
-    """Static equilibrium at phi(0) (Newton on eq. 37), at rest."""
-    static = static_newton(model, profile(0.0)[0])
+def initial_state(model: BoomModel, profile: luffing.Profile, second_order: bool = False) -> State:
+    """Static equilibrium at phi(0) (Newton on eq. 37; with K_sigma if second_order), at rest."""
+    static = static_newton(model, profile(0.0)[0], second_order=second_order)
     zero = np.zeros(model.n_dof)
     return State(t=0.0, e=static.e, v=zero, a=zero, multipliers=static.multipliers)
 
@@ -325,16 +332,21 @@ def tip_deflection(model: BoomModel, e, phi: float) -> float:
 
 def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: float = 1e-3,
              t_end: float = 10.0, method: str = "newton", tol: float = 1e-14, max_iter: int = 50,
-             initial: State | None = None, p: float = 0.0) -> DynamicResult:
+             initial: State | None = None, p: float = 0.0, second_order: bool = False) -> DynamicResult:
     """Run 0 -> t_end. Each interval between velocity jumps gets a whole number of equal steps of at
-    most dt, so that every jump is a time level; Newmark restarts there after the impulse."""
+    most dt, so that every jump is a time level; Newmark restarts there after the impulse.
+    second_order: the geometric stiffness of the axial force (ancf.geometric) with one factorization."""
     check_method(method)
+    sigma = None
+    if second_order:
+        from .geometric import DynamicSigma
+        sigma = DynamicSigma(model)
     p = split.check_p(p)
     for name, value in (("dt", dt), ("t_end", t_end)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
             raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
     t0 = time.perf_counter()
-    state = initial if initial is not None else initial_state(model, profile)
+    state = initial if initial is not None else initial_state(model, profile, second_order)
     levels = luffing.time_levels(profile, t_end, dt, state.t)
     breaks = [a for a, _, _ in levels] + [t_end]
     counts = [count for _, _, count in levels]
@@ -344,7 +356,7 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
     integrators = {}
     k = 0
     for (a, b), count in zip(zip(breaks[:-1], breaks[1:]), counts):
-        state = restart(model, state, profile)
+        state = restart(model, state, profile, sigma)
         h = (b - a) / count
         nm = integrators.get(h) or integrators.setdefault(h, newmark(model, h))
         if k == 0:
@@ -352,7 +364,7 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
             w[0], lam[0] = tip_deflection(model, state.e, phi[0]), state.multipliers
             res[0] = np.max(np.abs(cons.constraints(model, state.e, phi[0])))
         for i in range(count):
-            state, its[k + 1], res[k + 1] = newmark_step(nm, state, profile, method, tol, max_iter, p)
+            state, its[k + 1], res[k + 1] = newmark_step(nm, state, profile, method, tol, max_iter, p, sigma)
             t_exact = b if i == count - 1 else a + (i + 1) * h     # no drift; jumps hit exactly
             state = State(t=t_exact, e=state.e, v=state.v, a=state.a, multipliers=state.multipliers)
             k += 1

@@ -154,9 +154,14 @@ def _full_displacement(st: _Statics, c, q, u_D, X, f_X):
     return u
 
 
-def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25) -> StaticSolution:
+def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
+           second_order: bool = False) -> StaticSolution:
     """Newton with the exact tangent on the condensed eq. 37 (ancf.split.newton), from the rigid boom;
-    the solution is checked on the full eq. 37."""
+    the solution is checked on the full eq. 37. second_order: with the geometric stiffness of the
+    axial force (ancf.geometric.newton; not the paper's model)."""
+    if second_order:
+        from .geometric import newton as second_order_newton
+        return second_order_newton(model, phi, tol, max_iter)
     t0 = time.perf_counter()
     st = _Statics(model, phi)
     c, q = st.condensed()
@@ -244,7 +249,7 @@ def partitioned_newton(model: BoomModel, phi: float, relaxation: float = 1.0, to
 
 
 METHODS = {"newton": newton, "split-iteration": split_iteration, "partitioned-newton": partitioned_newton}
-OPTIONS = {"newton": (), "split-iteration": ("p",), "partitioned-newton": ("relaxation",)}
+OPTIONS = {"newton": ("second_order",), "split-iteration": ("p",), "partitioned-newton": ("relaxation",)}
 
 
 def check_method(method) -> str:

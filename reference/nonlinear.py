@@ -1,0 +1,221 @@
+"""The geometrically nonlinear 3D reference: total-Lagrangian St. Venant-Kirchhoff, every case of a
+level on one factorization (BENCHMARK.md sec. 6, "geometric nonlinearity as a second reference").
+
+The residual, for u on the admissible space of the supports and every admissible v,
+
+    R(u; v) = int P(u) : grad v dX - l(v) = 0,    P = F S, S = lambda tr(E) I + 2 mu E, E = (F^T F - I) / 2
+
+(reference/solid.first_piola), with the dead loads of the linear reference (reference/solid.case_load:
+self-weight, the tip mass's weight, the traction of M_B on the A2 section) on the same model: the
+symmetric half (reference/solid.Model, half=True; every load is in the luffing plane, so the nonlinear
+solution is symmetric too) with the "rigid-arm" supports of reference/supports.py.
+
+Newton with a frozen tangent, ours: the linear solution u_1 = K^{-1} l first (K: the linear stiffness on the
+admissible space, supports.Supported, factorized once per level for every angle and tip mass), then
+u_(k+1) = u_k + T^{-1} (-R(u_k)) with T the tangent at u_1 with the linear stress (`tangent_ufl`), assembled and factorized once per
+case (and load step), on the same admissible space (Supported with the tangent's form: it is symmetric,
+dead loads on a hyperelastic solid). The linear K alone would not do: a slender boom's sections turn
+by about w / L, whose square in E_xx is an axial strain that the bending-free K answers with a large
+axial force, and the iteration with K diverges (the tangent's axial-bending coupling, of relative size
+E A (w / L)^2 / (E I / L^2) here, is far from small). T at u_1 differs from the tangent at the solution
+by a change of about the nonlinear effect itself, so the iteration contracts fast (the exact tangent at
+u_1 would not: its stress S(u_1) holds that spurious axial force). The linear w on the
+same mesh, supports and load is returned beside (w_linear: the change linear -> nonlinear is the
+solid's own). Stop when max |du| <= tol max |u|. Load steps: the load in `load_steps` equal increments
+(each from the last state plus K^{-1} times the load increment, T there with the linear stress at that
+load, iterated to the tolerance);
+an elastic problem with one equilibrium does not depend on them, and `--check` shows it.
+
+The supports are those of the linear reference, and as there the arm's rotation theta is linearized
+(u = theta e_z x (X - O) on the A1 face): the finite rotation moves the A1 face by theta^2 |X - O| / 2 more;
+`theta` is returned per case so that this can be judged (the ANCF constraint of eq. 31 is exact).
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+import time
+
+import numpy as np
+import ufl
+from dolfinx import fem
+from dolfinx.fem import petsc as fem_petsc
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from ancf.problem import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, boom_from_dict
+from meshes.boom_mesh import level_cells
+from reference import solid
+from reference.supports import Supported
+
+SUPPORT = "rigid-arm"
+TOLERANCE = 1e-10          # max |du| <= TOLERANCE max |u|
+CHECK_TOLERANCE = 1e-12    # the check: the tolerance tightened
+MAX_ITERATIONS = 30
+
+
+def tangent_ufl(u, u_linear, model, nu):
+    """T(du, v) = int [grad du S_lin + F C[dE]] : grad v dX at u (dE = sym(F^T grad du), F = I + grad u):
+    the tangent of R with the second Piola stress S(u) replaced by the linear stress S_lin = C[eps(u_lin)]
+    of the linear solution u_lin at the same load. This is the tangent at the solution up to the
+    nonlinear change itself, while S(u_1) at the linear solution carries the spurious axial stress of
+    the sections' rotation squared (module doc).
+    Symmetric: the first term by S_lin's symmetry, the second is C[dE(du)] : dE(v)."""
+    lam, mu = solid.lame(model.E, nu)
+    du, v = ufl.TrialFunction(model.V), ufl.TestFunction(model.V)
+    F = ufl.Identity(3) + ufl.grad(u)
+    dE = ufl.sym(F.T * ufl.grad(du))
+    hooke = lambda e: lam * ufl.tr(e) * ufl.Identity(3) + 2 * mu * e
+    return ufl.inner(ufl.grad(du) * hooke(solid.epsilon(u_linear)) + F * hooke(dE), ufl.grad(v)) * model.dx
+
+
+class NonlinearSolid:
+    """R(u; v) compiled once and K factorized once for one (boom, level); `solve` per load."""
+
+    def __init__(self, boom: Boom, level: str, support: str = SUPPORT):
+        self.model = solid.Model(boom, level, support)
+        self.linear = solid.LinearSolid(self.model)
+        self.u = fem.Function(self.model.V)
+        v = ufl.TestFunction(self.model.V)
+        P = solid.first_piola(self.u, self.model.E, boom.poisson_ratio)
+        residual = ufl.inner(P, ufl.grad(v)) * self.model.dx - self.model.l_ufl
+        self.residual_form = fem.form(residual)
+        self.u_t = fem.Function(self.model.V)     # where the tangent is taken
+        self.u_s = fem.Function(self.model.V)     # the linear solution at that load: its stress
+        self.tangent_form = fem.form(tangent_ufl(self.u_t, self.u_s, self.model, boom.poisson_ratio))
+        self.du = self.linear.supported.new_vector()
+
+    def residual(self) -> PETSc.Vec:
+        R = fem_petsc.assemble_vector(self.residual_form)
+        R.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        return R
+
+    def tangent(self) -> "Supported":
+        """T = dR/du at the current u, factorized on the admissible space of the supports."""
+        return Supported(self.model, self.tangent_form)
+
+    def iterate(self, tangent, tol: float, max_iter: int = MAX_ITERATIONS) -> int:
+        """u += T^{-1} (-R(u)) from the current u until max |du| <= tol max |u|; the iterations."""
+        u = self.u
+        for it in range(1, max_iter + 1):
+            R = self.residual()
+            R.scale(-1.0)
+            tangent.solve(R, self.du)
+            R.destroy()
+            u.vector.axpy(1.0, self.du)
+            u.x.scatter_forward()
+            ratio = self.du.norm(PETSc.NormType.NORM_INFINITY) / u.vector.norm(PETSc.NormType.NORM_INFINITY)
+            if not math.isfinite(ratio):
+                break
+            if ratio <= tol:
+                return it
+        raise ProblemError(f"the nonlinear solid did not converge in {it} Newton iterations (frozen tangent) "
+                           f"on level {self.model.level!r} (last relative increment {ratio:.1e}); "
+                           "the loads may be near a buckling load: try more load_steps")
+
+    def solve(self, load: solid.Load, load_steps: int = 1, tol: float = TOLERANCE) -> dict:
+        """w of the nonlinear and the linear solid for one load; iterations, arm rotation theta."""
+        if isinstance(load_steps, bool) or not isinstance(load_steps, int) or load_steps < 1:
+            raise ProblemError(f"load_steps must be a whole number >= 1, got {load_steps!r}")
+        if not 0.0 < tol < 1e-3:
+            raise ProblemError(f"the Newton tolerance must lie in (0, 1e-3), got {tol!r}")
+        F = self.linear.load_vector(load)
+        u1 = self.linear.solve(F)
+        w_linear = self.model.tip_deflection(u1)
+        F.scale(1.0 / load_steps)
+        du1 = self.linear.solve(F)                  # K^{-1} of one load increment
+        F.destroy()
+        self.u.x.array[:] = 0.0
+        iterations = 0
+        for step in range(1, load_steps + 1):
+            s = step / load_steps
+            self.model.set_load(solid.Load(tuple(s * np.array(load.body)), tuple(s * np.array(load.tip)),
+                                           s * load.moment))
+            self.u.x.array[:] += du1.x.array
+            self.u_t.x.array[:] = self.u.x.array
+            self.u_s.x.array[:] = step * du1.x.array
+            tangent = self.tangent()
+            try:
+                iterations += self.iterate(tangent, tol)
+            finally:
+                tangent.destroy()
+        theta = self._arm_rotation()
+        return {"w": self.model.tip_deflection(self.u), "w_linear": w_linear, "iterations": iterations,
+                "theta": theta}
+
+    def _arm_rotation(self) -> float:
+        """theta of the arm: the A1 face's mean u_x over its mean -(y + H) (u = theta (-(y + H), x, 0))."""
+        m = self.model
+        y = ufl.SpatialCoordinate(m.mesh)[1]
+        from meshes.boom_mesh import A1
+        num = m.scalar(self.u[0] * m.ds(A1))
+        den = m.scalar(-(y + m.boom.hinge_offset) * m.ds(A1))
+        return num / den
+
+
+def tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DEG, tip_masses=PAPER_TIP_MASSES,
+                    load_steps: int = 1, tol: float = TOLERANCE, check: bool = False) -> dict:
+    """Every (angle, mass) case of one level on one factorization; with check, each again with the
+    load step halved and the tolerance tightened (CHECK_TOLERANCE): w_check."""
+    angles, masses = solid.check_cases(angles_deg, tip_masses)
+    level_cells(level)
+    start = time.perf_counter()
+    nl = NonlinearSolid(boom, level)
+    set_up = time.perf_counter() - start
+    cases = []
+    for a in angles:
+        for m in masses:
+            load = solid.case_load(boom, math.radians(a), m)
+            t0 = time.perf_counter()
+            case = {"angle_deg": a, "tip_mass": m, **nl.solve(load, load_steps, tol)}
+            if check:
+                again = nl.solve(load, 2 * load_steps, min(tol, CHECK_TOLERANCE))
+                case |= {"w_check": again["w"], "check_iterations": again["iterations"]}
+            case["seconds"] = time.perf_counter() - t0
+            cases.append(case)
+    return {"level": level, "support": nl.model.support, "half": nl.model.half, "dofs": nl.model.dofs,
+            "ranks": MPI.COMM_WORLD.size, "mesh": nl.model.mesh_path.name, "load_steps": load_steps,
+            "tol": tol, "check": check, "check_tol": min(tol, CHECK_TOLERANCE) if check else None,
+            "set_up_seconds": set_up, "wall_time": time.perf_counter() - start, "cases": cases}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m reference.nonlinear", description=__doc__.splitlines()[0])
+    parser.add_argument("--level", default="coarse", help="mesh level (meshes/boom_mesh.py LEVELS)")
+    parser.add_argument("--angles", default=",".join(f"{a:g}" for a in PAPER_ANGLES_DEG), help="boom angles, deg")
+    parser.add_argument("--masses", default=",".join(f"{m:g}" for m in PAPER_TIP_MASSES), help="tip masses, kg")
+    parser.add_argument("--load-steps", type=int, default=1)
+    parser.add_argument("--tol", type=float, default=TOLERANCE, help="relative increment at which Newton stops")
+    parser.add_argument("--check", action="store_true",
+                        help="also solve each case with half the load step and the tolerance tightened")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override a Boom field")
+    parser.add_argument("--json", help="write the results to this file (atomically)")
+    args = parser.parse_args(argv)
+    rank = MPI.COMM_WORLD.rank
+    try:
+        boom = boom_from_dict({**dataclasses.asdict(Boom()), **dict(solid._assignment(s) for s in args.set)})
+        out = tip_deflections(boom, args.level, solid._numbers(args.angles, "--angles"),
+                              solid._numbers(args.masses, "--masses"), args.load_steps, args.tol, args.check)
+    except ProblemError as err:
+        if rank == 0:
+            print(f"error: {err}", file=sys.stderr)
+        return 2
+    if rank == 0:
+        print(f"nonlinear solid, level {out['level']} ({out['dofs']} dofs, {out['support']}, "
+              f"half={out['half']}): {out['wall_time']:.1f} s, set-up {out['set_up_seconds']:.1f} s")
+        for c in out["cases"]:
+            line = (f"  {c['angle_deg']:5g} deg {c['tip_mass']:4g} kg: w = {1e3 * c['w']:.6f} mm, linear "
+                    f"{1e3 * c['w_linear']:.6f} mm, change {100 * (c['w'] - c['w_linear']) / abs(c['w_linear']):+.4f} %, "
+                    f"{c['iterations']} iterations, theta {c['theta']:.2e}, {c['seconds']:.1f} s")
+            if "w_check" in c:
+                line += f"; check moves w by {abs(c['w_check'] - c['w']) / abs(c['w']):.1e}"
+            print(line)
+        if args.json:
+            solid.write_json(args.json, {"boom": dataclasses.asdict(boom), **out})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
