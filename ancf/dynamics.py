@@ -453,19 +453,30 @@ def benchmark(out=sys.stdout) -> None:
               f"max |w - w_newton| = {np.max(np.abs(other.tip_deflection - result.tip_deflection)):.1e} m "
               f"({np.max(np.abs(other.tip_deflection - result.tip_deflection)) / swing:.1e} of the swing)",
               file=out)
-    print("time per step against N (Newton, paper profile, the first 1000 steps at dt = 1 ms):",
-          file=out)
+    second = simulate(model, luffing.PAPER, dt=1e-3, t_end=10.0, second_order=True)
+    print(f"{'second order (ancf.geometric)':>32}: {second.seconds:.2f} s wall ({second.seconds / result.seconds:.2f} "
+          f"x the linear run), max |w - w_linear| = {np.max(np.abs(second.tip_deflection - result.tip_deflection)) / swing:.1e} "
+          "of the swing", file=out)
+    print("time per step against N (Newton, paper profile, the first 1000 steps at dt = 1 ms; linear, "
+          "second order):", file=out)
     for n_nodes in (4, 10, 16, 22, 28, 50, 100, 200):
         m = assemble(Boom(), n_nodes)
         state = restart(m, initial_state(m, luffing.PAPER), luffing.PAPER)
         t_start = time.perf_counter()
         nm = newmark(m, 1e-3)
         t_loop = time.perf_counter()
+        start = state
         for _ in range(1000):
             state = newmark_step(nm, state, luffing.PAPER)[0]
         t_done = time.perf_counter()
-        print(f"  N = {n_nodes:3d}: {1e3 * (t_done - t_loop):7.1f} us/step "
-              f"(factorization and Z: {1e3 * (t_loop - t_start):.1f} ms)", file=out)
+        from .geometric import DynamicSigma
+        sigma, state = DynamicSigma(m), start
+        t_second = time.perf_counter()
+        for _ in range(1000):
+            state = newmark_step(nm, state, luffing.PAPER, sigma=sigma)[0]
+        t_second_done = time.perf_counter()
+        print(f"  N = {n_nodes:3d}: {1e3 * (t_done - t_loop):7.1f} us/step, {1e3 * (t_second_done - t_second):7.1f} "
+              f"us/step (factorization and Z: {1e3 * (t_loop - t_start):.1f} ms)", file=out)
     modes = natural_modes(model, 0.0, 3)
     kinds = ["in-plane" if f > 0.5 else "out-of-plane" for f in modes.in_plane_fraction]
     print("first frequencies of the N = 28 boom at phi = 0: "
@@ -485,6 +496,8 @@ def main(argv=None) -> int:
     parser.add_argument("--p", type=float, default=0.0,
                         help="the paper's splitting parameter in [0, 1) (eqs. 52-56; split-iteration only)")
     parser.add_argument("--output", type=Path, help="CSV file for w(t)")
+    parser.add_argument("--second-order", action="store_true",
+                        help="with the geometric stiffness of the axial force (ancf.geometric; not the paper's)")
     args = parser.parse_args(argv)
     if args.benchmark:
         benchmark()
@@ -494,7 +507,7 @@ def main(argv=None) -> int:
     try:
         model = assemble(Boom(tip_mass=args.tip_mass), args.nodes)
         result = simulate(model, luffing.PROFILES[args.profile], dt=args.dt, t_end=args.t_end,
-                          method=args.method, p=args.p)
+                          method=args.method, p=args.p, second_order=args.second_order)
     except (ValueError, ConvergenceError) as err:      # ProblemError is a ValueError
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -40,10 +40,12 @@ rigid e_x(phi) in the first pass, the deformed r_x / |r_x| of the previous solut
 An axial force from the constitutive law (E A u_x,x) would not do: the nodal r_x is shared at A2, so
 the element cannot carry the jump of N that the pin force makes there.
 
-Statics (`newton`): Newton on eq. 37 with K + K_sigma (ancf.statics, ancf.split: exact, the moment
-stiffness and the constraint curvature in the tangent), K_sigma from the linear solution; each further
-pass (`passes`) recomputes N(x) from the last solution. K + K_sigma is condensed and factorized per
-case (it depends on the angle and the tip mass).
+Statics (`newton`): eq. 37 with K + K_sigma, the moment stiffness and the constraint curvature exact,
+N(x) taken from the solution itself, on the one condensation and factorization of the linear K
+(ancf.statics, ancf.split) for every angle and tip mass: K_sigma u is moved to the right side and the
+pair (u, N) iterated to a fixed point, each pass a linear-model Newton solve with the loads
+Q_g - K_sigma(N_k) u_k. The first pass is the linear solution; the passes contract by about the ratio
+of the axial force to the buckling load.
 
 Dynamics (`DynamicSigma`, used by ancf.dynamics.simulate(second_order=True)): N(x, t) with the rigid
 tangent e_x(phi(t)) and the pin force of the current multipliers, so that
@@ -54,7 +56,9 @@ displacement the step starts from, ancf.dynamics.newmark_step), so the step solv
 A u = b - K_sigma u_hat instead of (A + K_sigma) u = b; the difference K_sigma (u - u_hat) is
 O(beta dt^2 (a_(n+1) - a_n)), of the order of Newmark's own error. `iterated_step` repeats the step with
 u_hat = u until it is stationary (the exact (A + K_sigma) u = b, at one more solve per pass): the tests
-compare the two.
+compare the two. The static start (ancf.dynamics.initial_state) is `newton` with the deformed tangent,
+so the first steps see the small difference of the two axial forces (at phi = 0 the transverse loads'
+component along the slope) as a load step.
 """
 from __future__ import annotations
 
@@ -71,59 +75,76 @@ from . import statics
 from .assembly import BoomModel, rotate, unrotate
 from .problem import frame
 
-DEFAULT_PASSES = 2          # statics: N(x) from the linear solution, then once from the second-order one (tests measure the next pass)
+FIXED_POINT_TOL = 1e-11     # statics: the fixed point on N(x) and K_sigma u stops at this relative change of u
+MAX_PASSES = 60
+ANDERSON_DEPTH = 3          # passes remembered by the acceleration of the fixed point (`_anderson`)
 PIN_FORCE = slice(4, 7)     # lambda of eqs. 34-36: minus the pin force on A2's r
-
-
-def check_passes(passes) -> int:
-    if isinstance(passes, bool) or not isinstance(passes, (int, np.integer)) or passes < 1:
-        raise ValueError(f"passes (fixed-point passes on the axial force N(x)) must be a whole number >= 1, "
-                         f"got {passes!r}")
-    return int(passes)
 
 
 @lru_cache(maxsize=64)
 def _section_products(l: float, h: float, w: float):
-    """Gauss points xi_q along x (3) and G_q = w_q int_A s_,x s_,x^T dA / A (3 x 8 x 8), so that
-    k_sigma = sum_q N(x_q) G_q; exact for N linear in x (module doc)."""
+    """Gauss points xi_q along x (3), G_q = w_q int_A s_,x s_,x^T dA / A (3 x 8 x 8), so that
+    k_sigma = sum_q N(x_q) G_q (exact for N linear in x, module doc), and s_,x on the axis (3 x 8)."""
     xi, y, z, weight = element._gauss_box(3, 2, l, h, w)
     s_x = element.shape_functions(xi, y, z, l)[1]                   # (12, 8)
     G = np.einsum("q,qi,qj->qij", weight / (h * w), s_x, s_x).reshape(3, 4, 8, 8).sum(axis=1)
     xi_x = xi.reshape(3, 4)[:, 0]
-    for a in (xi, G):
-        a.setflags(write=False)
-    return xi_x, G
+    axis = element.shape_functions(xi_x, 0.0, 0.0, l)[1]
+    return xi_x, G, axis
+
+
+@dataclasses.dataclass(frozen=True)
+class _Rule:
+    """The K_sigma rule of one (boom, N), stacked over the elements."""
+    x: np.ndarray          # Gauss points along the axis (elements x 3), m from A1
+    G: np.ndarray          # (elements, 3, 8, 8), see _section_products
+    axis: np.ndarray       # s_,x on the axis (elements, 3, 8)
+    nodes: np.ndarray      # the 8 scalar (4 per node) indices of each element (elements, 8)
+
+
+_RULES: dict = {}
+
+
+def _rule(model: BoomModel) -> _Rule:
+    b = model.boom
+    key = (b, model.n_nodes)
+    if key not in _RULES:
+        if len(_RULES) >= 64:
+            _RULES.pop(next(iter(_RULES)))
+        lengths = np.round(np.diff(model.x), 12)
+        parts = [_section_products(l, b.height, b.width) for l in lengths]
+        _RULES[key] = _Rule(x=model.x[:-1, None] + np.array([p[0] for p in parts]) * lengths[:, None],
+                            G=np.array([p[1] for p in parts]), axis=np.array([p[2] for p in parts]),
+                            nodes=4 * np.arange(lengths.size)[:, None] + np.arange(8))
+    return _RULES[key]
 
 
 def gauss_points(model: BoomModel) -> np.ndarray:
     """Axial positions x (m, from A1) of the K_sigma rule, shape (elements, 3)."""
-    b = model.boom
-    pts = []
-    for xa, l in zip(model.x[:-1], np.round(np.diff(model.x), 12)):
-        pts.append(xa + _section_products(l, b.height, b.width)[0] * l)
-    return np.array(pts)
+    return _rule(model).x
+
+
+def _check_N(model: BoomModel, N) -> np.ndarray:
+    N = np.asarray(N, float)
+    shape = _rule(model).x.shape
+    if N.shape != shape:
+        raise ValueError(f"N must be given at the {shape[0]} x 3 Gauss points of gauss_points(model), "
+                         f"got shape {N.shape}")
+    return N
+
+
+def element_matrices(model: BoomModel, N: np.ndarray) -> np.ndarray:
+    """k_sigma of every element (elements x 8 x 8) for the axial force N at `gauss_points`."""
+    G = _rule(model).G
+    return np.matmul(_check_N(model, N)[:, None, :], G.reshape(G.shape[0], 3, 64)).reshape(-1, 8, 8)
 
 
 def scalar_geometric_stiffness(model: BoomModel, N: np.ndarray) -> sp.csc_matrix:
     """k_sigma (4N x 4N; K_sigma = k_sigma (x) I_3) for the axial force N at `gauss_points` (N)."""
-    b = model.boom
-    N = np.asarray(N, float)
-    lengths = np.round(np.diff(model.x), 12)
-    if N.shape != (lengths.size, 3):
-        raise ValueError(f"N must be given at the {lengths.size} x 3 Gauss points of gauss_points(model), "
-                         f"got shape {N.shape}")
-    blocks = [np.einsum("q,qij->ij", N[k], _section_products(l, b.height, b.width)[1])
-              for k, l in enumerate(lengths)]
-    rows, cols = _pattern(model.n_nodes)
-    return sp.csc_matrix((np.concatenate([blk.ravel() for blk in blocks]), (rows, cols)),
-                         shape=(4 * model.n_nodes,) * 2)
-
-
-@lru_cache(maxsize=64)
-def _pattern(n_nodes: int):
-    """Row and column indices of per-element 8 x 8 scalar blocks (element k joins nodes k, k + 1)."""
-    idx = [np.arange(4 * k, 4 * k + 8) for k in range(n_nodes - 1)]
-    return (np.concatenate([np.repeat(i, 8) for i in idx]), np.concatenate([np.tile(i, 8) for i in idx]))
+    k = element_matrices(model, N)
+    nodes = _rule(model).nodes
+    rows, cols = np.repeat(nodes, 8, axis=1), np.tile(nodes, (1, 8))
+    return sp.csc_matrix((k.ravel(), (rows.ravel(), cols.ravel())), shape=(4 * model.n_nodes,) * 2)
 
 
 def geometric_stiffness(model: BoomModel, N: np.ndarray) -> sp.csc_matrix:
@@ -131,15 +152,23 @@ def geometric_stiffness(model: BoomModel, N: np.ndarray) -> sp.csc_matrix:
     return sp.kron(scalar_geometric_stiffness(model, N), sp.eye(3), format="csc")
 
 
+def sigma_force(model: BoomModel, N: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """K_sigma u without assembling K_sigma (element by element, vectorized); u in either frame."""
+    k = element_matrices(model, N)
+    nodes = _rule(model).nodes
+    U = u.reshape(-1, 3)
+    fe = np.matmul(k, U[nodes])
+    f = np.zeros_like(U)
+    f[nodes[:, :4]] += fe[:, :4]        # node A of each element: no index twice within one half
+    f[nodes[:, 4:]] += fe[:, 4:]        # node B
+    return f.reshape(u.shape)
+
+
 def tangent_at(model: BoomModel, e: np.ndarray) -> np.ndarray:
     """Unit tangents r_x / |r_x| of the neutral axis at `gauss_points`, shape (elements, 3, 3)."""
-    out = []
-    for k, l in enumerate(np.round(np.diff(model.x), 12)):
-        xi = _section_products(l, model.boom.height, model.boom.width)[0]
-        s_x = element.shape_functions(xi, 0.0, 0.0, l)[1]           # (3, 8)
-        r_x = s_x @ e[12 * k:12 * k + 24].reshape(8, 3)
-        out.append(r_x / np.linalg.norm(r_x, axis=1, keepdims=True))
-    return np.array(out)
+    rule = _rule(model)
+    r_x = np.einsum("kqi,kic->kqc", rule.axis, e.reshape(-1, 3)[rule.nodes])
+    return r_x / np.linalg.norm(r_x, axis=2, keepdims=True)
 
 
 def beyond_force(model: BoomModel, pin_force: np.ndarray) -> np.ndarray:
@@ -161,35 +190,76 @@ def axial_force(model: BoomModel, e: np.ndarray, multipliers: np.ndarray, phi: f
 
 
 def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
-           passes: int = DEFAULT_PASSES) -> statics.StaticSolution:
-    """Second-order statics: Newton on eq. 37 with K + K_sigma, N(x) from the linear solution
-    (pass 1) and from the previous pass's solution after that (module doc)."""
-    passes = check_passes(passes)
+           deformed: bool = True, fixed_point_tol: float = FIXED_POINT_TOL,
+           max_passes: int = MAX_PASSES) -> statics.StaticSolution:
+    """Second-order statics, (K + K_sigma(N)) u = loads with eq. 37's constraints and moment, N(x) from
+    the solution itself (module doc), on the linear model's one condensation of K:
+
+        u_(k+1) = Newton on eq. 37 with the loads Q_g - K_sigma(N_k) u_k,   N_k = N(x) of (u_k, lambda_k),
+
+    from u_0 = 0 (so that the first pass is the linear solution), until max |u_(k+1) - u_k| <=
+    fixed_point_tol max |u_(k+1)|. It contracts by about the ratio of the axial force to the buckling
+    load each pass, faster with Anderson's acceleration (`_anderson`); each pass is one
+    back-substitution and a warm-started Newton on the 18 condensed unknowns. deformed=False keeps the rigid tangent e_x(phi) in N (as the dynamics does).
+    `iterations` counts the passes; the result is checked on eq. 37 with K + K_sigma."""
     t0 = time.perf_counter()
-    solution = statics.newton(model, phi, tol, max_iter)
-    iterations = solution.iterations
-    for k in range(passes):
-        N = axial_force(model, solution.e, solution.multipliers, phi, deformed=k > 0)
-        solution = _newton_with(model, phi, model.stiffness + geometric_stiffness(model, N), tol, max_iter)
-        iterations += solution.iterations
-    return dataclasses.replace(solution, method="newton (second order)", iterations=iterations,
-                               seconds=time.perf_counter() - t0)
+    st = statics._Statics(model, phi)
+    c = statics.stiffness_condensation(model)          # the linear model's, once per N
+    local = cons.local_dofs(model)
+    pin = cons.pin_position(model, st.phi)
+    Q_bar = unrotate(st.Q, st.R)
+    u_D, X, lam = np.zeros(split.N_DEPENDENT), np.zeros(4), np.zeros(cons.N_CONSTRAINTS)
+    u = np.zeros(model.n_dof)
+    N = np.zeros_like(gauss_points(model))
+    outputs, residuals = [], []
+    for passes in range(1, max_passes + 1):
+        q = split.at_angle(c, st.R, st.e0[local], Q_bar - sigma_force(model, N, unrotate(u, st.R)), pin,
+                           model.boom)
+        u_D, X, lam, f_X, _, _ = split.newton(q, u_D, X, lam, tol, max_iter)
+        g = statics._full_displacement(st, c, q, u_D, X, f_X)
+        change = np.abs(g - u).max() / np.abs(g).max()
+        if change <= fixed_point_tol:
+            u = g
+            N = axial_force(model, st.e0 + u, lam, st.phi, deformed)
+            break
+        u = _anderson(outputs, residuals, g, g - u)
+        N = axial_force(model, st.e0 + u, lam, st.phi, deformed)
+    else:
+        raise statics.ConvergenceError(
+            f"second-order statics: the fixed point on K_sigma did not settle in {max_passes} passes at "
+            f"phi = {np.degrees(st.phi):.6g} deg, N = {model.n_nodes} (last change {change:.1e}); the axial "
+            "force may be near the buckling load")
+    return _checked(st, u, lam, N, passes, t0, tol)
 
 
-def _newton_with(model: BoomModel, phi: float, stiffness, tol: float, max_iter: int) -> statics.StaticSolution:
-    """ancf.statics.newton with another floating-frame stiffness (condensed and factorized here)."""
-    t0 = time.perf_counter()
-    statics._abs_stiffness(model)                    # the residual's scale: |K| of the linear model
-    second = dataclasses.replace(model, stiffness=sp.csc_matrix(stiffness))
-    st = statics._Statics(second, phi)
-    c = split.condense(second.stiffness, second)
-    local = cons.local_dofs(second)
-    q = split.at_angle(c, st.R, st.e0[local], unrotate(st.Q, st.R), cons.pin_position(second, st.phi),
-                       second.boom)
-    zero7 = np.zeros(split.N_DEPENDENT)
-    u_D, X, lam, f_X, it, _ = split.newton(q, zero7, np.zeros(4), np.zeros(cons.N_CONSTRAINTS), tol, max_iter)
-    return st.solution(statics._full_displacement(st, c, q, u_D, X, f_X), lam, "newton (second order)",
-                       it, t0, tol)
+def _anderson(outputs: list, residuals: list, g: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Anderson's acceleration of the fixed point u = G(u) (ours, depth ANDERSON_DEPTH): with the
+    outputs g_i = G(u_i) and residuals f_i = g_i - u_i of the last passes, the next u is
+    g - dG gamma, gamma the least-squares fit of f by the differences dF. The histories are updated."""
+    outputs.append(g)
+    residuals.append(f)
+    del outputs[:-ANDERSON_DEPTH - 1], residuals[:-ANDERSON_DEPTH - 1]
+    if len(outputs) < 2:
+        return g
+    dF = np.diff(np.array(residuals), axis=0).T
+    dG = np.diff(np.array(outputs), axis=0).T
+    gamma = np.linalg.lstsq(dF, f, rcond=None)[0]
+    return g - dG @ gamma
+
+
+def _checked(st, u, lam, N, passes, t0, tol) -> statics.StaticSolution:
+    """The StaticSolution, its force residual that of eq. 37 with K + K_sigma(N) (N of the solution)."""
+    r = st.force_residual(u, lam) + sigma_force(st.model, N, u)
+    c = st.constraints(u)
+    res, c_res = st.relative_residual(r, u), float(np.max(np.abs(c)))
+    if not (res <= 1e3 * max(tol, FIXED_POINT_TOL) and c_res <= 1e-14 * st.model.boom.length):
+        raise statics.ConvergenceError(
+            f"second-order statics at phi = {np.degrees(st.phi):.6g} deg, N = {st.model.n_nodes}: force "
+            f"residual {res:.3e} with K + K_sigma, constraint residual {c_res:.3e}")
+    e = st.e0 + u
+    return statics.StaticSolution(e=e, multipliers=lam, phi=st.phi, tip_deflection=st.model.tip_deflection(e, st.phi),
+                                  method="newton (second order)", iterations=passes, residual=float(res),
+                                  constraint_residual=c_res, seconds=time.perf_counter() - t0)
 
 
 # --- Dynamics ----------------------------------------------------------------------------------

@@ -1,7 +1,7 @@
 """Command line of the verification suite.
 
     python -m verify campaign [FILE] [--quick] [--force] [--out DIR]   the campaign and its report
-    python -m verify table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--angles DEG ...]
+    python -m verify table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--angles DEG ...] [--second-order]
                                                                         the ANCF static table (mm)
     python -m verify benchmark [--repeat N] [--json FILE]               static solver figures
     python -m verify baseline [--write]                                 regression baseline
@@ -89,6 +89,9 @@ def cmd_table(args) -> int:
     times = {k: sum(r[f"{k}_seconds"] for r in rows) for k in ("assembly", "newton", "split", "partitioned")}
     print(f"\n{len(rows)} cases, seconds: assembly {times['assembly']:.3f}, Newton {times['newton']:.3f}, "
           f"split iteration {times['split']:.3f}, partitioned Newton {times['partitioned']:.3f}")
+    if args.second_order:
+        from .second_order import table_lines
+        print("\n".join(table_lines(boom, rows)))
     if args.csv:
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
@@ -128,6 +131,8 @@ def main(argv=None) -> int:
     p.add_argument("--p", default="0", help="the paper's splitting parameter in [0, 1) (eqs. 52-56)")
     p.add_argument("--angles", nargs="+", default=None, metavar="DEG",
                    help="boom angles in degrees (default: the paper's 0 15 30 45 60)")
+    p.add_argument("--second-order", action="store_true",
+                   help="also the second-order model (geometric stiffness of the axial force; not the paper's)")
     p.set_defaults(run=cmd_table)
     p = sub.add_parser("benchmark", help="timings of the static solver")
     p.add_argument("--repeat", type=int, default=5)

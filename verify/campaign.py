@@ -20,7 +20,7 @@ from ancf.split import check_p
 from ancf.statics import check_method
 from reference import beam_theory
 
-from . import ancf_cases, solid_process, split_study
+from . import ancf_cases, second_order, solid_process, split_study
 from .dynamic import load_dynamic, run_dynamic
 from .cache import ResultCache, case_key, source_digest
 from .config import CampaignError, numbers, read_campaign_file
@@ -43,7 +43,7 @@ class Campaign:
     solid_levels: tuple
     support: str
     check_support: str
-    nonlinear_level: str
+    nonlinear_levels: tuple         # [reference] nonlinear_levels: the nonlinear solid's levels (verify/second_order.py)
     judged_by: str
     gated_nodes: int
     tolerance: float
@@ -53,6 +53,7 @@ class Campaign:
     ranks: int = 1                  # [reference] ranks: MPI ranks of each solid subprocess
     quick: bool = False
     split_study: dict | None = None  # verify.split_study settings, from the [split_study] table
+    second_order: bool = False      # [static] second_order: run the second-order part (verify/second_order.py)
 
     def cases(self):
         return [(a, m) for m in self.tip_masses for a in self.angles_deg]
@@ -70,7 +71,7 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         overrides = data.get("quick", {})
         for key in ("angles_deg", "tip_masses", "node_counts"):
             static.update({key: overrides[key]} if key in overrides else {})
-        for key in ("solid_levels", "nonlinear_level", "check_support"):
+        for key in ("solid_levels", "nonlinear_levels", "check_support"):
             ref.update({key: overrides[key]} if key in overrides else {})
         dynamic.update({k[len("dynamic_"):]: v for k, v in overrides.items() if k.startswith("dynamic_")})
     try:
@@ -91,7 +92,15 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         raise CampaignError(f"{src}: tip_masses must be zero or positive, got {masses}")
     levels = tuple(ref.get("solid_levels", []))
     from meshes.boom_mesh import LEVELS
-    for level in levels + tuple(x for x in (ref.get("nonlinear_level", ""),) if x):
+    if "nonlinear_level" in ref:
+        raise CampaignError(f"{src}: [reference] nonlinear_level is gone: nonlinear_levels = [...] lists the "
+                            "levels of the nonlinear solid (Richardson-extrapolated like solid_levels), run when "
+                            "[static] second_order = true")
+    nonlinear_levels = tuple(ref.get("nonlinear_levels", []))
+    second = static.get("second_order", False)
+    if not isinstance(second, bool):
+        raise CampaignError(f"{src}: [static] second_order must be true or false, got {second!r}")
+    for level in levels + nonlinear_levels:
         if level not in LEVELS:
             raise CampaignError(f"{src}: unknown mesh level {level!r}; levels are {', '.join(LEVELS)}")
     judged_by = ref.get("judged_by", "extrapolated")
@@ -116,10 +125,11 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         source=src, boom=boom, angles_deg=angles, tip_masses=masses, node_counts=node_counts,
         method=method, p=p, solid_levels=levels,
         support=ref.get("support", "rigid-arm"), check_support=ref.get("check_support", ""),
-        nonlinear_level=ref.get("nonlinear_level", ""), judged_by=judged_by, gated_nodes=gated,
+        nonlinear_levels=nonlinear_levels if second else (), judged_by=judged_by, gated_nodes=gated,
         tolerance=float(tol), reference_error_target=float(acc.get("reference_error_target", 0.001)),
         support_target=float(acc.get("support_target", 0.001)),
-        dynamic=load_dynamic(dynamic, src, ranks=_ranks(ref, src)), ranks=_ranks(ref, src), quick=quick, split_study=_split_study_settings(data, quick, src))
+        dynamic=load_dynamic(dynamic, src, ranks=_ranks(ref, src)), ranks=_ranks(ref, src), quick=quick, split_study=_split_study_settings(data, quick, src),
+        second_order=second)
 
 
 def _split_study_settings(data: dict, quick: bool, src: str) -> dict | None:
@@ -186,15 +196,6 @@ def _solid_units(boom: Boom, level: str, support: str, ranks: int, progress) -> 
             "seconds": run["wall_time"], "cells": list(level_cells(level)), "mesh": run["mesh"]}
 
 
-def _nonlinear(boom: Boom, level: str, angles, masses) -> dict:
-    from reference import solid
-    run = solid.nonlinear_tip_deflections(boom, level, angles, masses)
-    # the nonlinear model uses the stiff-arm supports: its linear counterpart is the same mesh and supports
-    linear = solid.static_tip_deflections(boom, level, angles, masses, support=run.support)
-    return {"level": level, "support": run.support, "dofs": run.dofs, "seconds": run.wall_time,
-            "cases": [[a, m, w, linear.deflections[(a, m)]] for (a, m), w in run.deflections.items()]}
-
-
 def run_campaign(c: Campaign, force: bool = False, progress=print, cache: ResultCache | None = None) -> dict:
     """All results of a campaign as plain data (JSON-ready); see verify/report.py for their use."""
     runner = Runner(cache or ResultCache(), force, progress)
@@ -223,13 +224,8 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
         inputs = {"boom": boom_inputs, "level": level, "support": c.check_support}
         support_check = runner(f"solid {level} ({c.check_support})", "solid-units", inputs, solid_code,
                                lambda: _solid_units(c.boom, level, c.check_support, c.ranks, progress))
-    nonlinear = None
-    if c.nonlinear_level:
-        # "record" versions the layout written by _nonlinear (this file is not part of SOLID_CODE)
-        inputs = {"boom": boom_inputs, "level": c.nonlinear_level, "cases": c.cases(), "record": 2}
-        nonlinear = runner(f"nonlinear solid {c.nonlinear_level}", "solid-nonlinear", inputs, solid_code,
-                           lambda: _nonlinear(c.boom, c.nonlinear_level, c.angles_deg, c.tip_masses))
-
+    second = (second_order.run(c, runner, boom_inputs, source_digest) if c.second_order else None)
+    nonlinear = second_order.legacy_nonlinear(second)
     beam = [{"angle_deg": a, "tip_mass": m,
              "euler_bernoulli": beam_theory.tip_deflection(c.boom.with_(tip_mass=m), math.radians(a)),
              "timoshenko": beam_theory.tip_deflection(c.boom.with_(tip_mass=m), math.radians(a), "timoshenko"),
@@ -260,7 +256,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
             | {"boom": boom_inputs},
             "ancf": ancf, "solid_levels": solid_levels, "support_check": support_check,
             "nonlinear": nonlinear, "beam_theory": beam, "dynamic": dynamic, "render": render,
-            "split_study": study,
+            "split_study": study, "second_order": second,
             "code": {"ancf": ancf_code, "solid": solid_code},
             "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
                     "reused": runner.reused, "peak_memory_bytes": _peak_memory()}}

@@ -296,6 +296,8 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
     md += ["", "## Every ANCF case", ""] + all_cases_table(rows)
     split_md = split_study.report_lines(results["split_study"]) if results.get("split_study") else []
     md += [""] + split_md
+    from . import second_order as second_order_part      # the second-order part (issue 10)
+    md += [""] + second_order_part.report_lines(results)
     if dyn:
         md += ["", "## Dynamics: the luffing motion", "", DYNAMIC_TEXT, ""] + frequency_table(dyn)
         md += ["", f"Per stage against the 3D solid ({dyn['campaign']['judged_by']} level, modal):", ""]

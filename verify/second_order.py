@@ -1,0 +1,294 @@
+"""The second-order part of a campaign: second-order ANCF-FFR (ancf/geometric.py) against the
+geometrically nonlinear 3D solid (reference/nonlinear.py), beside the linear pair.
+
+Units of work, run through the campaign's Runner (cached by their inputs and code):
+- "ancf-second-order": w of the second-order ANCF model for every (N, angle, tip mass) of [static];
+- "solid-nonlinear-level": the nonlinear solid of one mesh level ([reference] nonlinear_levels), all
+  cases on one factorization, in its own process (verify/solid_process.py, like the linear levels);
+  on the first (coarsest) level each case is solved again with the load step halved and the Newton
+  tolerance tightened (`--check`): the change of w says whether load stepping and tolerance are converged.
+
+The nonlinear reference is Richardson-extrapolated over the levels with reference/convergence.py (the
+one rule for a reference's own error), and so is the linear solid of the same units (same meshes,
+supports and loads), so that the change linear -> nonlinear of the solid is compared with that of
+ANCF-FFR. `comparison(results)` gives the rows, `gate(rows, tolerance)` the second gate row (second-order
+ANCF at the gated N against the extrapolated nonlinear solid), `report_lines(results)` the Markdown.
+
+No dolfinx import here: the solid runs in subprocesses.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from reference.convergence import finest_error_bound, richardson
+
+from . import solid_process
+
+ANCF_CODE = ("ancf",)
+SOLID_CODE = ("reference/nonlinear.py", "reference/solid.py", "reference/supports.py", "meshes",
+              "ancf/problem.py")
+RECORD = 1                    # the layout of this module's records (it is not part of the code digests)
+CHANGE_TOLERANCE = 0.001      # |change_ANCF - change_solid| below 0.1 % of w (issue 10's acceptance)
+CHECK_TARGET = 1e-4           # load step halved, tolerance tightened: w moves by less than 0.01 %
+
+
+def _key(a, m):
+    return (float(a), float(m))
+
+
+# --- The units ---------------------------------------------------------------------------------
+
+def ancf_case(boom, n_nodes: int, angle_deg: float) -> dict:
+    """w of the second-order and of the linear ANCF-FFR model (Newton) for one case."""
+    from ancf import geometric, statics
+    from ancf.assembly import assemble
+    model = assemble(boom, n_nodes)
+    phi = math.radians(angle_deg)
+    second = geometric.newton(model, phi)
+    linear = statics.newton(model, phi)
+    return {"n_nodes": n_nodes, "angle_deg": angle_deg, "tip_mass": boom.tip_mass,
+            "w_second_order": second.tip_deflection, "w_linear": linear.tip_deflection,
+            "passes": second.iterations,
+            "second_order_seconds": second.seconds, "linear_seconds": linear.seconds}
+
+
+def solid_level(boom, level: str, angles, masses, ranks: int, check: bool, progress) -> dict:
+    """The nonlinear solid of one level in its own process (reference/nonlinear.py)."""
+    from meshes.boom_mesh import level_cells
+    args = ["--level", level, "--angles", ",".join(f"{a!r}" for a in angles),
+            "--masses", ",".join(f"{m!r}" for m in masses)] + (["--check"] if check else [])
+    args += [f"--set={name}={value!r}" for name, value in dataclasses.asdict(boom).items()]
+    out = solid_process.run("reference.nonlinear", args, ranks, lambda s: None,
+                            f"the nonlinear solid of level {level!r}")
+    out["cells"] = list(level_cells(level))
+    out["seconds"] = out["wall_time"]
+    return out
+
+
+def run(c, runner, boom_inputs: dict, code_digest) -> dict:
+    """Every unit of the second-order part of campaign c (verify.campaign.Campaign)."""
+    ancf_code = code_digest(*ANCF_CODE)
+    ancf = []
+    for m in c.tip_masses:
+        for n in c.node_counts:
+            for a in c.angles_deg:
+                inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "angle_deg": a, "record": RECORD}
+                ancf.append(runner(f"ANCF 2nd order N={n:3d} phi={a:4.1f} deg m={m:g} kg", "ancf-second-order",
+                                   inputs, ancf_code,
+                                   lambda: ancf_case(c.boom.with_(tip_mass=m), n, a)))
+    solid_code = code_digest(*SOLID_CODE)
+    levels = {}
+    for i, level in enumerate(c.nonlinear_levels):
+        check = i == 0
+        inputs = {"boom": boom_inputs, "level": level, "angles": list(c.angles_deg),
+                  "masses": list(c.tip_masses), "check": check, "ranks": c.ranks, "record": RECORD}
+        levels[level] = runner(f"nonlinear solid {level}" + (" (with the step/tolerance check)" if check else ""),
+                               "solid-nonlinear-level", inputs, solid_code,
+                               lambda: solid_level(c.boom, level, c.angles_deg, c.tip_masses, c.ranks, check,
+                                                   runner.progress))
+    return {"ancf": ancf, "levels": levels, "nonlinear_levels": list(c.nonlinear_levels),
+            "gated_nodes": c.gated_nodes, "tolerance": c.tolerance}
+
+
+def legacy_nonlinear(part: dict) -> dict | None:
+    """The finest nonlinear level in the layout of results["nonlinear"] (verify/metrics.nonlinear_gap)."""
+    if not part or not part["levels"]:
+        return None
+    finest = part["levels"][part["nonlinear_levels"][-1]]
+    return {"level": finest["level"], "support": finest["support"], "dofs": finest["dofs"],
+            "seconds": finest["wall_time"],
+            "cases": [[c["angle_deg"], c["tip_mass"], c["w"], c["w_linear"]] for c in finest["cases"]]}
+
+
+def table_lines(boom, rows: list[dict]) -> list[str]:
+    """`python -m verify table --second-order`: w of the second-order model (Newton, ancf/geometric.py)
+    for the cases of the linear table's rows, and its change against their linear w_newton."""
+    import time
+    from ancf import geometric
+    from ancf.assembly import assemble
+    t0 = time.perf_counter()
+    second, seconds = {}, 0.0
+    for m in sorted({r["tip_mass"] for r in rows}):
+        for n in sorted({r["n_nodes"] for r in rows}):
+            model = assemble(boom.with_(tip_mass=m), n)
+            for r in (r for r in rows if r["tip_mass"] == m and r["n_nodes"] == n):
+                s = geometric.newton(model, math.radians(r["angle_deg"]))
+                second[(n, r["angle_deg"], m)] = s.tip_deflection
+                seconds += s.seconds
+    angles = sorted({r["angle_deg"] for r in rows})
+    lines = ["\nsecond-order ANCF-FFR (geometric stiffness of the axial force, ancf/geometric.py): w (mm), "
+             "and the largest change against the linear w, max (w_2nd - w) / |w|"]
+    for m in sorted({r["tip_mass"] for r in rows}):
+        lines.append(f"\ntip mass {m:g} kg\n{'N':>4} " + " ".join(f"{a:>9g} deg" for a in angles)
+                     + f"   {'change':>9}")
+        for n in sorted({r["n_nodes"] for r in rows}):
+            sel = sorted((r for r in rows if r["tip_mass"] == m and r["n_nodes"] == n), key=lambda r: r["angle_deg"])
+            w2 = [second[(n, r["angle_deg"], m)] for r in sel]
+            change = max(((w - r["w_newton"]) / abs(r["w_newton"]) for w, r in zip(w2, sel)), key=abs)
+            lines.append(f"{n:4d} " + " ".join(f"{1e3 * w:13.4f}" for w in w2) + f"   {100 * change:+8.3f}%")
+    lines.append(f"\n{len(second)} cases, seconds: second-order Newton {seconds:.3f} (linear Newton "
+                 f"{sum(r['newton_seconds'] for r in rows):.3f}); all {time.perf_counter() - t0:.3f} with assembly")
+    return lines
+
+
+# --- The reference: extrapolation and its own error ----------------------------------------------
+
+def extrapolate(h, values) -> tuple[float, float, float | None]:
+    """(value, its estimated relative error, order) over levels coarse to fine (reference/convergence.py):
+    Richardson with three levels and an observed order, the error the finest level's distance to it;
+    otherwise the finest level, its error bounded by finest_error_bound (the last change)."""
+    h, f = np.asarray(h, float), np.asarray(values, float)
+    if f.size == 1:
+        return float(f[0]), math.nan, None
+    if f.size >= 3:
+        w, p = richardson(h[-3:], f[-3:])
+        if p is not None:
+            return float(w), abs(f[-1] - w) / abs(w), p
+    factor, _ = finest_error_bound(h, f)
+    return float(f[-1]), factor * abs(f[-1] - f[-2]) / abs(f[-1]), None
+
+
+def solid_reference(part: dict) -> dict:
+    """(angle, mass) -> nonlinear and linear solid, extrapolated, with their own errors."""
+    names = part["nonlinear_levels"]
+    if not names:
+        return {}
+    levels = [part["levels"][n] for n in names]
+    h = [1.0 / lv["cells"][0] for lv in levels]
+    per = [{_key(c["angle_deg"], c["tip_mass"]): c for c in lv["cases"]} for lv in levels]
+    out = {}
+    for case in per[0]:
+        w_nl, e_nl, p_nl = extrapolate(h, [p[case]["w"] for p in per])
+        w_lin, e_lin, p_lin = extrapolate(h, [p[case]["w_linear"] for p in per])
+        changes = [(p[case]["w"] - p[case]["w_linear"]) / abs(p[case]["w_linear"]) for p in per]
+        out[case] = {"w_nonlinear": w_nl, "error_nonlinear": e_nl, "order_nonlinear": p_nl,
+                     "w_linear": w_lin, "error_linear": e_lin, "order_linear": p_lin,
+                     "levels_nonlinear": [p[case]["w"] for p in per], "change_per_level": changes}
+    return out
+
+
+def step_check(part: dict) -> dict | None:
+    """The load-step / tolerance check of the first level: the largest |w_check - w| / |w|."""
+    for name in part.get("nonlinear_levels", []):
+        lv = part["levels"][name]
+        if lv.get("check"):
+            moves = [abs(c["w_check"] - c["w"]) / abs(c["w"]) for c in lv["cases"]]
+            return {"level": name, "largest": max(moves), "target": CHECK_TARGET,
+                    "passed": max(moves) < CHECK_TARGET, "tol": lv["tol"], "check_tol": lv["check_tol"],
+                    "load_steps": lv["load_steps"]}
+    return None
+
+
+# --- Comparison and gate -----------------------------------------------------------------------
+
+def comparison(results: dict) -> list[dict]:
+    """Per angle and mass at the gated N: second-order and linear ANCF against the extrapolated
+    nonlinear and linear solid, the errors and the two changes linear -> second order / nonlinear."""
+    part = results.get("second_order")
+    if not part:
+        return []
+    ref = solid_reference(part)
+    rows = []
+    for r in part["ancf"]:
+        if r["n_nodes"] != part["gated_nodes"]:
+            continue
+        case = _key(r["angle_deg"], r["tip_mass"])
+        row = {"angle_deg": r["angle_deg"], "tip_mass": r["tip_mass"], "n_nodes": r["n_nodes"],
+               "w_second_order": r["w_second_order"], "w_ancf_linear": r["w_linear"],
+               "change_ancf": (r["w_second_order"] - r["w_linear"]) / abs(r["w_linear"])}
+        if case in ref:
+            s = ref[case]
+            row |= {k: s[k] for k in ("w_nonlinear", "error_nonlinear", "w_linear", "error_linear")}
+            row["w_solid_linear"] = row.pop("w_linear")
+            row["error"] = abs(r["w_second_order"] - s["w_nonlinear"]) / abs(s["w_nonlinear"])
+            row["error_linear_pair"] = abs(r["w_linear"] - s["w_linear"]) / abs(s["w_linear"])
+            row["error_linear_vs_nonlinear"] = abs(r["w_linear"] - s["w_nonlinear"]) / abs(s["w_nonlinear"])
+            row["change_solid"] = (s["w_nonlinear"] - s["w_linear"]) / abs(s["w_linear"])
+            row["change_difference"] = abs(row["change_ancf"] - row["change_solid"])
+        rows.append(row)
+    return rows
+
+
+def gate(rows: list[dict], tolerance: float) -> tuple[bool | None, list[dict]]:
+    """(passed, failing rows) of the second gate row: every gated case's |w_2nd - w_NL| / |w_NL| below
+    tolerance; passed is None when there is no nonlinear reference to judge by."""
+    judged = [r for r in rows if "error" in r]
+    if not judged:
+        return None, []
+    failing = [r for r in judged if not r["error"] < tolerance]
+    return not failing, failing
+
+
+# --- Report --------------------------------------------------------------------------------------
+
+def _pct(x, fmt=".3f"):
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:{fmt}}"
+
+
+def report_lines(results: dict) -> list[str]:
+    """Markdown: the second gate row, the table per angle and mass (mm, %), the reference's own error,
+    the step/tolerance check, the costs."""
+    part = results.get("second_order")
+    if not part:
+        return []
+    rows = comparison(results)
+    tol = part["tolerance"]
+    passed, failing = gate(rows, tol)
+    n = part["gated_nodes"]
+    lines = ["## Second order: the P-delta effect, ANCF-FFR against the nonlinear 3D solid", ""]
+    lines.append("Second-order ANCF-FFR adds the geometric stiffness of the axial force N(x) (ancf/geometric.py; "
+                 "not in the paper) to the constant K; the reference is the total-Lagrangian St. Venant-Kirchhoff "
+                 "solid (reference/nonlinear.py) on the levels " + (", ".join(part["nonlinear_levels"]) or "none")
+                 + ", Richardson-extrapolated like the linear one, beside the linear solid of the same runs.")
+    lines.append("")
+    if passed is None:
+        lines += [f"**Second gate row: not evaluated** (no nonlinear solid level in this campaign).", ""]
+    else:
+        worst = max(r["error"] for r in rows if "error" in r)
+        lines += [f"**Second gate row: {'PASS' if passed else 'FAIL'}**: second-order ANCF-FFR at N = {n} against "
+                  f"the extrapolated nonlinear solid, largest error {100 * worst:.3f} % (criterion {100 * tol:g} %)"
+                  + ("" if passed else f"; {len(failing)} case(s) fail") + ".", ""]
+    head = ("| phi (deg) | m (kg) | w 2nd-order ANCF (mm) | w linear ANCF (mm) | w nonlinear solid (mm) | "
+            "w linear solid (mm) | 2nd vs NL solid (%) | lin. ANCF vs lin. solid (%) | lin. ANCF vs NL solid (%) | "
+            "change ANCF (%) | change solid (%) | difference of the changes (% of w) | NL solid own error (%) |")
+    lines += [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in sorted(rows, key=lambda r: (r["tip_mass"], r["angle_deg"])):
+        lines.append(f"| {r['angle_deg']:g} | {r['tip_mass']:g} | {1e3 * r['w_second_order']:.4f} | "
+                     f"{1e3 * r['w_ancf_linear']:.4f} | "
+                     + (f"{1e3 * r['w_nonlinear']:.4f} | {1e3 * r['w_solid_linear']:.4f} | {_pct(r['error'])} | "
+                        f"{_pct(r['error_linear_pair'])} | {_pct(r['error_linear_vs_nonlinear'])} | "
+                        if "error" in r else "- | - | - | - | - | ")
+                     + f"{_pct(r['change_ancf'], '+.3f')} | "
+                     + (f"{_pct(r['change_solid'], '+.3f')} | {_pct(r['change_difference'])} | "
+                        f"{_pct(r['error_nonlinear'], '.4f')} |" if "error" in r else "- | - | - |"))
+    lines.append("")
+    lines.append("change = (w_second-order - w_linear) / |w_linear| for ANCF-FFR, (w_nonlinear - w_linear) / |w_linear| "
+                 f"for the solid (negative: further toward the ground); acceptance: the two within "
+                 f"{100 * CHANGE_TOLERANCE:g} % of w, and 2nd-order ANCF within 0.6 % of the nonlinear solid.")
+    judged = [r for r in rows if "error" in r]
+    if judged:
+        lines.append(f"Largest |change ANCF - change solid|: {100 * max(r['change_difference'] for r in judged):.4f} % of w "
+                     f"(target {100 * CHANGE_TOLERANCE:g} %). The nonlinear reference's own estimated error: at most "
+                     f"{100 * max(r['error_nonlinear'] for r in judged):.4f} %.")
+    check = step_check(part)
+    if check:
+        lines.append(f"Load stepping and Newton tolerance ({check['level']} level): halving the load step "
+                     f"({check['load_steps']} -> {2 * check['load_steps']} steps) and tightening the tolerance "
+                     f"({check['tol']:g} -> {check['check_tol']:g}) moves w by at most {check['largest']:.1e} "
+                     f"(target {check['target']:g}): {'converged' if check['passed'] else 'NOT converged'}.")
+    if part["levels"]:
+        lines += ["", "| level | dofs | ranks | wall time (s) | set-up (s) | Newton iterations per case |",
+                  "|---|---|---|---|---|---|"]
+        for name in part["nonlinear_levels"]:
+            lv = part["levels"][name]
+            its = [c["iterations"] for c in lv["cases"]]
+            lines.append(f"| {name} | {lv['dofs']} | {lv['ranks']} | {lv['wall_time']:.1f} | "
+                         f"{lv['set_up_seconds']:.1f} | {min(its)}-{max(its)} |")
+    t2 = sum(r["second_order_seconds"] for r in part["ancf"])
+    t1 = sum(r["linear_seconds"] for r in part["ancf"])
+    lines += ["", f"ANCF-FFR, {len(part['ancf'])} cases in process: second order {t2:.3f} s, linear (Newton) "
+              f"{t1:.3f} s."]
+    return lines
