@@ -317,8 +317,13 @@ def restart(model: BoomModel, state: State, profile: luffing.Profile, sigma=None
 
 
 def initial_state(model: BoomModel, profile: luffing.Profile, second_order: bool = False) -> State:
-    """Static equilibrium at phi(0) (Newton on eq. 37; with K_sigma if second_order), at rest."""
-    static = static_newton(model, profile(0.0)[0], second_order=second_order)
+    """Static equilibrium at phi(0) (Newton on eq. 37), at rest; second_order: with K_sigma and the axial
+    force as the steps take it (rigid tangent, ancf.geometric), so that the start is at rest there too."""
+    if second_order:
+        from .geometric import newton as second_order_newton
+        static = second_order_newton(model, profile(0.0)[0], deformed=False)
+    else:
+        static = static_newton(model, profile(0.0)[0])
     zero = np.zeros(model.n_dof)
     return State(t=0.0, e=static.e, v=zero, a=zero, multipliers=static.multipliers)
 

@@ -56,9 +56,9 @@ displacement the step starts from, ancf.dynamics.newmark_step), so the step solv
 A u = b - K_sigma u_hat instead of (A + K_sigma) u = b; the difference K_sigma (u - u_hat) is
 O(beta dt^2 (a_(n+1) - a_n)), of the order of Newmark's own error. `iterated_step` repeats the step with
 u_hat = u until it is stationary (the exact (A + K_sigma) u = b, at one more solve per pass): the tests
-compare the two. The static start (ancf.dynamics.initial_state) is `newton` with the deformed tangent,
-so the first steps see the small difference of the two axial forces (at phi = 0 the transverse loads'
-component along the slope) as a load step.
+compare the two. The static start (ancf.dynamics.initial_state) is `newton` with the rigid tangent, the
+dynamics' own axial force; the deformed tangent of the static table adds the transverse loads'
+component along the slope (at phi = 0 the only axial force), which the dynamics leaves out.
 """
 from __future__ import annotations
 
@@ -217,7 +217,7 @@ def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
                            model.boom)
         u_D, X, lam, f_X, _, _ = split.newton(q, u_D, X, lam, tol, max_iter)
         g = statics._full_displacement(st, c, q, u_D, X, f_X)
-        change = np.abs(g - u).max() / np.abs(g).max()
+        change = np.abs(g - u).max() / max(np.abs(g).max(), np.finfo(float).tiny)   # 0 / 0: no load, no change
         if change <= fixed_point_tol:
             u = g
             N = axial_force(model, st.e0 + u, lam, st.phi, deformed)
@@ -294,7 +294,7 @@ class _Fixed:
         self.sigma, self.u_bar = sigma, u_bar
 
     def force(self, u, phi, multipliers):
-        return self.sigma.force(self.u_bar, phi, multipliers)
+        return self.sigma.force(self.u_bar, phi, multipliers).reshape(u.shape)
 
 
 def iterated_step(nm, state, profile, sigma: DynamicSigma, passes: int = 4, **options):

@@ -1,0 +1,226 @@
+"""Second-order ANCF-FFR (ancf/geometric.py), the nonlinear solid (reference/nonlinear.py) and the second
+gate row (verify/second_order.py)."""
+import math
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from ancf import dynamics, geometric, luffing, split, statics
+from ancf import constraints as cons
+from ancf.assembly import BoomModel, assemble, line_matrices, unrotate
+from ancf.problem import PAPER, Boom
+from verify import second_order
+from verify.cache import ResultCache
+from verify.campaign import CampaignError, load_campaign, run_campaign
+from verify.report import write_report
+
+from .cli import run_module
+
+
+def _random_N(model, seed=1):
+    return np.random.default_rng(seed).normal(scale=1e3, size=geometric.gauss_points(model).shape)
+
+
+def test_geometric_stiffness_is_symmetric_linear_in_N_and_vanishes_without_it():
+    model = assemble(PAPER, 10)
+    N = _random_N(model)
+    K = geometric.geometric_stiffness(model, N)
+    scale = abs(K).max()
+    assert scale > 0 and abs(K - K.T).max() <= 1e-14 * scale
+    assert abs(geometric.geometric_stiffness(model, 2.5 * N) - 2.5 * K).max() <= 1e-13 * scale
+    assert geometric.geometric_stiffness(model, np.zeros_like(N)).count_nonzero() == 0
+    P = model.rotation(0.7)                       # k (x) I_3 commutes with I (x) R: one matrix in every frame
+    assert abs(P @ K @ P.T - K).max() <= 1e-13 * scale
+    u = np.random.default_rng(3).normal(size=model.n_dof)
+    assert np.abs(geometric.sigma_force(model, N, u) - K @ u).max() <= 1e-12 * scale * np.abs(u).max()
+
+
+def test_geometric_stiffness_of_a_constant_force_is_the_consistent_beam_form():
+    """N constant on one element: u_y^T K_sigma u_y for a cubic Hermite u_y(x) equals N int (u_y')^2 dx,
+    the closed form of the consistent geometric stiffness (the section terms vanish for u_y(x) alone)."""
+    boom = Boom()
+    x = np.array([0.0, 0.4, 1.1])
+    m, K, q = line_matrices(boom, x)
+    model = BoomModel(boom=boom, n_nodes=3, x=x, a2_node=1, mass_scalar=m, stiffness=K, weight_scalar=q)
+    N = -1234.5
+    Ks = geometric.geometric_stiffness(model, np.full(geometric.gauss_points(model).shape, N))
+    f = lambda s: 0.3 * s ** 3 - s ** 2 + 0.2 * s                   # a cubic: exact in the elements
+    df = lambda s: 0.9 * s ** 2 - 2 * s + 0.2
+    u = np.zeros(model.n_dof)
+    u[12 * np.arange(3) + 1], u[12 * np.arange(3) + 4] = f(x), df(x)  # r_y and r_x,y of every node
+    g, w = np.polynomial.legendre.leggauss(6)
+    s = 0.55 * (g + 1)
+    assert u @ Ks @ u == pytest.approx(N * 0.55 * np.sum(w * df(s) ** 2), rel=1e-12)
+
+
+def test_without_gravity_the_second_order_model_is_the_linear_one():
+    """Gravity off and no tip mass: no weight, so no axial force in the overhang; what is left is the pin
+    force's axial part in A1-A2 (the moment M_B is reacted by a couple between O and A2, whose component
+    along O-A2 the stiffness decides), a few 100 N against a buckling load of MN for the short span:
+    w moves by less than 2e-4 of itself (the moment's w is 1.4 mm). With gravity, by 1e-2 at 60 deg."""
+    model = assemble(PAPER.with_(gravity=0.0), 16)
+    for phi in (0.0, 1.0):
+        linear, second = statics.newton(model, phi), statics.newton(model, phi, second_order=True)
+        assert abs(second.tip_deflection - linear.tip_deflection) <= 2e-4 * abs(linear.tip_deflection)
+    heavy = assemble(PAPER, 16)
+    linear, second = statics.newton(heavy, math.radians(60.0)), statics.newton(heavy, math.radians(60.0), second_order=True)
+    assert abs(second.tip_deflection - linear.tip_deflection) > 1e-2 * abs(linear.tip_deflection)
+
+
+def _column(length=10.0, h=0.05, n_nodes=101):
+    """A pin-pin ANCF column along x: node 0's r fixed, the last node's r_y, r_z fixed, torsion fixed."""
+    boom = Boom(length=length, height=h, width=h, hinge_offset=h, pin_distance=length / 2, gravity=0.0)
+    x = np.linspace(0.0, length, n_nodes)
+    m, K, q = line_matrices(boom, x)
+    model = BoomModel(boom=boom, n_nodes=n_nodes, x=x, a2_node=1, mass_scalar=m, stiffness=K, weight_scalar=q)
+    fixed = np.array([0, 1, 2, 12 * (n_nodes - 1) + 1, 12 * (n_nodes - 1) + 2, 8])
+    free = np.setdiff1d(np.arange(model.n_dof), fixed)
+    return model, free
+
+
+@pytest.mark.parametrize("ratio", [0.3, 0.6, 0.9])
+def test_an_imperfect_column_amplifies_as_euler_says(ratio):
+    """Initial imperfection v0 = a sin(pi x / L) under the axial force P = ratio P_cr, P_cr = pi^2 E I / L^2
+    (Euler, pin-pin): the midspan deflection is a / (1 - P / P_cr) (Timoshenko & Gere, Theory of Elastic
+    Stability, sec. 1.11). (K + K_sigma) u = -K_sigma u0 with u0 the interpolated imperfection. The
+    discrete P_cr converges to Euler's as the element length squared (the section slope r_y is linear on
+    an element; 20, 50, 100 elements: 1.8e-2, 2.4e-3, 2.0e-4 off at 0.9) and the element's shear
+    flexibility (G = E / 2) lowers it by 2 pi^2 h^2 / (12 L^2) = 4e-5; at 100 elements the bound 1e-3 is
+    above both and far below the linear model's miss (a factor 1 / (1 - ratio))."""
+    model, free = _column()
+    b = model.boom
+    L, a = b.length, 1e-3 * b.length
+    P_cr = math.pi ** 2 * b.youngs_modulus * b.second_moment / L ** 2
+    Ks = geometric.geometric_stiffness(model, np.full(geometric.gauss_points(model).shape, -ratio * P_cr))
+    u0 = np.zeros(model.n_dof)
+    u0[12 * np.arange(model.n_nodes) + 1] = a * np.sin(math.pi * model.x / L)
+    u0[12 * np.arange(model.n_nodes) + 4] = a * math.pi / L * np.cos(math.pi * model.x / L)
+    A = (model.stiffness + Ks).tocsc()[free][:, free]
+    u = np.zeros(model.n_dof)
+    u[free] = sp.linalg.spsolve(A, -(Ks @ u0)[free])
+    mid = 12 * (model.n_nodes // 2) + 1
+    amplification = (u[mid] + u0[mid]) / a
+    assert amplification == pytest.approx(1 / (1 - ratio), rel=1e-3)
+
+
+def test_second_order_statics_is_the_direct_solve_of_K_plus_K_sigma():
+    """The fixed point on one factorization of K equals Newton on the condensed K + K_sigma(N) assembled
+    and factorized, N the axial force of that solution (ancf.split.condense of the sum)."""
+    model, phi = assemble(PAPER.with_(tip_mass=50.0), 16), math.radians(60.0)
+    second = statics.newton(model, phi, second_order=True)
+    N = geometric.axial_force(model, second.e, second.multipliers, phi, deformed=True)
+    summed = BoomModel(**{**model.__dict__, "stiffness": (model.stiffness + geometric.geometric_stiffness(model, N)).tocsc()})
+    st = statics._Statics(summed, phi)
+    c = split.condense(summed.stiffness, summed)
+    q = split.at_angle(c, st.R, st.e0[cons.local_dofs(summed)], unrotate(st.Q, st.R),
+                       cons.pin_position(summed, phi), summed.boom)
+    u_D, X, lam, f_X, _, _ = split.newton(q, np.zeros(7), np.zeros(4), np.zeros(7))
+    direct = summed.tip_deflection(st.e0 + statics._full_displacement(st, c, q, u_D, X, f_X), phi)
+    assert abs(second.tip_deflection - direct) <= 1e-9 * abs(direct)
+    assert second.residual < 1e-10
+
+
+def _history(model, profile, dt, steps, step):
+    sigma = geometric.DynamicSigma(model)
+    nm = dynamics.newmark(model, dt)
+    state = dynamics.restart(model, dynamics.initial_state(model, profile, True), profile, sigma)
+    w = []
+    for _ in range(steps):
+        state = step(nm, state, sigma)
+        w.append(dynamics.tip_deflection(model, state.e, profile(state.t)[0]))
+    return np.array(w)
+
+
+def test_lagged_K_sigma_in_a_step_is_below_newmarks_own_error():
+    """K_sigma u at the predictor (one solve a step) against the step iterated to (A + K_sigma) u = b,
+    0.3 s of the paper profile from its impulse, N = 10, 50 kg: the difference is below a fifth of what
+    halving the step changes (Newmark's own error) and below 2e-4 of the swing."""
+    model, profile = assemble(PAPER.with_(tip_mass=50.0), 10), luffing.PAPER
+    lagged = _history(model, profile, 1e-3, 300, lambda nm, s, sg: dynamics.newmark_step(nm, s, profile, sigma=sg)[0])
+    iterate = lambda nm, s, sg: geometric.iterated_step(nm, s, profile, sg, passes=4)[0]
+    iterated = _history(model, profile, 1e-3, 300, iterate)
+    halved = _history(model, profile, 5e-4, 600, iterate)[1::2]
+    gap = np.abs(lagged - iterated).max()
+    assert gap < 0.2 * np.abs(halved - iterated).max() and gap < 2e-4 * np.ptp(iterated)
+
+
+def test_second_order_dynamics_at_a_held_angle_stays_at_its_static_state():
+    """The boom held at 30 deg from the second-order static state (rigid tangent in N, as the steps take
+    it): w stays at it to 1e-9 for 0.5 s, while the linear model's static state is 0.7 % away."""
+    model = assemble(PAPER, 10)
+    phi = math.radians(30.0)
+    result = dynamics.simulate(model, luffing.held(phi), dt=1e-3, t_end=0.5, second_order=True)
+    static = geometric.newton(model, phi, deformed=False).tip_deflection
+    assert result.tip_deflection[0] == pytest.approx(static, rel=1e-12)
+    assert np.abs(result.tip_deflection - static).max() <= 1e-9 * abs(static)
+    assert abs(statics.newton(model, phi).tip_deflection - static) > 5e-3 * abs(static)
+
+
+def test_the_api_and_the_table_select_the_second_order_model(tmp_path):
+    model = assemble(PAPER, 10)
+    a = statics.solve_static(model, 1.0, "newton", second_order=True)
+    assert a.tip_deflection == statics.newton(model, 1.0, second_order=True).tip_deflection
+    assert a.method == "newton (second order)"
+    out = run_module("verify", "table", "--second-order", "--angles", "60", "--csv", str(tmp_path / "t.csv"),
+                     timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "second-order ANCF-FFR" in out.stdout and "-1.306%" in out.stdout.replace(" ", "")
+
+
+def test_campaign_settings_of_the_second_order_part(tmp_path):
+    base = ("[static]\nangles_deg = [60]\ntip_masses = [0.0]\nnode_counts = [10]\n"
+            "[reference]\nsolid_levels = []\n[acceptance]\ngated_nodes = 10\n")
+    f = tmp_path / "c.toml"
+    f.write_text(base.replace("[reference]\n", "[reference]\nnonlinear_level = \"coarse\"\n"))
+    with pytest.raises(CampaignError, match="nonlinear_levels"):
+        load_campaign(f)
+    f.write_text(base.replace("[static]\n", "[static]\nsecond_order = 1\n"))
+    with pytest.raises(CampaignError, match="second_order must be true or false"):
+        load_campaign(f)
+    f.write_text(base.replace("[static]\n", "[static]\nsecond_order = true\n"))
+    results = run_campaign(load_campaign(f), cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
+    part = results["second_order"]
+    assert len(part["ancf"]) == 1 and part["levels"] == {} and results["nonlinear"] is None
+    rows = second_order.comparison(results)
+    assert second_order.gate(rows, 0.01) == (None, [])           # no nonlinear solid: not evaluated
+    md = (write_report(results, tmp_path / "report") / "summary.md").read_text()
+    assert "Second gate row: not evaluated" in md
+
+
+# --- with the nonlinear solid (dolfinx) ---------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def coarse_nonlinear():
+    """The nonlinear solid of the coarse level, 0 and 60 deg with 50 kg, with the step/tolerance check."""
+    return second_order.solid_level(PAPER, "coarse", [0.0, 60.0], [50.0], 1, True, lambda s: None)
+
+
+def _results(level, ancf_boom):
+    ancf = [second_order.ancf_case(ancf_boom.with_(tip_mass=50.0), 28, a) for a in (0.0, 60.0)]
+    return {"second_order": {"ancf": ancf, "levels": {"coarse": level}, "nonlinear_levels": ["coarse"],
+                             "gated_nodes": 28, "tolerance": 0.01}}
+
+
+@pytest.mark.solid
+def test_the_nonlinear_solid_is_converged_in_load_step_and_tolerance(coarse_nonlinear):
+    """Half the load step and the tolerance 100 times tighter move w by less than 0.01 %; the change
+    linear -> nonlinear it resolves is far larger (1.7 % at 60 deg, 50 kg)."""
+    check = second_order.step_check({"nonlinear_levels": ["coarse"], "levels": {"coarse": coarse_nonlinear}})
+    assert check["passed"] and check["largest"] < 1e-4
+    case = {c["angle_deg"]: c for c in coarse_nonlinear["cases"]}[60.0]
+    assert abs(case["w"] - case["w_linear"]) > 1e-2 * abs(case["w_linear"])
+    assert coarse_nonlinear["half"] and coarse_nonlinear["support"] == "rigid-arm"
+
+
+@pytest.mark.solid
+def test_the_second_gate_row_fails_for_a_perturbed_model(coarse_nonlinear):
+    """Second-order ANCF at N = 28 passes against the nonlinear solid at 1 % and fails with E 2 % off;
+    the change linear -> second order matches the solid's within 0.1 % of w."""
+    rows = second_order.comparison(_results(coarse_nonlinear, PAPER))
+    passed, failing = second_order.gate(rows, 0.01)
+    assert passed and not failing
+    assert all(r["change_difference"] < second_order.CHANGE_TOLERANCE for r in rows)
+    stiff = PAPER.with_(youngs_modulus=1.02 * PAPER.youngs_modulus)
+    passed, failing = second_order.gate(second_order.comparison(_results(coarse_nonlinear, stiff)), 0.01)
+    assert passed is False and len(failing) == 2
