@@ -94,7 +94,7 @@ class NonlinearSolid:
 
     def tangent(self) -> "Supported":
         """T = dR/du at the current u, factorized on the admissible space of the supports."""
-        return Supported(self.model, self.tangent_form)
+        return Supported(self.model, self.tangent_form, factorization="cholesky")   # T is symmetric
 
     def iterate(self, tangent, tol: float, max_iter: int = MAX_ITERATIONS) -> int:
         """u += T^{-1} (-R(u)) from the current u until max |du| <= tol max |u|; the iterations."""

@@ -36,12 +36,13 @@ from ancf.problem import ProblemError
 from meshes.boom_mesh import A2
 
 
-def lu(A: PETSc.Mat, comm) -> PETSc.KSP:
-    """A direct solver for A: MUMPS LU in a KSP that is set up (factorized) once."""
+def lu(A: PETSc.Mat, comm, factorization: str = "lu") -> PETSc.KSP:
+    """A direct solver for A: MUMPS LU (or "cholesky", LDL^T of a symmetric A, about 2/3 of LU's time
+    here) in a KSP that is set up (factorized) once."""
     ksp = PETSc.KSP().create(comm)
     ksp.setOperators(A)
     ksp.setType("preonly")
-    ksp.getPC().setType("lu")
+    ksp.getPC().setType(factorization)
     ksp.getPC().setFactorSolverType("mumps")
     ksp.setUp()
     return ksp
@@ -79,11 +80,12 @@ def pin_functionals(model) -> list[PETSc.Vec]:
 class Supported:
     """x = B^{-1} b on the admissible space of model.support, for the bilinear form `form` of B."""
 
-    def __init__(self, model, form):
+    def __init__(self, model, form, factorization: str = "lu"):
+        """factorization: "lu", or "cholesky" for a form known to be symmetric (reference/nonlinear.py)."""
         self.model, self.form = model, form
         self.bcs = model.dirichlet()        # rigid-arm: u = 0 on A1 (the clamped problem)
         self.B = assembled(form, self.bcs)
-        self.ksp = lu(self.B, model.comm)
+        self.ksp = lu(self.B, model.comm, factorization)
         self.work = self.new_vector()
         self.rigid_arm = model.support == "rigid-arm"
         if self.rigid_arm:
