@@ -213,7 +213,7 @@ def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: st
                  tol: float = 1e-14, max_iter: int = 50, p: float = 0.0, sigma=None):
     """One step t -> t + dt (eqs. 59-62). Returns the new State, iterations, max |C|.
     p is the paper's splitting parameter (eqs. 52-56), used by method 'split-iteration' only.
-    sigma: the second-order model's ancf.geometric.DynamicSigma (K_sigma u at the predictor on the
+    sigma: the second-order model's ancf.geometric.DynamicSigma (K_sigma u of the last step on the
     right side), or None for the paper's linear model."""
     model, dt = nm.model, nm.dt
     t = state.t + dt
@@ -225,8 +225,9 @@ def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: st
     # b = M (e_hat - e0) / (beta dt^2) + Q_g, turned into the floating frame (M commutes with P)
     b = c0 * (model.mass_scalar @ (d_hat.reshape(-1, 3) @ R)) + np.outer(model.weight_scalar,
                                                                         R.T @ nm.gravity)
-    if sigma is not None:     # second order: A u = b - K_sigma u_hat (ancf.geometric, one factorization)
-        b = b - sigma.force((d_hat + BETA * dt * dt * state.a).reshape(-1, 3) @ R, phi, state.multipliers)
+    if sigma is not None:     # second order: A u = b - K_sigma u_n (ancf.geometric, one factorization)
+        u_n = state.e.reshape(-1, 3) @ frame(profile(state.t)[0]) - nm.e0_bar.reshape(-1, 3)   # floating frame
+        b = b - sigma.force(u_n, phi, state.multipliers)
     R_b = np.zeros((N_LOCAL, N_LOCAL))
     for i in range(0, N_LOCAL, 3):
         R_b[i:i + 3, i:i + 3] = R

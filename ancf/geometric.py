@@ -51,12 +51,13 @@ Dynamics (`DynamicSigma`, used by ancf.dynamics.simulate(second_order=True)): N(
 tangent e_x(phi(t)) and the pin force of the current multipliers, so that
 K_sigma(t) = g_x(phi) K_load + F_A2(t) . e_x K_pin with two constant matrices (N = rho A (L - x) + m,
 and N = 1 on A1-A2); g_x = -g sin phi. The Newmark matrix A = M / (beta dt^2) + K keeps its one
-factorization: K_sigma u goes to the right side of each step at the step's predictor u_hat (the
-displacement the step starts from, ancf.dynamics.newmark_step), so the step solves
-A u = b - K_sigma u_hat instead of (A + K_sigma) u = b; the difference K_sigma (u - u_hat) is
-O(beta dt^2 (a_(n+1) - a_n)), of the order of Newmark's own error. `iterated_step` repeats the step with
-u_hat = u until it is stationary (the exact (A + K_sigma) u = b, at one more solve per pass): the tests
-compare the two. The static start (ancf.dynamics.initial_state) is `newton` with the rigid tangent, the
+factorization: K_sigma u goes to the right side of each step at the last step's displacement u_n
+(ancf.dynamics.newmark_step), so the step solves A u = b - K_sigma u_n instead of (A + K_sigma) u = b.
+The difference, A^{-1} K_sigma (u_(n+1) - u_n), is small: K_sigma is a few percent of K in the bending
+modes it changes and A = M / (beta dt^2) + K exceeds K; at the Newmark predictor (u_n + dt v_n + dt^2 / 2 a_n) instead, the
+stiff modes' accelerations made it unstable at N = 200. `iterated_step` repeats the step with
+u_n replaced by the step's own u until it is stationary (the exact (A + K_sigma) u = b, at one more
+solve per pass): the tests compare the two. The static start (ancf.dynamics.initial_state) is `newton` with the rigid tangent, the
 dynamics' own axial force; the deformed tangent of the static table adds the transverse loads'
 component along the slope (at phi = 0 the only axial force), which the dynamics leaves out.
 """
@@ -288,7 +289,7 @@ class DynamicSigma:
 
 
 class _Fixed:
-    """A DynamicSigma whose force acts on a given displacement instead of the step's predictor."""
+    """A DynamicSigma whose force acts on a given displacement instead of the last step's."""
 
     def __init__(self, sigma: DynamicSigma, u_bar: np.ndarray):
         self.sigma, self.u_bar = sigma, u_bar

@@ -145,6 +145,15 @@ def test_lagged_K_sigma_in_a_step_is_below_newmarks_own_error():
     assert gap < 0.2 * np.abs(halved - iterated).max() and gap < 2e-4 * np.ptp(iterated)
 
 
+def test_second_order_dynamics_is_stable_with_fine_elements():
+    """N = 200 (elements of 4 cm, stiff modes far above 1 / dt) through the impulse and 0.5 s of luffing;
+    with K_sigma at the Newmark predictor this diverged within 0.9 s."""
+    model = assemble(PAPER, 200)
+    result = dynamics.simulate(model, luffing.PAPER, dt=1e-3, t_end=1.0, second_order=True)
+    linear = dynamics.simulate(model, luffing.PAPER, dt=1e-3, t_end=1.0)
+    assert np.abs(result.tip_deflection - linear.tip_deflection).max() < 2e-2 * np.ptp(linear.tip_deflection)
+
+
 def test_second_order_dynamics_at_a_held_angle_stays_at_its_static_state():
     """The boom held at 30 deg from the second-order static state (rigid tangent in N, as the steps take
     it): w stays at it to 1e-9 for 0.5 s, while the linear model's static state is 0.7 % away."""
