@@ -215,9 +215,11 @@ def _paper_step(nm: Newmark, eq: StepEquations, R, b_bar, p):
 
 
 def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: str = "newton",
-                 tol: float = 1e-14, max_iter: int = 50, p: float = 0.0):
+                 tol: float = 1e-14, max_iter: int = 50, p: float = 0.0, sigma=None):
     """One step t -> t + dt (eqs. 59-62). Returns the new State, iterations, max |C|.
-    p is the paper's splitting parameter (eqs. 52-56), used by method 'split-iteration' only."""
+    p is the paper's splitting parameter (eqs. 52-56), used by method 'split-iteration' only.
+    sigma: the second-order model's ancf.geometric.DynamicSigma (K_sigma u of the last step on the
+    right side), or None for the paper's linear model."""
     model, dt = nm.model, nm.dt
     t = state.t + dt
     phi = profile(t)[0]
@@ -228,6 +230,9 @@ def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: st
     # b = M (e_hat - e0) / (beta dt^2) + Q_g, turned into the floating frame (M commutes with P)
     b = c0 * (model.mass_scalar @ (d_hat.reshape(-1, 3) @ R)) + np.outer(model.weight_scalar,
                                                                         R.T @ nm.gravity)
+    if sigma is not None:     # second order: A u = b - K_sigma u_n (ancf.geometric, one factorization)
+        u_n = state.e.reshape(-1, 3) @ frame(profile(state.t)[0]) - nm.e0_bar.reshape(-1, 3)   # floating frame
+        b = b - sigma.force(u_n, phi, state.multipliers)
     R_b = np.zeros((N_LOCAL, N_LOCAL))
     for i in range(0, N_LOCAL, 3):
         R_b[i:i + 3, i:i + 3] = R
@@ -278,12 +283,15 @@ def impulse(model: BoomModel, e, v, phi: float, phi_dot_after: float):
     return v + MJ @ Lam, Lam
 
 
-def consistent_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot):
-    """a and lambda from M a + C_e^T lambda = F(e), C_e a = gamma_c (the index-1 system)."""
+def consistent_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot, sigma=None, multipliers=None):
+    """a and lambda from M a + C_e^T lambda = F(e), C_e a = gamma_c (the index-1 system); with sigma
+    (second order, ancf.geometric) F also carries -K_sigma u, N(x) from the given multipliers."""
     R = frame(phi)
     u = e - rotate(model.reference_coordinates(0.0), R)
     local, c = cons.local_dofs(model), cons.Constraints.of(model.boom)
     F = model.gravity_force() - rotate(model.stiffness @ unrotate(u, R), R)
+    if sigma is not None:
+        F -= sigma.force(u, phi, multipliers)
     F[local] += c.moment_force(e[local])
     J = _dense_jacobian(model, e)
     M_inv = _mass_solver(model)
@@ -294,20 +302,25 @@ def consistent_acceleration(model: BoomModel, e, v, phi, phi_dot, phi_ddot):
     return MF - MJ @ lam, lam
 
 
-def restart(model: BoomModel, state: State, profile: luffing.Profile) -> State:
+def restart(model: BoomModel, state: State, profile: luffing.Profile, sigma=None) -> State:
     """At the start and at each velocity jump: the impulse (if phi_dot jumps at state.t), then
     consistent accelerations and multipliers from the state just after."""
     phi, phi_dot, phi_ddot = profile(state.t, after=True)
     v = state.v
     if any(abs(state.t - j) <= 1e-12 for j in profile.jumps):
         v, _ = impulse(model, state.e, v, phi, phi_dot)
-    a, lam = consistent_acceleration(model, state.e, v, phi, phi_dot, phi_ddot)
+    a, lam = consistent_acceleration(model, state.e, v, phi, phi_dot, phi_ddot, sigma, state.multipliers)
     return State(t=state.t, e=state.e, v=v, a=a, multipliers=lam)
 
 
-def initial_state(model: BoomModel, profile: luffing.Profile) -> State:
-    """Static equilibrium at phi(0) (Newton on eq. 37), at rest."""
-    static = static_newton(model, profile(0.0)[0])
+def initial_state(model: BoomModel, profile: luffing.Profile, second_order: bool = False) -> State:
+    """Static equilibrium at phi(0) (Newton on eq. 37), at rest; second_order: with K_sigma and the axial
+    force as the steps take it (rigid tangent, ancf.geometric), so that the start is at rest there too."""
+    if second_order:
+        from .geometric import newton as second_order_newton
+        static = second_order_newton(model, profile(0.0)[0], deformed=False)
+    else:
+        static = static_newton(model, profile(0.0)[0])
     zero = np.zeros(model.n_dof)
     return State(t=0.0, e=static.e, v=zero, a=zero, multipliers=static.multipliers)
 
@@ -321,16 +334,21 @@ def tip_deflection(model: BoomModel, e, phi: float) -> float:
 
 def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: float = 1e-3,
              t_end: float = 10.0, method: str = "newton", tol: float = 1e-14, max_iter: int = 50,
-             initial: State | None = None, p: float = 0.0) -> DynamicResult:
+             initial: State | None = None, p: float = 0.0, second_order: bool = False) -> DynamicResult:
     """Run 0 -> t_end. Each interval between velocity jumps gets a whole number of equal steps of at
-    most dt, so that every jump is a time level; Newmark restarts there after the impulse."""
+    most dt, so that every jump is a time level; Newmark restarts there after the impulse.
+    second_order: the geometric stiffness of the axial force (ancf.geometric) with one factorization."""
     check_method(method)
+    sigma = None
+    if second_order:
+        from .geometric import DynamicSigma
+        sigma = DynamicSigma(model)
     p = split.check_p(p)
     for name, value in (("dt", dt), ("t_end", t_end)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
             raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
     t0 = time.perf_counter()
-    state = initial if initial is not None else initial_state(model, profile)
+    state = initial if initial is not None else initial_state(model, profile, second_order)
     levels = luffing.time_levels(profile, t_end, dt, state.t)
     breaks = [a for a, _, _ in levels] + [t_end]
     counts = [count for _, _, count in levels]
@@ -340,7 +358,7 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
     integrators = {}
     k = 0
     for (a, b), count in zip(zip(breaks[:-1], breaks[1:]), counts):
-        state = restart(model, state, profile)
+        state = restart(model, state, profile, sigma)
         h = (b - a) / count
         nm = integrators.get(h) or integrators.setdefault(h, newmark(model, h))
         if k == 0:
@@ -348,7 +366,7 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
             w[0], lam[0] = tip_deflection(model, state.e, phi[0]), state.multipliers
             res[0] = np.max(np.abs(cons.Constraints.of(model.boom).value(state.e[cons.local_dofs(model)], phi[0])))
         for i in range(count):
-            state, its[k + 1], res[k + 1] = newmark_step(nm, state, profile, method, tol, max_iter, p)
+            state, its[k + 1], res[k + 1] = newmark_step(nm, state, profile, method, tol, max_iter, p, sigma)
             t_exact = b if i == count - 1 else a + (i + 1) * h     # no drift; jumps hit exactly
             state = State(t=t_exact, e=state.e, v=state.v, a=state.a, multipliers=state.multipliers)
             k += 1
@@ -429,19 +447,30 @@ def benchmark(out=sys.stdout) -> None:
               f"max |w - w_newton| = {np.max(np.abs(other.tip_deflection - result.tip_deflection)):.1e} m "
               f"({np.max(np.abs(other.tip_deflection - result.tip_deflection)) / swing:.1e} of the swing)",
               file=out)
-    print("time per step against N (Newton, paper profile, the first 1000 steps at dt = 1 ms):",
-          file=out)
+    second = simulate(model, luffing.PAPER, dt=1e-3, t_end=10.0, second_order=True)
+    print(f"{'second order (ancf.geometric)':>32}: {second.seconds:.2f} s wall ({second.seconds / result.seconds:.2f} "
+          f"x the linear run), max |w - w_linear| = {np.max(np.abs(second.tip_deflection - result.tip_deflection)) / swing:.1e} "
+          "of the swing", file=out)
+    print("time per step against N (Newton, paper profile, the first 1000 steps at dt = 1 ms; linear, "
+          "second order):", file=out)
     for n_nodes in (4, 10, 16, 22, 28, 50, 100, 200):
         m = assemble(Boom(), n_nodes)
         state = restart(m, initial_state(m, luffing.PAPER), luffing.PAPER)
         t_start = time.perf_counter()
         nm = newmark(m, 1e-3)
         t_loop = time.perf_counter()
+        start = state
         for _ in range(1000):
             state = newmark_step(nm, state, luffing.PAPER)[0]
         t_done = time.perf_counter()
-        print(f"  N = {n_nodes:3d}: {1e3 * (t_done - t_loop):7.1f} us/step "
-              f"(factorization and Z: {1e3 * (t_loop - t_start):.1f} ms)", file=out)
+        from .geometric import DynamicSigma
+        sigma, state = DynamicSigma(m), start
+        t_second = time.perf_counter()
+        for _ in range(1000):
+            state = newmark_step(nm, state, luffing.PAPER, sigma=sigma)[0]
+        t_second_done = time.perf_counter()
+        print(f"  N = {n_nodes:3d}: {1e3 * (t_done - t_loop):7.1f} us/step, {1e3 * (t_second_done - t_second):7.1f} "
+              f"us/step (factorization and Z: {1e3 * (t_loop - t_start):.1f} ms)", file=out)
     modes = natural_modes(model, 0.0, 3)
     kinds = ["in-plane" if f > 0.5 else "out-of-plane" for f in modes.in_plane_fraction]
     print("first frequencies of the N = 28 boom at phi = 0: "
@@ -461,6 +490,8 @@ def main(argv=None) -> int:
     parser.add_argument("--p", type=float, default=0.0,
                         help="the paper's splitting parameter in [0, 1) (eqs. 52-56; split-iteration only)")
     parser.add_argument("--output", type=Path, help="CSV file for w(t)")
+    parser.add_argument("--second-order", action="store_true",
+                        help="with the geometric stiffness of the axial force (ancf.geometric; not the paper's)")
     args = parser.parse_args(argv)
     if args.benchmark:
         benchmark()
@@ -470,7 +501,7 @@ def main(argv=None) -> int:
     try:
         model = assemble(Boom(tip_mass=args.tip_mass), args.nodes)
         result = simulate(model, luffing.PROFILES[args.profile], dt=args.dt, t_end=args.t_end,
-                          method=args.method, p=args.p)
+                          method=args.method, p=args.p, second_order=args.second_order)
     except (ValueError, ConvergenceError) as err:      # ProblemError is a ValueError
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -2,7 +2,7 @@
 
     boomcheck campaign [FILE] [--quick] [--force] [--out DIR] [--verbose]   the campaign and its report
     boomcheck report RESULTS_JSON [--out DIR]        rebuild a report from its results.json (no dolfinx)
-    boomcheck table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--angles DEG ...]
+    boomcheck table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--angles DEG ...] [--second-order]
                                                                              the ANCF static table (mm)
     boomcheck benchmark [--repeat N] [--json FILE]                           static solver figures
     boomcheck baseline [--write]                                             regression baseline
@@ -116,6 +116,9 @@ def cmd_table(args) -> int:
     times = {k: sum(r[f"{k}_seconds"] for r in rows) for k in ("assembly", "newton", "split", "partitioned")}
     print(f"\n{len(rows)} cases, seconds: assembly {times['assembly']:.3f}, Newton {times['newton']:.3f}, "
           f"split iteration {times['split']:.3f}, partitioned Newton {times['partitioned']:.3f}")
+    if args.second_order:
+        from .second_order import table_lines
+        print("\n".join(table_lines(boom, rows)))
     if args.csv:
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
@@ -168,6 +171,8 @@ def main(argv=None) -> int:
     p.add_argument("--p", default="0", help="the paper's splitting parameter in [0, 1) (eqs. 52-56), dimensionless")
     p.add_argument("--angles", nargs="+", default=None, metavar="DEG",
                    help="boom angles in degrees (default: the paper's 0 15 30 45 60)")
+    p.add_argument("--second-order", action="store_true",
+                   help="also the second-order model (geometric stiffness of the axial force; not the paper's)")
     p.set_defaults(run=cmd_table)
     p = sub.add_parser("benchmark", help="timings of the static solver (s)")
     p.add_argument("--repeat", type=int, default=5, help="repetitions of each timing (the best is shown)")

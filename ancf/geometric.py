@@ -1,0 +1,311 @@
+"""Second-order ANCF-FFR: the geometric stiffness K_sigma of the axial force (not in the paper).
+
+The paper's strain (eqs. 14-16) is the small (Cauchy) strain of u = S (e - e0) in the floating frame,
+so its K (eq. 21) cannot see that an axial force changes the bending stiffness (the P-delta effect).
+This module adds the first term that can, and keeps everything else of the model as it is.
+
+Derivation (ours). The Green-Lagrange axial strain of the displacement u(x, y, z) is
+
+    E_xx = u_x,x + 1/2 u_,x . u_,x.
+
+Under the axial stress of the linear solution, taken uniform over the section, sigma_xx = N(x) / A,
+the quadratic part adds to the strain energy (eq. 13's integral over the element volume)
+
+    U_sigma = 1/2 int_V N(x) / A  u_,x . u_,x  dV,
+
+and with u_,x = S_,x (e - e0) (eq. 10; S_,x = [s_1,x I, ..., s_8,x I], the x-derivatives of eqs. 3-9)
+
+    U_sigma = 1/2 (e - e0)^T K_sigma (e - e0),   K_sigma = int_V N(x) / A  S_,x^T S_,x  dV = k_sigma (x) I_3,
+    (k_sigma)_ij = int_V N(x) / A  s_i,x s_j,x  dV          (8 x 8 per element; 4 x 4 blocks per node).
+
+This is the consistent geometric stiffness for the element's own shape functions (eq. 10), section
+terms included (s_3,x = -y / l etc.: the gradients r_y, r_z stretch too). Properties the tests check:
+it is symmetric, linear in N and zero for N = 0; being k (x) I_3 it commutes with P = I (x) R(phi),
+P K_sigma P^T = K_sigma, so it is the same matrix in the floating and the fixed frame. Left out: the
+bending and shear parts of the initial stress and the remaining quadratic strain terms (E_yy, ...,
+the shear strains' products), of higher order in the slopes for a slender beam.
+
+Gauss rule: s_i,x s_j,x is of degree 4 in x and 2 in y, z, and N is linear on an element (below), so
+3 points along x and 2 in y and z integrate k_sigma exactly (a deformed tangent makes N non-polynomial:
+the same rule, then an approximation).
+
+The axial force N(x) by equilibrium of the part of the boom beyond x (ours, statically exact for the
+loads of eqs. 25, 29 and the tip mass; the moment M_B has no force):
+
+    N(x) = t(x) . F(x),   F(x) = rho A g (L - x) + m g + [x < |A1A2|] F_A2,
+
+with g = (0, -g, 0) (fixed frame), m the tip mass, F_A2 = -lambda_(34, 35, 36) the pin force on A2
+(the constraint force of eqs. 34-36; our lambda's sign, ancf.statics), and t the boom's tangent: the
+rigid e_x(phi) in the first pass, the deformed r_x / |r_x| of the previous solution in the next ones.
+An axial force from the constitutive law (E A u_x,x) would not do: the nodal r_x is shared at A2, so
+the element cannot carry the jump of N that the pin force makes there.
+
+Statics (`newton`): eq. 37 with K + K_sigma, the moment stiffness and the constraint curvature exact,
+N(x) taken from the solution itself, on the one condensation and factorization of the linear K
+(ancf.statics, ancf.split) for every angle and tip mass: K_sigma u is moved to the right side and the
+pair (u, N) iterated to a fixed point, each pass a linear-model Newton solve with the loads
+Q_g - K_sigma(N_k) u_k. The first pass is the linear solution; the passes contract by about the ratio
+of the axial force to the buckling load.
+
+Dynamics (`DynamicSigma`, used by ancf.dynamics.simulate(second_order=True)): N(x, t) with the rigid
+tangent e_x(phi(t)) and the pin force of the current multipliers, so that
+K_sigma(t) = g_x(phi) K_load + F_A2(t) . e_x K_pin with two constant matrices (N = rho A (L - x) + m,
+and N = 1 on A1-A2); g_x = -g sin phi. The Newmark matrix A = M / (beta dt^2) + K keeps its one
+factorization: K_sigma u goes to the right side of each step at the last step's displacement u_n
+(ancf.dynamics.newmark_step), so the step solves A u = b - K_sigma u_n instead of (A + K_sigma) u = b.
+The difference, A^{-1} K_sigma (u_(n+1) - u_n), is small: K_sigma is a few percent of K in the bending
+modes it changes and A = M / (beta dt^2) + K exceeds K; at the Newmark predictor (u_n + dt v_n + dt^2 / 2 a_n) instead, the
+stiff modes' accelerations made it unstable at N = 200. `iterated_step` repeats the step with
+u_n replaced by the step's own u until it is stationary (the exact (A + K_sigma) u = b, at one more
+solve per pass): the tests compare the two. The static start (ancf.dynamics.initial_state) is `newton` with the rigid tangent, the
+dynamics' own axial force; the deformed tangent of the static table adds the transverse loads'
+component along the slope (at phi = 0 the only axial force), which the dynamics leaves out.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from functools import lru_cache
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import constraints as cons
+from . import element, split
+from . import statics
+from .assembly import BoomModel, rotate, unrotate
+from .problem import frame
+
+FIXED_POINT_TOL = 1e-11     # statics: the fixed point on N(x) and K_sigma u stops at this relative change of u
+MAX_PASSES = 60
+ANDERSON_DEPTH = 3          # passes remembered by the acceleration of the fixed point (`_anderson`)
+PIN_FORCE = slice(4, 7)     # lambda of eqs. 34-36: minus the pin force on A2's r
+
+
+@lru_cache(maxsize=64)
+def _section_products(l: float, h: float, w: float):
+    """Gauss points xi_q along x (3), G_q = w_q int_A s_,x s_,x^T dA / A (3 x 8 x 8), so that
+    k_sigma = sum_q N(x_q) G_q (exact for N linear in x, module doc), and s_,x on the axis (3 x 8)."""
+    xi, y, z, weight = element._gauss_box(3, 2, l, h, w)
+    s_x = element.shape_functions(xi, y, z, l)[1]                   # (12, 8)
+    G = np.einsum("q,qi,qj->qij", weight / (h * w), s_x, s_x).reshape(3, 4, 8, 8).sum(axis=1)
+    xi_x = xi.reshape(3, 4)[:, 0]
+    axis = element.shape_functions(xi_x, 0.0, 0.0, l)[1]
+    return xi_x, G, axis
+
+
+@dataclasses.dataclass(frozen=True)
+class _Rule:
+    """The K_sigma rule of one (boom, N), stacked over the elements."""
+    x: np.ndarray          # Gauss points along the axis (elements x 3), m from A1
+    G: np.ndarray          # (elements, 3, 8, 8), see _section_products
+    axis: np.ndarray       # s_,x on the axis (elements, 3, 8)
+    nodes: np.ndarray      # the 8 scalar (4 per node) indices of each element (elements, 8)
+
+
+_RULES: dict = {}
+
+
+def _rule(model: BoomModel) -> _Rule:
+    b = model.boom
+    key = (b, model.n_nodes)
+    if key not in _RULES:
+        if len(_RULES) >= 64:
+            _RULES.pop(next(iter(_RULES)))
+        lengths = np.round(np.diff(model.x), 12)
+        parts = [_section_products(l, b.height, b.width) for l in lengths]
+        _RULES[key] = _Rule(x=model.x[:-1, None] + np.array([p[0] for p in parts]) * lengths[:, None],
+                            G=np.array([p[1] for p in parts]), axis=np.array([p[2] for p in parts]),
+                            nodes=4 * np.arange(lengths.size)[:, None] + np.arange(8))
+    return _RULES[key]
+
+
+def gauss_points(model: BoomModel) -> np.ndarray:
+    """Axial positions x (m, from A1) of the K_sigma rule, shape (elements, 3)."""
+    return _rule(model).x
+
+
+def _check_N(model: BoomModel, N) -> np.ndarray:
+    N = np.asarray(N, float)
+    shape = _rule(model).x.shape
+    if N.shape != shape:
+        raise ValueError(f"N must be given at the {shape[0]} x 3 Gauss points of gauss_points(model), "
+                         f"got shape {N.shape}")
+    return N
+
+
+def element_matrices(model: BoomModel, N: np.ndarray) -> np.ndarray:
+    """k_sigma of every element (elements x 8 x 8) for the axial force N at `gauss_points`."""
+    G = _rule(model).G
+    return np.matmul(_check_N(model, N)[:, None, :], G.reshape(G.shape[0], 3, 64)).reshape(-1, 8, 8)
+
+
+def scalar_geometric_stiffness(model: BoomModel, N: np.ndarray) -> sp.csc_matrix:
+    """k_sigma (4N x 4N; K_sigma = k_sigma (x) I_3) for the axial force N at `gauss_points` (N)."""
+    k = element_matrices(model, N)
+    nodes = _rule(model).nodes
+    rows, cols = np.repeat(nodes, 8, axis=1), np.tile(nodes, (1, 8))
+    return sp.csc_matrix((k.ravel(), (rows.ravel(), cols.ravel())), shape=(4 * model.n_nodes,) * 2)
+
+
+def geometric_stiffness(model: BoomModel, N: np.ndarray) -> sp.csc_matrix:
+    """K_sigma = k_sigma (x) I_3 (12N x 12N), the same in every frame (module doc)."""
+    return sp.kron(scalar_geometric_stiffness(model, N), sp.eye(3), format="csc")
+
+
+def sigma_force(model: BoomModel, N: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """K_sigma u without assembling K_sigma (element by element, vectorized); u in either frame."""
+    k = element_matrices(model, N)
+    nodes = _rule(model).nodes
+    U = u.reshape(-1, 3)
+    fe = np.matmul(k, U[nodes])
+    f = np.zeros_like(U)
+    f[nodes[:, :4]] += fe[:, :4]        # node A of each element: no index twice within one half
+    f[nodes[:, 4:]] += fe[:, 4:]        # node B
+    return f.reshape(u.shape)
+
+
+def tangent_at(model: BoomModel, e: np.ndarray) -> np.ndarray:
+    """Unit tangents r_x / |r_x| of the neutral axis at `gauss_points`, shape (elements, 3, 3)."""
+    rule = _rule(model)
+    r_x = np.einsum("kqi,kic->kqc", rule.axis, e.reshape(-1, 3)[rule.nodes])
+    return r_x / np.linalg.norm(r_x, axis=2, keepdims=True)
+
+
+def beyond_force(model: BoomModel, pin_force: np.ndarray) -> np.ndarray:
+    """F(x) at `gauss_points`: the external force on the part [x, L] (fixed frame), shape (elements, 3, 3)."""
+    b = model.boom
+    x = gauss_points(model)
+    g = np.array([0.0, -b.gravity, 0.0])
+    F = (b.density * b.area * (b.length - x) + b.tip_mass)[..., None] * g
+    return F + (x < b.pin_distance)[..., None] * np.asarray(pin_force, float)
+
+
+def axial_force(model: BoomModel, e: np.ndarray, multipliers: np.ndarray, phi: float,
+                deformed: bool = False) -> np.ndarray:
+    """N(x) = t(x) . F(x) at `gauss_points` (N): rigid tangent e_x(phi), or the deformed one of e."""
+    F = beyond_force(model, -np.asarray(multipliers, float)[PIN_FORCE])
+    if deformed:
+        return np.einsum("kqi,kqi->kq", tangent_at(model, e), F)
+    return F @ frame(phi)[:, 0]
+
+
+def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
+           deformed: bool = True, fixed_point_tol: float = FIXED_POINT_TOL,
+           max_passes: int = MAX_PASSES) -> statics.StaticSolution:
+    """Second-order statics, (K + K_sigma(N)) u = loads with eq. 37's constraints and moment, N(x) from
+    the solution itself (module doc), on the linear model's one condensation of K:
+
+        u_(k+1) = Newton on eq. 37 with the loads Q_g - K_sigma(N_k) u_k,   N_k = N(x) of (u_k, lambda_k),
+
+    from u_0 = 0 (so that the first pass is the linear solution), until max |u_(k+1) - u_k| <=
+    fixed_point_tol max |u_(k+1)|. It contracts by about the ratio of the axial force to the buckling
+    load each pass, faster with Anderson's acceleration (`_anderson`); each pass is one
+    back-substitution and a warm-started Newton on the 18 condensed unknowns. deformed=False keeps the rigid tangent e_x(phi) in N (as the dynamics does).
+    `iterations` counts the passes; the result is checked on eq. 37 with K + K_sigma."""
+    t0 = time.perf_counter()
+    st = statics._Statics(model, phi)
+    c = statics.stiffness_condensation(model)          # the linear model's, once per N
+    local = cons.local_dofs(model)
+    Q_bar = unrotate(st.Q, st.R)
+    u_D, X, lam = np.zeros(split.N_DEPENDENT), np.zeros(4), np.zeros(cons.N_CONSTRAINTS)
+    u = np.zeros(model.n_dof)
+    N = np.zeros_like(gauss_points(model))
+    outputs, residuals = [], []
+    for passes in range(1, max_passes + 1):
+        q = split.at_angle(c, st.R, st.e0[local], Q_bar - sigma_force(model, N, unrotate(u, st.R)), st.phi,
+                           model.boom)
+        u_D, X, lam, f_X, _, _ = split.newton(q, u_D, X, lam, max_iter)
+        g = statics._full_displacement(st, c, q, u_D, X, f_X)
+        change = np.abs(g - u).max() / max(np.abs(g).max(), np.finfo(float).tiny)   # 0 / 0: no load, no change
+        if change <= fixed_point_tol:
+            u = g
+            N = axial_force(model, st.e0 + u, lam, st.phi, deformed)
+            break
+        u = _anderson(outputs, residuals, g, g - u)
+        N = axial_force(model, st.e0 + u, lam, st.phi, deformed)
+    else:
+        raise statics.ConvergenceError(
+            f"second-order statics: the fixed point on K_sigma did not settle in {max_passes} passes at "
+            f"phi = {np.degrees(st.phi):.6g} deg, N = {model.n_nodes} (last change {change:.1e}); the axial "
+            "force may be near the buckling load")
+    return _checked(st, u, lam, N, passes, t0, tol)
+
+
+def _anderson(outputs: list, residuals: list, g: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Anderson's acceleration of the fixed point u = G(u) (ours, depth ANDERSON_DEPTH): with the
+    outputs g_i = G(u_i) and residuals f_i = g_i - u_i of the last passes, the next u is
+    g - dG gamma, gamma the least-squares fit of f by the differences dF. The histories are updated."""
+    outputs.append(g)
+    residuals.append(f)
+    del outputs[:-ANDERSON_DEPTH - 1], residuals[:-ANDERSON_DEPTH - 1]
+    if len(outputs) < 2:
+        return g
+    dF = np.diff(np.array(residuals), axis=0).T
+    dG = np.diff(np.array(outputs), axis=0).T
+    gamma = np.linalg.lstsq(dF, f, rcond=None)[0]
+    return g - dG @ gamma
+
+
+def _checked(st, u, lam, N, passes, t0, tol) -> statics.StaticSolution:
+    """The StaticSolution, its force residual that of eq. 37 with K + K_sigma(N) (N of the solution)."""
+    r = st.force_residual(u, lam) + sigma_force(st.model, N, u)
+    c = st.constraints(u)
+    res, c_res = st.relative_residual(r, u), float(np.max(np.abs(c)))
+    if not (res <= 1e3 * max(tol, FIXED_POINT_TOL) and c_res <= 1e-14 * st.model.boom.length):
+        raise statics.ConvergenceError(
+            f"second-order statics at phi = {np.degrees(st.phi):.6g} deg, N = {st.model.n_nodes}: force "
+            f"residual {res:.3e} with K + K_sigma, constraint residual {c_res:.3e}")
+    e = st.e0 + u
+    return statics.StaticSolution(e=e, multipliers=lam, phi=st.phi, tip_deflection=st.model.tip_deflection(e, st.phi),
+                                  method="newton (second order)", iterations=passes, residual=float(res),
+                                  constraint_residual=c_res, seconds=time.perf_counter() - t0)
+
+
+# --- Dynamics ----------------------------------------------------------------------------------
+
+class DynamicSigma:
+    """K_sigma(t) u = (g_x(phi) k_load + F_A2 . e_x(phi) k_pin) (x) I_3 u, two constant matrices."""
+
+    def __init__(self, model: BoomModel):
+        b = model.boom
+        x = gauss_points(model)
+        self.model = model
+        self.k_load = scalar_geometric_stiffness(model, b.density * b.area * (b.length - x) + b.tip_mass)
+        self.k_pin = scalar_geometric_stiffness(model, (x < b.pin_distance).astype(float))
+        self.gravity = b.gravity
+
+    def coefficients(self, phi: float, multipliers) -> tuple[float, float]:
+        """(g_x, F_A2 . e_x): gravity's and the pin force's component along the rigid axis e_x(phi)."""
+        e_x = frame(phi)[:, 0]
+        return -self.gravity * e_x[1], float(-np.asarray(multipliers)[PIN_FORCE] @ e_x)
+
+    def force(self, u: np.ndarray, phi: float, multipliers) -> np.ndarray:
+        """K_sigma u for u in either frame (K_sigma commutes with P), same frame out."""
+        c_load, c_pin = self.coefficients(phi, multipliers)
+        U = u.reshape(-1, 3)
+        return (c_load * (self.k_load @ U) + c_pin * (self.k_pin @ U)).reshape(u.shape)
+
+
+class _Fixed:
+    """A DynamicSigma whose force acts on a given displacement instead of the last step's."""
+
+    def __init__(self, sigma: DynamicSigma, u_bar: np.ndarray):
+        self.sigma, self.u_bar = sigma, u_bar
+
+    def force(self, u, phi, multipliers):
+        return self.sigma.force(self.u_bar, phi, multipliers).reshape(u.shape)
+
+
+def iterated_step(nm, state, profile, sigma: DynamicSigma, passes: int = 4, **options):
+    """ancf.dynamics.newmark_step repeated with K_sigma u at the previous pass's u (floating frame):
+    the fixed point solves (A + K_sigma) u = b exactly. Returns as newmark_step."""
+    from . import dynamics
+    new, iterations, residual = dynamics.newmark_step(nm, state, profile, sigma=sigma, **options)
+    for _ in range(passes - 1):
+        phi = profile(new.t)[0]
+        R = frame(phi)
+        u_bar = unrotate(new.e - rotate(nm.e0_bar, R), R)
+        new, its, residual = dynamics.newmark_step(nm, state, profile, sigma=_Fixed(sigma, u_bar), **options)
+        iterations += its
+    return new, iterations, residual
