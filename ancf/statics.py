@@ -257,7 +257,6 @@ def partitioned_newton(model: BoomModel, phi: float, relaxation: float = 1.0, to
 
 
 METHODS = {"newton": newton, "split-iteration": split_iteration, "partitioned-newton": partitioned_newton}
-OPTIONS = {"newton": ("second_order",), "split-iteration": ("p",), "partitioned-newton": ("relaxation",)}
 
 
 def check_method(method) -> str:

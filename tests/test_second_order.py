@@ -10,7 +10,7 @@ from ancf import dynamics, geometric, luffing, split, statics
 from ancf import constraints as cons
 from ancf.assembly import BoomModel, assemble, line_matrices, unrotate
 from ancf.problem import PAPER, Boom
-from verify import second_order
+from verify import second_order, verdict
 from verify.cache import ResultCache
 from verify.campaign import CampaignError, load_campaign, run_campaign
 from verify.report import write_report
@@ -167,8 +167,8 @@ def test_second_order_dynamics_at_a_held_angle_stays_at_its_static_state():
 
 def test_the_api_and_the_table_select_the_second_order_model(tmp_path):
     model = assemble(PAPER, 10)
-    a = statics.solve_static(model, 1.0, "newton", second_order=True)
-    assert a.tip_deflection == statics.newton(model, 1.0, second_order=True).tip_deflection
+    a = statics.METHODS["newton"](model, 1.0, second_order=True)
+    assert a.tip_deflection == geometric.newton(model, 1.0).tip_deflection
     assert a.method == "newton (second order)"
     out = run_module("verify", "table", "--second-order", "--angles", "60", "--csv", str(tmp_path / "t.csv"),
                      timeout=300)
@@ -190,9 +190,8 @@ def test_campaign_settings_of_the_second_order_part(tmp_path):
     results = run_campaign(load_campaign(f), cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
     part = results["second_order"]
     assert len(part["ancf"]) == 1 and part["levels"] == {} and results["nonlinear"] is None
-    rows = second_order.comparison(results)
-    assert second_order.gate(rows, 0.01) == (None, [])           # no nonlinear solid: not evaluated
-    md = (write_report(results, tmp_path / "report") / "summary.md").read_text()
+    assert verdict.second_order_verdict(results) is None          # no nonlinear solid: not evaluated
+    md = (write_report(results, verdict.evaluate(results), tmp_path / "report") / "summary.md").read_text()
     assert "Second gate row: not evaluated" in md
 
 
@@ -204,9 +203,10 @@ def coarse_nonlinear():
     return second_order.solid_level(PAPER, "coarse", [0.0, 60.0], [50.0], 1, True, lambda s: None)
 
 
-def _results(level, ancf_boom):
+def _results(levels: dict, ancf_boom):
     ancf = [second_order.ancf_case(ancf_boom.with_(tip_mass=50.0), 28, a) for a in (0.0, 60.0)]
-    return {"second_order": {"ancf": ancf, "levels": {"coarse": level}, "nonlinear_levels": ["coarse"],
+    return {"campaign": {"gated_nodes": 28, "tolerance": 0.01},
+            "second_order": {"ancf": ancf, "levels": levels, "nonlinear_levels": list(levels),
                              "gated_nodes": 28, "tolerance": 0.01}}
 
 
@@ -221,14 +221,22 @@ def test_the_nonlinear_solid_is_converged_in_load_step_and_tolerance(coarse_nonl
     assert coarse_nonlinear["half"] and coarse_nonlinear["support"] == "rigid-arm"
 
 
+@pytest.fixture(scope="module")
+def paper_nonlinear():
+    """The nonlinear solid of the paper level, 0 and 60 deg with 50 kg (the second level of the estimate)."""
+    return second_order.solid_level(PAPER, "paper", [0.0, 60.0], [50.0], 1, False, lambda s: None)
+
+
 @pytest.mark.solid
-def test_the_second_gate_row_fails_for_a_perturbed_model(coarse_nonlinear):
-    """Second-order ANCF at N = 28 passes against the nonlinear solid at 1 % and fails with E 2 % off;
-    the change linear -> second order matches the solid's within 0.1 % of w."""
-    rows = second_order.comparison(_results(coarse_nonlinear, PAPER))
-    passed, failing = second_order.gate(rows, 0.01)
-    assert passed and not failing
-    assert all(r["change_difference"] < second_order.CHANGE_TOLERANCE for r in rows)
+def test_the_second_gate_row_fails_for_a_perturbed_model(coarse_nonlinear, paper_nonlinear):
+    """Second-order ANCF at N = 28 passes against the nonlinear solid (coarse and paper levels, the
+    reference's own error estimated with order 2 assumed) at 1 % and fails with E 2 % off; the change
+    linear -> second order matches the solid's within 0.1 % of w."""
+    levels = {"coarse": coarse_nonlinear, "paper": paper_nonlinear}
+    judged = verdict.second_order_verdict(_results(levels, PAPER))
+    assert judged["passed"] and not judged["failing"]
+    assert all(0 < r["error_nonlinear"] < 1e-3 for r in judged["rows"])
+    assert all(r["change_difference"] < second_order.CHANGE_TOLERANCE for r in judged["rows"])
     stiff = PAPER.with_(youngs_modulus=1.02 * PAPER.youngs_modulus)
-    passed, failing = second_order.gate(second_order.comparison(_results(coarse_nonlinear, stiff)), 0.01)
-    assert passed is False and len(failing) == 2
+    judged = verdict.second_order_verdict(_results(levels, stiff))
+    assert judged["passed"] is False and len(judged["failing"]) == 2

@@ -11,6 +11,7 @@ import html
 import io
 import json
 import math
+import re
 from pathlib import Path
 
 import matplotlib
@@ -163,7 +164,7 @@ def _md_section_html(lines):
         if line.startswith("## "):
             out.append(f"<h2>{html.escape(line[3:])}</h2>")
         elif line:
-            out.append(f"<p>{html.escape(line)}</p>")
+            out.append("<p>" + re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", html.escape(line)) + "</p>")
     return "".join(out)
 
 
@@ -277,8 +278,9 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     md += ["", "## Every ANCF case", ""] + all_cases_table(rows)
     split_md = split_study.report_lines(results["split_study"]) if results.get("split_study") else []
     md += [""] + split_md
-    from . import second_order as second_order_part      # the second-order part (issue 10)
-    md += [""] + second_order_part.report_lines(results)
+    from . import second_order as second_order_part
+    second_md = second_order_part.report_lines(results, verdict.get("second_order"))
+    md += [""] + second_md
     if dyn:
         md += ["", "## Dynamics: the luffing motion", "", DYNAMIC_TEXT, ""] + frequency_table(dyn)
         md += ["", f"Per stage against the 3D solid ({dyn['campaign']['judged_by']} level, modal):", ""]
@@ -312,7 +314,7 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
                          + _md_to_html_table(reference_error_table(dyn_unc, c["reference_error_target"])))
     write_text_atomic(out / "index.html", _html(c, title_line, passed, facts, rows, results, ref, supports,
                                                 gaps, figures, prov, dyn_html + _md_section_html(decomposition_md)
-                                                + _md_section_html(split_md)))
+                                                + _md_section_html(split_md) + _md_section_html(second_md)))
     return out
 
 

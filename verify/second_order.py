@@ -8,11 +8,11 @@ Units of work, run through the campaign's Runner (cached by their inputs and cod
   on the first (coarsest) level each case is solved again with the load step halved and the Newton
   tolerance tightened (`--check`): the change of w says whether load stepping and tolerance are converged.
 
-The nonlinear reference is Richardson-extrapolated over the levels with reference/convergence.py (the
-one rule for a reference's own error), and so is the linear solid of the same units (same meshes,
-supports and loads), so that the change linear -> nonlinear of the solid is compared with that of
-ANCF-FFR. `comparison(results)` gives the rows, `gate(rows, tolerance)` the second gate row (second-order
-ANCF at the gated N against the extrapolated nonlinear solid), `report_lines(results)` the Markdown.
+The nonlinear reference is estimated over the levels by reference/convergence.estimate (the one rule
+for a reference's own error), and so is the linear solid of the same units (same meshes, supports and
+loads), so that the change linear -> nonlinear of the solid is compared with that of ANCF-FFR.
+`comparison(results)` gives the rows; verify/verdict.py judges them (the second gate row: second-order
+ANCF at the gated N against the nonlinear solid); `report_lines(results, verdict)` the Markdown.
 
 No dolfinx import here: the solid runs in subprocesses.
 """
@@ -21,16 +21,16 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numpy as np
 
-from reference.convergence import finest_error_bound, richardson
+from reference.convergence import estimate
 
 from . import solid_process
 
-ANCF_CODE = ("ancf",)
-SOLID_CODE = ("reference/nonlinear.py", "reference/solid.py", "reference/supports.py", "meshes",
-              "ancf/problem.py")
-RECORD = 1                    # the layout of this module's records (it is not part of the code digests)
+# The code behind this module's records (verify/cache.py keys them by it): the models and this module.
+ANCF_SOURCES = ("ancf", "verify/second_order.py")
+SOLID_SOURCES = ("reference/nonlinear.py", "reference/solid.py", "reference/supports.py", "reference/load_cases.py",
+                 "reference/versions.py", "meshes", "ancf/problem.py", "ancf/files.py", "verify/second_order.py",
+                 "verify/solid_process.py")
 CHANGE_TOLERANCE = 0.001      # |change_ANCF - change_solid| below 0.1 % of w (issue 10's acceptance)
 CHECK_TARGET = 1e-4           # load step halved, tolerance tightened: w moves by less than 0.01 %
 
@@ -70,21 +70,21 @@ def solid_level(boom, level: str, angles, masses, ranks: int, check: bool, progr
 
 def run(c, runner, boom_inputs: dict, code_digest) -> dict:
     """Every unit of the second-order part of campaign c (verify.campaign.Campaign)."""
-    ancf_code = code_digest(*ANCF_CODE)
+    ancf_code = code_digest(*ANCF_SOURCES)
     ancf = []
     for m in c.tip_masses:
         for n in c.node_counts:
             for a in c.angles_deg:
-                inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "angle_deg": a, "record": RECORD}
+                inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "angle_deg": a}
                 ancf.append(runner(f"ANCF 2nd order N={n:3d} phi={a:4.1f} deg m={m:g} kg", "ancf-second-order",
                                    inputs, ancf_code,
                                    lambda: ancf_case(c.boom.with_(tip_mass=m), n, a)))
-    solid_code = code_digest(*SOLID_CODE)
+    solid_code = code_digest(*SOLID_SOURCES)
     levels = {}
     for i, level in enumerate(c.nonlinear_levels):
         check = i == 0
         inputs = {"boom": boom_inputs, "level": level, "angles": list(c.angles_deg),
-                  "masses": list(c.tip_masses), "check": check, "ranks": c.ranks, "record": RECORD}
+                  "masses": list(c.tip_masses), "check": check, "ranks": c.ranks}
         levels[level] = runner(f"nonlinear solid {level}" + (" (with the step/tolerance check)" if check else ""),
                                "solid-nonlinear-level", inputs, solid_code,
                                lambda: solid_level(c.boom, level, c.angles_deg, c.tip_masses, c.ranks, check,
@@ -136,21 +136,6 @@ def table_lines(boom, rows: list[dict]) -> list[str]:
 
 # --- The reference: extrapolation and its own error ----------------------------------------------
 
-def extrapolate(h, values) -> tuple[float, float, float | None]:
-    """(value, its estimated relative error, order) over levels coarse to fine (reference/convergence.py):
-    Richardson with three levels and an observed order, the error the finest level's distance to it;
-    otherwise the finest level, its error bounded by finest_error_bound (the last change)."""
-    h, f = np.asarray(h, float), np.asarray(values, float)
-    if f.size == 1:
-        return float(f[0]), math.nan, None
-    if f.size >= 3:
-        w, p = richardson(h[-3:], f[-3:])
-        if p is not None:
-            return float(w), abs(f[-1] - w) / abs(w), p
-    factor, _ = finest_error_bound(h, f)
-    return float(f[-1]), factor * abs(f[-1] - f[-2]) / abs(f[-1]), None
-
-
 def solid_reference(part: dict) -> dict:
     """(angle, mass) -> nonlinear and linear solid, extrapolated, with their own errors."""
     names = part["nonlinear_levels"]
@@ -161,11 +146,11 @@ def solid_reference(part: dict) -> dict:
     per = [{_key(c["angle_deg"], c["tip_mass"]): c for c in lv["cases"]} for lv in levels]
     out = {}
     for case in per[0]:
-        w_nl, e_nl, p_nl = extrapolate(h, [p[case]["w"] for p in per])
-        w_lin, e_lin, p_lin = extrapolate(h, [p[case]["w_linear"] for p in per])
+        nl = estimate(h, [p[case]["w"] for p in per])
+        lin = estimate(h, [p[case]["w_linear"] for p in per])
         changes = [(p[case]["w"] - p[case]["w_linear"]) / abs(p[case]["w_linear"]) for p in per]
-        out[case] = {"w_nonlinear": w_nl, "error_nonlinear": e_nl, "order_nonlinear": p_nl,
-                     "w_linear": w_lin, "error_linear": e_lin, "order_linear": p_lin,
+        out[case] = {"w_nonlinear": nl.value, "error_nonlinear": nl.error, "order_nonlinear": nl.order,
+                     "rule_nonlinear": nl.rule, "w_linear": lin.value, "error_linear": lin.error, "order_linear": lin.order,
                      "levels_nonlinear": [p[case]["w"] for p in per], "change_per_level": changes}
     return out
 
@@ -201,7 +186,7 @@ def comparison(results: dict) -> list[dict]:
                "change_ancf": (r["w_second_order"] - r["w_linear"]) / abs(r["w_linear"])}
         if case in ref:
             s = ref[case]
-            row |= {k: s[k] for k in ("w_nonlinear", "error_nonlinear", "w_linear", "error_linear")}
+            row |= {k: s[k] for k in ("w_nonlinear", "error_nonlinear", "rule_nonlinear", "w_linear", "error_linear")}
             row["w_solid_linear"] = row.pop("w_linear")
             row["error"] = abs(r["w_second_order"] - s["w_nonlinear"]) / abs(s["w_nonlinear"])
             row["error_linear_pair"] = abs(r["w_linear"] - s["w_linear"]) / abs(s["w_linear"])
@@ -212,31 +197,22 @@ def comparison(results: dict) -> list[dict]:
     return rows
 
 
-def gate(rows: list[dict], tolerance: float) -> tuple[bool | None, list[dict]]:
-    """(passed, failing rows) of the second gate row: every gated case's |w_2nd - w_NL| / |w_NL| below
-    tolerance; passed is None when there is no nonlinear reference to judge by."""
-    judged = [r for r in rows if "error" in r]
-    if not judged:
-        return None, []
-    failing = [r for r in judged if not r["error"] < tolerance]
-    return not failing, failing
-
-
 # --- Report --------------------------------------------------------------------------------------
 
 def _pct(x, fmt=".3f"):
     return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:{fmt}}"
 
 
-def report_lines(results: dict) -> list[str]:
-    """Markdown: the second gate row, the table per angle and mass (mm, %), the reference's own error,
-    the step/tolerance check, the costs."""
+def report_lines(results: dict, judged: dict | None) -> list[str]:
+    """Markdown: the second gate row (judged: verify.verdict's second-order part, None when not
+    evaluated), the table per angle and mass (mm, %), the reference's own error, the step/tolerance
+    check, the costs."""
     part = results.get("second_order")
     if not part:
         return []
-    rows = comparison(results)
+    rows = judged["rows"] if judged else comparison(results)
     tol = part["tolerance"]
-    passed, failing = gate(rows, tol)
+    passed, failing = (judged["passed"], judged["failing"]) if judged else (None, [])
     n = part["gated_nodes"]
     lines = ["## Second order: the P-delta effect, ANCF-FFR against the nonlinear 3D solid", ""]
     lines.append("Second-order ANCF-FFR adds the geometric stiffness of the axial force N(x) (ancf/geometric.py; "
@@ -245,12 +221,12 @@ def report_lines(results: dict) -> list[str]:
                  + ", Richardson-extrapolated like the linear one, beside the linear solid of the same runs.")
     lines.append("")
     if passed is None:
-        lines += [f"**Second gate row: not evaluated** (no nonlinear solid level in this campaign).", ""]
+        lines += ["**Second gate row: not evaluated** (no nonlinear solid level in this campaign).", ""]
     else:
-        worst = max(r["error"] for r in rows if "error" in r)
+        worst = max(r["error_bound"] for r in rows if "error_bound" in r)
         lines += [f"**Second gate row: {'PASS' if passed else 'FAIL'}**: second-order ANCF-FFR at N = {n} against "
-                  f"the extrapolated nonlinear solid, largest error {100 * worst:.3f} % (criterion {100 * tol:g} %)"
-                  + ("" if passed else f"; {len(failing)} case(s) fail") + ".", ""]
+                  f"the nonlinear solid, largest error plus the reference's own error {100 * worst:.3f} % "
+                  f"(criterion {100 * tol:g} %)" + ("" if passed else "; " + "; ".join(failing)) + ".", ""]
     head = ("| phi (deg) | m (kg) | w 2nd-order ANCF (mm) | w linear ANCF (mm) | w nonlinear solid (mm) | "
             "w linear solid (mm) | 2nd vs NL solid (%) | lin. ANCF vs lin. solid (%) | lin. ANCF vs NL solid (%) | "
             "change ANCF (%) | change solid (%) | difference of the changes (% of w) | NL solid own error (%) |")

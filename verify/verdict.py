@@ -11,6 +11,8 @@ frequency) and from verify/dynamic.py's ingredients (w(t)); a reference that did
 monotonically is judged with the spread of its levels, and the verdict says so.
 
 Static (N = gated_nodes): |w_ANCF - w_ref| / |w_ref| + error(w_ref) < tolerance, per angle and mass.
+Second order (N = gated_nodes, when the campaign runs the nonlinear solid; verify/second_order.py):
+  |w_2nd - w_NL| / |w_NL| + error(w_NL) < tolerance, per angle and mass, the second gate row.
 Dynamic (N = gated_nodes, per profile and tip mass, against the modal reference):
   first in-plane frequency: |f - f_ref| / f_ref + error(f_ref) < frequency,
   starting stage: max |w - w_ref| / swing + reference error / swing < starting,
@@ -122,6 +124,26 @@ def dynamic_verdict(results: dict) -> dict | None:
             "notes": notes, "passed": not failing, "failing": failing}
 
 
+def second_order_verdict(results: dict) -> dict | None:
+    """The second gate row: second-order ANCF-FFR against the nonlinear solid; None without one."""
+    from . import second_order
+    rows = [r for r in second_order.comparison(results) if "error" in r]
+    if not rows:
+        return None
+    tol, failing = results["campaign"]["tolerance"], []
+    for r in rows:
+        r["passed"], r["error_bound"] = _bounded(r["error"], r["error_nonlinear"], tol)
+        if not r["passed"]:
+            failing.append(f"second order N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg: "
+                           f"error {_pct(r['error'])} + the nonlinear reference's own error "
+                           f"{_pct(r['error_nonlinear'])} = {_pct(r['error_bound'])}, not below {100 * tol:g} %")
+    notes = [f"The nonlinear reference's own error assumes order 2 (two levels) in {sum(1 for r in rows if r.get('rule_nonlinear') == 'assumed-order')} cases."] \
+        if any(r.get("rule_nonlinear") == "assumed-order" for r in rows) else []
+    if any(r.get("rule_nonlinear") == "spread" for r in rows):
+        notes.append("The second gate row judged with an unconverged nonlinear reference (the spread of its levels).")
+    return {"tolerance": tol, "rows": rows, "notes": notes, "passed": not failing, "failing": failing}
+
+
 def small_deformation_notes(results: dict) -> list[str]:
     """The ANCF cases whose deflection is beyond the small-deformation assumption (ancf's own word)."""
     return [f"N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg: {r['small_deformation_warning']}"
@@ -130,12 +152,11 @@ def small_deformation_notes(results: dict) -> list[str]:
 
 def evaluate(results: dict) -> dict:
     """The one verdict of a campaign's results (JSON-ready)."""
-    static = static_verdict(results)
-    dyn = dynamic_verdict(results)
-    parts = {"static": static, "dynamic": dyn}
+    parts = {"static": static_verdict(results), "dynamic": dynamic_verdict(results),
+             "second_order": second_order_verdict(results)}
     failing = [f for part in parts.values() if part for f in part["failing"]]
     return {**parts, "passed": not failing, "failing": failing,
-            "notes": static["notes"] + (dyn["notes"] if dyn else []),
+            "notes": [n for part in parts.values() if part for n in part["notes"]],
             "small_deformation": small_deformation_notes(results)}
 
 
@@ -145,6 +166,8 @@ def headline(verdict: dict) -> str:
     parts = [f"N = {s['gated_nodes']} within {100 * s['tolerance']:g} % of the static reference"]
     if verdict["dynamic"]:
         parts.append("the luffing motion within its tolerances")
+    if verdict.get("second_order"):
+        parts.append(f"second order within {100 * s['tolerance']:g} % of the nonlinear solid")
     if verdict["passed"]:
         return "PASS: " + " and ".join(parts) + ", the reference's own error included"
     return f"FAIL: {len(verdict['failing'])} criteria not met (" + "; ".join(parts) + " required)"
