@@ -24,24 +24,33 @@ from ancf.problem import Boom, ProblemError
 GENERATOR_VERSION = 1
 CACHE = Path(__file__).resolve().parent / "cache"
 
-# Cells along (x, y, z). Level k of the family (131 k, 2 k, 2 k) has cell size proportional to 1 / k,
-# which is what the Richardson extrapolation of reference/solid.py assumes.
-LEVELS = {
-    "coarse": (131, 2, 2),
-    "paper": (262, 4, 4),      # 4192 cells, the paper's ABAQUS count
-    "fine": (393, 6, 6),
-}
+# A level is a refinement step k of one family of cells defined relative to the boom, so that a level
+# means the same resolution on any boom: 2 k cells across the section height h, cells along the axis
+# about CELL_ASPECT times as long as they are high, and across the width w 2 k times the whole number
+# nearest to w / h (at least 1; even, for the symmetric half). Every count is k times that of level 1,
+# so the cell size is proportional to 1 / k, which is what the Richardson extrapolation of
+# reference/solid.py assumes. For the paper's boom (L = 7.791 m, h = w = 0.1 m) the levels are
+# 131 x 2 x 2, 262 x 4 x 4 (4192 cells, the paper's ABAQUS count) and 393 x 6 x 6.
+LEVELS = {"coarse": 1, "paper": 2, "fine": 3}      # level name -> refinement step k
+CELLS_PER_HEIGHT = 2                               # cells across the section height at k = 1
+CELL_ASPECT = 1.19                                 # cell length along the axis / cell height
 
 # Physical group tags.
 BOOM, ARM = 1, 2
 A1, A2, TIP = 1, 2, 3
 
 
-def level_cells(level: str) -> tuple[int, int, int]:
-    """Cell counts (nx, ny, nz) of a named level."""
+def level_cells(level: str, boom: Boom | None = None) -> tuple[int, int, int]:
+    """Cell counts (nx, ny, nz) of a named level for `boom` (the paper's boom by default)."""
     if level not in LEVELS:
         raise ProblemError(f"unknown mesh level {level!r}; valid levels are {', '.join(LEVELS)}")
-    return LEVELS[level]
+    if boom is None:
+        from ancf.problem import PAPER
+        boom = PAPER
+    k = LEVELS[level]
+    nx = max(2, round(CELLS_PER_HEIGHT * boom.length / (CELL_ASPECT * boom.height)))
+    nz = CELLS_PER_HEIGHT * max(1, round(boom.width / boom.height))
+    return k * nx, k * CELLS_PER_HEIGHT, k * nz
 
 
 def split_cells(nx: int, boom: Boom) -> tuple[int, int]:
@@ -58,7 +67,7 @@ def arm_cells(ny: int, boom: Boom) -> tuple[int, int]:
 
 def mesh_parameters(level: str, boom: Boom, arm: bool, half: bool = False) -> dict:
     """Everything that shapes the mesh file; its hash names the cache entry."""
-    nx, ny, nz = level_cells(level)
+    nx, ny, nz = level_cells(level, boom)
     if half:
         if arm:
             raise ProblemError("the symmetric half mesh (z >= 0) has no meshed arm")

@@ -41,7 +41,7 @@ def test_mesh_is_27_node_hexahedra_with_a2_plane():
         assert quads == 2 * 2
     finally:
         gmsh.finalize()
-    assert boom_mesh.LEVELS["paper"] == (262, 4, 4) and math.prod(boom_mesh.LEVELS["paper"]) == 4192
+    assert boom_mesh.level_cells("paper", PAPER) == (262, 4, 4) and math.prod(boom_mesh.level_cells("paper")) == 4192
 
 
 def test_mesh_cache_follows_parameters():

@@ -183,7 +183,7 @@ def _solid_units(boom: Boom, level: str, support: str, ranks: int, progress) -> 
     out = solid_process.run("reference.solid", args, ranks, lambda s: None, f"the solid of level {level!r}")
     run = out["runs"][0]
     return {"level": level, "support": support, "unit": run["unit"], "dofs": run["dofs"], "ranks": run["ranks"],
-            "seconds": run["wall_time"], "cells": list(level_cells(level)), "mesh": run["mesh"]}
+            "seconds": run["wall_time"], "cells": list(level_cells(level, boom)), "mesh": run["mesh"]}
 
 
 def _nonlinear(boom: Boom, level: str, angles, masses) -> dict:

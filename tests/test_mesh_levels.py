@@ -1,0 +1,34 @@
+"""Mesh levels relative to the boom (meshes/boom_mesh.py): the paper's counts for the paper's boom,
+the same resolution (cells per section height, cell aspect ratio) on any other boom."""
+import pytest
+
+from ancf.problem import PAPER, ProblemError
+from meshes import boom_mesh
+from meshes.boom_mesh import level_cells
+
+
+def test_the_paper_levels_are_the_papers_counts_for_the_papers_boom():
+    assert [level_cells(lv, PAPER) for lv in ("coarse", "paper", "fine")] == [(131, 2, 2), (262, 4, 4), (393, 6, 6)]
+    assert level_cells("paper") == (262, 4, 4)                  # the default boom is the paper's
+
+
+@pytest.mark.parametrize("changes", [dict(length=12.0, height=0.3, width=0.2, pin_distance=2.5, hinge_offset=0.5),
+                                     dict(length=30.0, height=0.1, width=0.3, pin_distance=5.0),
+                                     dict(length=3.0, height=0.25, width=0.25, pin_distance=1.0)])
+def test_a_level_means_the_same_resolution_on_any_boom(changes):
+    boom = PAPER.with_(**changes)
+    base = level_cells("coarse", boom)
+    for level, k in boom_mesh.LEVELS.items():
+        nx, ny, nz = level_cells(level, boom)
+        assert (nx, ny, nz) == tuple(k * n for n in base)       # cell size proportional to 1 / k
+        assert ny == k * boom_mesh.CELLS_PER_HEIGHT
+        aspect = (boom.length / nx) / (boom.height / ny)
+        assert abs(aspect / boom_mesh.CELL_ASPECT - 1) <= 0.5 / base[0]   # the aspect up to rounding nx
+        assert nz % 2 == 0 and abs(boom.width / nz - boom.height / ny) <= boom.height / ny  # even; cells ~ square across
+    # the same boom scaled up has the same cell counts
+    assert level_cells("paper", boom) == level_cells("paper", boom.with_(**{k: 2 * v for k, v in changes.items()}))
+
+
+def test_an_unknown_level_is_refused():
+    with pytest.raises(ProblemError, match="unknown mesh level 'finest'"):
+        level_cells("finest")
