@@ -22,6 +22,7 @@ from reference import beam_theory
 
 from . import ancf_cases, solid_process, split_study
 from .dynamic import load_dynamic, run_dynamic
+from .progress import Progress, Timings
 from .cache import ResultCache, case_key, source_digest
 from .config import CampaignError, numbers, read_campaign_file
 
@@ -146,13 +147,14 @@ class Runner:
     solid's subprocesses run in a thread beside the ANCF runs)."""
 
     def __init__(self, cache: ResultCache, force: bool, progress):
-        self.cache, self.force, self._progress = cache, force, progress
+        self.cache, self.force = cache, force
         self.steps, self.reused = 0, 0
         self._lock = threading.Lock()
+        # lines, and the running steps' elapsed time and estimate (a bar on a terminal): verify/progress.py
+        self.tracker = Progress(progress, timings=Timings(Path(cache.directory) / "timings.json"))
 
     def progress(self, text: str) -> None:
-        with self._lock:
-            self._progress(text)
+        self.tracker.line(text)
 
     def __call__(self, label: str, kind: str, inputs: dict, code: str, compute):
         key = case_key(kind, inputs, code)
@@ -167,7 +169,13 @@ class Runner:
             return record
         self.progress(f"[{step:3d}] {label} ...")
         t0 = time.perf_counter()
-        record = compute()
+        token = self.tracker.start(label, kind)
+        try:
+            record = compute()
+        except BaseException:
+            self.tracker.finish(token, record_time=False)
+            raise
+        self.tracker.finish(token)
         record["seconds"] = record.get("seconds", time.perf_counter() - t0)
         record["cache_key"] = key
         self.cache.put(key, record)
