@@ -325,9 +325,12 @@ def tip_deflection(model: BoomModel, e, phi: float) -> float:
 
 def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: float = 1e-3,
              t_end: float = 10.0, method: str = "newton", tol: float = 1e-14, max_iter: int = 50,
-             initial: State | None = None, p: float = 0.0) -> DynamicResult:
+             initial: State | None = None, p: float = 0.0, observe=None) -> DynamicResult:
     """Run 0 -> t_end. Each interval between velocity jumps gets a whole number of equal steps of at
-    most dt, so that every jump is a time level; Newmark restarts there after the impulse."""
+    most dt, so that every jump is a time level; Newmark restarts there after the impulse.
+
+    observe: called as observe(k, state) at every time level k (0 the initial state), e.g. to keep
+    the boom's shape now and then; it must not change the state."""
     check_method(method)
     p = split.check_p(p)
     for name, value in (("dt", dt), ("t_end", t_end)):
@@ -351,6 +354,8 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
             t[0], phi[0] = state.t, profile(state.t)[0]
             w[0], lam[0] = tip_deflection(model, state.e, phi[0]), state.multipliers
             res[0] = np.max(np.abs(cons.constraints(model, state.e, phi[0])))
+            if observe:
+                observe(0, state)
         for i in range(count):
             state, its[k + 1], res[k + 1] = newmark_step(nm, state, profile, method, tol, max_iter, p)
             t_exact = b if i == count - 1 else a + (i + 1) * h     # no drift; jumps hit exactly
@@ -358,6 +363,8 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
             k += 1
             t[k], phi[k] = state.t, profile(state.t)[0]
             w[k], lam[k] = tip_deflection(model, state.e, phi[k]), state.multipliers
+            if observe:
+                observe(k, state)
     return DynamicResult(t=t, phi=phi, tip_deflection=w, constraint_residual=res, iterations=its,
                          multipliers=lam, method=method, profile=profile.name,
                          n_nodes=model.n_nodes, dt=dt, seconds=time.perf_counter() - t0, final=state)

@@ -20,7 +20,7 @@ from ancf.split import check_p
 from ancf.statics import check_method
 from reference import beam_theory
 
-from . import ancf_cases, solid_process, split_study
+from . import ancf_cases, paraview, solid_process, split_study
 from .dynamic import load_dynamic, run_dynamic
 from .progress import Progress, Timings
 from .cache import ResultCache, case_key, source_digest
@@ -225,6 +225,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
         inputs = {"boom": boom_inputs, "level": level, "support": c.support}
         solid_levels[level] = runner(f"solid {level} ({c.support})", "solid-units", inputs, solid_code,
                                      lambda: _solid_units(c.boom, level, c.support, c.ranks, progress))
+    fields = paraview.collect(c, runner)           # the ParaView files' data (verify/paraview.py)
     support_check = None
     if c.check_support and c.solid_levels:
         level = "paper" if "paper" in c.solid_levels else c.solid_levels[-1]
@@ -268,7 +269,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
             | {"boom": boom_inputs},
             "ancf": ancf, "solid_levels": solid_levels, "support_check": support_check,
             "nonlinear": nonlinear, "beam_theory": beam, "dynamic": dynamic, "render": render,
-            "split_study": study,
+            "split_study": study, "paraview": fields,
             "code": {"ancf": ancf_code, "solid": solid_code},
             "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
                     "reused": runner.reused, "peak_memory_bytes": _peak_memory()}}

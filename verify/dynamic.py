@@ -40,6 +40,8 @@ from .cache import source_digest
 MODAL_CODE = ("reference/modal.py", "reference/supports.py", "reference/solid.py", "meshes", "ancf/problem.py")
 RESPONSE_CODE = ("reference/modal_response.py", "ancf/luffing.py", "verify/dynamic.py")
 RECORD_EVERY = 5          # store every 5th time level (5 ms at dt = 1 ms); metrics use the stored series
+SHAPE_EVERY = 10          # the nodes' positions r of compared_nodes runs at every 10th time level (the
+                          # report's animation and the ParaView time series, verify/paraview.py)
 INGREDIENTS = ("modes", "mesh", "time")     # of the reference's own error, in this order
 
 
@@ -117,12 +119,21 @@ def _series(t, w, phi=None):
     return out
 
 
-def ancf_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float) -> dict:
+def ancf_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float, shape_every: int = 0) -> dict:
+    """w(t) and phi(t) of one run; with shape_every > 0 also its nodes' positions r (m, fixed frame,
+    hinge O at the origin) at every shape_every-th time level ("shape": t and r, rounded to 1e-9 m)."""
     model = assemble(boom, n_nodes)
-    result = dynamics.simulate(model, luffing.PROFILES[profile], dt=dt, t_end=t_end)
+    shape = {"t": [], "r": []}
+
+    def keep(k, state):
+        if shape_every and k % shape_every == 0:
+            shape["t"].append(state.t)
+            shape["r"].append(np.round(state.e.reshape(-1, 12)[:, :3], 9).tolist())
+    result = dynamics.simulate(model, luffing.PROFILES[profile], dt=dt, t_end=t_end, observe=keep)
     modes = dynamics.natural_modes(model, 0.0, count=4)
     in_plane = [float(f) for f, share in zip(modes.frequencies, modes.in_plane_fraction) if share > 0.5]
     return {**_series(result.t, result.tip_deflection, result.phi), "seconds": result.seconds,
+            **({"shape": shape} if shape_every else {}),
             "iterations_per_step": float(np.mean(result.iterations[1:])),
             "max_constraint_residual": float(np.max(result.constraint_residual)),
             "frequencies": [float(f) for f in modes.frequencies],
@@ -210,10 +221,11 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
             for m in d.tip_masses:
                 b = boom.with_(tip_mass=m)
                 for n in d.node_counts:
+                    shape_every = SHAPE_EVERY if n in d.compared_nodes else 0
                     inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "profile": profile,
-                              "dt": d.dt, "t_end": d.t_end, "every": RECORD_EVERY}
+                              "dt": d.dt, "t_end": d.t_end, "every": RECORD_EVERY, "shape_every": shape_every}
                     rec = runner(f"ANCF dynamics N={n:3d} m={m:g} kg {profile}", "ancf-dynamic", inputs,
-                                 ancf_code, lambda: ancf_run(b, n, profile, d.dt, d.t_end))
+                                 ancf_code, lambda: ancf_run(b, n, profile, d.dt, d.t_end, shape_every))
                     runs["ancf"].append({"n_nodes": n, "tip_mass": m, "profile": profile, **rec})
         from . import ancf_convergence
         study = ancf_convergence.run_study(d, boom, runner, progress)    # also beside the solid

@@ -6,6 +6,7 @@ summary.md, cases.csv, results.json, and the figures as PNG files.
 from __future__ import annotations
 
 import base64
+import dataclasses
 import csv
 import datetime
 import html
@@ -21,6 +22,7 @@ import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402,F401 (matplotlib.ticker.NullFormatter)
 
 from . import dynamic as dynamic_part  # noqa: E402
 from . import metrics, split_study  # noqa: E402
@@ -76,16 +78,60 @@ def _dynamic_provenance(results: dict) -> dict:
 
 # --- Figures -------------------------------------------------------------------------------------
 
+# Legibility at 100 % zoom in a 1400 px window: figures are drawn at DPI and shown at their own pixel
+# size (no CSS down-scaling up to CONTENT_WIDTH px), so a font of F points is F * DPI / 72 px on the
+# screen; the smallest text is MIN_FONT_PT. Half-width figures are HALF_WIDTH inches wide (two side by
+# side), full-width ones FULL_WIDTH inches.
+DPI = 100
+MIN_FONT_PT = 8.5
+CONTENT_WIDTH = 1300                 # px, the report's column (body max-width)
+HALF_WIDTH, FULL_WIDTH = 6.2, 12.6   # inches
+plt.rcParams.update({"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "legend.fontsize": 9.5,
+                     "xtick.labelsize": 10, "ytick.labelsize": 10, "figure.titlesize": 13})
+
+
+def _smallest_font_px(fig) -> float:
+    """The smallest visible text of a figure, in pixels of the saved image."""
+    sizes = [t.get_fontsize() for t in fig.findobj(matplotlib.text.Text) if t.get_visible() and t.get_text()]
+    return min(sizes, default=MIN_FONT_PT) * DPI / 72
+
+
 def _png(fig) -> bytes:
+    """The figure as PNG, its smallest font (px) recorded in a tEXt chunk (min_font_px) for the report."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    fig.savefig(buf, format="png", dpi=DPI, bbox_inches="tight",
+                metadata={"min_font_px": f"{_smallest_font_px(fig):.2f}"})
     plt.close(fig)
     return buf.getvalue()
 
 
+def png_text(png: bytes) -> dict:
+    """The tEXt chunks of a PNG (keyword -> text)."""
+    out, pos = {}, 8
+    while pos + 8 <= len(png):
+        length = int.from_bytes(png[pos:pos + 4], "big")
+        kind, data = png[pos + 4:pos + 8], png[pos + 8:pos + 8 + length]
+        if kind == b"tEXt" and b"\0" in data:
+            key, value = data.split(b"\0", 1)
+            out[key.decode("latin-1")] = value.decode("latin-1")
+        if kind == b"IEND":
+            break
+        pos += 12 + length
+    return out
+
+
+def image_size(data: bytes) -> tuple[int, int]:
+    """(width, height) in pixels of a PNG or GIF."""
+    if data[:8] == b"\x89PNG\r\n\x1a\n":
+        return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+    if data[:4] == b"GIF8":
+        return int.from_bytes(data[6:8], "little"), int.from_bytes(data[8:10], "little")
+    raise ValueError("not a PNG or GIF image")
+
+
 def figure_deflection_vs_angle(rows, mass):
     """The paper's Figs. 4 and 5: w against the boom angle, a line per N, reference and beam theory."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig, ax = plt.subplots(figsize=(HALF_WIDTH, 4.2))
     sel = [r for r in rows if r["tip_mass"] == mass]
     for n in sorted({r["n_nodes"] for r in sel}):
         pts = sorted((r["angle_deg"], 1e3 * r["w_newton"]) for r in sel if r["n_nodes"] == n)
@@ -98,12 +144,12 @@ def figure_deflection_vs_angle(rows, mass):
     ax.set(xlabel="boom angle phi (deg)", ylabel="tip deflection w (mm)",
            title=f"Tip deflection, tip mass {mass:g} kg")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=MIN_FONT_PT + 0.5)
     return _png(fig)
 
 
 def figure_error_vs_nodes(rows, tolerance):
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(FULL_WIDTH, 4.4), sharey=True)
     for ax, mass in zip(axes, sorted({r["tip_mass"] for r in rows})):
         sel = [r for r in rows if r["tip_mass"] == mass]
         for a in sorted({r["angle_deg"] for r in sel}):
@@ -113,7 +159,7 @@ def figure_error_vs_nodes(rows, tolerance):
         ax.set(xlabel="ANCF nodes N", title=f"m = {mass:g} kg")
         ax.grid(alpha=0.3, which="both")
     axes[0].set_ylabel("|w_ANCF - w_ref| / |w_ref|")
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=MIN_FONT_PT + 0.5)
     return _png(fig)
 
 
@@ -122,7 +168,7 @@ def figure_mesh_convergence(results, ref):
     if len(levels) < 2:
         return None
     nx = [results["solid_levels"][lv]["cells"][0] for lv in levels]
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig, ax = plt.subplots(figsize=(HALF_WIDTH, 4.2))
     for case, r in sorted(ref.items()):
         d = [abs(r["levels"][lv] - r["w"]) / abs(r["w"]) for lv in levels]
         if all(x > 0 for x in d[:-1]):
@@ -131,15 +177,17 @@ def figure_mesh_convergence(results, ref):
     ax.axhline(results["campaign"]["reference_error_target"], color="r", ls="--", lw=1, label="0.1 % target")
     ax.set(xlabel="cells along the boom n_x", ylabel="|w_level - w_ref| / |w_ref|",
            title="3D reference: mesh convergence")
+    ax.set_xticks(nx, [str(n) for n in nx])
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=6, ncol=2)
+    ax.legend(fontsize=MIN_FONT_PT, ncol=2)
     return _png(fig)
 
 
 def figure_nonlinear_gap(gaps):
     if not gaps:
         return None
-    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    fig, ax = plt.subplots(figsize=(HALF_WIDTH, 4.2))
     for mass in sorted({m for _, m in gaps}):
         pts = sorted((a, 100 * g["gap"]) for (a, m), g in gaps.items() if m == mass)
         ax.plot(*zip(*pts), marker="o", label=f"m = {mass:g} kg")
@@ -207,12 +255,18 @@ def _md_section_html(lines):
             table = []
         if line.startswith("## "):
             out.append(f"<h2>{html.escape(line[3:])}</h2>")
+        elif line.startswith("### "):
+            out.append(f"<h3>{html.escape(line[4:])}</h3>")
         elif line:
             out.append(f"<p>{html.escape(line)}</p>")
     return "".join(out)
 
 
 def _md_to_html_table(lines):
+    notes = [ln for ln in lines if ln.strip() and not ln.startswith("|")]      # text below a table
+    if notes:
+        return _md_to_html_table([ln for ln in lines if ln.startswith("|")]) + "".join(
+            f"<p>{html.escape(ln)}</p>" for ln in notes)
     rows = [ln.strip("|").split("|") for ln in lines if not ln.startswith("|---")]
     head, body = rows[0], rows[1:]
     th = "".join(f"<th>{html.escape(c.strip())}</th>" for c in head)
@@ -247,6 +301,9 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
                 figures[f"dynamic_{profile}_m{m:g}.png"] = figure_dynamic_history(dyn, profile, m)
                 figures[f"dynamic_{profile}_m{m:g}_stages.png"] = figure_dynamic_history(dyn, profile, m, window="stages")
         dyn_rows, dyn_unc = dynamic_part.comparison(dyn), dynamic_part.reference_error(dyn)
+    animation = figure_animation(dyn, c["boom"], c["gated_nodes"]) if dyn else None
+    if animation:
+        figures["luffing_animation.gif"] = animation[0]
     if results.get("render") and "png_base64" in results["render"]:
         figures["solid_and_ancf_3d.png"] = base64.b64decode(results["render"]["png_base64"])
     figures = {k: v for k, v in figures.items() if v is not None}
@@ -315,6 +372,8 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     for name, png in figures.items():
         write_text_atomic(out / name, png, mode="wb")
+    from . import paraview
+    paraview_files = paraview.write(results, out / "paraview")
     _write_csv(out / "cases.csv", rows)
     write_json_atomic(out / "results.json", {"results": results, "provenance": prov, "passed": passed,
                                               "comparison": rows})
@@ -328,9 +387,10 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
         if dyn_unc:
             dyn_html += ("<h3>The dynamic reference's own error</h3><p>" + html.escape(REFERENCE_ERROR_TEXT) + "</p>"
                          + _md_to_html_table(reference_error_table(dyn_unc, c["reference_error_target"])))
-    write_text_atomic(out / "index.html", _html(c, verdict, passed, facts, rows, results, ref, supports,
-                                                gaps, figures, prov, dyn_html + _md_section_html(decomposition_md)
-                                                + _md_section_html(split_md)))
+    write_text_atomic(out / "index.html", _html(
+        c, verdict, passed, facts, rows, results, ref, supports, gaps, figures, prov, dyn_html,
+        sections=(_md_section_html(decomposition_md), _md_section_html(split_md), paraview_html(paraview_files)),
+        extra_captions={"luffing_animation.gif": animation[1:]} if animation else None))
     return out
 
 
@@ -358,42 +418,148 @@ DYNAMIC_TEXT = (
     "profile ramps the velocity over 0.5 s and has no impulse. w(t) is measured against the rigid boom at phi(t).")
 
 
-def _html(c, verdict, passed, facts, rows, results, ref, supports, gaps, figures, prov, dyn_html=""):
-    img = lambda name, caption: (
-        f"<figure class='{'wide' if name.endswith(('_3d.png', '_stages.png')) else ''}'><img src='data:image/png;base64,{base64.b64encode(figures[name]).decode()}' "
-        f"alt='{html.escape(caption)}'><figcaption>{html.escape(caption)}</figcaption></figure>"
-        if name in figures else "")
-    captions = {f"deflection_m{m:g}.png": f"Tip deflection against boom angle, m = {m:g} kg (the paper's "
-                f"Fig. {4 if m == 0 else 5})" for m in c["tip_masses"]}
-    captions |= {"error_vs_nodes.png": "Relative error of ANCF-FFR against the 3D reference, by N",
-                 "mesh_convergence.png": "The 3D reference's mesh convergence",
-                 "nonlinear_gap.png": "Geometrically nonlinear against linear 3D solid"}
+def _slug(title: str) -> str:
+    return "-".join("".join(ch if ch.isalnum() else " " for ch in title.lower()).split())[:60] or "section"
+
+
+def _with_anchors(body: str) -> tuple[str, list]:
+    """Every <h2>/<h3> of body with an id; the (level, id, title) of each, for the table of contents."""
+    import re
+    toc, seen = [], set()
+
+    def anchor(match):
+        level, title = match.group(1), match.group(2)
+        slug = base = _slug(html.unescape(re.sub("<[^>]+>", "", title)))
+        k = 2
+        while slug in seen:
+            slug, k = f"{base}-{k}", k + 1
+        seen.add(slug)
+        toc.append((int(level), slug, title))
+        return f"<h{level} id='{slug}'>{title}</h{level}>"
+    return re.sub(r"<h([23])>(.*?)</h\1>", anchor, body), toc
+
+
+def _toc_html(toc) -> str:
+    items, open_sub = [], False
+    for level, slug, title in toc:
+        if level == 2:
+            if open_sub:
+                items.append("</ol></li>")
+                open_sub = False
+            items.append(f"<li><a href='#{slug}'>{title}</a>")
+            items.append("<ol>")
+            open_sub = True
+        else:
+            items.append(f"<li><a href='#{slug}'>{title}</a></li>")
+    if open_sub:
+        items.append("</ol></li>")
+    return "<nav id='contents'><h2>Contents</h2><ol>" + "".join(items).replace("<ol></ol>", "") + "</ol></nav>"
+
+
+def _figure_html(name: str, data: bytes, caption: str, font_px: float | None = None) -> str:
+    """An embedded image at its own pixel size (legible at 100 % zoom), with its caption and, for
+    matplotlib figures, its smallest font in image pixels (data-min-font-px, checked in a browser)."""
+    mime = "image/gif" if name.endswith(".gif") else "image/png"
+    width, height = image_size(data)
+    font = png_text(data).get("min_font_px") if mime == "image/png" else font_px
+    wide = width > CONTENT_WIDTH // 2 - 20
+    return (f"<figure class='{'wide' if wide else 'half'}' id='fig-{_slug(name)}' style='width:{width}px'>"
+            f"<img src='data:{mime};base64,{base64.b64encode(data).decode()}' width='{width}' height='{height}' "
+            + (f"data-min-font-px='{font}' " if font else "")
+            + f"alt='{html.escape(caption)}'><figcaption>{html.escape(caption)}</figcaption></figure>")
+
+
+def captions_for(c, figures, results) -> dict:
+    """Each figure's caption, naming the paper's figure it reproduces (or that it has none)."""
+    from ancf.problem import PAPER
+    own = {k: v for k, v in results["campaign"]["boom"].items() if k != "tip_mass"}
+    papers_boom = own == {k: v for k, v in dataclasses.asdict(PAPER).items() if k != "tip_mass"}
+    which = (lambda label: f"the paper's {label}") if papers_boom else (
+        lambda label: f"for this boom what the paper's {label} shows for its own")
+    caps = {}
+    for m in c["tip_masses"]:
+        n = PAPER_STATIC_FIGURES.get(float(m))
+        caps[f"deflection_m{m:g}.png"] = (f"Tip deflection against boom angle, m = {m:g} kg, every N, the 3D "
+                                          "reference and Euler-Bernoulli ("
+                                          + (which(f"Fig. {n}") if n else "no paper figure: the paper has 0 and 50 kg")
+                                          + ")")
+    caps |= {"error_vs_nodes.png": "Relative error of ANCF-FFR against the 3D reference, by N (no paper figure: "
+                                   "the error behind the paper's Figs. 4 and 5)",
+             "mesh_convergence.png": "The 3D reference's mesh convergence (no paper figure: the paper used one "
+                                     "ABAQUS mesh)",
+             "nonlinear_gap.png": "Geometrically nonlinear against linear 3D solid (no paper figure)"}
     if "solid_and_ancf_3d.png" in figures:
-        captions["solid_and_ancf_3d.png"] = results["render"]["caption"]
+        caps["solid_and_ancf_3d.png"] = results["render"]["caption"] + " (no paper figure)"
     for name in figures:
         if name.startswith("dynamic_"):
             _, profile, mass = name.removesuffix(".png").removesuffix("_stages").split("_")
-            fig_no = {("paper", "m0"): "6 and 7-10", ("paper", "m50"): "11 and 12-15"}.get((profile, mass), "")
-            captions[name] = (f"w(t), {profile} profile, {mass.replace('m', 'm = ')} kg"
-                              + (", by stage" if name.endswith("_stages.png") else "")
-                              + (f" (the paper's Figs. {fig_no})" if fig_no else ""))
-    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
-             "table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #bbb;"
-             "padding:3px 7px;text-align:right}th{background:#eee}.fail{background:#fbb;font-weight:bold}"
-             ".verdict{padding:.6em 1em;font-size:1.2em;border-radius:6px}"
-             ".pass{background:#d8f5d0}.failv{background:#f8d0d0}figure{display:inline-block;margin:.5em}"
-             "img{max-width:520px}.wide img{max-width:1050px}pre{background:#f6f6f6;padding:1em;font-size:12px}")
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(c['title'])}</title>"
-             f"<style>{style}</style></head><body><h1>{html.escape(c['title'])}</h1>",
-             f"<p class='verdict {'pass' if passed else 'failv'}'>{html.escape(verdict)}</p><ul>"
-             + "".join(f"<li>{html.escape(f)}</li>" for f in facts) + "</ul>",
-             f"<h2>Acceptance at N = {c['gated_nodes']}</h2>", _md_to_html_table(gated_table(rows)),
-             "<h2>Figures</h2>" + "".join(img(k, captions.get(k, k)) for k in figures if not k.startswith("dynamic_")),
-             "<h2>The reference</h2>", _md_to_html_table(reference_table(results, ref, supports, gaps)),
-             "<h2>Every ANCF case</h2>", _md_to_html_table(all_cases_table(rows)), dyn_html,
-             "".join(img(k, captions.get(k, k)) for k in figures if k.startswith("dynamic_")),
-             f"<h2>Provenance</h2><pre>{html.escape(json.dumps(prov, indent=1))}</pre></body></html>"]
-    return "".join(parts)
+            m = float(mass[1:])
+            figs = paper_figures(profile, m)
+            stages = name.endswith("_stages.png")
+            if figs:
+                ref = which(f"Figs. {figs['stages'][0]}-{figs['stages'][-1]}" if stages else f"Fig. {figs['overview']}")
+            else:
+                ref = ("no paper figure: the smoothed profile is this project's second case" if profile != "paper"
+                       else "no paper figure for this tip mass")
+            caps[name] = f"w(t), {profile} profile, m = {m:g} kg" + (", by stage" if stages else ", the whole run") + f" ({ref})"
+    return caps
+
+
+STYLE = ("body{font-family:sans-serif;max-width:%dpx;margin:1.5em auto;padding:0 1em;color:#222;font-size:15px}"
+         "table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #bbb;"
+         "padding:3px 7px;text-align:right}th{background:#eee}.fail{background:#fbb;font-weight:bold}"
+         ".verdict{padding:.6em 1em;font-size:1.2em;border-radius:6px}"
+         ".pass{background:#d8f5d0}.failv{background:#f8d0d0}"
+         "figure{display:inline-block;vertical-align:top;margin:.5em 0 1em 0;max-width:100%%}"
+         "figure.half{margin-right:1em}figure img{display:block;max-width:100%%;height:auto}"
+         "figcaption{font-size:14px;max-width:%dpx;margin-top:.3em}"
+         "nav#contents{background:#f6f6f6;padding:.4em 1.2em;border-radius:6px}nav#contents ol{margin:.2em 0}"
+         "pre{background:#f6f6f6;padding:1em;font-size:12px;overflow-x:auto}") % (CONTENT_WIDTH, CONTENT_WIDTH)
+
+
+def _html(c, verdict, passed, facts, rows, results, ref, supports, gaps, figures, prov, dyn_html="", sections=(),
+          extra_captions=None):
+    captions = captions_for(c, figures, results) | {k: v[0] for k, v in (extra_captions or {}).items()}
+    fonts = {k: v[1] for k, v in (extra_captions or {}).items()}
+    img = lambda name: (_figure_html(name, figures[name], captions.get(name, name), fonts.get(name))
+                        if name in figures else "")
+    static = [k for k in figures if not k.startswith(("dynamic_", "luffing_"))]
+    dynamic = [k for k in figures if k.startswith(("dynamic_", "luffing_"))]
+    body = "".join([
+        f"<h2>Acceptance at N = {c['gated_nodes']}</h2>", _md_to_html_table(gated_table(rows)),
+        "<h2>Static figures</h2>" + "".join(img(k) for k in static),
+        "<h2>The reference</h2>", _md_to_html_table(reference_table(results, ref, supports, gaps)),
+        "<h2>Every ANCF case</h2>", _md_to_html_table(all_cases_table(rows)), dyn_html,
+        ("<h3>Dynamic figures</h3>" + "".join(img(k) for k in dynamic)) if dynamic else "",
+        *sections,
+        f"<h2>Provenance</h2><pre>{html.escape(json.dumps(prov, indent=1))}</pre>"])
+    body, toc = _with_anchors(body)
+    return "".join([
+        f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(c['title'])}</title>"
+        f"<style>{STYLE}</style></head><body><h1>{html.escape(c['title'])}</h1>",
+        f"<p class='verdict {'pass' if passed else 'failv'}'>{html.escape(verdict)}</p><ul>"
+        + "".join(f"<li>{html.escape(f)}</li>" for f in facts) + "</ul>",
+        _toc_html(toc), body, "</body></html>"])
+
+
+def paraview_html(listing, folder="paraview") -> str:
+    """The list of the ParaView files, with the numbers that tie each one to the report."""
+    if not listing:
+        return ""
+    lines = ["| file | model | angle (deg) | tip mass (kg) | tip deflection w (mm) | contents |",
+             "|---|---|---|---|---|---|"]
+    for f in listing:
+        lines.append(f"| {folder}/{f['file']} | {f['model']} | {'' if f['angle_deg'] is None else format(f['angle_deg'], 'g')} "
+                     f"| {f['tip_mass']:g} | {1e3 * f['w']:.4f}{' (at the end)' if f['angle_deg'] is None else ''} "
+                     f"| {f['what']}"
+                     + (f"; largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa" if 'von_mises_max' in f else "")
+                     + " |")
+    return ("<h2>ParaView files</h2><p>" + html.escape(
+        f"In {folder}/ beside this page. Open the .xdmf (Xdmf3 reader), .vtu and .pvd files in ParaView; "
+        "the solid and the static ANCF lines share the boom frame (x along the neutral axis from A1, y along "
+        "the height): Warp By Vector with the same factor on both overlays them; the solid's half model "
+        "(z >= 0) shows whole with Reflect (plane Z). The dynamic series are in the fixed frame, hinge O at "
+        "the origin.") + "</p>" + _md_to_html_table(lines))
 
 
 # --- Dynamics ------------------------------------------------------------------------------------
@@ -405,16 +571,29 @@ def _dyn_runs(dyn, profile, mass):
     return ancf, solid
 
 
+# The paper's figures (Han et al. 2018) that this report's figures reproduce: one place.
+PAPER_STATIC_FIGURES = {0.0: 4, 50.0: 5}                     # tip mass (kg) -> w against phi
+PAPER_DYNAMIC_FIGURES = {("paper", 0.0): {"overview": 6, "stages": (7, 8, 9, 10)},
+                         ("paper", 50.0): {"overview": 11, "stages": (12, 13, 14, 15)}}
+
+
+def paper_figures(profile, mass):
+    """The paper's dynamic figures of (profile, tip mass): overview and the four stages, or None."""
+    return PAPER_DYNAMIC_FIGURES.get((profile, float(mass)))
+
+
 def figure_dynamic_history(dyn, profile, mass, window=None):
     """w(t) of every N and the reference: the paper's Figs. 6 and 11 (window=None) or a stage zoom."""
     from .dynamic_metrics import STAGES
     ancf, solid = _dyn_runs(dyn, profile, mass)
     if not ancf:
         return None
-    windows = [("0-10 s", 0.0, dyn["campaign"]["t_end"])] if window is None else [
-        (f"{name} {a:g}-{b:g} s", a, b) for name, a, b in STAGES]
+    figs = paper_figures(profile, mass)
+    windows = [(f"0-{dyn['campaign']['t_end']:g} s", 0.0, dyn["campaign"]["t_end"])] if window is None else [
+        (f"{name} {a:g}-{b:g} s" + (f" (paper's Fig. {figs['stages'][k]})" if figs else ""), a, b)
+        for k, (name, a, b) in enumerate(STAGES)]
     fig, axes = plt.subplots(1 if window is None else 2, 1 if window is None else 2,
-                             figsize=(9, 4) if window is None else (11, 7), squeeze=False)
+                             figsize=(FULL_WIDTH, 4.6) if window is None else (FULL_WIDTH, 8.4), squeeze=False)
     for ax, (title, a, b) in zip(axes.ravel(), windows):
         for r in ancf:
             t = np.asarray(r["t"]); m = (t >= a) & (t <= b)
@@ -425,10 +604,116 @@ def figure_dynamic_history(dyn, profile, mass, window=None):
                     label=f"3D solid, {r['level']}, {r['modes']} modes")
         ax.set(title=title, xlabel="t (s)", ylabel="w (mm)")
         ax.grid(alpha=0.3)
-    axes.ravel()[0].legend(fontsize=7)
-    fig.suptitle(f"Tip deflection during luffing, {profile} profile, m = {mass:g} kg")
+    axes.ravel()[0].legend(fontsize=MIN_FONT_PT + 0.5)
+    fig.suptitle(f"Tip deflection during luffing, {profile} profile, m = {mass:g} kg"
+                 + (f" (paper's Fig. {figs['overview']})" if figs and window is None else ""))
     fig.tight_layout()
     return _png(fig)
+
+
+ANIMATION_FRAME_S = 0.1        # s between frames (shown at real speed)
+ANIMATION_DPI = 90
+
+
+def animation_run(dyn, n_nodes):
+    """(ANCF run, solid run or None) of the animation: the first profile and tip mass at n_nodes (or the
+    largest N that kept its shape)."""
+    shaped = [r for r in dyn["runs"]["ancf"] if "shape" in r]
+    if not shaped:
+        return None, None
+    first = (dyn["campaign"]["profiles"][0], dyn["campaign"]["tip_masses"][0])
+    pick = [r for r in shaped if (r["profile"], r["tip_mass"]) == first] or shaped
+    run = next((r for r in pick if r["n_nodes"] == n_nodes), max(pick, key=lambda r: r["n_nodes"]))
+    solid = next((r for r in dyn["runs"]["solid"] if (r["profile"], r["tip_mass"]) == (run["profile"], run["tip_mass"])),
+                 None)
+    return run, solid
+
+
+def magnification_for(boom, w_max):
+    """A round factor (1, 2 or 5 x 10^k) that makes the largest deflection up to 15 % of the boom."""
+    target = 0.15 * boom["length"] / max(abs(w_max), 1e-12)
+    k = math.floor(math.log10(target))
+    return max(m * 10 ** k for m in (1, 2, 5) if m * 10 ** k <= target)
+
+
+def figure_animation(dyn, boom, n_nodes):
+    """GIF of the luffing motion: the ANCF centre line and the solid's tip, deflections magnified, with
+    w(t) beside it; (gif bytes, caption, smallest font in px) or None when no run kept its shape."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from ancf import luffing
+    run, solid = animation_run(dyn, n_nodes)
+    if run is None:
+        return None
+    t_shape, r = np.asarray(run["shape"]["t"]), np.asarray(run["shape"]["r"])
+    step = max(1, round(ANIMATION_FRAME_S / max(np.diff(t_shape).mean(), 1e-12))) if len(t_shape) > 1 else 1
+    frames = list(range(0, len(t_shape), step))
+    profile = luffing.PROFILES[run["profile"]]
+    from ancf.assembly import assemble
+    from ancf.problem import boom_from_dict
+    model = assemble(boom_from_dict(boom).with_(tip_mass=run["tip_mass"]), run["n_nodes"])
+    L = boom["length"]
+
+    def rigid(phi):
+        """The rigid boom's nodes at phi (r1, r2) and e_y(phi)."""
+        return model.reference_coordinates(phi).reshape(-1, 12)[:, :2], np.array([-math.sin(phi), math.cos(phi)])
+
+    w_all = np.asarray(run["w"])
+    mag = magnification_for(boom, np.max(np.abs(w_all)))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13.0, 4.8), gridspec_kw={"width_ratios": [1.35, 1]})
+    ax.set(xlabel="r1 (m)", ylabel="r2 (m)", aspect="equal",
+           title=f"deflection from the rigid boom magnified {mag:g}x")
+    ax.set_xlim(-0.5, L * 1.08)
+    ax.set_ylim(-0.1 * L - 0.3, L * 0.55)
+    ax.grid(alpha=0.3)
+    ax.plot([0], [0], "ko", ms=5)
+    rigid_line, = ax.plot([], [], color="0.6", lw=3, alpha=0.6, label="rigid boom at phi(t)")
+    ancf_line, = ax.plot([], [], "C0-", lw=2, label=f"ANCF-FFR N = {run['n_nodes']}")
+    solid_dot, = ax.plot([], [], "ko", ms=7, mfc="none", mew=2, label="3D solid tip" if solid else "")
+    stamp = ax.text(0.02, 0.95, "", transform=ax.transAxes, va="top")
+    ax.legend(loc="upper right", fontsize=9.5)
+    t_w = np.asarray(run["t"])
+    bx.plot(t_w, 1e3 * w_all, "C0-", lw=1.2, label=f"ANCF-FFR N = {run['n_nodes']}")
+    if solid:
+        bx.plot(solid["t"], 1e3 * np.asarray(solid["w"]), "k-", lw=1.6, alpha=0.6, label=f"3D solid, {solid['level']}")
+    cursor = bx.axvline(0.0, color="r", lw=1)
+    bx.set(xlabel="t (s)", ylabel="tip deflection w (mm)", title="w(t)")
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=9.5, loc="lower right")
+    fig.tight_layout()
+
+    def draw(k):
+        t = t_shape[k]
+        phi = profile(t)[0]
+        base, ey = rigid(phi)
+        pos = r[k][:, :2]
+        shown = base + mag * (pos - base)
+        rigid_line.set_data(base[:, 0], base[:, 1])
+        ancf_line.set_data(shown[:, 0], shown[:, 1])
+        if solid:
+            w_solid = float(np.interp(t, solid["t"], solid["w"]))
+            tip = base[-1] + mag * w_solid * ey
+            solid_dot.set_data([tip[0]], [tip[1]])
+        stamp.set_text(f"t = {t:4.1f} s, phi = {math.degrees(phi):4.1f} deg")
+        cursor.set_xdata([t, t])
+        return rigid_line, ancf_line, solid_dot, stamp, cursor
+
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "luffing.gif"
+        FuncAnimation(fig, draw, frames=frames, blit=False).save(
+            path, writer=PillowWriter(fps=round(1 / (step * np.diff(t_shape).mean())) if len(t_shape) > 1 else 1),
+            dpi=ANIMATION_DPI)
+        gif = path.read_bytes()
+    font_px = _smallest_font_px(fig) * ANIMATION_DPI / DPI
+    plt.close(fig)
+    caption = (f"The luffing motion, {run['profile']} profile, m = {run['tip_mass']:g} kg, {t_shape[0]:g}-"
+               f"{t_shape[-1]:g} s at real speed: the ANCF-FFR centre line (N = {run['n_nodes']}, through its nodes)"
+               + (f" and the 3D solid's tip ({solid['level']} level, modal)" if solid else "")
+               + f", their deflections from the rigid boom (grey) magnified {mag:g}x; right: w(t) with the "
+               "current time in red. The motion behind the paper's Figs. "
+               + ("6-10" if float(run["tip_mass"]) == 0 else "11-15" if float(run["tip_mass"]) == 50 else "6-15")
+               + " (the paper has no animation).")
+    return gif, caption, round(font_px, 2)
 
 
 REFERENCE_ERROR_TEXT = (

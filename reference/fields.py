@@ -1,0 +1,118 @@
+"""The 3D solid's fields for ParaView: displacement and von Mises stress of static load cases.
+
+    python -m reference.fields --level paper --cases 0:0,30:50 --out DIR [--set NAME=VALUE ...] [--json FILE]
+
+One factorization (reference/solid.py, the rigid-arm supports of the campaign), one solve per case
+(angle in degrees : tip mass in kg), each case written by dolfinx's XDMF writer to
+DIR/solid_<level>_phi<angle>_m<mass>.xdmf (+ .h5): the Q2 displacement u (m, boom frame: x along the
+neutral axis from A1, y along the height, z across) and the von Mises stress sqrt(3/2 s:s) of the
+deviatoric stress s (Pa), interpolated into the same Q2 space. Symmetric supports are solved on the
+half model z >= 0 (reference/solid.py Model): ParaView's Reflect filter (plane Z) shows the whole
+section. The displacement is written last, so that readers that take one field per file (meshio's
+XDMF time-series reader) get u. The JSON lists the files with each case's tip deflection w
+(u_y at the neutral-axis end) and largest von Mises stress.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import ufl
+from dolfinx import fem, io
+from mpi4py import MPI
+
+from ancf.problem import Boom, ProblemError, boom_from_dict
+from reference.solid import SUPPORTS, StaticSolver, case_load, check_cases, sigma
+
+
+def von_mises(u, model):
+    """sqrt(3/2 s:s), s the deviatoric part of sigma(u), as a Q2 Lagrange field (Pa)."""
+    S = sigma(u, model.E, model.boom.poisson_ratio)
+    s = S - ufl.tr(S) / 3.0 * ufl.Identity(3)
+    W = fem.FunctionSpace(model.mesh, ("Lagrange", 2))
+    vm = fem.Function(W, name="von_mises_stress")
+    vm.interpolate(fem.Expression(ufl.sqrt(1.5 * ufl.inner(s, s)), W.element.interpolation_points()))
+    return vm
+
+
+def case_name(level: str, angle_deg: float, tip_mass: float) -> str:
+    return f"solid_{level}_phi{angle_deg:g}_m{tip_mass:g}.xdmf"
+
+
+def write_fields(boom: Boom, level: str, cases, out: Path, support: str = "rigid-arm") -> dict:
+    """Solve every (angle_deg, tip_mass) and write its fields to out; a summary of what was written."""
+    start = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    solver = StaticSolver(boom, level, support)
+    model = solver.model
+    files = []
+    for a, m in cases:
+        u = solver.solid.solve(solver.solid.load_vector(case_load(boom.with_(tip_mass=m), math.radians(a), m)))
+        u.name = "displacement"
+        vm = von_mises(u, model)
+        vm_max = model.comm.allreduce(float(np.max(vm.x.array[:vm.function_space.dofmap.index_map.size_local],
+                                                   initial=0.0)), op=MPI.MAX)
+        name = case_name(level, a, m)
+        with io.XDMFFile(model.comm, str(out / name), "w") as f:
+            f.write_mesh(model.mesh)
+            f.write_function(vm, 0.0)
+            f.write_function(u, 0.0)
+        files.append({"angle_deg": a, "tip_mass": m, "file": name, "w": model.tip_deflection(u),
+                      "von_mises_max": vm_max})
+    return {"level": level, "support": support, "half": model.half, "dofs": model.dofs,
+            "mesh": model.mesh_path.name, "ranks": model.comm.size, "files": files,
+            "seconds": time.perf_counter() - start}
+
+
+def _cases(text: str):
+    try:
+        pairs = [tuple(float(x) for x in item.split(":")) for item in text.split(",") if item.strip()]
+    except ValueError:
+        pairs = [()]
+    if not pairs or any(len(p) != 2 for p in pairs):
+        raise ProblemError(f"--cases expects ANGLE:MASS pairs separated by commas (deg:kg), got {text!r}")
+    angles, masses = check_cases([a for a, _ in pairs], [m for _, m in pairs])
+    return list(zip(angles, masses))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m reference.fields", description=__doc__.splitlines()[0])
+    parser.add_argument("--level", default="paper", help="mesh level (meshes/boom_mesh.py LEVELS)")
+    parser.add_argument("--support", default="rigid-arm", help=f"one of {', '.join(SUPPORTS)}")
+    parser.add_argument("--cases", default="0:0", help="ANGLE:MASS pairs, deg:kg, comma-separated")
+    parser.add_argument("--out", required=True, help="directory for the .xdmf/.h5 files")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override a Boom field")
+    parser.add_argument("--json", help="write the summary to this file")
+    args = parser.parse_args(argv)
+    comm = MPI.COMM_WORLD
+    try:
+        fields = {}
+        for item in args.set:
+            name, sep, value = item.partition("=")
+            try:
+                fields[name.strip()] = float(value)
+            except ValueError:
+                raise ProblemError(f"--set expects NAME=NUMBER, got {item!r}") from None
+        boom = boom_from_dict({**dataclasses.asdict(Boom()), **fields})
+        summary = write_fields(boom, args.level, _cases(args.cases), Path(args.out), args.support)
+    except ProblemError as err:
+        if comm.rank == 0:
+            print(f"error: {err}", file=sys.stderr)
+        return 2
+    if comm.rank == 0:
+        for f in summary["files"]:
+            print(f"{f['file']}: w = {1e3 * f['w']:.4f} mm, largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa")
+        if args.json:
+            Path(args.json).write_text(json.dumps(summary, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""ParaView files of a campaign, under reports/<name>/paraview/ beside the report.
+
+- The 3D solid, per static case on the finest of the campaign's solid levels: displacement (m) and
+  von Mises stress (Pa), dolfinx's XDMF writer (reference/fields.py, in a subprocess like every solid
+  unit: verify/solid_process.py), cached as a unit whose files live in <cache>/paraview/<key>/.
+- ANCF-FFR, the same cases at N = gated_nodes: the centre line (eq. 10, 8 points per element) as a
+  VTK polyline (.vtu, meshio) in the solid's boom frame (x along the neutral axis from A1, y along
+  the height), with its displacement from the rigid boom as point data, so that both open in one view
+  and Warp By Vector magnifies both alike.
+- ANCF-FFR, per dynamic run that keeps its shape (verify/dynamic.py SHAPE_EVERY): the centre line
+  through the nodes as a time series (a .pvd collection of .vtu polylines, meshio) in the fixed frame
+  (hinge O at the origin), the points where the boom is, with "deflection" from the rigid boom at
+  phi(t) as point data (Warp By Vector on it magnifies the deflection alone).
+
+`collect` runs in the campaign (results["paraview"]); `write` writes the files from the results and
+the cached solid files, numpy and meshio only, and returns what it wrote for the report's list.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from ancf import luffing
+from ancf.assembly import assemble, centre_line
+from ancf.problem import Boom, boom_from_dict, frame
+from ancf.statics import newton
+
+from . import solid_process
+from .cache import case_key, source_digest
+
+FIELDS_CODE = ("reference/fields.py", "reference/solid.py", "reference/supports.py", "reference/convergence.py",
+               "meshes", "ancf/problem.py")
+POINTS_PER_ELEMENT = 8
+
+
+def to_boom_frame(r: np.ndarray, boom: Boom, phi: float) -> np.ndarray:
+    """Fixed-frame points (hinge O at the origin) in the boom frame of the solid (A1 at the origin)."""
+    return r @ frame(phi) + np.array([0.0, -boom.hinge_offset, 0.0])
+
+
+def ancf_static_lines(boom: Boom, cases, n_nodes: int) -> list[dict]:
+    """The centre line of every (angle_deg, tip_mass) at N nodes, deformed and rigid, boom frame (m)."""
+    lines = []
+    for a, m in cases:
+        model = assemble(boom.with_(tip_mass=m), n_nodes)
+        phi = math.radians(a)
+        s = newton(model, phi)
+        deformed = to_boom_frame(centre_line(model, s.e, POINTS_PER_ELEMENT), boom, phi)
+        rigid = to_boom_frame(centre_line(model, model.reference_coordinates(phi), POINTS_PER_ELEMENT), boom, phi)
+        lines.append({"angle_deg": a, "tip_mass": m, "n_nodes": n_nodes, "w": s.tip_deflection,
+                      "points": np.round(deformed, 12).tolist(), "rigid": np.round(rigid, 12).tolist()})
+    return lines
+
+
+def collect(c, runner) -> dict | None:
+    """The ParaView part of a campaign's results (None without a solid level)."""
+    if not c.solid_levels:
+        return None
+    boom_inputs = dataclasses.asdict(c.boom)
+    level = c.solid_levels[-1]                      # the finest: the one the extrapolation leans on
+    cases = [[float(a), float(m)] for a, m in c.cases()]
+    inputs = {"boom": boom_inputs, "level": level, "support": c.support, "cases": cases}
+    code = source_digest(*FIELDS_CODE)
+    key = case_key("paraview-solid", inputs, code)
+    folder = Path(runner.cache.directory) / "paraview" / key
+
+    def compute():
+        args = ["--level", level, "--support", c.support, "--out", str(folder),
+                "--cases", ",".join(f"{a:g}:{m:g}" for a, m in cases)]
+        args += [f"--set={name}={value!r}" for name, value in boom_inputs.items()]
+        out = solid_process.run("reference.fields", args, c.ranks, lambda s: None,
+                                f"the solid's ParaView fields on level {level!r}")
+        return {**out, "directory": str(folder)}
+
+    label = f"solid {level} fields for ParaView ({len(cases)} cases)"
+    solid = runner(label, "paraview-solid", inputs, code, compute)
+    if not _complete(solid):                        # the record outlived its files: write them again
+        solid = runner(label + ", files missing", "paraview-solid-rewrite", {**inputs, "missing": key}, code,
+                       compute)
+    return {"solid": solid, "ancf_static": ancf_static_lines(c.boom, c.cases(), c.gated_nodes)}
+
+
+def _complete(record: dict) -> bool:
+    folder = Path(record.get("directory", ""))
+    return all((folder / f["file"]).is_file() and (folder / f["file"]).with_suffix(".h5").is_file()
+               for f in record.get("files", []))
+
+
+def _segments(n: int) -> np.ndarray:
+    return np.column_stack([np.arange(n - 1), np.arange(1, n)])
+
+
+def write(results: dict, out: Path) -> list[dict]:
+    """Write the campaign's ParaView files into out; one entry (file, what, and its numbers) per file."""
+    import meshio
+    pv = results.get("paraview")
+    if not pv:
+        return []
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    listing = []
+    solid = pv["solid"]
+    if _complete(solid):
+        for f in solid["files"]:
+            for suffix in (".xdmf", ".h5"):
+                shutil.copyfile(Path(solid["directory"]) / Path(f["file"]).with_suffix(suffix),
+                                out / Path(f["file"]).with_suffix(suffix))
+            listing.append({"file": f["file"], "model": f"3D solid, {solid['level']} level"
+                            + (" (symmetric half z >= 0)" if solid.get("half") else ""),
+                            "angle_deg": f["angle_deg"], "tip_mass": f["tip_mass"], "w": f["w"],
+                            "what": "displacement u (m), von Mises stress (Pa); boom frame",
+                            "von_mises_max": f["von_mises_max"]})
+    for line in pv["ancf_static"]:
+        points, rigid = np.asarray(line["points"]), np.asarray(line["rigid"])
+        name = f"ancf_N{line['n_nodes']}_phi{line['angle_deg']:g}_m{line['tip_mass']:g}.vtu"
+        meshio.write(out / name, meshio.Mesh(points, [("line", _segments(len(points)))],
+                                             point_data={"displacement": points - rigid}))
+        listing.append({"file": name, "model": f"ANCF-FFR N = {line['n_nodes']}", "angle_deg": line["angle_deg"],
+                        "tip_mass": line["tip_mass"], "w": line["w"],
+                        "what": "centre line (polyline), displacement (m); boom frame"})
+    dyn = results.get("dynamic") or {}
+    boom = boom_from_dict(results["campaign"]["boom"])
+    for run in (dyn.get("runs", {}).get("ancf", [])):
+        if "shape" not in run:
+            continue
+        listing.append(write_dynamic(run, boom, out))
+    return listing
+
+
+def write_dynamic(run: dict, boom: Boom, out: Path) -> dict:
+    """The time series of one dynamic run's centre line (through its nodes), fixed frame: a .pvd
+    collection of one .vtu polyline per kept time level, in a folder of the same name."""
+    import meshio
+    t, r = np.asarray(run["shape"]["t"]), np.asarray(run["shape"]["r"])      # (frames,), (frames, N, 3)
+    model = assemble(boom.with_(tip_mass=run["tip_mass"]), run["n_nodes"])
+    profile = luffing.PROFILES[run["profile"]]
+    stem = f"ancf_dynamic_{run['profile']}_m{run['tip_mass']:g}_N{run['n_nodes']}"
+    (out / stem).mkdir(parents=True, exist_ok=True)
+    cells = [("line", _segments(r.shape[1]))]
+    entries = []
+    for k, tk in enumerate(t):
+        rigid = model.reference_coordinates(profile(tk)[0]).reshape(-1, 12)[:, :3]
+        frame_file = f"{stem}/frame_{k:05d}.vtu"
+        meshio.write(out / frame_file, meshio.Mesh(r[k], cells, point_data={"deflection": r[k] - rigid}))
+        entries.append(f'<DataSet timestep="{tk:.6g}" part="0" file="{frame_file}"/>')
+    (out / f"{stem}.pvd").write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
+                                     "<Collection>\n" + "\n".join(entries) + "\n</Collection>\n</VTKFile>\n")
+    phi_end = profile(t[-1])[0]
+    w_end = float(frame(phi_end)[:, 1] @ (r[-1, model.tip_node]
+                                          - model.reference_coordinates(phi_end).reshape(-1, 12)[model.tip_node, :3]))
+    return {"file": f"{stem}.pvd", "model": f"ANCF-FFR N = {run['n_nodes']}, {run['profile']} profile",
+            "tip_mass": run["tip_mass"], "angle_deg": None, "w": w_end,
+            "what": f"centre line time series, {len(t)} times {t[0]:g}-{t[-1]:g} s (.vtu each in {stem}/), "
+                    "positions and the deflection from the rigid boom at phi(t) (m); fixed frame, hinge O at 0"}
