@@ -32,3 +32,15 @@ def test_a_level_means_the_same_resolution_on_any_boom(changes):
 def test_an_unknown_level_is_refused():
     with pytest.raises(ProblemError, match="unknown mesh level 'finest'"):
         level_cells("finest")
+
+
+def test_the_shipped_example_campaign_loads_and_its_levels_follow_its_boom():
+    from verify.campaign import load_campaign
+    from verify.cache import ROOT
+    c = load_campaign(ROOT / "verify" / "campaigns" / "example-12m-boom.toml")
+    assert (c.boom.length, c.boom.height, c.boom.width) == (12.0, 0.3, 0.2)
+    cells = [level_cells(lv, c.boom) for lv in c.solid_levels]
+    assert cells == [(67, 2, 2), (134, 4, 4), (201, 6, 6)]           # as the README says
+    assert all(abs(c.boom.length / nx / (c.boom.height / ny) - boom_mesh.CELL_ASPECT) < 0.02 for nx, ny, _ in cells)
+    quick = load_campaign(ROOT / "verify" / "campaigns" / "example-12m-boom.toml", quick=True)
+    assert quick.solid_levels == ("coarse", "paper") and quick.dynamic.t_end == 6.0

@@ -38,6 +38,7 @@ def test_the_report_in_a_1400_px_browser_window(report, tmp_path):
     assert {"fig-luffing-animation-gif", "fig-dynamic-paper-m0-png", "fig-dynamic-paper-m0-stages-png",
             "fig-deflection-m0-png", "fig-error-vs-nodes-png"} <= names
     assert all(i["shown"] >= 0.9 * i["natural"] for i in record["images"] if i["font"])   # not shrunk
+    assert (out / "luffing_animation.gif").stat().st_size < 4e6              # a few MB at most
     # the contents reach every section
     assert {"Acceptance at N = 28", "Dynamics: the luffing motion", "ParaView files", "Provenance"} <= {
         ln["text"] for ln in record["links"]}

@@ -372,11 +372,12 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     for name, png in figures.items():
         write_text_atomic(out / name, png, mode="wb")
-    from . import paraview
-    paraview_files = paraview.write(results, out / "paraview")
     _write_csv(out / "cases.csv", rows)
     write_json_atomic(out / "results.json", {"results": results, "provenance": prov, "passed": passed,
                                               "comparison": rows})
+    from . import paraview
+    paraview_files = paraview.write(results, out / "paraview")
+    md += ["## ParaView files", ""] + paraview_lines(paraview_files) + [""] if paraview_files else []
     write_text_atomic(out / "summary.md", "\n".join(md))
     dyn_html = ""
     if dyn:
@@ -542,10 +543,8 @@ def _html(c, verdict, passed, facts, rows, results, ref, supports, gaps, figures
         _toc_html(toc), body, "</body></html>"])
 
 
-def paraview_html(listing, folder="paraview") -> str:
-    """The list of the ParaView files, with the numbers that tie each one to the report."""
-    if not listing:
-        return ""
+def paraview_lines(listing, folder="paraview") -> list[str]:
+    """Markdown rows of the ParaView files, with the numbers that tie each one to the report."""
     lines = ["| file | model | angle (deg) | tip mass (kg) | tip deflection w (mm) | contents |",
              "|---|---|---|---|---|---|"]
     for f in listing:
@@ -554,6 +553,13 @@ def paraview_html(listing, folder="paraview") -> str:
                      f"| {f['what']}"
                      + (f"; largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa" if 'von_mises_max' in f else "")
                      + " |")
+    return lines
+
+
+def paraview_html(listing, folder="paraview") -> str:
+    if not listing:
+        return ""
+    lines = paraview_lines(listing, folder)
     return ("<h2>ParaView files</h2><p>" + html.escape(
         f"In {folder}/ beside this page. Open the .xdmf (Xdmf3 reader), .vtu and .pvd files in ParaView; "
         "the solid and the static ANCF lines share the boom frame (x along the neutral axis from A1, y along "
@@ -611,7 +617,7 @@ def figure_dynamic_history(dyn, profile, mass, window=None):
     return _png(fig)
 
 
-ANIMATION_FRAME_S = 0.1        # s between frames (shown at real speed)
+ANIMATION_FRAME_S = 0.125      # s between frames (shown at real speed)
 ANIMATION_DPI = 90
 
 
@@ -636,10 +642,26 @@ def magnification_for(boom, w_max):
     return max(m * 10 ** k for m in (1, 2, 5) if m * 10 ** k <= target)
 
 
+def _gif(fig, draw, frames, duration_ms: float, colors: int = 96) -> bytes:
+    """An animated GIF of draw(k) for k in frames: one palette for all frames and no dithering, so that
+    unchanged parts of a frame stay identical and Pillow stores only what changed."""
+    from PIL import Image
+    images, palette = [], None
+    for k in frames:
+        draw(k)
+        fig.canvas.draw()
+        rgb = Image.frombuffer("RGBA", fig.canvas.get_width_height(), bytes(fig.canvas.buffer_rgba())).convert("RGB")
+        if palette is None:
+            palette = rgb.quantize(colors=colors, dither=Image.Dither.NONE)
+        images.append(rgb.quantize(palette=palette, dither=Image.Dither.NONE))
+    buf = io.BytesIO()
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=round(duration_ms), loop=0)
+    return buf.getvalue()
+
+
 def figure_animation(dyn, boom, n_nodes):
     """GIF of the luffing motion: the ANCF centre line and the solid's tip, deflections magnified, with
     w(t) beside it; (gif bytes, caption, smallest font in px) or None when no run kept its shape."""
-    from matplotlib.animation import FuncAnimation, PillowWriter
     from ancf import luffing
     run, solid = animation_run(dyn, n_nodes)
     if run is None:
@@ -659,18 +681,25 @@ def figure_animation(dyn, boom, n_nodes):
 
     w_all = np.asarray(run["w"])
     mag = magnification_for(boom, np.max(np.abs(w_all)))
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13.0, 4.8), gridspec_kw={"width_ratios": [1.35, 1]})
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10.6, 4.0), dpi=ANIMATION_DPI, gridspec_kw={"width_ratios": [1.35, 1]})
     ax.set(xlabel="r1 (m)", ylabel="r2 (m)", aspect="equal",
            title=f"deflection from the rigid boom magnified {mag:g}x")
-    ax.set_xlim(-0.5, L * 1.08)
-    ax.set_ylim(-0.1 * L - 0.3, L * 0.55)
+    def shown_at(k):
+        """The nodes as drawn at frame k (deflection magnified), the rigid boom's and e_y(phi)."""
+        base, ey = rigid(profile(t_shape[k])[0])
+        return base + mag * (r[k][:, :2] - base), base, ey
+
+    reach = np.vstack([np.vstack(shown_at(k)[:2]) for k in frames] + [np.zeros((1, 2))])
+    pad = 0.05 * L
+    ax.set_xlim(reach[:, 0].min() - pad, reach[:, 0].max() + pad)
+    ax.set_ylim(reach[:, 1].min() - pad, reach[:, 1].max() + 3 * pad)
     ax.grid(alpha=0.3)
     ax.plot([0], [0], "ko", ms=5)
     rigid_line, = ax.plot([], [], color="0.6", lw=3, alpha=0.6, label="rigid boom at phi(t)")
     ancf_line, = ax.plot([], [], "C0-", lw=2, label=f"ANCF-FFR N = {run['n_nodes']}")
     solid_dot, = ax.plot([], [], "ko", ms=7, mfc="none", mew=2, label="3D solid tip" if solid else "")
     stamp = ax.text(0.02, 0.95, "", transform=ax.transAxes, va="top")
-    ax.legend(loc="upper right", fontsize=9.5)
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, 0.9), fontsize=9.5)     # the boom never reaches there
     t_w = np.asarray(run["t"])
     bx.plot(t_w, 1e3 * w_all, "C0-", lw=1.2, label=f"ANCF-FFR N = {run['n_nodes']}")
     if solid:
@@ -684,9 +713,7 @@ def figure_animation(dyn, boom, n_nodes):
     def draw(k):
         t = t_shape[k]
         phi = profile(t)[0]
-        base, ey = rigid(phi)
-        pos = r[k][:, :2]
-        shown = base + mag * (pos - base)
+        shown, base, ey = shown_at(k)
         rigid_line.set_data(base[:, 0], base[:, 1])
         ancf_line.set_data(shown[:, 0], shown[:, 1])
         if solid:
@@ -697,13 +724,7 @@ def figure_animation(dyn, boom, n_nodes):
         cursor.set_xdata([t, t])
         return rigid_line, ancf_line, solid_dot, stamp, cursor
 
-    import tempfile
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "luffing.gif"
-        FuncAnimation(fig, draw, frames=frames, blit=False).save(
-            path, writer=PillowWriter(fps=round(1 / (step * np.diff(t_shape).mean())) if len(t_shape) > 1 else 1),
-            dpi=ANIMATION_DPI)
-        gif = path.read_bytes()
+    gif = _gif(fig, draw, frames, duration_ms=1000 * step * float(np.diff(t_shape).mean()) if len(t_shape) > 1 else 1000)
     font_px = _smallest_font_px(fig) * ANIMATION_DPI / DPI
     plt.close(fig)
     caption = (f"The luffing motion, {run['profile']} profile, m = {run['tip_mass']:g} kg, {t_shape[0]:g}-"
