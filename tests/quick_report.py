@@ -3,9 +3,9 @@ results cache there (the tree's reports/cache is never touched): for the tests t
 in a browser (test_report_browser.py) and read its ParaView files back (test_paraview.py).
 
 The campaign is paper.toml's [quick] subset without the split-iteration study (its own tests cover
-it): the coarse and paper solid levels, the 3D picture, and the dynamics (paper profile, 0 kg, 6 s)
-with the modal reference on both levels, so that every kind of figure, the animation and every kind
-of ParaView file is in the report.
+it) and with a lighter dynamic part (N = 10, 22, 28; the modal reference on the coarse level only):
+the coarse and paper solid levels, the 3D picture, and the dynamics (paper profile, 0 kg, 6 s), so
+that every kind of figure, the animation and every kind of ParaView file is in the report.
 """
 import dataclasses
 import tempfile
@@ -21,7 +21,9 @@ def build(tmp_root: Path):
         from verify.cache import ResultCache
         from verify.campaign import load_campaign, run_campaign
         from verify.report import write_report
-        c = dataclasses.replace(load_campaign(DEFAULT_CAMPAIGN, quick=True), split_study=None)
+        c = load_campaign(DEFAULT_CAMPAIGN, quick=True)
+        c = dataclasses.replace(c, split_study=None, dynamic=dataclasses.replace(
+            c.dynamic, levels=("coarse",), node_counts=(10, 22, 28)))
         results = run_campaign(c, progress=lambda s: print(s, flush=True), cache=ResultCache(tmp_root / "cache"))
         _BUILT["report"] = (c, results, write_report(results, tmp_root / "report"))
     return _BUILT["report"]

@@ -78,6 +78,7 @@ def test_the_report_lists_every_paraview_file(report):
     campaign, results, out = report
     page = (out / "index.html").read_text()
     top = [p for p in (out / "paraview").iterdir() if p.suffix in (".xdmf", ".vtu", ".pvd")]
-    assert len(top) == 10 + 10 + 2
+    shaped = [r for r in results["dynamic"]["runs"]["ancf"] if "shape" in r]
+    assert len(top) == 2 * len(campaign.cases()) + len(shaped) and shaped
     for p in top:
         assert f"paraview/{p.name}" in page, p.name
