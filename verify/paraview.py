@@ -94,17 +94,24 @@ def _segments(n: int) -> np.ndarray:
     return np.column_stack([np.arange(n - 1), np.arange(1, n)])
 
 
-def write(results: dict, out: Path) -> list[dict]:
-    """Write the campaign's ParaView files into out; one entry (file, what, and its numbers) per file."""
-    import meshio
+def write(results: dict, out: Path) -> tuple[list[dict], list[str]]:
+    """Write the campaign's ParaView files into out: one entry (file, what, and its numbers) per file,
+    and a sentence for each part that could not be written."""
     pv = results.get("paraview")
     if not pv:
-        return []
+        return [], []
+    try:
+        import meshio  # noqa: F401 (the writers below import it too)
+    except ImportError:
+        return [], ["ParaView files not written: meshio is not installed (Debian: python3-meshio)."]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    listing = []
+    listing, notes = [], []
     solid = pv["solid"]
-    if _complete(solid):
+    if not _complete(solid):
+        notes.append(f"The solid's ParaView files are no longer in {solid.get('directory')} (the results cache): "
+                     "rerun the campaign to write them again.")
+    else:
         for f in solid["files"]:
             for suffix in (".xdmf", ".h5"):
                 shutil.copyfile(Path(solid["directory"]) / Path(f["file"]).with_suffix(suffix),
@@ -128,7 +135,7 @@ def write(results: dict, out: Path) -> list[dict]:
         if "shape" not in run:
             continue
         listing.append(write_dynamic(run, boom, out))
-    return listing
+    return listing, notes
 
 
 def write_dynamic(run: dict, boom: Boom, out: Path) -> dict:

@@ -376,8 +376,8 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
     write_json_atomic(out / "results.json", {"results": results, "provenance": prov, "passed": passed,
                                               "comparison": rows})
     from . import paraview
-    paraview_files = paraview.write(results, out / "paraview")
-    md += ["## ParaView files", ""] + paraview_lines(paraview_files) + [""] if paraview_files else []
+    paraview_files, paraview_notes = paraview.write(results, out / "paraview")
+    md += ["## ParaView files", ""] + paraview_lines(paraview_files) + [""] + paraview_notes if paraview_files else []
     write_text_atomic(out / "summary.md", "\n".join(md))
     dyn_html = ""
     if dyn:
@@ -390,7 +390,8 @@ def write_report(results: dict, out_dir: Path | None = None) -> Path:
                          + _md_to_html_table(reference_error_table(dyn_unc, c["reference_error_target"])))
     write_text_atomic(out / "index.html", _html(
         c, verdict, passed, facts, rows, results, ref, supports, gaps, figures, prov, dyn_html,
-        sections=(_md_section_html(decomposition_md), _md_section_html(split_md), paraview_html(paraview_files)),
+        sections=(_md_section_html(decomposition_md), _md_section_html(split_md),
+                  paraview_html(paraview_files, paraview_notes)),
         extra_captions={"luffing_animation.gif": animation[1:]} if animation else None))
     return out
 
@@ -556,10 +557,10 @@ def paraview_lines(listing, folder="paraview") -> list[str]:
     return lines
 
 
-def paraview_html(listing, folder="paraview") -> str:
+def paraview_html(listing, notes=(), folder="paraview") -> str:
     if not listing:
-        return ""
-    lines = paraview_lines(listing, folder)
+        return "".join(f"<h2>ParaView files</h2><p>{html.escape(n)}</p>" for n in notes[:1])
+    lines = paraview_lines(listing, folder) + ([""] + list(notes) if notes else [])
     return ("<h2>ParaView files</h2><p>" + html.escape(
         f"In {folder}/ beside this page. Open the .xdmf (Xdmf3 reader), .vtu and .pvd files in ParaView; "
         "the solid and the static ANCF lines share the boom frame (x along the neutral axis from A1, y along "
