@@ -70,7 +70,7 @@ def test_the_dynamic_series_ends_at_the_runs_w(report):
         last = meshio.read(pvd.parent / sets[-1].get("file"))
         phi = luffing.PROFILES[run["profile"]](run["t"][-1])[0]
         w_file = frame(phi)[:, 1] @ last.point_data["deflection"][-1]           # the tip node is the last
-        assert w_file == pytest.approx(run["w"][-1], abs=1e-8)                   # positions kept to 1e-9 m
+        assert w_file == pytest.approx(run["w"][-1], abs=3e-8)                   # deflections kept in float32
         assert math.isclose(float(sets[10].get("timestep")), run["shape"]["t"][10])
 
 

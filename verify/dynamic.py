@@ -21,6 +21,7 @@ that [acceptance] reference_error_target judges. Every run is one cached unit of
 """
 from __future__ import annotations
 
+import base64
 import concurrent.futures
 import dataclasses
 import json
@@ -40,7 +41,7 @@ from .cache import source_digest
 MODAL_CODE = ("reference/modal.py", "reference/supports.py", "reference/solid.py", "meshes", "ancf/problem.py")
 RESPONSE_CODE = ("reference/modal_response.py", "ancf/luffing.py", "verify/dynamic.py")
 RECORD_EVERY = 5          # store every 5th time level (5 ms at dt = 1 ms); metrics use the stored series
-SHAPE_EVERY = 10          # the nodes' positions r of compared_nodes runs at every 10th time level (the
+SHAPE_EVERY = 10          # the nodes' deflections of compared_nodes runs at every 10th time level (the
                           # report's animation and the ParaView time series, verify/paraview.py)
 INGREDIENTS = ("modes", "mesh", "time")     # of the reference's own error, in this order
 
@@ -120,16 +121,20 @@ def _series(t, w, phi=None):
 
 
 def ancf_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float, shape_every: int = 0) -> dict:
-    """w(t) and phi(t) of one run; with shape_every > 0 also its nodes' positions r (m, fixed frame,
-    hinge O at the origin) at every shape_every-th time level ("shape": t and r, rounded to 1e-9 m)."""
+    """w(t) and phi(t) of one run; with shape_every > 0 also the nodes' deflections from the rigid boom
+    at every shape_every-th time level ("shape", read with `shape_of`)."""
     model = assemble(boom, n_nodes)
-    shape = {"t": [], "r": []}
+    prof = luffing.PROFILES[profile]
+    times, deflections = [], []
 
     def keep(k, state):
         if shape_every and k % shape_every == 0:
-            shape["t"].append(state.t)
-            shape["r"].append(np.round(state.e.reshape(-1, 12)[:, :3], 9).tolist())
-    result = dynamics.simulate(model, luffing.PROFILES[profile], dt=dt, t_end=t_end, observe=keep)
+            times.append(state.t)
+            e0 = model.reference_coordinates(prof(state.t)[0])
+            deflections.append((state.e - e0).reshape(-1, 12)[:, :3])
+    result = dynamics.simulate(model, prof, dt=dt, t_end=t_end, observe=keep)
+    shape = {"t": times, "nodes": n_nodes, "deflection_float32": base64.b64encode(
+        np.asarray(deflections, dtype="<f4").tobytes()).decode()} if shape_every else None
     modes = dynamics.natural_modes(model, 0.0, count=4)
     in_plane = [float(f) for f, share in zip(modes.frequencies, modes.in_plane_fraction) if share > 0.5]
     return {**_series(result.t, result.tip_deflection, result.phi), "seconds": result.seconds,
@@ -139,6 +144,20 @@ def ancf_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float, sh
             "frequencies": [float(f) for f in modes.frequencies],
             "in_plane_fraction": [float(x) for x in modes.in_plane_fraction],
             "first_in_plane_frequency": in_plane[0] if in_plane else None}
+
+
+def shape_of(run: dict, boom: Boom) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, r, d) of a run's kept shape: times (s), the nodes' positions r and their deflections d from
+    the rigid boom at phi(t) (m, fixed frame, hinge O at the origin; shape (times, N, 3)). The
+    deflections are stored as float32 (about 1e-8 m at the paper's deflections), the rigid boom exactly."""
+    shape = run["shape"]
+    t = np.asarray(shape["t"], dtype=float)
+    d = np.frombuffer(base64.b64decode(shape["deflection_float32"]), dtype="<f4").astype(float)
+    d = d.reshape(len(t), shape["nodes"], 3)
+    model = assemble(boom.with_(tip_mass=run["tip_mass"]), shape["nodes"])
+    prof = luffing.PROFILES[run["profile"]]
+    rigid = np.array([model.reference_coordinates(prof(tk)[0]).reshape(-1, 12)[:, :3] for tk in t])
+    return t, rigid + d, d
 
 
 def modal_run(boom: Boom, level: str, masses, count: int, ranks: int, progress) -> dict:
@@ -223,7 +242,8 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                 for n in d.node_counts:
                     shape_every = SHAPE_EVERY if n in d.compared_nodes else 0
                     inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "profile": profile,
-                              "dt": d.dt, "t_end": d.t_end, "every": RECORD_EVERY, "shape_every": shape_every}
+                              "dt": d.dt, "t_end": d.t_end, "every": RECORD_EVERY,
+                              "shape": f"every {shape_every}, float32 deflections" if shape_every else None}
                     rec = runner(f"ANCF dynamics N={n:3d} m={m:g} kg {profile}", "ancf-dynamic", inputs,
                                  ancf_code, lambda: ancf_run(b, n, profile, d.dt, d.t_end, shape_every))
                     runs["ancf"].append({"n_nodes": n, "tip_mass": m, "profile": profile, **rec})

@@ -142,23 +142,20 @@ def write_dynamic(run: dict, boom: Boom, out: Path) -> dict:
     """The time series of one dynamic run's centre line (through its nodes), fixed frame: a .pvd
     collection of one .vtu polyline per kept time level, in a folder of the same name."""
     import meshio
-    t, r = np.asarray(run["shape"]["t"]), np.asarray(run["shape"]["r"])      # (frames,), (frames, N, 3)
-    model = assemble(boom.with_(tip_mass=run["tip_mass"]), run["n_nodes"])
+    from .dynamic import shape_of
+    t, r, d = shape_of(run, boom)                                             # (frames,), (frames, N, 3) twice
     profile = luffing.PROFILES[run["profile"]]
     stem = f"ancf_dynamic_{run['profile']}_m{run['tip_mass']:g}_N{run['n_nodes']}"
     (out / stem).mkdir(parents=True, exist_ok=True)
     cells = [("line", _segments(r.shape[1]))]
     entries = []
     for k, tk in enumerate(t):
-        rigid = model.reference_coordinates(profile(tk)[0]).reshape(-1, 12)[:, :3]
         frame_file = f"{stem}/frame_{k:05d}.vtu"
-        meshio.write(out / frame_file, meshio.Mesh(r[k], cells, point_data={"deflection": r[k] - rigid}))
+        meshio.write(out / frame_file, meshio.Mesh(r[k], cells, point_data={"deflection": d[k]}))
         entries.append(f'<DataSet timestep="{tk:.6g}" part="0" file="{frame_file}"/>')
     (out / f"{stem}.pvd").write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
                                      "<Collection>\n" + "\n".join(entries) + "\n</Collection>\n</VTKFile>\n")
-    phi_end = profile(t[-1])[0]
-    w_end = float(frame(phi_end)[:, 1] @ (r[-1, model.tip_node]
-                                          - model.reference_coordinates(phi_end).reshape(-1, 12)[model.tip_node, :3]))
+    w_end = float(frame(profile(t[-1])[0])[:, 1] @ d[-1, -1])                 # the tip is the last node
     return {"file": f"{stem}.pvd", "model": f"ANCF-FFR N = {run['n_nodes']}, {run['profile']} profile",
             "tip_mass": run["tip_mass"], "angle_deg": None, "w": w_end,
             "what": f"centre line time series, {len(t)} times {t[0]:g}-{t[-1]:g} s (.vtu each in {stem}/), "

@@ -667,12 +667,13 @@ def figure_animation(dyn, boom, n_nodes):
     run, solid = animation_run(dyn, n_nodes)
     if run is None:
         return None
-    t_shape, r = np.asarray(run["shape"]["t"]), np.asarray(run["shape"]["r"])
+    from ancf.problem import boom_from_dict
+    from .dynamic import shape_of
+    t_shape, r, _ = shape_of(run, boom_from_dict(boom))
     step = max(1, round(ANIMATION_FRAME_S / max(np.diff(t_shape).mean(), 1e-12))) if len(t_shape) > 1 else 1
     frames = list(range(0, len(t_shape), step))
     profile = luffing.PROFILES[run["profile"]]
     from ancf.assembly import assemble
-    from ancf.problem import boom_from_dict
     model = assemble(boom_from_dict(boom).with_(tip_mass=run["tip_mass"]), run["n_nodes"])
     L = boom["length"]
 
