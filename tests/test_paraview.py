@@ -60,7 +60,6 @@ def test_the_ancf_centre_lines_hold_the_reports_w_at_28_nodes(report):
 
 def test_the_dynamic_series_ends_at_the_runs_w(report):
     campaign, results, out = report
-    boom = boom_from_dict(results["campaign"]["boom"])
     runs = [r for r in results["dynamic"]["runs"]["ancf"] if "shape" in r]
     assert {r["n_nodes"] for r in runs} == set(campaign.dynamic.compared_nodes)
     for run in runs:
