@@ -436,7 +436,7 @@ def convergence(boom: Boom, levels=tuple(LEVELS), angles_deg=PAPER_ANGLES_DEG, t
     """
     run = run or static_tip_deflections
     levels = tuple(levels)
-    h = np.array([1.0 / level_cells(level)[0] for level in levels])
+    h = np.array([1.0 / level_cells(level, boom)[0] for level in levels])
     if list(h) != sorted(h, reverse=True):
         raise ProblemError(f"levels must go from coarse to fine, got {', '.join(levels)}")
     runs = tuple(run(boom, level, angles_deg, tip_masses, support) for level in levels)

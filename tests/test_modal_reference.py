@@ -149,7 +149,7 @@ def gate_reference():
                                      t_end=6.0, compared_nodes=(28,), levels=("coarse", "paper"), modes=8)
     records = [solid_process.modal_units(PAPER, level, [0.0], count, 1, progress=print)["masses"]["0"]
                for level, count in (("coarse", 8), ("paper", 32))]
-    ref = dynamic_part.reference_response(d, records, "paper")
+    ref = dynamic_part.reference_response(d, PAPER, records, "paper")
     ref.update(tip_mass=0.0, profile="paper", first_in_plane_frequency=dynamic_part._first_in_plane(records[-1]))
     return d, ref
 

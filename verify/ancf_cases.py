@@ -4,12 +4,15 @@ Static: w_newton is exact Newton, w_split the paper's split iteration of section
 approximation; its p is the paper's), w_partitioned our coordinate-partitioned Newton; w_ancf is the
 campaign's chosen method, the one the reference judges.
 
-Dynamic: w(t) and phi(t) of ancf.dynamics.simulate every RECORD_EVERY-th time level, and the first
-natural frequencies at phi = 0 (`sparse_modes`). The dynamic campaign and the ANCF convergence study
-share these records (`dynamic_unit`: one kind, one set of inputs), so a run both need is run once.
+Dynamic: w(t) and phi(t) of ancf.dynamics.simulate every RECORD_EVERY-th time level, the first
+natural frequencies at phi = 0 (`sparse_modes`), and for the runs that `keeps_shape` the nodes'
+deflections every SHAPE_EVERY-th level (the report's animation and the ParaView time series; read
+back with `shape_of`). The dynamic campaign and the ANCF convergence study share these records
+(`dynamic_unit`: one kind, one set of inputs), so a run both need is run once.
 """
 from __future__ import annotations
 
+import base64
 import dataclasses
 import math
 import time
@@ -27,6 +30,7 @@ from .cache import source_digest
 # The code behind this module's records: the solver and this module.
 SOURCES = ("ancf", "verify/ancf_cases.py")
 RECORD_EVERY = 5          # store every 5th time level (5 ms at dt = 1 ms); metrics use the stored series
+SHAPE_EVERY = 10          # the nodes' deflections at every 10th time level, for the runs that keep_shape
 
 
 def case_record(model, angle_deg: float, method: str = "newton", p: float = 0.0,
@@ -108,23 +112,53 @@ def sparse_modes(model, phi: float = 0.0, count: int = 4):
     return np.sqrt(np.maximum(omega2, 0.0)) / (2 * math.pi), share
 
 
-def dynamic_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float) -> dict:
-    """One luffing run's record: w(t), phi(t), cost, constraint residual, first natural frequencies."""
+def keeps_shape(n_nodes: int, dt: float, campaign) -> bool:
+    """Whether a run keeps its shape: the compared N of a dynamic campaign at its own dt."""
+    return n_nodes in campaign.compared_nodes and dt == campaign.dt
+
+
+def dynamic_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float, keep_shape: bool = False) -> dict:
+    """One luffing run's record: w(t), phi(t), cost, constraint residual, first natural frequencies;
+    with keep_shape the nodes' deflections from the rigid boom every SHAPE_EVERY-th level ("shape")."""
     model = assemble(boom, n_nodes)
-    result = dynamics.simulate(model, luffing.PROFILES[profile], dt=dt, t_end=t_end)
+    prof = luffing.PROFILES[profile]
+    times, deflections = [], []
+
+    def keep(k, state):
+        if k % SHAPE_EVERY == 0:
+            times.append(state.t)
+            deflections.append((state.e - model.reference_coordinates(prof(state.t)[0])).reshape(-1, 12)[:, :3])
+    result = dynamics.simulate(model, prof, dt=dt, t_end=t_end, observe=keep if keep_shape else None)
     freqs, shares = sparse_modes(model, 0.0, count=4)
     in_plane = [float(f) for f, share in zip(freqs, shares) if share > 0.5]
-    return {**series(result.t, result.tip_deflection, result.phi), "seconds": result.seconds,
+    shape = {"shape": {"t": times, "nodes": n_nodes, "deflection_float32": base64.b64encode(
+        np.asarray(deflections, dtype="<f4").tobytes()).decode()}} if keep_shape else {}
+    return {**series(result.t, result.tip_deflection, result.phi), "seconds": result.seconds, **shape,
             "iterations_per_step": float(np.mean(result.iterations[1:])),
             "max_constraint_residual": float(np.max(result.constraint_residual)),
             "frequencies": [float(f) for f in freqs], "in_plane_fraction": [float(x) for x in shares],
             "first_in_plane_frequency": in_plane[0] if in_plane else None}
 
 
-def dynamic_unit(runner, boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float, label: str = "") -> dict:
+def shape_of(run: dict, boom: Boom) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, r, d) of a run's kept shape: times (s), the nodes' positions r and their deflections d from
+    the rigid boom at phi(t) (m, fixed frame, hinge O at the origin; shape (times, N, 3)). The
+    deflections are stored as float32 (about 1e-8 m at the paper's deflections), the rigid boom exactly."""
+    shape = run["shape"]
+    t = np.asarray(shape["t"], dtype=float)
+    d = np.frombuffer(base64.b64decode(shape["deflection_float32"]), dtype="<f4").astype(float)
+    d = d.reshape(len(t), shape["nodes"], 3)
+    model = assemble(boom.with_(tip_mass=run["tip_mass"]), shape["nodes"])
+    prof = luffing.PROFILES[run["profile"]]
+    rigid = np.array([model.reference_coordinates(prof(tk)[0]).reshape(-1, 12)[:, :3] for tk in t])
+    return t, rigid + d, d
+
+
+def dynamic_unit(runner, boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float,
+                 keep_shape: bool = False, label: str = "") -> dict:
     """dynamic_run through the campaign's Runner (boom carries the tip mass), labelled."""
     inputs = {"boom": dataclasses.asdict(boom), "n_nodes": n_nodes, "profile": profile, "dt": dt,
-              "t_end": t_end, "every": RECORD_EVERY}
+              "t_end": t_end, "every": RECORD_EVERY, "shape_every": SHAPE_EVERY if keep_shape else None}
     label = label or f"ANCF dynamics N={n_nodes:3d} dt={dt:g} s m={boom.tip_mass:g} kg {profile}"
     return runner(label, "ancf-dynamic", inputs, source_digest(*SOURCES),
-                  lambda: dynamic_run(boom, n_nodes, profile, dt, t_end))
+                  lambda: dynamic_run(boom, n_nodes, profile, dt, t_end, keep_shape))

@@ -97,7 +97,8 @@ def run_study(d, boom, runner, progress=print, temporal_nodes=TEMPORAL_NODES,
     for profile in d.profiles:
         for m in d.tip_masses:
             for n, dt in plan:
-                rec = ancf_cases.dynamic_unit(runner, boom.with_(tip_mass=m), n, profile, dt, d.t_end)
+                rec = ancf_cases.dynamic_unit(runner, boom.with_(tip_mass=m), n, profile, dt, d.t_end,
+                                              keep_shape=ancf_cases.keeps_shape(n, dt, d))
                 runs.append({"n_nodes": n, "tip_mass": m, "profile": profile, "dt": dt, **rec})
     return {"settings": {"nodes": list(nodes), "limit": limit, "dt": d.dt, "fine_dt": d.dt / fine_factor,
                          "temporal_nodes": [n for n in nodes if n in temporal_nodes], "t_end": d.t_end,

@@ -20,9 +20,10 @@ from ancf.split import check_p
 from ancf.statics import check_method
 from reference import beam_theory
 
-from . import ancf_cases, second_order, solid_process, split_study
+from . import ancf_cases, paraview, second_order, solid_process, split_study
 from .provenance import provenance
 from .dynamic import load_dynamic, run_dynamic
+from .progress import Progress, Timings
 from .cache import ResultCache, case_key, source_digest
 from .config import CampaignError, numbers, read_campaign_file
 
@@ -179,13 +180,14 @@ class Runner:
     solid's subprocesses run in a thread beside the ANCF runs)."""
 
     def __init__(self, cache: ResultCache, force: bool, progress):
-        self.cache, self.force, self._progress = cache, force, progress
+        self.cache, self.force = cache, force
         self.steps, self.reused = 0, 0
         self._lock = threading.Lock()
+        # lines, and the running steps' elapsed time and estimate (a bar on a terminal): verify/progress.py
+        self.tracker = Progress(progress, timings=Timings(Path(cache.directory) / "timings.json"))
 
     def progress(self, text: str) -> None:
-        with self._lock:
-            self._progress(text)
+        self.tracker.line(text)
 
     def __call__(self, label: str, kind: str, inputs: dict, code: str, compute):
         key = case_key(kind, inputs, code)
@@ -203,7 +205,13 @@ class Runner:
         else:
             self.progress(f"[{step:3d}] {label} ...")
         t0 = time.perf_counter()
-        record = compute()
+        token = self.tracker.start(label, kind)
+        try:
+            record = compute()
+        except BaseException:
+            self.tracker.finish(token, record_time=False)
+            raise
+        self.tracker.finish(token)
         record["seconds"] = record.get("seconds", time.perf_counter() - t0)
         record["cache_key"] = key
         self.cache.put(key, record)
@@ -235,6 +243,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
         inputs = {"boom": boom_inputs, "level": level, "support": c.support}
         solid_levels[level] = runner(f"solid {level} ({c.support})", "solid-units", inputs, solid_code,
                                      lambda: solid_process.static_units(c.boom, level, c.support, c.ranks))
+    fields = paraview.collect(c, runner)           # the ParaView files' data (verify/paraview.py)
     support_check = None
     if c.check_support and c.solid_levels:
         level = "paper" if "paper" in c.solid_levels else c.solid_levels[-1]
@@ -273,7 +282,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
             | {"boom": boom_inputs},
             "ancf": ancf, "solid_levels": solid_levels, "support_check": support_check,
             "nonlinear": nonlinear, "beam_theory": beam, "dynamic": dynamic, "render": render,
-            "split_study": study, "second_order": second,
+            "split_study": study, "second_order": second, "paraview": fields,
             "code": {"ancf": ancf_code, "solid": solid_code},
             "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
                     "reused": runner.reused, "peak_memory_bytes": _peak_memory()}}

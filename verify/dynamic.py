@@ -120,7 +120,7 @@ def _times(d: DynamicCampaign, profile: str) -> np.ndarray:
     return np.concatenate(parts)
 
 
-def reference_response(d: DynamicCampaign, records: list[dict], profile: str) -> dict:
+def reference_response(d: DynamicCampaign, boom: Boom, records: list[dict], profile: str) -> dict:
     """The judged w(t) and its error ingredients for one (profile, tip mass); numpy only.
 
     records: the modal data of d.levels for this tip mass, coarse to fine (the last has 4 K modes)."""
@@ -135,7 +135,7 @@ def reference_response(d: DynamicCampaign, records: list[dict], profile: str) ->
     w_K = tip_history(judged, prof, t, K)
     pairs = {"modes": (f"{2 * K} against {4 * K} modes, {judged['level']} level", 1.0,
                        tip_history(judged, prof, t, 2 * K), w)}
-    h = [1.0 / level_cells(r["level"])[0] for r in records]
+    h = [1.0 / level_cells(r["level"], boom)[0] for r in records]
     if len(records) > 1:
         factor, order = finest_error_bound(h, [_first_in_plane(r) for r in records])
         how = (f"{factor:.2f} x ({records[-2]['level']} against {judged['level']}), the grid convergence index "
@@ -185,7 +185,8 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
         for profile in d.profiles:                 # the ANCF runs on this core meanwhile
             for m in d.tip_masses:
                 for n in d.node_counts:
-                    rec = ancf_cases.dynamic_unit(runner, boom.with_(tip_mass=m), n, profile, d.dt, d.t_end)
+                    rec = ancf_cases.dynamic_unit(runner, boom.with_(tip_mass=m), n, profile, d.dt, d.t_end,
+                                                  keep_shape=ancf_cases.keeps_shape(n, d.dt, d))
                     runs["ancf"].append({"n_nodes": n, "tip_mass": m, "profile": profile, **rec})
         from . import ancf_convergence
         study = ancf_convergence.run_study(d, boom, runner, progress)    # also beside the solid
@@ -201,7 +202,7 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                           "dt": d.dt, "t_end": d.t_end, "rtol": d.check_rtol}
                 rec = runner(f"solid modal response {d.judged_by} m={m:g} kg {profile}", "solid-response",
                              inputs, source_digest(*RESPONSE_CODE),
-                             lambda: reference_response(d, records, profile))
+                             lambda: reference_response(d, boom, records, profile))
                 runs["solid"].append({"tip_mass": m, "profile": profile, "level": d.judged_by,
                                       "modes": judged["count"], "dofs": judged["dofs"], "ranks": judged["ranks"],
                                       "first_in_plane_frequency": _first_in_plane(judged),

@@ -63,7 +63,7 @@ def solid_level(boom, level: str, angles, masses, ranks: int, check: bool, progr
     args += [f"--set={name}={value!r}" for name, value in dataclasses.asdict(boom).items()]
     out = solid_process.run("reference.nonlinear", args, ranks, lambda s: None,
                             f"the nonlinear solid of level {level!r}")
-    out["cells"] = list(level_cells(level))
+    out["cells"] = list(level_cells(level, boom))
     out["seconds"] = out["wall_time"]
     return out
 

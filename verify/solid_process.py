@@ -79,7 +79,7 @@ def static_units(boom, level: str, support: str, ranks: int) -> dict:
     out = run("reference.solid", args, ranks, lambda s: None, f"the solid of level {level!r}")
     unit = out["runs"][0]
     return {"level": level, "support": support, "unit": unit["unit"], "dofs": unit["dofs"], "ranks": unit["ranks"],
-            "seconds": unit["wall_time"], "cells": list(level_cells(level)), "mesh": unit["mesh"],
+            "seconds": unit["wall_time"], "cells": list(level_cells(level, boom)), "mesh": unit["mesh"],
             "versions": out.get("versions", {})}
 
 
