@@ -36,3 +36,10 @@ def quick(campaign_cache):
     """(campaign, results) of the quick campaign without dynamics, in the session's cache."""
     from verify import baseline
     return baseline.quick_results(progress=lambda s: print(s, flush=True), cache=campaign_cache)
+
+
+@pytest.fixture(scope="session")
+def quick_report(campaign_cache, tmp_path_factory):
+    """(campaign, results, report directory) of tests/quick_report.py's campaign, built once."""
+    from tests.quick_report import build
+    return build(campaign_cache, tmp_path_factory.mktemp("quick-report"))

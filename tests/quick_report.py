@@ -1,6 +1,6 @@
-"""The quick campaign's report built once per test session in a temporary directory, with its own
-results cache there (the tree's reports/cache is never touched): for the tests that open the report
-in a browser (test_report_browser.py) and read its ParaView files back (test_paraview.py).
+"""The quick campaign's report for the tests that open it in a browser (test_report_browser.py) and
+read its ParaView files back (test_paraview.py); tests/conftest.py builds it once per session in a
+temporary directory, its results in the session's temporary cache (never the tree's reports/cache).
 
 The campaign is paper.toml's [quick] subset without the split-iteration study (its own tests cover
 it) and with a lighter dynamic part (N = 10, 22, 28; the modal reference on the coarse level only):
@@ -11,22 +11,16 @@ import dataclasses
 import tempfile
 from pathlib import Path
 
-_BUILT = {}
-
-
-def build(tmp_root: Path):
-    """(campaign, results, report directory); computed on the first call of the session."""
-    if "report" not in _BUILT:
-        from verify.__main__ import DEFAULT_CAMPAIGN
-        from verify.cache import ResultCache
-        from verify.campaign import load_campaign, run_campaign
-        from verify.report import write_report
-        c = load_campaign(DEFAULT_CAMPAIGN, quick=True)
-        c = dataclasses.replace(c, split_study=None, dynamic=dataclasses.replace(
-            c.dynamic, levels=("coarse",), node_counts=(10, 22, 28)))
-        results = run_campaign(c, progress=lambda s: print(s, flush=True), cache=ResultCache(tmp_root / "cache"))
-        _BUILT["report"] = (c, results, write_report(results, tmp_root / "report"))
-    return _BUILT["report"]
+def build(cache, out: Path):
+    """(campaign, results, report directory) of that campaign, its results in `cache` (a ResultCache)."""
+    from verify.campaign import DEFAULT_CAMPAIGN, load_campaign, run_campaign
+    from verify.report import write_report
+    from verify.verdict import evaluate
+    c = load_campaign(DEFAULT_CAMPAIGN, quick=True)
+    c = dataclasses.replace(c, split_study=None, dynamic=dataclasses.replace(
+        c.dynamic, levels=("coarse",), node_counts=(10, 22, 28)))
+    results = run_campaign(c, progress=lambda s: print(s, flush=True), cache=cache)
+    return c, results, write_report(results, evaluate(results), out)
 
 
 def for_humans(name: str) -> Path:

@@ -10,15 +10,14 @@ import pytest
 
 from ancf.problem import boom_from_dict, frame
 from ancf import luffing
-from tests.quick_report import build
 from verify import metrics
 
 pytestmark = pytest.mark.solid
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    return build(tmp_path_factory.mktemp("quick-report"))
+def report(quick_report):
+    return quick_report
 
 
 def _tip(points, boom):

@@ -9,7 +9,7 @@ import shutil
 
 import pytest
 
-from tests.quick_report import build, for_humans
+from tests.quick_report import for_humans
 from verify import browser
 
 pytestmark = [pytest.mark.solid,
@@ -18,8 +18,8 @@ pytestmark = [pytest.mark.solid,
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    return build(tmp_path_factory.mktemp("quick-report"))
+def report(quick_report):
+    return quick_report
 
 
 def test_the_report_in_a_1400_px_browser_window(report, tmp_path):
