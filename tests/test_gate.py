@@ -120,8 +120,8 @@ def test_report_of_the_quick_campaign(quick, tmp_path):
     # Files a colleague or a web server can read: the umask's permissions, not mkstemp's 0600
     mask = os.umask(0)
     os.umask(mask)
-    for f in out.iterdir():
-        assert f.stat().st_mode & 0o777 == 0o666 & ~mask, f.name
+    for f in out.rglob("*"):
+        assert f.stat().st_mode & 0o777 == (0o777 if f.is_dir() else 0o666) & ~mask, f.name
     assert not math.isnan(verdict["static"]["reference_error_max"])
 
 
