@@ -8,7 +8,6 @@ lies within 0.1 % of Euler-Bernoulli. The error of the linear r_y interpolation 
 varying moment) falls as the square of the element length.
 """
 import numpy as np
-import pytest
 
 from ancf.problem import Boom
 from tests.test_element import _clamped_cantilever
