@@ -378,7 +378,9 @@ def direct_tip_deflection(boom: Boom, level: str, angle_deg: float, tip_mass: fl
 
 def nonlinear_tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DEG,
                               tip_masses=PAPER_TIP_MASSES, load_steps: int = 1) -> TipDeflections:
-    """Total-Lagrangian St. Venant-Kirchhoff w (m) per case, "stiff-arm" supports, dead loads.
+    """Total-Lagrangian St. Venant-Kirchhoff w (m) per case, "stiff-arm" supports, dead loads: the second
+    realization of the nonlinear solid, which cross-checks the campaign's (reference/nonlinear.py:
+    rigid-arm supports, a frozen tangent; tests/test_second_order.py).
 
     Newton (MUMPS LU each iteration) from the undeformed state, the load applied in `load_steps` steps.
     """

@@ -240,3 +240,18 @@ def test_the_second_gate_row_fails_for_a_perturbed_model(coarse_nonlinear, paper
     stiff = PAPER.with_(youngs_modulus=1.02 * PAPER.youngs_modulus)
     judged = verdict.second_order_verdict(_results(levels, stiff))
     assert judged["passed"] is False and len(judged["failing"]) == 2
+
+
+@pytest.mark.solid
+def test_two_realizations_of_the_nonlinear_solid_agree(coarse_nonlinear):
+    """The campaign's nonlinear solid (reference/nonlinear.py: rigid-arm supports, half model, a frozen
+    tangent on one factorization) against a second realization (reference/solid.py
+    nonlinear_tip_deflections: stiff-arm supports, whole section, dolfinx's full Newton), coarse level,
+    60 deg, 50 kg: their changes linear -> nonlinear (1.7 % of w) agree to 1e-5 of w (seen 1.2e-6)."""
+    from reference import solid
+    case = {c["angle_deg"]: c for c in coarse_nonlinear["cases"]}[60.0]
+    ours = (case["w"] - case["w_linear"]) / abs(case["w_linear"])
+    w_nl = solid.nonlinear_tip_deflections(PAPER, "coarse", [60.0], [50.0])[(60.0, 50.0)]
+    w_lin = solid.static_tip_deflections(PAPER, "coarse", [60.0], [50.0], support="stiff-arm")[(60.0, 50.0)]
+    second = (w_nl - w_lin) / abs(w_lin)
+    assert abs(ours) > 0.01 and abs(ours - second) < 1e-5
