@@ -456,7 +456,8 @@ def benchmark(out=sys.stdout) -> None:
               file=out)
     second = simulate(model, luffing.PAPER, dt=1e-3, t_end=10.0, second_order=True)
     print(f"{'second order (ancf.geometric)':>32}: {second.seconds:.2f} s wall ({second.seconds / result.seconds:.2f} "
-          f"x the linear run), max |w - w_linear| = {np.max(np.abs(second.tip_deflection - result.tip_deflection)) / swing:.1e} "
+          f"x the linear run), max |w - w_linear| = "
+          f"{np.max(np.abs(second.tip_deflection - result.tip_deflection)) / swing:.1e} "
           "of the swing", file=out)
     print("time per step against N (Newton, paper profile, the first 1000 steps at dt = 1 ms; linear, "
           "second order):", file=out)

@@ -54,11 +54,11 @@ and N = 1 on A1-A2); g_x = -g sin phi. The Newmark matrix A = M / (beta dt^2) + 
 factorization: K_sigma u goes to the right side of each step at the last step's displacement u_n
 (ancf.dynamics.newmark_step), so the step solves A u = b - K_sigma u_n instead of (A + K_sigma) u = b.
 The difference, A^{-1} K_sigma (u_(n+1) - u_n), is small: K_sigma is a few percent of K in the bending
-modes it changes and A = M / (beta dt^2) + K exceeds K; at the Newmark predictor (u_n + dt v_n + dt^2 / 2 a_n) instead, the
-stiff modes' accelerations made it unstable at N = 200. `iterated_step` repeats the step with
+modes it changes and A = M / (beta dt^2) + K exceeds K; at the Newmark predictor (u_n + dt v_n + dt^2 / 2 a_n) instead,
+the stiff modes' accelerations made it unstable at N = 200. `iterated_step` repeats the step with
 u_n replaced by the step's own u until it is stationary (the exact (A + K_sigma) u = b, at one more
-solve per pass): the tests compare the two. The static start (ancf.dynamics.initial_state) is `newton` with the rigid tangent, the
-dynamics' own axial force; the deformed tangent of the static table adds the transverse loads'
+solve per pass): the tests compare the two. The static start (ancf.dynamics.initial_state) is `newton` with the rigid
+tangent, the dynamics' own axial force; the deformed tangent of the static table adds the transverse loads'
 component along the slope (at phi = 0 the only axial force), which the dynamics leaves out.
 """
 from __future__ import annotations
@@ -201,7 +201,8 @@ def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
     from u_0 = 0 (so that the first pass is the linear solution), until max |u_(k+1) - u_k| <=
     fixed_point_tol max |u_(k+1)|. It contracts by about the ratio of the axial force to the buckling
     load each pass, faster with Anderson's acceleration (`_anderson`); each pass is one
-    back-substitution and a warm-started Newton on the 18 condensed unknowns. deformed=False keeps the rigid tangent e_x(phi) in N (as the dynamics does).
+    back-substitution and a warm-started Newton on the 18 condensed unknowns. deformed=False keeps the rigid tangent
+    e_x(phi) in N (as the dynamics does).
     `iterations` counts the passes; the result is checked on eq. 37 with K + K_sigma."""
     t0 = time.perf_counter()
     st = statics._Statics(model, phi)

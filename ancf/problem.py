@@ -27,7 +27,8 @@ class ProblemError(ValueError):
     """A problem description that cannot be solved, with the field that is wrong."""
 
 
-# What an ANCF-FFR model of a Boom needs (check_solvable), stated once. Magnitudes: no boom lies outside these windows by less than orders
+# What an ANCF-FFR model of a Boom needs (check_solvable), stated once. Magnitudes: no boom lies outside these windows
+# by less than orders
 # of magnitude, and within them the entries of M, K and the loads (products of up to five fields, eqs.
 # 12, 21, 25, 29) stay far inside float64's range, away from overflow and underflow.
 MAGNITUDES = {                       # field: (smallest, largest, unit); zero is allowed where a field may be 0

@@ -320,6 +320,7 @@ def small_deformation_warning(model: BoomModel, e: np.ndarray, phi: float) -> st
         return None
     return (f"w = {w:.3g} m on a {boom.length:g} m boom (|w| / L = {ratio:.2g}, largest section rotation "
             f"{rotation:.2g} rad, axial load {n:.2g} of the buckling load) is beyond the small-deformation "
-            f"model (the paper's), which holds to {100 * TARGET_ERROR:g} % only for |w| / L <= {MAX_W_OVER_LENGTH:.2g}, "
+            f"model (the paper's), which holds to {100 * TARGET_ERROR:g} % only for "
+            f"|w| / L <= {MAX_W_OVER_LENGTH:.2g}, "
             f"rotations <= {MAX_SECTION_ROTATION:.2g} rad and axial loads <= {MAX_AXIAL_RATIO:.2g} of buckling: "
             "this w is not a prediction; stiffen the boom or use a nonlinear model")

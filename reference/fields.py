@@ -108,7 +108,8 @@ def main(argv=None) -> int:
         return 2
     if comm.rank == 0:
         for f in summary["files"]:
-            print(f"{f['file']}: w = {1e3 * f['w']:.4f} mm, largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa")
+            print(f"{f['file']}: w = {1e3 * f['w']:.4f} mm, "
+                  f"largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa")
         if args.json:
             Path(args.json).write_text(json.dumps(summary, indent=1))
     return 0

@@ -12,7 +12,8 @@ solution is symmetric too) with the "rigid-arm" supports of reference/supports.p
 
 Newton with a frozen tangent, ours: the linear solution u_1 = K^{-1} l first (K: the linear stiffness on the
 admissible space, supports.Supported, factorized once per level for every angle and tip mass), then
-u_(k+1) = u_k + T^{-1} (-R(u_k)) with T the tangent at u_1 with the linear stress (`tangent_ufl`), assembled and factorized once per
+u_(k+1) = u_k + T^{-1} (-R(u_k)) with T the tangent at u_1 with the linear stress (`tangent_ufl`), assembled and
+factorized once per
 case (and load step), on the same admissible space (Supported with the tangent's form: it is symmetric,
 dead loads on a hyperelastic solid). The linear K alone would not do: a slender boom's sections turn
 by about w / L, whose square in E_xx is an axial strain that the bending-free K answers with a large
@@ -207,7 +208,8 @@ def main(argv=None) -> int:
               f"half={out['half']}): {out['wall_time']:.1f} s, set-up {out['set_up_seconds']:.1f} s")
         for c in out["cases"]:
             line = (f"  {c['angle_deg']:5g} deg {c['tip_mass']:4g} kg: w = {1e3 * c['w']:.6f} mm, linear "
-                    f"{1e3 * c['w_linear']:.6f} mm, change {100 * (c['w'] - c['w_linear']) / abs(c['w_linear']):+.4f} %, "
+                    f"{1e3 * c['w_linear']:.6f} mm, "
+                    f"change {100 * (c['w'] - c['w_linear']) / abs(c['w_linear']):+.4f} %, "
                     f"{c['iterations']} iterations, theta {c['theta']:.2e}, {c['seconds']:.1f} s")
             if "w_check" in c:
                 line += f"; check moves w by {abs(c['w_check'] - c['w']) / abs(c['w']):.1e}"

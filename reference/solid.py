@@ -512,7 +512,8 @@ def report(conv: Convergence, level: str, nonlinear: TipDeflections | None, line
         lines.append(f"level {r.level}: {r.dofs} dofs, {r.wall_time:.1f} s on {r.ranks} rank(s)")
     if nonlinear:
         lines.append(f"nonlinear ({nonlinear.level}, stiff-arm): {nonlinear.wall_time:.1f} s on "
-                     f"{nonlinear.ranks} rank(s); NL gap = (w_nonlinear - w_linear) / |w_linear|, same level and supports")
+                     f"{nonlinear.ranks} rank(s); NL gap = (w_nonlinear - w_linear) / |w_linear|, "
+                     "same level and supports")
     return "\n".join(lines)
 
 

@@ -44,10 +44,12 @@ def _rigid_modes():
     e0 = element.reference_coordinates(0.0, L_E)
     modes = []
     for k in range(3):
-        t = np.zeros(3); t[k] = 1.0
+        t = np.zeros(3)
+        t[k] = 1.0
         modes.append(np.concatenate([np.concatenate([t, np.zeros(9)])] * 2))
     for k in range(3):
-        w = np.zeros(3); w[k] = 1.0
+        w = np.zeros(3)
+        w[k] = 1.0
         # d(vector) = w x vector, for the position and every gradient of both nodes
         modes.append(np.concatenate([np.cross(w, v) for v in e0.reshape(8, 3)]))
     return np.array(modes).T

@@ -24,7 +24,8 @@ def test_a_level_means_the_same_resolution_on_any_boom(changes):
         assert ny == k * boom_mesh.CELLS_PER_HEIGHT
         aspect = (boom.length / nx) / (boom.height / ny)
         assert abs(aspect / boom_mesh.CELL_ASPECT - 1) <= 0.5 / base[0]   # the aspect up to rounding nx
-        assert nz % 2 == 0 and abs(boom.width / nz - boom.height / ny) <= boom.height / ny  # even; cells ~ square across
+        # even; cells ~ square across
+        assert nz % 2 == 0 and abs(boom.width / nz - boom.height / ny) <= boom.height / ny
     # the same boom scaled up has the same cell counts
     assert level_cells("paper", boom) == level_cells("paper", boom.with_(**{k: 2 * v for k, v in changes.items()}))
 

@@ -60,7 +60,8 @@ def test_the_check_fails_on_a_broken_image_and_a_logged_error(tmp_path):
                     "<nav id='contents'><a href='#nowhere'>dead link</a></nav>"
                     f"<figure id='good'><img src='data:image/png;base64,{good}' data-min-font-px='12'></figure>"
                     "<figure id='broken'><img src='data:image/png;base64,iVBORw0KGgoAAAA='></figure>"
-                    f"<figure id='shrunk'><img src='data:image/png;base64,{good}' width='2' data-min-font-px='12'></figure>"
+                    f"<figure id='shrunk'><img src='data:image/png;base64,{good}' width='2' "
+                    "data-min-font-px='12'></figure>"
                     "<script>console.error('something went wrong')</script></body></html>")
     problems = browser.check(browser.probe(page, width=1400))
     text = "\n".join(problems)

@@ -64,7 +64,8 @@ def test_without_gravity_the_second_order_model_is_the_linear_one():
         linear, second = statics.newton(model, phi), statics.newton(model, phi, second_order=True)
         assert abs(second.tip_deflection - linear.tip_deflection) <= 2e-4 * abs(linear.tip_deflection)
     heavy = assemble(PAPER, 16)
-    linear, second = statics.newton(heavy, math.radians(60.0)), statics.newton(heavy, math.radians(60.0), second_order=True)
+    linear, second = (statics.newton(heavy, math.radians(60.0)),
+                      statics.newton(heavy, math.radians(60.0), second_order=True))
     assert abs(second.tip_deflection - linear.tip_deflection) > 1e-2 * abs(linear.tip_deflection)
 
 
@@ -110,7 +111,8 @@ def test_second_order_statics_is_the_direct_solve_of_K_plus_K_sigma():
     model, phi = assemble(PAPER.with_(tip_mass=50.0), 16), math.radians(60.0)
     second = statics.newton(model, phi, second_order=True)
     N = geometric.axial_force(model, second.e, second.multipliers, phi, deformed=True)
-    summed = BoomModel(**{**model.__dict__, "stiffness": (model.stiffness + geometric.geometric_stiffness(model, N)).tocsc()})
+    summed = BoomModel(**{**model.__dict__,
+                          "stiffness": (model.stiffness + geometric.geometric_stiffness(model, N)).tocsc()})
     st = statics._Statics(summed, phi)
     c = split.condense(summed.stiffness, summed)
     q = split.at_angle(c, st.R, st.e0[cons.local_dofs(summed)], unrotate(st.Q, st.R), phi, summed.boom)

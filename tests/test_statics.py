@@ -53,7 +53,8 @@ def test_constraint_jacobian_and_curvature_against_finite_differences():
     h = 1e-6
     for k in range(cons.N_LOCAL):
         xp, xm = x.copy(), x.copy()
-        xp[k] += h; xm[k] -= h
+        xp[k] += h
+        xm[k] -= h
         # C is at most quadratic: central differences are exact up to round-off
         np.testing.assert_allclose(J[:, k], (c.value(xp, PHI) - c.value(xm, PHI)) / (2 * h), atol=1e-9)
         np.testing.assert_allclose(Hs[:, k], (c.jacobian(xp).T @ lam - c.jacobian(xm).T @ lam) / (2 * h),
@@ -91,7 +92,8 @@ def test_moment_force_is_the_work_of_the_moment_and_its_derivative():
     Q, dQ = c.moment_force(x), c.moment_stiffness(x)
     for k in range(cons.N_LOCAL):
         xp, xm = x.copy(), x.copy()
-        xp[k] += h; xm[k] -= h
+        xp[k] += h
+        xm[k] -= h
         assert Q[k] == pytest.approx(PAPER.bending_moment * (theta(xp) - theta(xm)) / (2 * h), abs=1e-5)
         np.testing.assert_allclose(dQ[:, k], (c.moment_force(xp) - c.moment_force(xm)) / (2 * h), atol=1e-3)
     # for the rigid boom the section turns by phi and M_B is counter-clockwise about +r3
@@ -108,7 +110,8 @@ def test_terms_are_the_force_and_tangent_of_newton():
     h = 1e-7
     for k in range(cons.N_LOCAL):
         xp, xm = x.copy(), x.copy()
-        xp[k] += h; xm[k] -= h
+        xp[k] += h
+        xm[k] -= h
         np.testing.assert_allclose(G[:, k], (c.terms(xp, lam, PHI)[2] - c.terms(xm, lam, PHI)[2]) / (2 * h),
                                    atol=1e-3)
     assert c.terms(x, lam, PHI, exact=False)[3] is None

@@ -111,7 +111,8 @@ def cmd_table(args) -> int:
         flagged = [r for r in rows if r["tip_mass"] == m and r["small_deformation_warning"]]
         if flagged:
             worst = max(flagged, key=lambda r: r["w_over_length"])
-            print(f"   ! {len(flagged)} of {len(rows) // len(PAPER_TIP_MASSES)} cases; the worst (N = {worst['n_nodes']}, "
+            print(f"   ! {len(flagged)} of {len(rows) // len(PAPER_TIP_MASSES)} cases; "
+                  f"the worst (N = {worst['n_nodes']}, "
                   f"{worst['angle_deg']:g} deg): {worst['small_deformation_warning']}")
     times = {k: sum(r[f"{k}_seconds"] for r in rows) for k in ("assembly", "newton", "split", "partitioned")}
     print(f"\n{len(rows)} cases, seconds: assembly {times['assembly']:.3f}, Newton {times['newton']:.3f}, "
@@ -178,8 +179,10 @@ def main(argv=None) -> int:
     p.add_argument("--repeat", type=int, default=5, help="repetitions of each timing (the best is shown)")
     p.add_argument("--json", type=Path, default=None, help="also write the figures (s) to this JSON file")
     p.set_defaults(run=cmd_benchmark)
-    p = sub.add_parser("baseline", help="compare the quick campaign with (or --write) the committed regression baseline")
-    p.add_argument("--write", action="store_true", help="rewrite verify/baseline/paper-quick.json after an intended change")
+    p = sub.add_parser("baseline",
+                       help="compare the quick campaign with (or --write) the committed regression baseline")
+    p.add_argument("--write", action="store_true",
+                   help="rewrite verify/baseline/paper-quick.json after an intended change")
     p.set_defaults(run=cmd_baseline)
     args = parser.parse_args(argv)
     try:

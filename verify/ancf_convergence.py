@@ -259,7 +259,8 @@ def _text(rows, settings) -> list[str]:
                 kind = "not only phase: its f₁ error does not explain it"
             text.append(f"Its steady-stage gap of {_pct(steady['gap_swing'], 1)} % of the swing has a spatial part of "
                         f"{_pct(steady['spatial_swing'], 1)} % (against N = {limit}) and a temporal part of "
-                        f"{_pct(steady['temporal_swing'], 1)} %; its f₁ is {_pct(steady['frequency_error'], 3)} % off the "
+                        f"{_pct(steady['temporal_swing'], 1)} %; its f₁ is "
+                        f"{_pct(steady['frequency_error'], 3)} % off the "
                         f"reference's, which predicts a post-braking amplitude error of {_pct(predicted, 1)} % against "
                         f"the {_pct(measured, 1)} % measured: {kind}.")
     if limit in by_n:
@@ -274,8 +275,10 @@ def _text(rows, settings) -> list[str]:
                                       f"({_pct(st['gap_aligned_stage'], 1)} % once the phase is aligned)"
                                       + _temporal_note(by_n, settings) if st else "") + ".")
     if sens is not None and f_ref:
-        text.append(f"Sensitivity: d ln A / d ln f₁ = {sens:.1f} for the post-braking amplitude A at the reference's f₁ "
-                    f"(f₁ T = {f_ref * post_braking.T_BRAKE:.3f}, T = {post_braking.T_BRAKE:g} s), so a 0.3 % frequency "
+        text.append(f"Sensitivity: d ln A / d ln f₁ = {sens:.1f} for the post-braking amplitude A "
+                    "at the reference's f₁ "
+                    f"(f₁ T = {f_ref * post_braking.T_BRAKE:.3f}, T = {post_braking.T_BRAKE:g} s), "
+                    "so a 0.3 % frequency "
                     f"error alone moves A by about {abs(sens) * 0.3:.0f} %; a steady-stage amplitude error near the "
                     "predicted column is phase, the rest is model.")
     return [" ".join(text)]
@@ -295,8 +298,8 @@ def report_lines(rows, study=None) -> list[str]:
           "the best time shift (within half a period); \"time scaled\" compares w(t f_ref / f₁) with the reference, "
           "which aligns the vibration started at t = 0 over a whole stage (starting, luffing); after braking two "
           "vibrations started 5 s apart are superposed and no one shift or scaling aligns both, so there the "
-          "amplitude error and the predicted column say what the frequency does. The predicted column is the post-braking "
-          "amplitude error "
+          "amplitude error and the predicted column say what the frequency does. The predicted column is the "
+          "post-braking amplitude error "
           "that the f₁ error alone causes (verify/post_braking.py).", ""]
     groups = {}
     for r in rows:

@@ -91,7 +91,7 @@ def main(repeat=5, json_file=None):
           + "\n  with the element matrices computed afresh: " + ", ".join(f"{m} {t:.4f} s" for m, t in cold.items()))
     if json_file:
         from .cache import write_json_atomic
-        write_json_atomic(json_file, {"table_seconds": table, "table_seconds_cold": cold, "per_node_count": rows, "repeat": repeat,
-                                      "units": "seconds; phi = 30 deg, m = 0 for per_node_count"})
+        write_json_atomic(json_file, {"table_seconds": table, "table_seconds_cold": cold, "per_node_count": rows,
+                                      "repeat": repeat, "units": "seconds; phi = 30 deg, m = 0 for per_node_count"})
         print(f"written {json_file}")
     return rows

@@ -4,8 +4,8 @@ ran on; atomic writes.
 A record's key (`case_key`) hashes its kind, its inputs, a digest of the source files that produce it
 (the model's packages and the module that builds the record: each call site of the campaign's Runner
 names them) and the versions of the numerical libraries (`library_versions`): a change to any of them
-recomputes the record. A record is written atomically, so an interrupted run leaves either the whole record or nothing, with
-the usual permissions (ancf/files.py, the one atomic writer).
+recomputes the record. A record is written atomically, so an interrupted run leaves either the whole record or nothing,
+with the usual permissions (ancf/files.py, the one atomic writer).
 """
 from __future__ import annotations
 

@@ -44,7 +44,8 @@ class Campaign:
     solid_levels: tuple
     support: str
     check_support: str
-    nonlinear_levels: tuple         # [reference] nonlinear_levels: the nonlinear solid's levels (verify/second_order.py)
+    nonlinear_levels: tuple         # [reference] nonlinear_levels: the nonlinear solid's levels
+                                    # (verify/second_order.py)
     judged_by: str
     gated_nodes: int
     tolerance: float

@@ -82,7 +82,8 @@ def load_dynamic(table: dict, source: str, ranks: int = 1) -> DynamicCampaign | 
     profiles = tuple(table.get("profiles", ["paper"]))
     for p in profiles:
         if p not in luffing.PROFILES:
-            raise CampaignError(f"{source}: dynamic.profiles: unknown profile {p!r}; known: {', '.join(luffing.PROFILES)}")
+            raise CampaignError(f"{source}: dynamic.profiles: unknown profile {p!r}; "
+                                f"known: {', '.join(luffing.PROFILES)}")
     dt, t_end, rtol = table.get("dt", 1e-3), table.get("t_end", 10.0), table.get("check_rtol", 1e-9)
     for key, value in (("dt", dt), ("t_end", t_end), ("check_rtol", rtol)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or not math.isfinite(value):

@@ -17,7 +17,8 @@ braking 5-5.5 s, steady-state vibration 5.5-10 s. Per stage and model, against t
   the swing is one scale for every stage;
 - phase-aligned error: the max |w(t + tau) - w_ref(t)| over the stage after the time shift tau that
   minimizes it (searched over shifts within half a reference period either way; the same sign
-  convention as the phase lag, which it refines from a correlation to the max norm), relative to the stage amplitude (`aligned_error`) and to the swing
+  convention as the phase lag, which it refines from a correlation to the max norm), relative to the stage amplitude
+  (`aligned_error`) and to the swing
   (`aligned_error_swing`), with tau as `aligned_shift_s` (positive when w lags). A pure phase error
   leaves it near zero; an amplitude or shape error stays in it. Before t = 0 w is at rest (its
   first value); stage points whose t + tau falls beyond the recorded run are left out (shifts that
@@ -130,7 +131,8 @@ def stage_metrics(t, w, t_ref, w_ref, reference_frequency, swing=None, stages=ST
             "stage": name, "start": start, "end": end,
             "max_error": float(np.max(np.abs(ws - rs)) / amp_ref) if amp_ref > 0 else math.nan,
             "max_abs_error": float(np.max(np.abs(ws - rs))),
-            "amplitude_ref": float(amp_ref), "amplitude_error": float((amp - amp_ref) / amp_ref) if amp_ref else math.nan,
+            "amplitude_ref": float(amp_ref),
+            "amplitude_error": float((amp - amp_ref) / amp_ref) if amp_ref else math.nan,
             "frequency": f, "frequency_ref": f_ref,
             "frequency_error": (f - f_ref) / f_ref if f and f_ref else None,
             "phase_lag_s": lag, "phase_lag_deg": 360.0 * lag / period if period else None,

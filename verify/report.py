@@ -276,7 +276,8 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
         for profile in d["profiles"]:
             for m in d["tip_masses"]:
                 figures[f"dynamic_{profile}_m{m:g}.png"] = figure_dynamic_history(dyn, profile, m)
-                figures[f"dynamic_{profile}_m{m:g}_stages.png"] = figure_dynamic_history(dyn, profile, m, window="stages")
+                figures[f"dynamic_{profile}_m{m:g}_stages.png"] = figure_dynamic_history(
+                    dyn, profile, m, window="stages")
     animation = figure_animation(dyn, c["boom"], c["gated_nodes"]) if dyn else None
     if animation:
         figures["luffing_animation.gif"] = animation[0]
@@ -309,7 +310,8 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
         facts.append(f"Dynamic gate, N = {c['gated_nodes']} against the modal 3D reference: "
                      + ("PASS" if dyn_verdict["passed"] else "FAIL (" + "; ".join(dyn_verdict["failing"]) + ")")
                      + f" (first in-plane frequency within {100 * tol['frequency']:g} %, starting stage within "
-                     f"{100 * tol['starting']:g} % of the swing, luffing amplitude within {100 * tol['luffing_amplitude']:g} %, "
+                     f"{100 * tol['starting']:g} % of the swing, "
+                     f"luffing amplitude within {100 * tol['luffing_amplitude']:g} %, "
                      "each with the reference's own error added).")
     if dyn_unc:
         worst = max(dyn_unc, key=lambda r: r["total"])
@@ -325,7 +327,8 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     facts += verdict["notes"]
     if verdict["small_deformation"]:
         facts.append(f"Beyond the small-deformation assumption ({len(verdict['small_deformation'])} cases): "
-                     + "; ".join(verdict["small_deformation"][:5]) + ("; ..." if len(verdict["small_deformation"]) > 5 else ""))
+                     + "; ".join(verdict["small_deformation"][:5])
+                     + ("; ..." if len(verdict["small_deformation"]) > 5 else ""))
     if not passed:
         facts += [f"FAIL {f}" for f in verdict["failing"]]
     md = [f"# {c['title']}", "", f"**{title_line}**", ""] + [f"- {f}" for f in facts] + [
@@ -382,8 +385,8 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
 
 def _write_csv(path, rows):
     fields = ["n_nodes", "angle_deg", "tip_mass", "method", "w_ancf", "w_newton", "w_split", "split_minus_newton",
-              "w_ref", "ref_error", "ref_rule", "rel_error", "error_bound", "gated", "passed", "w_euler_bernoulli", "w_timoshenko",
-              "newton_iterations", "split_iterations", "newton_residual", "split_residual"]
+              "w_ref", "ref_error", "ref_rule", "rel_error", "error_bound", "gated", "passed", "w_euler_bernoulli",
+              "w_timoshenko", "newton_iterations", "split_iterations", "newton_residual", "split_residual"]
     buf = io.StringIO()
     buf.write("# lengths in m, errors as fractions; w is the tip deflection along e_y(phi)\n")
     writer = csv.DictWriter(buf, fieldnames=fields, extrasaction="ignore")
@@ -487,7 +490,8 @@ def captions_for(c, figures, results) -> dict:
             else:
                 ref = ("no paper figure: the smoothed profile is this project's second case" if profile != "paper"
                        else "no paper figure for this tip mass")
-            caps[name] = f"w(t), {profile} profile, m = {m:g} kg" + (", by stage" if stages else ", the whole run") + f" ({ref})"
+            caps[name] = (f"w(t), {profile} profile, m = {m:g} kg" + (", by stage" if stages else ", the whole run")
+                          + f" ({ref})")
     return caps
 
 
@@ -533,10 +537,12 @@ def paraview_lines(listing, folder="paraview") -> list[str]:
     lines = ["| file | model | angle (deg) | tip mass (kg) | tip deflection w (mm) | contents |",
              "|---|---|---|---|---|---|"]
     for f in listing:
-        lines.append(f"| {folder}/{f['file']} | {f['model']} | {'' if f['angle_deg'] is None else format(f['angle_deg'], 'g')} "
+        lines.append(f"| {folder}/{f['file']} | {f['model']} | "
+                     f"{'' if f['angle_deg'] is None else format(f['angle_deg'], 'g')} "
                      f"| {f['tip_mass']:g} | {1e3 * f['w']:.4f}{' (at the end)' if f['angle_deg'] is None else ''} "
                      f"| {f['what']}"
-                     + (f"; largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa" if 'von_mises_max' in f else "")
+                     + (f"; largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa"
+                        if 'von_mises_max' in f else "")
                      + " |")
     return lines
 
@@ -587,10 +593,12 @@ def figure_dynamic_history(dyn, profile, mass, window=None):
                              figsize=(FULL_WIDTH, 4.6) if window is None else (FULL_WIDTH, 8.4), squeeze=False)
     for ax, (title, a, b) in zip(axes.ravel(), windows):
         for r in ancf:
-            t = np.asarray(r["t"]); m = (t >= a) & (t <= b)
+            t = np.asarray(r["t"])
+            m = (t >= a) & (t <= b)
             ax.plot(t[m], 1e3 * np.asarray(r["w"])[m], lw=0.9, label=f"ANCF N = {r['n_nodes']}")
         for r in solid:
-            t = np.asarray(r["t"]); m = (t >= a) & (t <= b)
+            t = np.asarray(r["t"])
+            m = (t >= a) & (t <= b)
             ax.plot(t[m], 1e3 * np.asarray(r["w"])[m], "k-", lw=1.8, alpha=0.7,
                     label=f"3D solid, {r['level']}, {r['modes']} modes")
         ax.set(title=title, xlabel="t (s)", ylabel="w (mm)")
@@ -615,7 +623,8 @@ def animation_run(dyn, n_nodes):
     first = (dyn["campaign"]["profiles"][0], dyn["campaign"]["tip_masses"][0])
     pick = [r for r in shaped if (r["profile"], r["tip_mass"]) == first] or shaped
     run = next((r for r in pick if r["n_nodes"] == n_nodes), max(pick, key=lambda r: r["n_nodes"]))
-    solid = next((r for r in dyn["runs"]["solid"] if (r["profile"], r["tip_mass"]) == (run["profile"], run["tip_mass"])),
+    solid = next((r for r in dyn["runs"]["solid"]
+                  if (r["profile"], r["tip_mass"]) == (run["profile"], run["tip_mass"])),
                  None)
     return run, solid
 
@@ -710,7 +719,8 @@ def figure_animation(dyn, boom, n_nodes):
         cursor.set_xdata([t, t])
         return rigid_line, ancf_line, solid_dot, stamp, cursor
 
-    gif = _gif(fig, draw, frames, duration_ms=1000 * step * float(np.diff(t_shape).mean()) if len(t_shape) > 1 else 1000)
+    gif = _gif(fig, draw, frames,
+               duration_ms=1000 * step * float(np.diff(t_shape).mean()) if len(t_shape) > 1 else 1000)
     font_px = _smallest_font_px(fig) * ANIMATION_DPI / DPI
     plt.close(fig)
     caption = (f"The luffing motion, {run['profile']} profile, m = {run['tip_mass']:g} kg, {t_shape[0]:g}-"

@@ -150,7 +150,8 @@ def solid_reference(part: dict) -> dict:
         lin = estimate(h, [p[case]["w_linear"] for p in per])
         changes = [(p[case]["w"] - p[case]["w_linear"]) / abs(p[case]["w_linear"]) for p in per]
         out[case] = {"w_nonlinear": nl.value, "error_nonlinear": nl.error, "order_nonlinear": nl.order,
-                     "rule_nonlinear": nl.rule, "w_linear": lin.value, "error_linear": lin.error, "order_linear": lin.order,
+                     "rule_nonlinear": nl.rule, "w_linear": lin.value,
+                     "error_linear": lin.error, "order_linear": lin.order,
                      "levels_nonlinear": [p[case]["w"] for p in per], "change_per_level": changes}
     return out
 
@@ -241,12 +242,14 @@ def report_lines(results: dict, judged: dict | None) -> list[str]:
                      + (f"{_pct(r['change_solid'], '+.3f')} | {_pct(r['change_difference'])} | "
                         f"{_pct(r['error_nonlinear'], '.4f')} |" if "error" in r else "- | - | - |"))
     lines.append("")
-    lines.append("change = (w_second-order - w_linear) / |w_linear| for ANCF-FFR, (w_nonlinear - w_linear) / |w_linear| "
+    lines.append("change = (w_second-order - w_linear) / |w_linear| for ANCF-FFR, "
+                 "(w_nonlinear - w_linear) / |w_linear| "
                  f"for the solid (negative: further toward the ground); acceptance: the two within "
                  f"{100 * CHANGE_TOLERANCE:g} % of w, and 2nd-order ANCF within 0.6 % of the nonlinear solid.")
     judged = [r for r in rows if "error" in r]
     if judged:
-        lines.append(f"Largest |change ANCF - change solid|: {100 * max(r['change_difference'] for r in judged):.4f} % of w "
+        lines.append("Largest |change ANCF - change solid|: "
+                     f"{100 * max(r['change_difference'] for r in judged):.4f} % of w "
                      f"(target {100 * CHANGE_TOLERANCE:g} %). The nonlinear reference's own estimated error: at most "
                      f"{100 * max(r['error_nonlinear'] for r in judged):.4f} %.")
     check = step_check(part)

@@ -101,7 +101,8 @@ def dynamic_verdict(results: dict) -> dict | None:
                            f"{f_ref or math.nan:.4f} Hz", measured, f_own.get(key)))
             checks.append((where, "starting", "starting stage, max error of the swing", r["max_error_swing"], ref_own))
         if r["stage"] == "luffing":
-            amp_own = ref_own * r["swing_ref"] / r["amplitude_ref"] if ref_own is not None and r["amplitude_ref"] else None
+            amp_own = (ref_own * r["swing_ref"] / r["amplitude_ref"] if ref_own is not None and r["amplitude_ref"]
+                       else None)
             checks.append((where, "luffing_amplitude", "luffing stage amplitude", abs(r["amplitude_error"]), amp_own))
     results_rows = []
     for where, criterion, what, measured, ref_own in checks:
@@ -137,7 +138,8 @@ def second_order_verdict(results: dict) -> dict | None:
             failing.append(f"second order N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg: "
                            f"error {_pct(r['error'])} + the nonlinear reference's own error "
                            f"{_pct(r['error_nonlinear'])} = {_pct(r['error_bound'])}, not below {100 * tol:g} %")
-    notes = [f"The nonlinear reference's own error assumes order 2 (two levels) in {sum(1 for r in rows if r.get('rule_nonlinear') == 'assumed-order')} cases."] \
+    notes = [f"The nonlinear reference's own error assumes order 2 (two levels) in "
+             f"{sum(1 for r in rows if r.get('rule_nonlinear') == 'assumed-order')} cases."] \
         if any(r.get("rule_nonlinear") == "assumed-order" for r in rows) else []
     if any(r.get("rule_nonlinear") == "spread" for r in rows):
         notes.append("The second gate row judged with an unconverged nonlinear reference (the spread of its levels).")
