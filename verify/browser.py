@@ -33,13 +33,13 @@ PROBE = """<script>
 window.__probe_errors = [];
 window.addEventListener('error', function (e) {
   var t = e.target;
-  window.__probe_errors.push(t && t.tagName ? 'failed to load ' + t.tagName + ' ' + \
-(t.currentSrc || t.src || '').slice(0, 60)
-                                           : 'error: ' + e.message);
+  window.__probe_errors.push(t && t.tagName
+    ? 'failed to load ' + t.tagName + ' ' + (t.currentSrc || t.src || '').slice(0, 60)
+    : 'error: ' + e.message);
 }, true);
 (function () { var ce = console.error; console.error = function () {
-  window.__probe_errors.push('console.error: ' + Array.prototype.join.call(arguments, ' ')); \
-ce.apply(console, arguments); }; })();
+  window.__probe_errors.push('console.error: ' + Array.prototype.join.call(arguments, ' '));
+  ce.apply(console, arguments); }; })();
 window.addEventListener('load', function () {
   var images = Array.prototype.map.call(document.images, function (i) {
     var f = i.closest('figure');
@@ -48,8 +48,8 @@ window.addEventListener('load', function () {
             caption: f && f.querySelector('figcaption') ? f.querySelector('figcaption').textContent : ''};
   });
   var links = Array.prototype.map.call(document.querySelectorAll('nav#contents a'), function (a) {
-    var id = a.getAttribute('href').slice(1); \
-return {href: id, text: a.textContent, target: !!document.getElementById(id)};
+    var id = a.getAttribute('href').slice(1);
+    return {href: id, text: a.textContent, target: !!document.getElementById(id)};
   });
   var pre = document.createElement('pre'); pre.id = 'browser-probe';
   pre.textContent = JSON.stringify({images: images, links: links, errors: window.__probe_errors,
