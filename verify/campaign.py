@@ -8,6 +8,7 @@ and `force` recomputes everything.
 """
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import math
 import threading
@@ -222,8 +223,32 @@ class Runner:
 
 
 
+def _solid_side(c: Campaign, runner, boom_inputs: dict, solid_code: str) -> dict:
+    """The static solid's units, each a subprocess, one after another: the levels, their ParaView
+    fields, the second support realization and the second-order part (whose nonlinear solid is most
+    of it). run_campaign runs this beside the ANCF side, on the other core."""
+    solid_levels = {}
+    for level in c.solid_levels:
+        inputs = {"boom": boom_inputs, "level": level, "support": c.support}
+        solid_levels[level] = runner(f"solid {level} ({c.support})", "solid-units", inputs, solid_code,
+                                     lambda: solid_process.static_units(c.boom, level, c.support, c.ranks))
+    fields = paraview.collect(c, runner)           # the ParaView files' data (verify/paraview.py)
+    support_check = None
+    if c.check_support and c.solid_levels:
+        level = "paper" if "paper" in c.solid_levels else c.solid_levels[-1]
+        inputs = {"boom": boom_inputs, "level": level, "support": c.check_support}
+        support_check = runner(f"solid {level} ({c.check_support})", "solid-units", inputs, solid_code,
+                               lambda: solid_process.static_units(c.boom, level, c.check_support, c.ranks))
+    second = (second_order.run(c, runner, boom_inputs, source_digest) if c.second_order else None)
+    return {"solid_levels": solid_levels, "paraview": fields, "support_check": support_check,
+            "second_order": second, "nonlinear": second_order.legacy_nonlinear(second)}
+
+
 def run_campaign(c: Campaign, force: bool = False, progress=print, cache: ResultCache | None = None) -> dict:
-    """All results of a campaign as plain data (JSON-ready); see verify/report.py for their use."""
+    """All results of a campaign as plain data (JSON-ready); see verify/report.py for their use.
+
+    The static solid's subprocesses (`_solid_side`) run in a thread beside the ANCF runs, the 3D
+    picture and the dynamic part (which runs its modal solid beside its own ANCF runs)."""
     runner = Runner(cache or ResultCache(), force, progress)
     boom_inputs = dataclasses.asdict(c.boom)
     ancf_code, solid_code = source_digest(*ancf_cases.SOURCES), source_digest(*solid_process.STATIC_SOURCES)
@@ -238,21 +263,21 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
                 ancf.append(runner(f"ANCF N={n:3d} phi={a:4.1f} deg m={m:g} kg", "ancf-static", inputs,
                                    ancf_code, lambda: ancf_cases.static_case(c.boom.with_(tip_mass=m), n, a,
                                                                              c.method, c.p)))
+    with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool:
+        solid_future = pool.submit(_solid_side, c, runner, boom_inputs, solid_code)
+        ancf_side = _ancf_side(c, runner, boom_inputs, progress)
+        solid = solid_future.result()
+    results = {"campaign": {k: v for k, v in dataclasses.asdict(c).items() if k not in ("boom", "dynamic")}
+               | {"boom": boom_inputs}, "ancf": ancf, **solid, **ancf_side,
+               "code": {"ancf": ancf_code, "solid": solid_code},
+               "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
+                       "reused": runner.reused, "peak_memory_bytes": _peak_memory()}}
+    results["provenance"] = provenance(results)
+    return results
 
-    solid_levels = {}
-    for level in c.solid_levels:
-        inputs = {"boom": boom_inputs, "level": level, "support": c.support}
-        solid_levels[level] = runner(f"solid {level} ({c.support})", "solid-units", inputs, solid_code,
-                                     lambda: solid_process.static_units(c.boom, level, c.support, c.ranks))
-    fields = paraview.collect(c, runner)           # the ParaView files' data (verify/paraview.py)
-    support_check = None
-    if c.check_support and c.solid_levels:
-        level = "paper" if "paper" in c.solid_levels else c.solid_levels[-1]
-        inputs = {"boom": boom_inputs, "level": level, "support": c.check_support}
-        support_check = runner(f"solid {level} ({c.check_support})", "solid-units", inputs, solid_code,
-                               lambda: solid_process.static_units(c.boom, level, c.check_support, c.ranks))
-    second = (second_order.run(c, runner, boom_inputs, source_digest) if c.second_order else None)
-    nonlinear = second_order.legacy_nonlinear(second)
+
+def _ancf_side(c: Campaign, runner, boom_inputs: dict, progress) -> dict:
+    """Beam theory, the 3D picture, the dynamic part and the split-iteration study (run_campaign)."""
     beam = [{"angle_deg": a, "tip_mass": m,
              "euler_bernoulli": beam_theory.tip_deflection(c.boom.with_(tip_mass=m), math.radians(a)),
              "timoshenko": beam_theory.tip_deflection(c.boom.with_(tip_mass=m), math.radians(a), "timoshenko"),
@@ -279,16 +304,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
     study = (split_study.run_study(c.split_study, c, runner, boom_inputs,
                                    source_digest("ancf", "verify/split_study.py"))
              if c.split_study else None)
-    results = {"campaign": {k: v for k, v in dataclasses.asdict(c).items() if k not in ("boom", "dynamic")}
-            | {"boom": boom_inputs},
-            "ancf": ancf, "solid_levels": solid_levels, "support_check": support_check,
-            "nonlinear": nonlinear, "beam_theory": beam, "dynamic": dynamic, "render": render,
-            "split_study": study, "second_order": second, "paraview": fields,
-            "code": {"ancf": ancf_code, "solid": solid_code},
-            "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
-                    "reused": runner.reused, "peak_memory_bytes": _peak_memory()}}
-    results["provenance"] = provenance(results)
-    return results
+    return {"beam_theory": beam, "render": render, "dynamic": dynamic, "split_study": study}
 
 
 def _peak_memory() -> dict:
