@@ -53,12 +53,13 @@ from scipy.linalg import lapack
 
 from . import constraints as cons
 from . import luffing
-from . import split, stopping
+from . import geometric, split, stopping
 from .files import write_text_atomic
 from .assembly import BoomModel, assemble, node_dofs, rotate, unrotate
 from .problem import Boom, frame
 from .statics import ConvergenceError
 from .statics import newton as static_newton
+from .statics import second_order_newton
 
 BETA, GAMMA = 0.25, 0.5       # eqs. 59, 60 (and after eq. 61): the trapezoidal rule, no numerical damping
 N_LOCAL = cons.N_LOCAL        # A1 r, A1 r_y, A2 r, A2 r_y
@@ -317,7 +318,6 @@ def initial_state(model: BoomModel, profile: luffing.Profile, second_order: bool
     """Static equilibrium at phi(0) (Newton on eq. 37), at rest; second_order: with K_sigma and the axial
     force as the steps take it (rigid tangent, ancf.geometric), so that the start is at rest there too."""
     if second_order:
-        from .geometric import newton as second_order_newton
         static = second_order_newton(model, profile(0.0)[0], deformed=False)
     else:
         static = static_newton(model, profile(0.0)[0])
@@ -344,8 +344,7 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
     check_method(method)
     sigma = None
     if second_order:
-        from .geometric import DynamicSigma
-        sigma = DynamicSigma(model)
+        sigma = geometric.DynamicSigma(model)
     p = split.check_p(p)
     for name, value in (("dt", dt), ("t_end", t_end)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):

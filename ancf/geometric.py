@@ -40,12 +40,12 @@ rigid e_x(phi) in the first pass, the deformed r_x / |r_x| of the previous solut
 An axial force from the constitutive law (E A u_x,x) would not do: the nodal r_x is shared at A2, so
 the element cannot carry the jump of N that the pin force makes there.
 
-Statics (`newton`): eq. 37 with K + K_sigma, the moment stiffness and the constraint curvature exact,
-N(x) taken from the solution itself, on the one condensation and factorization of the linear K
-(ancf.statics, ancf.split) for every angle and tip mass: K_sigma u is moved to the right side and the
-pair (u, N) iterated to a fixed point, each pass a linear-model Newton solve with the loads
-Q_g - K_sigma(N_k) u_k. The first pass is the linear solution; the passes contract by about the ratio
-of the axial force to the buckling load.
+Statics (ancf.statics.second_order_newton): eq. 37 with K + K_sigma, the moment stiffness and the
+constraint curvature exact, N(x) taken from the solution itself, on the one condensation and
+factorization of the linear K (ancf.statics, ancf.split) for every angle and tip mass: K_sigma u is
+moved to the right side and the pair (u, N) iterated to a fixed point, each pass a linear-model
+Newton solve with the loads Q_g - K_sigma(N_k) u_k. The first pass is the linear solution; the passes
+contract by about the ratio of the axial force to the buckling load.
 
 Dynamics (`DynamicSigma`, used by ancf.dynamics.simulate(second_order=True)): N(x, t) with the rigid
 tangent e_x(phi(t)) and the pin force of the current multipliers, so that
@@ -55,30 +55,25 @@ factorization: K_sigma u goes to the right side of each step at the last step's 
 (ancf.dynamics.newmark_step), so the step solves A u = b - K_sigma u_n instead of (A + K_sigma) u = b.
 The difference, A^{-1} K_sigma (u_(n+1) - u_n), is small: K_sigma is a few percent of K in the bending
 modes it changes and A = M / (beta dt^2) + K exceeds K; at the Newmark predictor (u_n + dt v_n + dt^2 / 2 a_n) instead,
-the stiff modes' accelerations made it unstable at N = 200. `iterated_step` repeats the step with
+the stiff modes' accelerations made it unstable at N = 200. The tests repeat the step with
 u_n replaced by the step's own u until it is stationary (the exact (A + K_sigma) u = b, at one more
-solve per pass): the tests compare the two. The static start (ancf.dynamics.initial_state) is `newton` with the rigid
+solve per pass) and compare the two. The static start (ancf.dynamics.initial_state) is
+ancf.statics.second_order_newton with the rigid
 tangent, the dynamics' own axial force; the deformed tangent of the static table adds the transverse loads'
 component along the slope (at phi = 0 the only axial force), which the dynamics leaves out.
 """
 from __future__ import annotations
 
 import dataclasses
-import time
 from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
 
-from . import constraints as cons
-from . import element, split
-from . import statics
-from .assembly import BoomModel, rotate, unrotate
+from . import element
+from .assembly import BoomModel
 from .problem import frame
 
-FIXED_POINT_TOL = 1e-11     # statics: the fixed point on N(x) and K_sigma u stops at this relative change of u
-MAX_PASSES = 60
-ANDERSON_DEPTH = 3          # passes remembered by the acceleration of the fixed point (`_anderson`)
 PIN_FORCE = slice(4, 7)     # lambda of eqs. 34-36: minus the pin force on A2's r
 
 
@@ -190,81 +185,6 @@ def axial_force(model: BoomModel, e: np.ndarray, multipliers: np.ndarray, phi: f
     return F @ frame(phi)[:, 0]
 
 
-def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
-           deformed: bool = True, fixed_point_tol: float = FIXED_POINT_TOL,
-           max_passes: int = MAX_PASSES) -> statics.StaticSolution:
-    """Second-order statics, (K + K_sigma(N)) u = loads with eq. 37's constraints and moment, N(x) from
-    the solution itself (module doc), on the linear model's one condensation of K:
-
-        u_(k+1) = Newton on eq. 37 with the loads Q_g - K_sigma(N_k) u_k,   N_k = N(x) of (u_k, lambda_k),
-
-    from u_0 = 0 (so that the first pass is the linear solution), until max |u_(k+1) - u_k| <=
-    fixed_point_tol max |u_(k+1)|. It contracts by about the ratio of the axial force to the buckling
-    load each pass, faster with Anderson's acceleration (`_anderson`); each pass is one
-    back-substitution and a warm-started Newton on the 18 condensed unknowns. deformed=False keeps the rigid tangent
-    e_x(phi) in N (as the dynamics does).
-    `iterations` counts the passes; the result is checked on eq. 37 with K + K_sigma."""
-    t0 = time.perf_counter()
-    st = statics._Statics(model, phi)
-    c = statics.stiffness_condensation(model)          # the linear model's, once per N
-    local = cons.local_dofs(model)
-    Q_bar = unrotate(st.Q, st.R)
-    u_D, X, lam = np.zeros(split.N_DEPENDENT), np.zeros(4), np.zeros(cons.N_CONSTRAINTS)
-    u = np.zeros(model.n_dof)
-    N = np.zeros_like(gauss_points(model))
-    outputs, residuals = [], []
-    for passes in range(1, max_passes + 1):
-        q = split.at_angle(c, st.R, st.e0[local], Q_bar - sigma_force(model, N, unrotate(u, st.R)), st.phi,
-                           model.boom)
-        u_D, X, lam, f_X, _, _ = split.newton(q, u_D, X, lam, max_iter)
-        g = statics._full_displacement(st, c, q, u_D, X, f_X)
-        change = np.abs(g - u).max() / max(np.abs(g).max(), np.finfo(float).tiny)   # 0 / 0: no load, no change
-        if change <= fixed_point_tol:
-            u = g
-            N = axial_force(model, st.e0 + u, lam, st.phi, deformed)
-            break
-        u = _anderson(outputs, residuals, g, g - u)
-        N = axial_force(model, st.e0 + u, lam, st.phi, deformed)
-    else:
-        raise statics.ConvergenceError(
-            f"second-order statics: the fixed point on K_sigma did not settle in {max_passes} passes at "
-            f"phi = {np.degrees(st.phi):.6g} deg, N = {model.n_nodes} (last change {change:.1e}); the axial "
-            "force may be near the buckling load")
-    return _checked(st, u, lam, N, passes, t0, tol)
-
-
-def _anderson(outputs: list, residuals: list, g: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """Anderson's acceleration of the fixed point u = G(u) (ours, depth ANDERSON_DEPTH): with the
-    outputs g_i = G(u_i) and residuals f_i = g_i - u_i of the last passes, the next u is
-    g - dG gamma, gamma the least-squares fit of f by the differences dF. The histories are updated."""
-    outputs.append(g)
-    residuals.append(f)
-    del outputs[:-ANDERSON_DEPTH - 1], residuals[:-ANDERSON_DEPTH - 1]
-    if len(outputs) < 2:
-        return g
-    dF = np.diff(np.array(residuals), axis=0).T
-    dG = np.diff(np.array(outputs), axis=0).T
-    gamma = np.linalg.lstsq(dF, f, rcond=None)[0]
-    return g - dG @ gamma
-
-
-def _checked(st, u, lam, N, passes, t0, tol) -> statics.StaticSolution:
-    """The StaticSolution, its force residual that of eq. 37 with K + K_sigma(N) (N of the solution)."""
-    r = st.force_residual(u, lam) + sigma_force(st.model, N, u)
-    c = st.constraints(u)
-    res, c_res = st.relative_residual(r, u), float(np.max(np.abs(c)))
-    if not (res <= 1e3 * max(tol, FIXED_POINT_TOL) and c_res <= 1e-14 * st.model.boom.length):
-        raise statics.ConvergenceError(
-            f"second-order statics at phi = {np.degrees(st.phi):.6g} deg, N = {st.model.n_nodes}: force "
-            f"residual {res:.3e} with K + K_sigma, constraint residual {c_res:.3e}")
-    e = st.e0 + u
-    return statics.StaticSolution(e=e, multipliers=lam, phi=st.phi, tip_deflection=st.model.tip_deflection(e, st.phi),
-                                  method="newton (second order)", iterations=passes, residual=float(res),
-                                  constraint_residual=c_res, seconds=time.perf_counter() - t0)
-
-
-# --- Dynamics ----------------------------------------------------------------------------------
-
 class DynamicSigma:
     """K_sigma(t) u = (g_x(phi) k_load + F_A2 . e_x(phi) k_pin) (x) I_3 u, two constant matrices."""
 
@@ -286,27 +206,3 @@ class DynamicSigma:
         c_load, c_pin = self.coefficients(phi, multipliers)
         U = u.reshape(-1, 3)
         return (c_load * (self.k_load @ U) + c_pin * (self.k_pin @ U)).reshape(u.shape)
-
-
-class _Fixed:
-    """A DynamicSigma whose force acts on a given displacement instead of the last step's."""
-
-    def __init__(self, sigma: DynamicSigma, u_bar: np.ndarray):
-        self.sigma, self.u_bar = sigma, u_bar
-
-    def force(self, u, phi, multipliers):
-        return self.sigma.force(self.u_bar, phi, multipliers).reshape(u.shape)
-
-
-def iterated_step(nm, state, profile, sigma: DynamicSigma, passes: int = 4, **options):
-    """ancf.dynamics.newmark_step repeated with K_sigma u at the previous pass's u (floating frame):
-    the fixed point solves (A + K_sigma) u = b exactly. Returns as newmark_step."""
-    from . import dynamics
-    new, iterations, residual = dynamics.newmark_step(nm, state, profile, sigma=sigma, **options)
-    for _ in range(passes - 1):
-        phi = profile(new.t)[0]
-        R = frame(phi)
-        u_bar = unrotate(new.e - rotate(nm.e0_bar, R), R)
-        new, its, residual = dynamics.newmark_step(nm, state, profile, sigma=_Fixed(sigma, u_bar), **options)
-        iterations += its
-    return new, iterations, residual

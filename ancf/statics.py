@@ -35,7 +35,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import constraints as cons
-from . import split, stopping
+from . import geometric, split, stopping
 from .assembly import BoomModel, rotate, unrotate
 from .problem import check_angle, frame
 
@@ -162,9 +162,8 @@ def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
            second_order: bool = False) -> StaticSolution:
     """Newton with the exact tangent on the condensed eq. 37 (ancf.split.newton), from the rigid boom;
     the solution is checked on the full eq. 37. second_order: with the geometric stiffness of the
-    axial force (ancf.geometric.newton; not the paper's model)."""
+    axial force (second_order_newton; not the paper's model)."""
     if second_order:
-        from .geometric import newton as second_order_newton
         return second_order_newton(model, phi, tol, max_iter)
     t0 = time.perf_counter()
     st = _Statics(model, phi)
@@ -254,6 +253,88 @@ def partitioned_newton(model: BoomModel, phi: float, relaxation: float = 1.0, to
         r0 = st.force_residual(u, np.zeros(cons.N_CONSTRAINTS))
         lam = -Cd_inv.T @ r0[d]
     return st.solution(u, lam, "partitioned-newton", it, t0, tol, at_floor=at_floor)
+
+
+# --- Second order (ancf.geometric; not the paper's model) -------------------------------------------
+FIXED_POINT_TOL = 1e-11     # the fixed point on N(x) and K_sigma u stops at this relative change of u
+MAX_PASSES = 60
+ANDERSON_DEPTH = 3          # passes remembered by the acceleration of the fixed point (`_anderson`)
+
+
+def second_order_newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
+           deformed: bool = True, fixed_point_tol: float = FIXED_POINT_TOL,
+           max_passes: int = MAX_PASSES) -> StaticSolution:
+    """Second-order statics, (K + K_sigma(N)) u = loads with eq. 37's constraints and moment, N(x) from
+    the solution itself (module doc), on the linear model's one condensation of K:
+
+        u_(k+1) = Newton on eq. 37 with the loads Q_g - K_sigma(N_k) u_k,   N_k = N(x) of (u_k, lambda_k),
+
+    from u_0 = 0 (so that the first pass is the linear solution), until max |u_(k+1) - u_k| <=
+    fixed_point_tol max |u_(k+1)|. It contracts by about the ratio of the axial force to the buckling
+    load each pass, faster with Anderson's acceleration (`_anderson`); each pass is one
+    back-substitution and a warm-started Newton on the 18 condensed unknowns. deformed=False keeps the rigid tangent
+    e_x(phi) in N (as the dynamics does).
+    `iterations` counts the passes; the result is checked on eq. 37 with K + K_sigma."""
+    t0 = time.perf_counter()
+    st = _Statics(model, phi)
+    c = stiffness_condensation(model)          # the linear model's, once per N
+    local = cons.local_dofs(model)
+    Q_bar = unrotate(st.Q, st.R)
+    u_D, X, lam = np.zeros(split.N_DEPENDENT), np.zeros(4), np.zeros(cons.N_CONSTRAINTS)
+    u = np.zeros(model.n_dof)
+    N = np.zeros_like(geometric.gauss_points(model))
+    outputs, residuals = [], []
+    for passes in range(1, max_passes + 1):
+        q = split.at_angle(c, st.R, st.e0[local], Q_bar - geometric.sigma_force(model, N, unrotate(u, st.R)), st.phi,
+                           model.boom)
+        u_D, X, lam, f_X, _, _ = split.newton(q, u_D, X, lam, max_iter)
+        g = _full_displacement(st, c, q, u_D, X, f_X)
+        change = np.abs(g - u).max() / max(np.abs(g).max(), np.finfo(float).tiny)   # 0 / 0: no load, no change
+        if change <= fixed_point_tol:
+            u = g
+            N = geometric.axial_force(model, st.e0 + u, lam, st.phi, deformed)
+            break
+        u = _anderson(outputs, residuals, g, g - u)
+        N = geometric.axial_force(model, st.e0 + u, lam, st.phi, deformed)
+    else:
+        raise ConvergenceError(
+            f"second-order statics: the fixed point on K_sigma did not settle in {max_passes} passes at "
+            f"phi = {np.degrees(st.phi):.6g} deg, N = {model.n_nodes} (last change {change:.1e}); the axial "
+            "force may be near the buckling load")
+    return _checked(st, u, lam, N, passes, t0, tol)
+
+
+def _anderson(outputs: list, residuals: list, g: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Anderson's acceleration of the fixed point u = G(u) (ours, depth ANDERSON_DEPTH): with the
+    outputs g_i = G(u_i) and residuals f_i = g_i - u_i of the last passes, the next u is
+    g - dG gamma, gamma the least-squares fit of f by the differences dF. The histories are updated."""
+    outputs.append(g)
+    residuals.append(f)
+    del outputs[:-ANDERSON_DEPTH - 1], residuals[:-ANDERSON_DEPTH - 1]
+    if len(outputs) < 2:
+        return g
+    dF = np.diff(np.array(residuals), axis=0).T
+    dG = np.diff(np.array(outputs), axis=0).T
+    gamma = np.linalg.lstsq(dF, f, rcond=None)[0]
+    return g - dG @ gamma
+
+
+def _checked(st, u, lam, N, passes, t0, tol) -> StaticSolution:
+    """The StaticSolution, its force residual that of eq. 37 with K + K_sigma(N) (N of the solution)."""
+    r = st.force_residual(u, lam) + geometric.sigma_force(st.model, N, u)
+    c = st.constraints(u)
+    res, c_res = st.relative_residual(r, u), float(np.max(np.abs(c)))
+    if not (res <= 1e3 * max(tol, FIXED_POINT_TOL) and c_res <= 1e-14 * st.model.boom.length):
+        raise ConvergenceError(
+            f"second-order statics at phi = {np.degrees(st.phi):.6g} deg, N = {st.model.n_nodes}: force "
+            f"residual {res:.3e} with K + K_sigma, constraint residual {c_res:.3e}")
+    e = st.e0 + u
+    return StaticSolution(e=e, multipliers=lam, phi=st.phi, tip_deflection=st.model.tip_deflection(e, st.phi),
+                                  method="newton (second order)", iterations=passes, residual=float(res),
+                                  constraint_residual=c_res, seconds=time.perf_counter() - t0)
+
+
+# --- Dynamics ----------------------------------------------------------------------------------
 
 
 METHODS = {"newton": newton, "split-iteration": split_iteration, "partitioned-newton": partitioned_newton}

@@ -8,8 +8,8 @@ import scipy.sparse as sp
 
 from ancf import dynamics, geometric, luffing, split, statics
 from ancf import constraints as cons
-from ancf.assembly import BoomModel, assemble, line_matrices, unrotate
-from ancf.problem import PAPER, Boom
+from ancf.assembly import BoomModel, assemble, line_matrices, rotate, unrotate
+from ancf.problem import PAPER, Boom, frame
 from verify import second_order, verdict
 from verify.cache import ResultCache
 from verify.campaign import CampaignError, load_campaign, run_campaign
@@ -122,6 +122,31 @@ def test_second_order_statics_is_the_direct_solve_of_K_plus_K_sigma():
     assert second.residual < 1e-10
 
 
+# The exactly iterated Newmark step of the second-order model, against which the lagged one is checked.
+
+class _Fixed:
+    """An ancf.geometric.DynamicSigma whose force acts on a given displacement instead of the last step's."""
+
+    def __init__(self, sigma, u_bar: np.ndarray):
+        self.sigma, self.u_bar = sigma, u_bar
+
+    def force(self, u, phi, multipliers):
+        return self.sigma.force(self.u_bar, phi, multipliers).reshape(u.shape)
+
+
+def iterated_step(nm, state, profile, sigma, passes: int = 4, **options):
+    """ancf.dynamics.newmark_step repeated with K_sigma u at the previous pass's u (floating frame):
+    the fixed point solves (A + K_sigma) u = b exactly. Returns as newmark_step."""
+    new, iterations, residual = dynamics.newmark_step(nm, state, profile, sigma=sigma, **options)
+    for _ in range(passes - 1):
+        phi = profile(new.t)[0]
+        R = frame(phi)
+        u_bar = unrotate(new.e - rotate(nm.e0_bar, R), R)
+        new, its, residual = dynamics.newmark_step(nm, state, profile, sigma=_Fixed(sigma, u_bar), **options)
+        iterations += its
+    return new, iterations, residual
+
+
 def _history(model, profile, dt, steps, step):
     sigma = geometric.DynamicSigma(model)
     nm = dynamics.newmark(model, dt)
@@ -139,7 +164,7 @@ def test_lagged_K_sigma_in_a_step_is_below_newmarks_own_error():
     halving the step changes (Newmark's own error) and below 2e-4 of the swing."""
     model, profile = assemble(PAPER.with_(tip_mass=50.0), 10), luffing.PAPER
     lagged = _history(model, profile, 1e-3, 300, lambda nm, s, sg: dynamics.newmark_step(nm, s, profile, sigma=sg)[0])
-    iterate = lambda nm, s, sg: geometric.iterated_step(nm, s, profile, sg, passes=4)[0]
+    iterate = lambda nm, s, sg: iterated_step(nm, s, profile, sg, passes=4)[0]
     iterated = _history(model, profile, 1e-3, 300, iterate)
     halved = _history(model, profile, 5e-4, 600, iterate)[1::2]
     gap = np.abs(lagged - iterated).max()
@@ -161,7 +186,7 @@ def test_second_order_dynamics_at_a_held_angle_stays_at_its_static_state():
     model = assemble(PAPER, 10)
     phi = math.radians(30.0)
     result = dynamics.simulate(model, luffing.held(phi), dt=1e-3, t_end=0.5, second_order=True)
-    static = geometric.newton(model, phi, deformed=False).tip_deflection
+    static = statics.second_order_newton(model, phi, deformed=False).tip_deflection
     assert result.tip_deflection[0] == pytest.approx(static, rel=1e-12)
     assert np.abs(result.tip_deflection - static).max() <= 1e-9 * abs(static)
     assert abs(statics.newton(model, phi).tip_deflection - static) > 5e-3 * abs(static)
@@ -170,7 +195,7 @@ def test_second_order_dynamics_at_a_held_angle_stays_at_its_static_state():
 def test_the_api_and_the_table_select_the_second_order_model(tmp_path):
     model = assemble(PAPER, 10)
     a = statics.METHODS["newton"](model, 1.0, second_order=True)
-    assert a.tip_deflection == geometric.newton(model, 1.0).tip_deflection
+    assert a.tip_deflection == statics.second_order_newton(model, 1.0).tip_deflection
     assert a.method == "newton (second order)"
     out = run_module("verify", "table", "--second-order", "--angles", "60", "--csv", str(tmp_path / "t.csv"),
                      timeout=300)

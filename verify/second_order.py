@@ -43,11 +43,11 @@ def _key(a, m):
 
 def ancf_case(boom, n_nodes: int, angle_deg: float) -> dict:
     """w of the second-order and of the linear ANCF-FFR model (Newton) for one case."""
-    from ancf import geometric, statics
+    from ancf import statics
     from ancf.assembly import assemble
     model = assemble(boom, n_nodes)
     phi = math.radians(angle_deg)
-    second = geometric.newton(model, phi)
+    second = statics.second_order_newton(model, phi)
     linear = statics.newton(model, phi)
     return {"n_nodes": n_nodes, "angle_deg": angle_deg, "tip_mass": boom.tip_mass,
             "w_second_order": second.tip_deflection, "w_linear": linear.tip_deflection,
@@ -107,7 +107,7 @@ def table_lines(boom, rows: list[dict]) -> list[str]:
     """`python -m verify table --second-order`: w of the second-order model (Newton, ancf/geometric.py)
     for the cases of the linear table's rows, and its change against their linear w_newton."""
     import time
-    from ancf import geometric
+    from ancf import statics
     from ancf.assembly import assemble
     t0 = time.perf_counter()
     second, seconds = {}, 0.0
@@ -115,7 +115,7 @@ def table_lines(boom, rows: list[dict]) -> list[str]:
         for n in sorted({r["n_nodes"] for r in rows}):
             model = assemble(boom.with_(tip_mass=m), n)
             for r in (r for r in rows if r["tip_mass"] == m and r["n_nodes"] == n):
-                s = geometric.newton(model, math.radians(r["angle_deg"]))
+                s = statics.second_order_newton(model, math.radians(r["angle_deg"]))
                 second[(n, r["angle_deg"], m)] = s.tip_deflection
                 seconds += s.seconds
     angles = sorted({r["angle_deg"] for r in rows})
