@@ -172,4 +172,5 @@ def headline(verdict: dict) -> str:
         parts.append(f"second order within {100 * s['tolerance']:g} % of the nonlinear solid")
     if verdict["passed"]:
         return "PASS: " + " and ".join(parts) + ", the reference's own error included"
-    return f"FAIL: {len(verdict['failing'])} criteria not met (" + "; ".join(parts) + " required)"
+    count = len(verdict["failing"])
+    return f"FAIL: {count} {'criterion' if count == 1 else 'criteria'} not met (" + "; ".join(parts) + " required)"
