@@ -161,3 +161,15 @@ def test_report_of_a_missing_or_broken_results_file(tmp_path):
     (tmp_path / "other.json").write_text("{\"x\": 1}")
     assert main(["report", str(tmp_path / "other.json")]) == 2
     assert not (tmp_path / "index.html").exists()
+
+
+def test_support_realizations_beyond_their_target_are_named(quick):
+    """A second realization of the supports that moves every unit response by 0.2 % (target 0.1 %) is
+    named in the verdict's notes; one that agrees is not."""
+    campaign, results = quick
+    same = copy.deepcopy(results)
+    same["support_check"] = copy.deepcopy(results["solid_levels"]["paper"])
+    assert not any("realizations of the supports" in n for n in evaluate(same)["notes"])
+    off = copy.deepcopy(same)
+    off["support_check"]["unit"] = {k: 1.002 * v for k, v in off["support_check"]["unit"].items()}
+    assert any("differ by up to 0.200 %" in n for n in evaluate(off)["notes"])

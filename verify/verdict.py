@@ -68,6 +68,10 @@ def static_verdict(results: dict) -> dict:
     if not reference:
         notes.append("No solid level: the cases are compared with Timoshenko beam theory, whose own error is "
                      "not estimated, so they are not judged.")
+    supports = metrics.support_difference(results)
+    if supports and max(supports.values()) >= c["support_target"]:
+        notes.append(f"The two realizations of the supports differ by up to {_pct(max(supports.values()))}, above "
+                     f"their target {100 * c['support_target']:g} %.")
     errors = [v["error"] for v in reference if not math.isnan(v["error"])]
     worst = max(errors, default=math.nan)
     if errors and worst >= c["reference_error_target"]:
