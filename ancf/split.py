@@ -38,6 +38,7 @@ eq. 37 without approximation (condensation is exact).
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -144,12 +145,17 @@ class Condensed:
 
 def at_angle(c: Condensation, R, x0, b_bar, phi, boom) -> Condensed:
     """Turn the floating-frame blocks by R = R(phi); b_bar is the right side b in the floating frame."""
-    y0 = c.solve_rest(b_bar[c.rest])
     P_D, P_X = _turn_dependent(R), _turn_forced(R)
-    return Condensed(x0=x0, y0_bar=y0, y0_X=P_X @ y0[c.forced], Y_X=P_X @ c.Y[c.forced] @ P_D.T,
-                     Z_X=P_X @ c.Z[c.forced] @ P_X.T, S=P_D @ c.S @ P_D.T, T=P_D @ c.T @ P_X.T,
-                     h=P_D @ (b_bar[c.dependent] - c.A_DR @ y0), P_D=P_D, P_X=P_X, phi=float(phi),
-                     constraints=cons.Constraints.of(boom))
+    q = Condensed(x0=x0, y0_bar=None, y0_X=None, Y_X=P_X @ c.Y[c.forced] @ P_D.T,
+                  Z_X=P_X @ c.Z[c.forced] @ P_X.T, S=P_D @ c.S @ P_D.T, T=P_D @ c.T @ P_X.T,
+                  h=None, P_D=P_D, P_X=P_X, phi=float(phi), constraints=cons.Constraints.of(boom))
+    return with_load(c, q, b_bar)
+
+
+def with_load(c: Condensation, q: Condensed, b_bar) -> Condensed:
+    """q with another right side b_bar (floating frame): the blocks that depend on b, one solve with A_RR."""
+    y0 = c.solve_rest(b_bar[c.rest])
+    return dataclasses.replace(q, y0_bar=y0, y0_X=q.P_X @ y0[c.forced], h=q.P_D @ (b_bar[c.dependent] - c.A_DR @ y0))
 
 
 def displacement(c: Condensation, q: Condensed, u_D, f_X) -> np.ndarray:

@@ -284,10 +284,11 @@ def second_order_newton(model: BoomModel, phi: float, tol: float = 1e-14, max_it
     u = np.zeros(model.n_dof)
     N = np.zeros_like(geometric.gauss_points(model))
     outputs, residuals = [], []
+    q = split.at_angle(c, st.R, st.e0[local], Q_bar, st.phi, model.boom)
     for passes in range(1, max_passes + 1):
-        q = split.at_angle(c, st.R, st.e0[local], Q_bar - geometric.sigma_force(model, N, unrotate(u, st.R)), st.phi,
-                           model.boom)
-        u_D, X, lam, f_X, _, _ = split.newton(q, u_D, X, lam, max_iter)
+        q = split.with_load(c, q, Q_bar - geometric.sigma_force(model, N, unrotate(u, st.R)))
+        # one Newton step per pass: the constraints' small curvature converges within the fixed point
+        u_D, X, lam, f_X, _, _ = split.newton(q, u_D, X, lam, 1)
         g = _full_displacement(st, c, q, u_D, X, f_X)
         change = np.abs(g - u).max() / max(np.abs(g).max(), np.finfo(float).tiny)   # 0 / 0: no load, no change
         if change <= fixed_point_tol:
