@@ -142,9 +142,8 @@ def second_order_verdict(results: dict) -> dict | None:
             failing.append(f"second order N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg: "
                            f"error {_pct(r['error'])} + the nonlinear reference's own error "
                            f"{_pct(r['error_nonlinear'])} = {_pct(r['error_bound'])}, not below {100 * tol:g} %")
-    notes = [f"The nonlinear reference's own error assumes order 2 (two levels) in "
-             f"{sum(1 for r in rows if r.get('rule_nonlinear') == 'assumed-order')} cases."] \
-        if any(r.get("rule_nonlinear") == "assumed-order" for r in rows) else []
+    assumed = sum(r.get("rule_nonlinear") == "assumed-order" for r in rows)
+    notes = [f"The nonlinear reference's own error assumes order 2 (two levels) in {assumed} cases."] if assumed else []
     if any(r.get("rule_nonlinear") == "spread" for r in rows):
         notes.append("The second gate row judged with an unconverged nonlinear reference (the spread of its levels).")
     return {"tolerance": tol, "rows": rows, "notes": notes, "passed": not failing, "failing": failing}
