@@ -80,3 +80,4 @@ def test_the_report_lists_every_paraview_file(report):
     assert len(top) == 2 * len(campaign.cases()) + len(shaped) and shaped
     for p in top:
         assert f"paraview/{p.name}" in page, p.name
+

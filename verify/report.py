@@ -341,8 +341,9 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     from . import second_order as second_order_part
     second_md = second_order_part.report_lines(results, verdict.get("second_order"))
     md += [""] + second_md
+    gate_lines = dynamic_acceptance_table(dyn_verdict["checks"]) if dyn_verdict else []
     if dyn:
-        md += ["", "## Dynamics: the luffing motion", "", DYNAMIC_TEXT, ""] + frequency_table(dyn)
+        md += ["", "## Dynamics: the luffing motion", "", DYNAMIC_TEXT, ""] + gate_lines + [""] + frequency_table(dyn)
         md += ["", f"Per stage against the 3D solid ({dyn['campaign']['judged_by']} level, modal):", ""]
         md += dynamic_table(dyn_rows, dyn["campaign"]["compared_nodes"]) if dyn_rows else [
             "No dynamic 3D reference was run in this campaign."]
@@ -369,6 +370,7 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     dyn_html = ""
     if dyn:
         dyn_html = ("<h2>Dynamics: the luffing motion</h2><p>" + html.escape(DYNAMIC_TEXT) + "</p>"
+                    + (_md_to_html_table(gate_lines) if gate_lines else "")
                     + _md_to_html_table(frequency_table(dyn))
                     + (_md_to_html_table(dynamic_table(dyn_rows, dyn["campaign"]["compared_nodes"])) if dyn_rows
                        else "<p>No dynamic 3D reference was run in this campaign.</p>"))
@@ -753,6 +755,18 @@ def reference_error_table(rows, target):
     if rows:
         what = rows[0]["what"]
         lines += ["", "Resolutions compared: " + "; ".join(f"{n}: {what[n]}" for n in names if n in what) + "."]
+    return lines
+
+
+def dynamic_acceptance_table(checks):
+    """The dynamic gate's criteria as verify/verdict.py judged them: measured + own error against the tolerance."""
+    lines = ["| run | criterion | measured error (%) | reference's own error (%) | error + own error (%) "
+             "| tolerance (%) | result |", "|---|---|---|---|---|---|---|"]
+    for k in checks:
+        lines.append(f"| {k['where']} | {k['what']} | {_fmt(100 * k['measured'], '.3f')} | "
+                     f"{_fmt(None if k['reference_error'] is None else 100 * k['reference_error'], '.4f')} | "
+                     f"{_fmt(100 * k['bound'], '.3f')} | {100 * k['tolerance']:g} | "
+                     f"{'pass' if k['passed'] else 'FAIL'} |")
     return lines
 
 
