@@ -10,7 +10,7 @@ from ancf import dynamics, geometric, luffing, split, statics
 from ancf import constraints as cons
 from ancf.assembly import BoomModel, assemble, line_matrices, rotate, unrotate
 from ancf.problem import PAPER, Boom, frame
-from verify import second_order, verdict
+from verify import metrics, second_order, verdict
 from verify.cache import ResultCache
 from verify.campaign import CampaignError, load_campaign, run_campaign
 from verify.report import write_report
@@ -216,7 +216,7 @@ def test_campaign_settings_of_the_second_order_part(tmp_path):
     f.write_text(base.replace("[static]\n", "[static]\nsecond_order = true\n"))
     results = run_campaign(load_campaign(f), cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
     part = results["second_order"]
-    assert len(part["ancf"]) == 1 and part["levels"] == {} and results["nonlinear"] is None
+    assert len(part["ancf"]) == 1 and part["levels"] == {} and metrics.nonlinear_gap(results) is None
     assert verdict.second_order_verdict(results) is None          # no nonlinear solid: not evaluated
     md = (write_report(results, verdict.evaluate(results), tmp_path / "report") / "summary.md").read_text()
     assert "Second gate row: not evaluated" in md

@@ -65,10 +65,6 @@ class ResultCache:
     def __init__(self, directory: Path = CACHE_DIR):
         self.directory = Path(directory)
 
-    def get(self, key: str):
-        """The record, or None when there is none or it is damaged (see `state`)."""
-        return self.load(key)[0]
-
     def load(self, key: str) -> tuple[dict | None, str]:
         """(record, state): state "cached", "missing" or "damaged" (unreadable: to be recomputed)."""
         path = self.directory / f"{key}.json"

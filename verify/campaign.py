@@ -241,7 +241,7 @@ def _solid_side(c: Campaign, runner, boom_inputs: dict, solid_code: str) -> dict
                                lambda: solid_process.static_units(c.boom, level, c.check_support, c.ranks))
     second = (second_order.run(c, runner, boom_inputs, source_digest) if c.second_order else None)
     return {"solid_levels": solid_levels, "paraview": fields, "support_check": support_check,
-            "second_order": second, "nonlinear": second_order.legacy_nonlinear(second)}
+            "second_order": second}
 
 
 def run_campaign(c: Campaign, force: bool = False, progress=print, cache: ResultCache | None = None) -> dict:

@@ -75,10 +75,20 @@ def support_difference(results: dict) -> dict | None:
             for a, m in _campaign_cases(results)}
 
 
-def nonlinear_gap(results: dict) -> dict | None:
-    """(angle, mass) -> (w_nonlinear - w_linear) / |w_linear|, same level and supports."""
-    nl = results.get("nonlinear")
-    if not nl:
+def nonlinear_level(results: dict) -> dict | None:
+    """The finest level of the nonlinear solid (verify/second_order.py), or None when it did not run."""
+    part = results.get("second_order")
+    if not part or not part["nonlinear_levels"]:
         return None
-    return {_key(a, m): {"w_nonlinear": w, "w_linear": w_lin, "gap": (w - w_lin) / abs(w_lin)}
-            for a, m, w, w_lin in nl["cases"]}
+    return part["levels"][part["nonlinear_levels"][-1]]
+
+
+def nonlinear_gap(results: dict) -> dict | None:
+    """(angle, mass) -> (w_nonlinear - w_linear) / |w_linear| on the nonlinear solid's finest level
+    (its linear solve: the same mesh and supports)."""
+    level = nonlinear_level(results)
+    if not level:
+        return None
+    return {_key(c["angle_deg"], c["tip_mass"]): {"w_nonlinear": c["w"], "w_linear": c["w_linear"],
+                                                   "gap": (c["w"] - c["w_linear"]) / abs(c["w_linear"])}
+            for c in level["cases"]}

@@ -320,8 +320,9 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
                      f"{100 * c['reference_error_target']:g} %).")
     if gaps:
         (a, m), g = max(gaps.items(), key=lambda kv: abs(kv[1]["gap"]))
-        facts.append(f"Geometric nonlinearity (total-Lagrangian solid, {results['nonlinear']['level']} level, "
-                     f"{results['nonlinear']['support']} supports) moves w by up to {100 * g['gap']:+.2f} % "
+        finest = metrics.nonlinear_level(results)
+        facts.append(f"Geometric nonlinearity (total-Lagrangian solid, {finest['level']} level, "
+                     f"{finest['support']} supports) moves w by up to {100 * g['gap']:+.2f} % "
                      f"(at {a:g} deg, {m:g} kg): what the small-deformation assumption of ANCF-FFR costs. "
                      "The gate judges ANCF-FFR against the linear solid, the same physics.")
     facts += verdict["notes"]

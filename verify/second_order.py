@@ -93,16 +93,6 @@ def run(c, runner, boom_inputs: dict, code_digest) -> dict:
             "gated_nodes": c.gated_nodes, "tolerance": c.tolerance}
 
 
-def legacy_nonlinear(part: dict) -> dict | None:
-    """The finest nonlinear level in the layout of results["nonlinear"] (verify/metrics.nonlinear_gap)."""
-    if not part or not part["levels"]:
-        return None
-    finest = part["levels"][part["nonlinear_levels"][-1]]
-    return {"level": finest["level"], "support": finest["support"], "dofs": finest["dofs"],
-            "seconds": finest["wall_time"],
-            "cases": [[c["angle_deg"], c["tip_mass"], c["w"], c["w_linear"]] for c in finest["cases"]]}
-
-
 def table_lines(boom, rows: list[dict]) -> list[str]:
     """`python -m verify table --second-order`: w of the second-order model (Newton, ancf/geometric.py)
     for the cases of the linear table's rows, and its change against their linear w_newton."""
