@@ -49,6 +49,30 @@ def test_changing_a_record_builder_recomputes_the_record(tmp_path, monkeypatch):
     assert again["run"]["reused"] == 0 and again["ancf"][0]["cache_key"] != first["ancf"][0]["cache_key"]
 
 
+def test_a_code_digest_follows_the_imports_of_the_code_it_names(tmp_path, monkeypatch):
+    """The solid units' digest names only verify.solid_process and reference.solid: a change to a module
+    they import, at the top (reference/load_cases.py, through reference.solid) or inside a function
+    (meshes/boom_mesh.py, in solid_process.static_units) changes it; a change to the ANCF solver, which
+    the solid does not import, does not, and changes the ANCF records' digest instead."""
+    from verify import ancf_cases, solid_process
+    root = tmp_path / "tree"
+    for part in ("ancf", "verify", "reference", "meshes"):
+        shutil.copytree(cache.ROOT / part, root / part, ignore=shutil.ignore_patterns("__pycache__", "cache"))
+    monkeypatch.setattr(cache, "ROOT", root)
+    digests = lambda: (cache.code_digest(*solid_process.STATIC_CODE), cache.code_digest(*ancf_cases.CODE))
+    solid0, ancf0 = digests()
+    for path in ("reference/load_cases.py", "meshes/boom_mesh.py"):
+        with open(root / path, "a") as f:
+            f.write("\n# changed\n")
+        solid1, ancf1 = digests()
+        assert solid1 != solid0 and ancf1 == ancf0, path
+        solid0 = solid1
+    with open(root / "ancf" / "dynamics.py", "a") as f:
+        f.write("\n# changed\n")
+    solid1, ancf1 = digests()
+    assert solid1 == solid0 and ancf1 != ancf0
+
+
 def test_keys_depend_on_the_library_versions(monkeypatch):
     key = case_key("k", {"a": 1}, "code")
     versions = dict(library_versions())

@@ -25,10 +25,9 @@ from ancf.problem import Boom
 from ancf.split import check_p
 from ancf.statics import check_method, newton, partitioned_newton, small_deformation_warning, split_iteration
 
-from .cache import source_digest
+from .cache import code_digest
 
-# The code behind this module's records: the solver and this module.
-SOURCES = ("ancf", "verify/ancf_cases.py")
+CODE = ("verify.ancf_cases",)     # the code behind this module's records (verify.cache.code_digest)
 RECORD_EVERY = 5          # store every 5th time level (5 ms at dt = 1 ms); metrics use the stored series
 SHAPE_EVERY = 10          # the nodes' deflections at every 10th time level, for the runs that keep_shape
 
@@ -160,5 +159,5 @@ def dynamic_unit(runner, boom: Boom, n_nodes: int, profile: str, dt: float, t_en
     inputs = {"boom": dataclasses.asdict(boom), "n_nodes": n_nodes, "profile": profile, "dt": dt,
               "t_end": t_end, "every": RECORD_EVERY, "shape_every": SHAPE_EVERY if keep_shape else None}
     label = label or f"ANCF dynamics N={n_nodes:3d} dt={dt:g} s m={boom.tip_mass:g} kg {profile}"
-    return runner(label, "ancf-dynamic", inputs, source_digest(*SOURCES),
+    return runner(label, "ancf-dynamic", inputs, code_digest(*CODE),
                   lambda: dynamic_run(boom, n_nodes, profile, dt, t_end, keep_shape))

@@ -1,14 +1,16 @@
 """Results cached by a hash of their inputs, of the code that computed them and of the libraries it
 ran on; atomic writes.
 
-A record's key (`case_key`) hashes its kind, its inputs, a digest of the source files that produce it
-(the model's packages and the module that builds the record: each call site of the campaign's Runner
-names them) and the versions of the numerical libraries (`library_versions`): a change to any of them
-recomputes the record. A record is written atomically, so an interrupted run leaves either the whole record or nothing,
-with the usual permissions (ancf/files.py, the one atomic writer).
+A record's key (`case_key`) hashes its kind, its inputs, a digest of the code that produces it
+(`code_digest`: the module that builds the record, the model it runs, and every module of this
+project that they import, found by reading their import statements) and the versions of the
+numerical libraries (`library_versions`): a change to any of them recomputes the record. A record
+is written atomically, so an interrupted run leaves either the whole record or nothing, with the
+usual permissions (ancf/files.py, the one atomic writer).
 """
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
 import importlib.metadata
@@ -40,6 +42,48 @@ def library_versions() -> dict:
     except ImportError:
         out["gmsh"] = "not installed"
     return out
+
+
+PACKAGES = ("ancf", "reference", "meshes", "verify")      # this project's code, as far as a digest follows it
+
+
+def _module_file(name: str) -> Path | None:
+    """The file of a module of this project (ancf.split -> ancf/split.py), or None (another library)."""
+    parts = name.split(".")
+    if parts[0] not in PACKAGES:
+        return None
+    base = ROOT.joinpath(*parts)
+    return next((p for p in (base.with_suffix(".py"), base / "__init__.py") if p.is_file()), None)
+
+
+@functools.lru_cache(maxsize=None)
+def _imported(path: Path, stamp: tuple) -> tuple:
+    """The modules a file imports, at module level or inside functions (stamp: the file's mtime and size)."""
+    package = path.relative_to(ROOT).with_suffix("").parts
+    package = package[:-1] if package[-1] != "__init__" else package[:-1]
+    names = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = ".".join(package[:len(package) - node.level + 1] if node.level else ())
+            module = ".".join(x for x in (base, node.module or "") if x)
+            names += [module] + [f"{module}.{a.name}" for a in node.names]    # `from . import split`
+    return tuple(names)
+
+
+def code_digest(*modules: str) -> str:
+    """source_digest of the given modules (dotted names) and of every module of this project that they
+    import, directly or through others: the code a record depends on, derived, not listed by hand."""
+    files, todo = set(), list(modules)
+    while todo:
+        path = _module_file(todo.pop())
+        if path is None or path in files:
+            continue
+        files.add(path)
+        stat = path.stat()
+        todo += _imported(path, (stat.st_mtime_ns, stat.st_size))
+    return source_digest(*(str(p.relative_to(ROOT)) for p in sorted(files)))
 
 
 def source_digest(*sources: str) -> str:

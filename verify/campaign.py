@@ -25,7 +25,7 @@ from . import ancf_cases, paraview, second_order, solid_process, split_study
 from .provenance import provenance
 from .dynamic import load_dynamic, run_dynamic
 from .progress import Progress, Timings
-from .cache import ResultCache, case_key, source_digest
+from .cache import ResultCache, case_key, code_digest
 from .config import CampaignError, numbers, read_campaign_file
 
 DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaigns" / "paper.toml"
@@ -239,7 +239,7 @@ def _solid_side(c: Campaign, runner, boom_inputs: dict, solid_code: str) -> dict
         inputs = {"boom": boom_inputs, "level": level, "support": c.check_support}
         support_check = runner(f"solid {level} ({c.check_support})", "solid-units", inputs, solid_code,
                                lambda: solid_process.static_units(c.boom, level, c.check_support, c.ranks))
-    second = (second_order.run(c, runner, boom_inputs, source_digest) if c.second_order else None)
+    second = (second_order.run(c, runner, boom_inputs, code_digest) if c.second_order else None)
     return {"solid_levels": solid_levels, "paraview": fields, "support_check": support_check,
             "second_order": second}
 
@@ -251,7 +251,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
     picture and the dynamic part (which runs its modal solid beside its own ANCF runs)."""
     runner = Runner(cache or ResultCache(), force, progress)
     boom_inputs = dataclasses.asdict(c.boom)
-    ancf_code, solid_code = source_digest(*ancf_cases.SOURCES), source_digest(*solid_process.STATIC_SOURCES)
+    ancf_code, solid_code = code_digest(*ancf_cases.CODE), code_digest(*solid_process.STATIC_CODE)
     started = time.time()
 
     ancf = []
@@ -291,7 +291,7 @@ def _ancf_side(c: Campaign, runner, boom_inputs: dict, progress) -> dict:
         inputs = {"boom": boom_inputs, "level": c.solid_levels[0], "case": case, "n": c.gated_nodes}
         try:
             render = runner(f"3D picture ({c.solid_levels[0]} level)", "render", inputs,
-                            source_digest(*solid_process.STATIC_SOURCES, "ancf", "verify/render.py"),
+                            code_digest("verify.render"),
                             lambda: picture(c.boom, c.solid_levels[0], *case, n_nodes=c.gated_nodes))
         except RuntimeError as err:          # a figure is not worth the campaign: say so, go on
             progress(f"      {err}")
@@ -302,7 +302,7 @@ def _ancf_side(c: Campaign, runner, boom_inputs: dict, progress) -> dict:
         dynamic = run_dynamic(c.dynamic, c.boom, runner, runner.progress)
         dynamic["wall_seconds"] = time.time() - t_dyn
     study = (split_study.run_study(c.split_study, c, runner, boom_inputs,
-                                   source_digest("ancf", "verify/split_study.py"))
+                                   code_digest("verify.split_study"))
              if c.split_study else None)
     return {"beam_theory": beam, "render": render, "dynamic": dynamic, "split_study": study}
 

@@ -33,12 +33,9 @@ from ancf.problem import Boom, check_nodes
 
 from . import ancf_cases, dynamic_metrics, solid_process
 from .config import CampaignError, numbers
-from .cache import source_digest
+from .cache import code_digest
 
-# The code behind the reference's w(t) records (reference_response): its integrator, the rule for its
-# own error, this module and the stage definitions and storage it uses.
-RESPONSE_CODE = ("reference/modal_response.py", "reference/convergence.py", "ancf/luffing.py", "verify/dynamic.py",
-                 "verify/dynamic_metrics.py", "verify/ancf_cases.py")
+RESPONSE_CODE = ("verify.dynamic", "reference.modal_response")   # behind reference_response's records
 INGREDIENTS = ("modes", "mesh", "time")     # of the reference's own error, in this order
 
 
@@ -179,7 +176,7 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                               "support": "rigid-arm", "half": True}
                     modal[level] = runner(f"solid modes {level} ({count} modes, m = "
                                           f"{', '.join(f'{m:g}' for m in d.tip_masses)} kg)", "solid-modes",
-                                          inputs, source_digest(*solid_process.MODAL_SOURCES),
+                                          inputs, code_digest(*solid_process.MODAL_CODE),
                                           lambda: solid_process.modal_units(boom, level, d.tip_masses, count,
                                                                             d.ranks, progress))
             futures["solid"] = pool.submit(solid_units)
@@ -202,7 +199,7 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                 inputs = {"modal": [modal[lv]["cache_key"] for lv in d.levels], "tip_mass": m, "profile": profile,
                           "dt": d.dt, "t_end": d.t_end, "rtol": d.check_rtol}
                 rec = runner(f"solid modal response {d.judged_by} m={m:g} kg {profile}", "solid-response",
-                             inputs, source_digest(*RESPONSE_CODE),
+                             inputs, code_digest(*RESPONSE_CODE),
                              lambda: reference_response(d, boom, records, profile))
                 runs["solid"].append({"tip_mass": m, "profile": profile, "level": d.judged_by,
                                       "modes": judged["count"], "dofs": judged["dofs"], "ranks": judged["ranks"],

@@ -30,10 +30,9 @@ from ancf.problem import Boom, boom_from_dict, frame
 from ancf.statics import newton
 
 from . import solid_process
-from .cache import case_key, source_digest
+from .cache import case_key, code_digest
 
-FIELDS_CODE = ("reference/fields.py", "reference/solid.py", "reference/supports.py", "reference/convergence.py",
-               "meshes", "ancf/problem.py")
+FIELDS_CODE = ("verify.paraview", "reference.fields")      # behind the solid's fields (verify.cache.code_digest)
 POINTS_PER_ELEMENT = 8
 
 
@@ -64,7 +63,7 @@ def collect(c, runner) -> dict | None:
     level = c.solid_levels[-1]                      # the finest: the one the extrapolation leans on
     cases = [[float(a), float(m)] for a, m in c.cases()]
     inputs = {"boom": boom_inputs, "level": level, "support": c.support, "cases": cases}
-    code = source_digest(*FIELDS_CODE)
+    code = code_digest(*FIELDS_CODE)
     key = case_key("paraview-solid", inputs, code)
     folder = Path(runner.cache.directory) / "paraview" / key
 

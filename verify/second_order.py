@@ -26,11 +26,9 @@ from reference.convergence import estimate
 
 from . import solid_process
 
-# The code behind this module's records (verify/cache.py keys them by it): the models and this module.
-ANCF_SOURCES = ("ancf", "verify/second_order.py")
-SOLID_SOURCES = ("reference/nonlinear.py", "reference/solid.py", "reference/supports.py", "reference/load_cases.py",
-                 "reference/versions.py", "meshes", "ancf/problem.py", "ancf/files.py", "verify/second_order.py",
-                 "verify/solid_process.py")
+# The code behind this module's records (verify.cache.code_digest): this module and the model it runs.
+ANCF_CODE = ("verify.second_order",)
+SOLID_CODE = ("verify.second_order", "reference.nonlinear")
 CHANGE_TOLERANCE = 0.001      # |change_ANCF - change_solid| below 0.1 % of w (issue 10's acceptance)
 CHECK_TARGET = 1e-4           # load step halved, tolerance tightened: w moves by less than 0.01 %
 
@@ -70,7 +68,7 @@ def solid_level(boom, level: str, angles, masses, ranks: int, check: bool, progr
 
 def run(c, runner, boom_inputs: dict, code_digest) -> dict:
     """Every unit of the second-order part of campaign c (verify.campaign.Campaign)."""
-    ancf_code = code_digest(*ANCF_SOURCES)
+    ancf_code = code_digest(*ANCF_CODE)
     ancf = []
     for m in c.tip_masses:
         for n in c.node_counts:
@@ -79,7 +77,7 @@ def run(c, runner, boom_inputs: dict, code_digest) -> dict:
                 ancf.append(runner(f"ANCF 2nd order N={n:3d} phi={a:4.1f} deg m={m:g} kg", "ancf-second-order",
                                    inputs, ancf_code,
                                    lambda: ancf_case(c.boom.with_(tip_mass=m), n, a)))
-    solid_code = code_digest(*SOLID_SOURCES)
+    solid_code = code_digest(*SOLID_CODE)
     levels = {}
     for i, level in enumerate(c.nonlinear_levels):
         check = i == 0

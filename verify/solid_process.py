@@ -20,11 +20,9 @@ from pathlib import Path
 
 from .cache import ROOT
 
-# The code behind each kind of record (verify/cache.py keys them by it): the model and this module.
-STATIC_SOURCES = ("reference/solid.py", "reference/supports.py", "reference/load_cases.py",
-                  "reference/convergence.py", "meshes", "ancf/problem.py", "ancf/files.py", "verify/solid_process.py")
-MODAL_SOURCES = ("reference/modal.py", "reference/supports.py", "reference/solid.py", "meshes", "ancf/problem.py",
-                 "ancf/files.py", "verify/solid_process.py")
+# The code behind each kind of record (verify.cache.code_digest): this module and the solid it runs.
+STATIC_CODE = ("verify.solid_process", "reference.solid")
+MODAL_CODE = ("verify.solid_process", "reference.modal")
 VERBOSE = False
 
 
