@@ -352,21 +352,19 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
     t0 = time.perf_counter()
     state = initial if initial is not None else initial_state(model, profile, second_order)
     levels = luffing.time_levels(profile, t_end, dt, state.t)
-    breaks = [a for a, _, _ in levels] + [t_end]
-    counts = [count for _, _, count in levels]
-    n = sum(counts) + 1
+    n = sum(count for _, _, count in levels) + 1
     t, phi, w, res = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     its, lam = np.zeros(n, dtype=int), np.empty((n, cons.N_CONSTRAINTS))
     integrators = {}
     k = 0
-    for (a, b), count in zip(zip(breaks[:-1], breaks[1:]), counts):
+    for a, b, count in levels:
         state = restart(model, state, profile, sigma)
         h = (b - a) / count
         nm = integrators.get(h) or integrators.setdefault(h, newmark(model, h))
         if k == 0:
             t[0], phi[0] = state.t, profile(state.t)[0]
             w[0], lam[0] = tip_deflection(model, state.e, phi[0]), state.multipliers
-            res[0] = np.max(np.abs(cons.Constraints.of(model.boom).value(state.e[cons.local_dofs(model)], phi[0])))
+            res[0] = np.max(np.abs(nm.constraints.value(state.e[nm.local], phi[0])))
             if observe:
                 observe(0, state)
         for i in range(count):
@@ -470,8 +468,7 @@ def benchmark(out=sys.stdout) -> None:
         for _ in range(1000):
             state = newmark_step(nm, state, luffing.PAPER)[0]
         t_done = time.perf_counter()
-        from .geometric import DynamicSigma
-        sigma, state = DynamicSigma(m), start
+        sigma, state = geometric.DynamicSigma(m), start
         t_second = time.perf_counter()
         for _ in range(1000):
             state = newmark_step(nm, state, luffing.PAPER, sigma=sigma)[0]

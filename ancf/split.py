@@ -47,7 +47,7 @@ import scipy.sparse.linalg as spla
 
 from . import constraints as cons
 from . import stopping
-from .assembly import BoomModel, node_dofs
+from .assembly import BoomModel
 
 N_DEPENDENT = 7
 N_DELTA = N_DEPENDENT + cons.N_CONSTRAINTS          # delta = (u_D, lambda)
@@ -66,13 +66,12 @@ def check_p(p) -> float:
 
 def dependent_dofs(model: BoomModel) -> np.ndarray:
     """N1 of eq. 40 as global indices, in the paper's order e1, e2, e3, e9, e13, e14, e15."""
-    a1, a2 = node_dofs(0, "r"), node_dofs(model.a2_node, "r")
-    return np.concatenate([a1, node_dofs(0, "r_y")[2:], a2])
+    return cons.local_dofs(model)[D_LOCAL]
 
 
 def forced_rest_dofs(model: BoomModel) -> np.ndarray:
     """X: A1's r_y1, r_y2 and A2's r_y1, r_y2, the coordinates of N2 that a force of eq. 29 or 30 acts on."""
-    return np.concatenate([node_dofs(0, "r_y")[:2], node_dofs(model.a2_node, "r_y")[:2]])
+    return cons.local_dofs(model)[X_LOCAL]
 
 
 def _turn_dependent(R):
@@ -232,17 +231,14 @@ class Quadratic:
         return Quadratic(c, np.zeros((c.size, N_DELTA)), np.zeros((c.size, N_DELTA, N_DELTA)))
 
     @staticmethod
-    def variables(first, count, base=None):
-        """delta[first:first+count] (plus constants `base`) as polynomials."""
-        p = Quadratic.constant(np.zeros(count) if base is None else base)
+    def variables(first, count):
+        """delta[first:first+count] as polynomials."""
+        p = Quadratic.constant(np.zeros(count))
         p.g[np.arange(count), first + np.arange(count)] = 1.0
         return p
 
     def __add__(self, o):
         return Quadratic(self.c + o.c, self.g + o.g, self.H + o.H)
-
-    def __sub__(self, o):
-        return Quadratic(self.c - o.c, self.g - o.g, self.H - o.H)
 
     def scale(self, s):
         return Quadratic(s * self.c, s * self.g, s * self.H)
@@ -256,9 +252,6 @@ class Quadratic:
         outer = np.einsum("mi,mj->mij", self.g, o.g)
         return Quadratic(self.c * o.c, self.c[:, None] * o.g + o.c[:, None] * self.g,
                          self.c[:, None, None] * o.H + o.c[:, None, None] * self.H + outer + outer.transpose(0, 2, 1))
-
-    def scale_rows(self, s):
-        return Quadratic(s * self.c, s[:, None] * self.g, s[:, None, None] * self.H)
 
     def __getitem__(self, k):
         return Quadratic(self.c[k], self.g[k], self.H[k])

@@ -108,10 +108,13 @@ class _Statics:
                            self.model.boom)
         return c, q
 
-    def solution(self, u, lam, method, iterations, t0, tol, exact=True, at_floor=False):
+    def solution(self, u, lam, method, iterations, t0, tol, exact=True, at_floor=False, extra_force=None):
         """The StaticSolution at u; a method that claims to solve eq. 37 (exact) must have done so
-        (at_floor: its iteration stopped at round-off, see `converged`)."""
+        (at_floor: its iteration stopped at round-off, see `converged`). extra_force: a force added to
+        eq. 37's residual (the second-order model's K_sigma u)."""
         r, c = self.force_residual(u, lam), self.constraints(u)
+        if extra_force is not None:
+            r = r + extra_force
         res, c_res = self.relative_residual(r, u), float(np.max(np.abs(c)))
         if exact and not self.converged(r, c, u, tol, at_floor):
             raise ConvergenceError(
@@ -164,7 +167,7 @@ def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
     the solution is checked on the full eq. 37. second_order: with the geometric stiffness of the
     axial force (second_order_newton; not the paper's model)."""
     if second_order:
-        return second_order_newton(model, phi, tol, max_iter)
+        return second_order_newton(model, phi, tol)
     t0 = time.perf_counter()
     st = _Statics(model, phi)
     c, q = st.condensed()
@@ -261,9 +264,8 @@ MAX_PASSES = 60
 ANDERSON_DEPTH = 3          # passes remembered by the acceleration of the fixed point (`_anderson`)
 
 
-def second_order_newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
-           deformed: bool = True, fixed_point_tol: float = FIXED_POINT_TOL,
-           max_passes: int = MAX_PASSES) -> StaticSolution:
+def second_order_newton(model: BoomModel, phi: float, tol: float = 1e-14, deformed: bool = True,
+                        fixed_point_tol: float = FIXED_POINT_TOL, max_passes: int = MAX_PASSES) -> StaticSolution:
     """Second-order statics, (K + K_sigma(N)) u = loads with eq. 37's constraints and moment, N(x) from
     the solution itself (module doc), on the linear model's one condensation of K:
 
@@ -272,37 +274,36 @@ def second_order_newton(model: BoomModel, phi: float, tol: float = 1e-14, max_it
     from u_0 = 0 (so that the first pass is the linear solution), until max |u_(k+1) - u_k| <=
     fixed_point_tol max |u_(k+1)|. It contracts by about the ratio of the axial force to the buckling
     load each pass, faster with Anderson's acceleration (`_anderson`); each pass is one
-    back-substitution and a warm-started Newton on the 18 condensed unknowns. deformed=False keeps the rigid tangent
-    e_x(phi) in N (as the dynamics does).
+    back-substitution and one Newton step on the 18 condensed unknowns. deformed=False keeps the rigid
+    tangent e_x(phi) in N (as the dynamics does).
     `iterations` counts the passes; the result is checked on eq. 37 with K + K_sigma."""
     t0 = time.perf_counter()
     st = _Statics(model, phi)
-    c = stiffness_condensation(model)          # the linear model's, once per N
-    local = cons.local_dofs(model)
+    c, q = st.condensed()                       # the linear model's condensation, once per N
     Q_bar = unrotate(st.Q, st.R)
     u_D, X, lam = np.zeros(split.N_DEPENDENT), np.zeros(4), np.zeros(cons.N_CONSTRAINTS)
     u = np.zeros(model.n_dof)
     N = np.zeros_like(geometric.gauss_points(model))
     outputs, residuals = [], []
-    q = split.at_angle(c, st.R, st.e0[local], Q_bar, st.phi, model.boom)
     for passes in range(1, max_passes + 1):
         q = split.with_load(c, q, Q_bar - geometric.sigma_force(model, N, unrotate(u, st.R)))
         # one Newton step per pass: the constraints' small curvature converges within the fixed point
         u_D, X, lam, f_X, _, _ = split.newton(q, u_D, X, lam, 1)
         g = _full_displacement(st, c, q, u_D, X, f_X)
-        change = np.abs(g - u).max() / max(np.abs(g).max(), np.finfo(float).tiny)   # 0 / 0: no load, no change
-        if change <= fixed_point_tol:
-            u = g
-            N = geometric.axial_force(model, st.e0 + u, lam, st.phi, deformed)
-            break
-        u = _anderson(outputs, residuals, g, g - u)
+        change = stopping.relative(g - u, g)
+        settled = change <= fixed_point_tol
+        u = g if settled else _anderson(outputs, residuals, g, g - u)
         N = geometric.axial_force(model, st.e0 + u, lam, st.phi, deformed)
+        if settled:
+            break
     else:
         raise ConvergenceError(
             f"second-order statics: the fixed point on K_sigma did not settle in {max_passes} passes at "
             f"phi = {np.degrees(st.phi):.6g} deg, N = {model.n_nodes} (last change {change:.1e}); the axial "
             "force may be near the buckling load")
-    return _checked(st, u, lam, N, passes, t0, tol)
+    # checked on eq. 37 with K + K_sigma(N), N of the solution
+    return st.solution(u, lam, "newton (second order)", passes, t0, 1e3 * max(tol, fixed_point_tol),
+                       extra_force=geometric.sigma_force(model, N, u))
 
 
 def _anderson(outputs: list, residuals: list, g: np.ndarray, f: np.ndarray) -> np.ndarray:
@@ -318,24 +319,6 @@ def _anderson(outputs: list, residuals: list, g: np.ndarray, f: np.ndarray) -> n
     dG = np.diff(np.array(outputs), axis=0).T
     gamma = np.linalg.lstsq(dF, f, rcond=None)[0]
     return g - dG @ gamma
-
-
-def _checked(st, u, lam, N, passes, t0, tol) -> StaticSolution:
-    """The StaticSolution, its force residual that of eq. 37 with K + K_sigma(N) (N of the solution)."""
-    r = st.force_residual(u, lam) + geometric.sigma_force(st.model, N, u)
-    c = st.constraints(u)
-    res, c_res = st.relative_residual(r, u), float(np.max(np.abs(c)))
-    if not (res <= 1e3 * max(tol, FIXED_POINT_TOL) and c_res <= 1e-14 * st.model.boom.length):
-        raise ConvergenceError(
-            f"second-order statics at phi = {np.degrees(st.phi):.6g} deg, N = {st.model.n_nodes}: force "
-            f"residual {res:.3e} with K + K_sigma, constraint residual {c_res:.3e}")
-    e = st.e0 + u
-    return StaticSolution(e=e, multipliers=lam, phi=st.phi, tip_deflection=st.model.tip_deflection(e, st.phi),
-                                  method="newton (second order)", iterations=passes, residual=float(res),
-                                  constraint_residual=c_res, seconds=time.perf_counter() - t0)
-
-
-# --- Dynamics ----------------------------------------------------------------------------------
 
 
 METHODS = {"newton": newton, "split-iteration": split_iteration, "partitioned-newton": partitioned_newton}

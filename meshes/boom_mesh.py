@@ -19,7 +19,7 @@ import math
 from pathlib import Path
 
 from ancf.files import atomic_path
-from ancf.problem import Boom, ProblemError
+from ancf.problem import PAPER, Boom, ProblemError
 
 GENERATOR_VERSION = 1
 CACHE = Path(__file__).resolve().parent / "cache"
@@ -45,7 +45,6 @@ def level_cells(level: str, boom: Boom | None = None) -> tuple[int, int, int]:
     if level not in LEVELS:
         raise ProblemError(f"unknown mesh level {level!r}; valid levels are {', '.join(LEVELS)}")
     if boom is None:
-        from ancf.problem import PAPER
         boom = PAPER
     k = LEVELS[level]
     nx = max(2, round(CELLS_PER_HEIGHT * boom.length / (CELL_ASPECT * boom.height)))
