@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import sys
 import time
@@ -28,7 +27,7 @@ from dolfinx import fem, io
 from mpi4py import MPI
 
 from ancf.problem import Boom, ProblemError, boom_from_dict
-from reference.solid import SUPPORTS, StaticSolver, case_load, check_cases, sigma
+from reference.solid import SUPPORTS, StaticSolver, _assignment, case_load, check_cases, sigma, write_json
 
 
 def von_mises(u, model):
@@ -93,14 +92,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     comm = MPI.COMM_WORLD
     try:
-        fields = {}
-        for item in args.set:
-            name, sep, value = item.partition("=")
-            try:
-                fields[name.strip()] = float(value)
-            except ValueError:
-                raise ProblemError(f"--set expects NAME=NUMBER, got {item!r}") from None
-        boom = boom_from_dict({**dataclasses.asdict(Boom()), **fields})
+        boom = boom_from_dict({**dataclasses.asdict(Boom()), **dict(_assignment(s) for s in args.set)})
         summary = write_fields(boom, args.level, _cases(args.cases), Path(args.out), args.support)
     except ProblemError as err:
         if comm.rank == 0:
@@ -111,7 +103,7 @@ def main(argv=None) -> int:
             print(f"{f['file']}: w = {1e3 * f['w']:.4f} mm, "
                   f"largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa")
         if args.json:
-            Path(args.json).write_text(json.dumps(summary, indent=1))
+            write_json(args.json, summary)
     return 0
 
 

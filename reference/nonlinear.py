@@ -39,7 +39,6 @@ import math
 import sys
 import time
 
-import numpy as np
 import ufl
 from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
@@ -125,18 +124,16 @@ class NonlinearSolid:
         F = self.linear.load_vector(load)
         u1 = self.linear.solve(F)
         w_linear = self.model.tip_deflection(u1)
-        F.scale(1.0 / load_steps)
-        du1 = self.linear.solve(F)                  # K^{-1} of one load increment
         F.destroy()
+        du1 = u1.x.array / load_steps               # K^{-1} of one load increment (the solve is linear)
         self.u.x.array[:] = 0.0
         iterations = 0
         for step in range(1, load_steps + 1):
             s = step / load_steps
-            self.model.set_load(solid.Load(tuple(s * np.array(load.body)), tuple(s * np.array(load.tip)),
-                                           s * load.moment))
-            self.u.x.array[:] += du1.x.array
+            self.model.set_load(load.scaled(s))
+            self.u.x.array[:] += du1
             self.u_t.x.array[:] = self.u.x.array
-            self.u_s.x.array[:] = step * du1.x.array
+            self.u_s.x.array[:] = step * du1
             tangent = self.tangent()
             try:
                 iterations += self.iterate(tangent, tol)

@@ -61,9 +61,11 @@ from ancf.problem import (PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError
                           check_angle_deg, load_boom)
 from meshes import boom_mesh
 from meshes.boom_mesh import A1, A2, ARM, BOOM, LEVELS, TIP, level_cells, mesh_file
-from reference.convergence import estimate
+from reference.convergence import estimate, level_estimate
 from reference.load_cases import combine
 from reference.versions import imported_versions
+from reference import convergence as convergence_rule
+from reference import load_cases, supports
 from reference.supports import Supported
 
 SUPPORTS = ("rigid-arm", "stiff-arm", "clamped")
@@ -130,6 +132,9 @@ class Load:
     body: tuple = (0.0, 0.0, 0.0)
     tip: tuple = (0.0, 0.0, 0.0)
     moment: float = 0.0
+
+    def scaled(self, s: float) -> "Load":
+        return Load(tuple(s * np.array(self.body)), tuple(s * np.array(self.tip)), s * self.moment)
 
 
 def unit_loads(boom: Boom) -> dict[str, Load]:
@@ -405,8 +410,7 @@ def nonlinear_tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DE
             u.x.array[:] = 0.0
             for step in range(1, load_steps + 1):
                 s = step / load_steps
-                model.set_load(Load(tuple(s * np.array(full.body)), tuple(s * np.array(full.tip)),
-                                    s * full.moment))
+                model.set_load(full.scaled(s))
                 _, converged = newton.solve(u)
                 if not converged:
                     raise ProblemError(f"Newton did not converge at {a} deg, {m} kg, step {step}")
@@ -433,8 +437,9 @@ def convergence(boom: Boom, levels=tuple(LEVELS), angles_deg=PAPER_ANGLES_DEG, t
                 support: str = "rigid-arm", run=None) -> Convergence:
     """w on each level and the reference value of reference.convergence.estimate (h = 1 / nx).
 
-    The estimated error of a level is its distance to the reference value; the finest level's is the
-    estimate's own error (the one rule of reference/convergence.py).
+    The estimated error of each level is that of the level taken as the reference
+    (reference.convergence.level_estimate: its distance to the estimate plus the estimate's own error),
+    the rule the campaign applies to a judged level.
     """
     run = run or static_tip_deflections
     levels = tuple(levels)
@@ -448,9 +453,7 @@ def convergence(boom: Boom, levels=tuple(LEVELS), angles_deg=PAPER_ANGLES_DEG, t
         values[case] = tuple(f)
         est = estimate(h, f)
         extrapolated[case], order[case] = est.value, est.order
-        e = abs(f - est.value) / abs(est.value)
-        e[-1] = est.error
-        error[case] = tuple(e)
+        error[case] = tuple(level_estimate(h, f, i).error for i in range(len(levels)))
     return Convergence(levels, values, extrapolated, order, error, runs)
 
 
@@ -459,7 +462,8 @@ def convergence(boom: Boom, levels=tuple(LEVELS), angles_deg=PAPER_ANGLES_DEG, t
 def cached(kind: str, boom: Boom, args: dict, compute):
     """compute() through a JSON cache keyed by the boom, the arguments and this code's source."""
     comm = MPI.COMM_WORLD
-    source = b"".join(Path(m.__file__).read_bytes() for m in (sys.modules[__name__], boom_mesh))
+    source = b"".join(Path(m.__file__).read_bytes() for m in (sys.modules[__name__], boom_mesh, supports,
+                                                              load_cases, convergence_rule))
     key = hashlib.sha1(json.dumps([kind, dataclasses.asdict(boom), args], sort_keys=True).encode()
                        + source).hexdigest()[:16]
     path = CACHE / f"{kind}-{args.get('level', '')}-{key}.json"

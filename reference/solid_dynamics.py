@@ -86,7 +86,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from dolfinx import fem, la
+from dolfinx import fem
 from dolfinx.fem import petsc as fem_petsc
 from mpi4py import MPI
 from petsc4py import PETSc
@@ -97,7 +97,7 @@ from ancf.problem import Boom, ProblemError
 from meshes.boom_mesh import LEVELS, level_cells
 from reference.modal import J, P, hinge_vector, mass_ufl
 from reference.solid import SUPPORTS, LinearSolid, Model, case_load, stiffness_ufl, unit_loads
-from reference.supports import Supported
+from reference.supports import Supported, new_vector
 
 BETA, GAMMA = 0.25, 0.5                  # Newmark, the trapezoidal rule (as ancf.dynamics)
 DEFAULT_SUPPORT = "rigid-arm"           # the static reference's default (reference/solid.py)
@@ -165,7 +165,7 @@ class DynamicSolid:
         self._effective = {}
 
         # work vectors, the nodal fields r = X - O, J r, P r
-        self.s_vec, self.b_vec, self.x_vec, self.tmp = (self._vec() for _ in range(4))
+        self.s_vec, self.b_vec, self.x_vec, self.tmp = (new_vector(self.model.V) for _ in range(4))
         self.r = hinge_vector(model)
         self.Jr, self.Pr = self.J(self.r), self.P(self.r)
         self.u_fun = fem.Function(V)
@@ -181,10 +181,6 @@ class DynamicSolid:
         self.n_local = self.r.size
 
     # --- small helpers ---
-    def _vec(self) -> PETSc.Vec:
-        V = self.model.V
-        return la.create_petsc_vector(V.dofmap.index_map, V.dofmap.index_map_bs)
-
     J = staticmethod(J)        # e_z x w and -e_z x (e_z x w) on dof values (reference/modal.py)
     P = staticmethod(P)
 
@@ -210,11 +206,6 @@ class DynamicSolid:
         self.c0.value = 1.0 / (BETA * h * h)
         op = self._effective[h] = Supported(self.model, self.a_eff_form)
         return op
-
-    def _mult(self, A, x):
-        y = self._vec()
-        A.mult(x, y)
-        return y
 
     def mass_times(self, s: np.ndarray) -> PETSc.Vec:
         """b_vec = M s, one component at a time with M_1."""
