@@ -129,8 +129,8 @@ def stage_metrics(t, w, t_ref, w_ref, reference_frequency, swing=None, stages=ST
         max_abs = float(np.max(np.abs(ws - rs)))
         rows.append({
             "stage": name, "start": start, "end": end,
-            "max_error": float(np.max(np.abs(ws - rs)) / amp_ref) if amp_ref > 0 else math.nan,
-            "max_abs_error": float(np.max(np.abs(ws - rs))),
+            "max_error": max_abs / amp_ref if amp_ref > 0 else math.nan,
+            "max_abs_error": max_abs,
             "amplitude_ref": float(amp_ref),
             "amplitude_error": float((amp - amp_ref) / amp_ref) if amp_ref else math.nan,
             "frequency": f, "frequency_ref": f_ref,

@@ -219,10 +219,6 @@ def _md_section_html(lines):
 
 
 def _md_to_html_table(lines):
-    notes = [ln for ln in lines if ln.strip() and not ln.startswith("|")]      # text below a table
-    if notes:
-        return _md_to_html_table([ln for ln in lines if ln.startswith("|")]) + "".join(
-            f"<p>{html.escape(ln)}</p>" for ln in notes)
     rows = [ln.strip("|").split("|") for ln in lines if not ln.startswith("|---")]
     head, body = rows[0], rows[1:]
     th = "".join(f"<th>{html.escape(c.strip())}</th>" for c in head)
@@ -343,13 +339,16 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     second_md = second_order_part.report_lines(results, verdict.get("second_order"))
     md += [""] + second_md
     gate_lines = dynamic_acceptance_table(dyn_verdict["checks"]) if dyn_verdict else []
+    dyn_md = []
     if dyn:
-        md += ["", "## Dynamics: the luffing motion", "", DYNAMIC_TEXT, ""] + gate_lines + [""] + frequency_table(dyn)
-        md += ["", f"Per stage against the 3D solid ({dyn['campaign']['judged_by']} level, modal):", ""]
-        md += dynamic_table(dyn_rows, dyn["campaign"]["compared_nodes"]) if dyn_rows else [
+        dyn_md = ["## Dynamics: the luffing motion", "", DYNAMIC_TEXT, ""] + gate_lines + [""] + frequency_table(dyn)
+        dyn_md += ["", f"Per stage against the 3D solid ({dyn['campaign']['judged_by']} level, modal):", ""]
+        dyn_md += dynamic_table(dyn_rows, dyn["campaign"]["compared_nodes"]) if dyn_rows else [
             "No dynamic 3D reference was run in this campaign."]
         if dyn_unc:
-            md += ["", REFERENCE_ERROR_TEXT, ""] + reference_error_table(dyn_unc, c["reference_error_target"])
+            dyn_md += ["", "### The dynamic reference's own error", "", REFERENCE_ERROR_TEXT, ""] + \
+                reference_error_table(dyn_unc, c["reference_error_target"])
+        md += [""] + dyn_md
     decomposition_md = []
     if dyn and dyn.get("decomposition"):
         from . import ancf_convergence
@@ -368,18 +367,8 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     paraview_files, paraview_notes = paraview.write(results, out / "paraview")
     md += ["## ParaView files", ""] + paraview_lines(paraview_files) + [""] + paraview_notes if paraview_files else []
     write_text_atomic(out / "summary.md", "\n".join(md))
-    dyn_html = ""
-    if dyn:
-        dyn_html = ("<h2>Dynamics: the luffing motion</h2><p>" + html.escape(DYNAMIC_TEXT) + "</p>"
-                    + (_md_to_html_table(gate_lines) if gate_lines else "")
-                    + _md_to_html_table(frequency_table(dyn))
-                    + (_md_to_html_table(dynamic_table(dyn_rows, dyn["campaign"]["compared_nodes"])) if dyn_rows
-                       else "<p>No dynamic 3D reference was run in this campaign.</p>"))
-        if dyn_unc:
-            dyn_html += ("<h3>The dynamic reference's own error</h3><p>" + html.escape(REFERENCE_ERROR_TEXT) + "</p>"
-                         + _md_to_html_table(reference_error_table(dyn_unc, c["reference_error_target"])))
     write_text_atomic(out / "index.html", _html(
-        c, title_line, passed, facts, rows, results, ref, supports, gaps, figures, prov, dyn_html,
+        c, title_line, passed, facts, rows, results, ref, supports, gaps, figures, prov, _md_section_html(dyn_md),
         sections=(_md_section_html(decomposition_md), _md_section_html(split_md), _md_section_html(second_md),
                   paraview_html(paraview_files, paraview_notes)),
         extra_captions={"luffing_animation.gif": animation[1:]} if animation else None))
@@ -559,7 +548,7 @@ def paraview_html(listing, notes=(), folder="paraview") -> str:
         "the solid and the static ANCF lines share the boom frame (x along the neutral axis from A1, y along "
         "the height): Warp By Vector with the same factor on both overlays them; the solid's half model "
         "(z >= 0) shows whole with Reflect (plane Z). The dynamic series are in the fixed frame, hinge O at "
-        "the origin.") + "</p>" + _md_to_html_table(lines))
+        "the origin.") + "</p>" + _md_section_html(lines))
 
 
 # --- Dynamics ------------------------------------------------------------------------------------
@@ -730,9 +719,10 @@ def figure_animation(dyn, boom, n_nodes):
                f"{t_shape[-1]:g} s at real speed: the ANCF-FFR centre line (N = {run['n_nodes']}, through its nodes)"
                + (f" and the 3D solid's tip ({solid['level']} level, modal)" if solid else "")
                + f", their deflections from the rigid boom (grey) magnified {mag:g}x; right: w(t) with the "
-               "current time in red. The motion behind the paper's Figs. "
-               + ("6-10" if float(run["tip_mass"]) == 0 else "11-15" if float(run["tip_mass"]) == 50 else "6-15")
-               + " (the paper has no animation).")
+               "current time in red. "
+               + (f"The motion behind the paper's Figs. {figs['overview']}-{figs['stages'][-1]} (the paper has no "
+                  "animation)." if (figs := paper_figures(run["profile"], run["tip_mass"])) else
+                  "The paper has no figure of this profile and tip mass."))
     return gif, caption, round(font_px, 2)
 
 
