@@ -167,13 +167,18 @@ def tangent_at(model: BoomModel, e: np.ndarray) -> np.ndarray:
     return r_x / np.linalg.norm(r_x, axis=2, keepdims=True)
 
 
-def beyond_force(model: BoomModel, pin_force: np.ndarray) -> np.ndarray:
-    """F(x) at `gauss_points`: the external force on the part [x, L] (fixed frame), shape (elements, 3, 3)."""
+def _beyond(model: BoomModel) -> tuple[np.ndarray, np.ndarray]:
+    """At `gauss_points`: the mass of the part [x, L] (kg, the tip mass included) and 1 inboard of A2."""
     b = model.boom
     x = gauss_points(model)
-    g = np.array([0.0, -b.gravity, 0.0])
-    F = (b.density * b.area * (b.length - x) + b.tip_mass)[..., None] * g
-    return F + (x < b.pin_distance)[..., None] * np.asarray(pin_force, float)
+    return b.density * b.area * (b.length - x) + b.tip_mass, (x < b.pin_distance).astype(float)
+
+
+def beyond_force(model: BoomModel, pin_force: np.ndarray) -> np.ndarray:
+    """F(x) at `gauss_points`: the external force on the part [x, L] (fixed frame), shape (elements, 3, 3)."""
+    mass, inboard = _beyond(model)
+    g = np.array([0.0, -model.boom.gravity, 0.0])
+    return mass[..., None] * g + inboard[..., None] * np.asarray(pin_force, float)
 
 
 def axial_force(model: BoomModel, e: np.ndarray, multipliers: np.ndarray, phi: float,
@@ -189,12 +194,11 @@ class DynamicSigma:
     """K_sigma(t) u = (g_x(phi) k_load + F_A2 . e_x(phi) k_pin) (x) I_3 u, two constant matrices."""
 
     def __init__(self, model: BoomModel):
-        b = model.boom
-        x = gauss_points(model)
+        mass, inboard = _beyond(model)
         self.model = model
-        self.k_load = scalar_geometric_stiffness(model, b.density * b.area * (b.length - x) + b.tip_mass)
-        self.k_pin = scalar_geometric_stiffness(model, (x < b.pin_distance).astype(float))
-        self.gravity = b.gravity
+        self.k_load = scalar_geometric_stiffness(model, mass)
+        self.k_pin = scalar_geometric_stiffness(model, inboard)
+        self.gravity = model.boom.gravity
 
     def coefficients(self, phi: float, multipliers) -> tuple[float, float]:
         """(g_x, F_A2 . e_x): gravity's and the pin force's component along the rigid axis e_x(phi)."""

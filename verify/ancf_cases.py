@@ -111,6 +111,16 @@ def sparse_modes(model, phi: float = 0.0, count: int = 4):
     return np.sqrt(np.maximum(omega2, 0.0)) / (2 * math.pi), share
 
 
+def _first_in_plane(freqs, shares) -> float | None:
+    """The first frequency whose mode is mostly in the luffing plane (in-plane share > 0.5)."""
+    return next((float(f) for f, share in zip(freqs, shares) if share > 0.5), None)
+
+
+def first_in_plane_frequency(model, count: int = 4) -> float | None:
+    """The first in-plane natural frequency (Hz) at phi = 0 (`sparse_modes`)."""
+    return _first_in_plane(*sparse_modes(model, 0.0, count))
+
+
 def keeps_shape(n_nodes: int, dt: float, campaign) -> bool:
     """Whether a run keeps its shape: the compared N of a dynamic campaign at its own dt."""
     return n_nodes in campaign.compared_nodes and dt == campaign.dt
@@ -129,14 +139,13 @@ def dynamic_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float,
             deflections.append((state.e - model.reference_coordinates(prof(state.t)[0])).reshape(-1, 12)[:, :3])
     result = dynamics.simulate(model, prof, dt=dt, t_end=t_end, observe=keep if keep_shape else None)
     freqs, shares = sparse_modes(model, 0.0, count=4)
-    in_plane = [float(f) for f, share in zip(freqs, shares) if share > 0.5]
     shape = {"shape": {"t": times, "nodes": n_nodes, "deflection_float32": base64.b64encode(
         np.asarray(deflections, dtype="<f4").tobytes()).decode()}} if keep_shape else {}
     return {**series(result.t, result.tip_deflection, result.phi), "seconds": result.seconds, **shape,
             "iterations_per_step": float(np.mean(result.iterations[1:])),
             "max_constraint_residual": float(np.max(result.constraint_residual)),
             "frequencies": [float(f) for f in freqs], "in_plane_fraction": [float(x) for x in shares],
-            "first_in_plane_frequency": in_plane[0] if in_plane else None}
+            "first_in_plane_frequency": _first_in_plane(freqs, shares)}
 
 
 def shape_of(run: dict, boom: Boom) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

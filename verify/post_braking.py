@@ -48,6 +48,8 @@ import numpy as np
 from ancf import dynamics, luffing
 from ancf.assembly import assemble
 
+from . import ancf_cases
+
 T_BRAKE = luffing.T_STOP          # s, from the first jump to the second
 
 
@@ -98,11 +100,6 @@ def fitted_amplitude(t, w, f: float, start: float, end: float | None = None) -> 
     return float(math.hypot(coef[1], coef[2]))
 
 
-def first_in_plane_frequency(model) -> float:
-    modes = dynamics.natural_modes(model, 0.0, count=4)
-    return float(next(f for f, share in zip(modes.frequencies, modes.in_plane_fraction) if share > 0.5))
-
-
 def measured_sensitivity(boom, n_nodes: int = 28, profile: str = "paper", eps: float = 2e-3,
                          dt: float = 1e-3, t_end: float = 8.0, start: float = 5.5) -> dict:
     """d ln A / d ln f of the ANCF model itself: E scaled by (1 +- eps)^2, A fitted on [start, t_end].
@@ -112,11 +109,11 @@ def measured_sensitivity(boom, n_nodes: int = 28, profile: str = "paper", eps: f
     amps, freqs = [], []
     for s in (1.0 - eps, 1.0 + eps):
         model = assemble(boom.with_(youngs_modulus=boom.youngs_modulus * s * s), n_nodes)
-        f = first_in_plane_frequency(model)
+        f = ancf_cases.first_in_plane_frequency(model)
         run = dynamics.simulate(model, luffing.PROFILES[profile], dt=dt, t_end=t_end)
         amps.append(fitted_amplitude(run.t, run.tip_deflection, f, start))
         freqs.append(f)
-    f0 = first_in_plane_frequency(assemble(boom, n_nodes))
+    f0 = ancf_cases.first_in_plane_frequency(assemble(boom, n_nodes))
     t_r = profile_ramp(profile)
     return {"frequency": f0, "measured": math.log(amps[1] / amps[0]) / math.log(freqs[1] / freqs[0]),
             "amplitudes": amps, "frequencies": freqs,
