@@ -615,10 +615,8 @@ def animation_run(dyn, n_nodes):
     first = (dyn["campaign"]["profiles"][0], dyn["campaign"]["tip_masses"][0])
     pick = [r for r in shaped if (r["profile"], r["tip_mass"]) == first] or shaped
     run = next((r for r in pick if r["n_nodes"] == n_nodes), max(pick, key=lambda r: r["n_nodes"]))
-    solid = next((r for r in dyn["runs"]["solid"]
-                  if (r["profile"], r["tip_mass"]) == (run["profile"], run["tip_mass"])),
-                 None)
-    return run, solid
+    solid = _dyn_runs(dyn, run["profile"], run["tip_mass"])[1]
+    return run, solid[0] if solid else None
 
 
 def magnification_for(boom, w_max):
@@ -652,19 +650,13 @@ def figure_animation(dyn, boom, n_nodes):
     run, solid = animation_run(dyn, n_nodes)
     if run is None:
         return None
-    from ancf.problem import boom_from_dict
+    from ancf.problem import boom_from_dict, frame
     from .ancf_cases import shape_of
-    t_shape, r, _ = shape_of(run, boom_from_dict(boom))
+    t_shape, r, d = shape_of(run, boom_from_dict(boom))        # positions and deflections, every frame
     step = max(1, round(ANIMATION_FRAME_S / max(np.diff(t_shape).mean(), 1e-12))) if len(t_shape) > 1 else 1
     frames = list(range(0, len(t_shape), step))
     profile = luffing.PROFILES[run["profile"]]
-    from ancf.assembly import assemble
-    model = assemble(boom_from_dict(boom).with_(tip_mass=run["tip_mass"]), run["n_nodes"])
     L = boom["length"]
-
-    def rigid(phi):
-        """The rigid boom's nodes at phi (r1, r2) and e_y(phi)."""
-        return model.reference_coordinates(phi).reshape(-1, 12)[:, :2], np.array([-math.sin(phi), math.cos(phi)])
 
     w_all = np.asarray(run["w"])
     mag = magnification_for(boom, np.max(np.abs(w_all)))
@@ -673,8 +665,8 @@ def figure_animation(dyn, boom, n_nodes):
            title=f"deflection from the rigid boom magnified {mag:g}x")
     def shown_at(k):
         """The nodes as drawn at frame k (deflection magnified), the rigid boom's and e_y(phi)."""
-        base, ey = rigid(profile(t_shape[k])[0])
-        return base + mag * (r[k][:, :2] - base), base, ey
+        base = (r[k] - d[k])[:, :2]
+        return base + mag * d[k][:, :2], base, frame(profile(t_shape[k])[0])[:2, 1]
 
     reach = np.vstack([np.vstack(shown_at(k)[:2]) for k in frames] + [np.zeros((1, 2))])
     pad = 0.05 * L
