@@ -128,6 +128,7 @@ def load_campaign(path, quick: bool = False) -> Campaign:
     if not isinstance(tol, (int, float)) or not 0 < tol < 1:
         raise CampaignError(f"{src}: tolerance must be a fraction in (0, 1), got {tol!r}")
     dynamic_tolerances = _dynamic_tolerances(acc, src)
+    ranks = _ranks(ref, src)
     return Campaign(
         name=head.get("name", path.stem) + ("-quick" if quick else ""), title=head.get("title", path.stem),
         source=src, boom=boom, angles_deg=angles, tip_masses=masses, node_counts=node_counts,
@@ -136,7 +137,7 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         nonlinear_levels=nonlinear_levels if second else (), judged_by=judged_by, gated_nodes=gated,
         tolerance=float(tol), reference_error_target=float(acc.get("reference_error_target", 0.001)),
         support_target=float(acc.get("support_target", 0.001)), dynamic_tolerances=dynamic_tolerances,
-        dynamic=load_dynamic(dynamic, src, ranks=_ranks(ref, src)), ranks=_ranks(ref, src), quick=quick,
+        dynamic=load_dynamic(dynamic, src, ranks=ranks), ranks=ranks, quick=quick,
         split_study=_split_study_settings(data, quick, src), second_order=second)
 
 

@@ -134,8 +134,9 @@ def reference_response(d: DynamicCampaign, boom: Boom, records: list[dict], prof
     pairs = {"modes": (f"{2 * K} against {4 * K} modes, {judged['level']} level", 1.0,
                        tip_history(judged, prof, t, 2 * K), w)}
     h = [1.0 / level_cells(r["level"], boom)[0] for r in records]
+    freqs = [_first_in_plane(r) for r in records]
     if len(records) > 1:
-        factor, order = finest_error_bound(h, [_first_in_plane(r) for r in records])
+        factor, order = finest_error_bound(h, freqs)
         how = (f"{factor:.2f} x ({records[-2]['level']} against {judged['level']}), the grid convergence index "
                f"of order {order:.2f} observed in the first in-plane frequency over "
                f"{', '.join(r['level'] for r in records[-3:])}" if order is not None else
@@ -153,7 +154,6 @@ def reference_response(d: DynamicCampaign, boom: Boom, records: list[dict], prof
             gap = factor * float(np.max(np.abs(a[m] - b[m])))
             ingredients.append({"ingredient": name, "what": what, "stage": stage, "max_abs_error": gap,
                                 "error_swing": gap / swing})
-    freqs = [_first_in_plane(r) for r in records]
     f_est = estimate(h, freqs) if len(records) > 1 and None not in freqs else None
     return {**ancf_cases.series(t, w), "swing": swing, "ingredients": ingredients,
             "level_frequencies": {r["level"]: f for r, f in zip(records, freqs)},
