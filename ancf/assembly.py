@@ -15,10 +15,29 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from . import element
-from .problem import Boom, check_nodes, check_solvable, frame
+from . import assumed_shear, element
+from .problem import Boom, ProblemError, check_nodes, check_solvable, frame
 
 N_NODE = element.N_NODE
+
+# The element formulations, by name: each gives the element stiffness matrix (24 x 24, floating frame)
+# of an element of length l of the boom; the coordinates, M, Q_g, the moment and the constraints are
+# the same for all. "paper" is eq. 21 as printed (ancf/element.py); "assumed-shear" does not lock
+# (ancf/assumed_shear.py; not the paper's).
+ELEMENTS = {
+    "paper": lambda l, b: element.stiffness_matrix(l, b.height, b.width, b.youngs_modulus),
+    assumed_shear.NAME: lambda l, b: assumed_shear.stiffness_matrix(l, b.height, b.width, b.youngs_modulus,
+                                                                    b.poisson_ratio),
+}
+DEFAULT_ELEMENT = "paper"
+
+
+def check_element(name) -> str:
+    """An element formulation's name, checked."""
+    if not isinstance(name, str) or name not in ELEMENTS:
+        raise ProblemError(f"unknown element formulation {name!r}; choose one of {', '.join(ELEMENTS)} "
+                           f"(paper is eq. 21 as printed, {assumed_shear.NAME} the one that does not lock)")
+    return name
 
 
 def node_positions(boom: Boom, n_nodes: int):
@@ -62,6 +81,7 @@ class BoomModel:
     mass_scalar: sp.csc_matrix  # m with M = m (x) I_3, size 4N, tip mass included
     stiffness: sp.csc_matrix    # K in the floating frame, size 12N
     weight_scalar: np.ndarray   # q with Q_g = q (x) g, size 4N, tip mass included
+    element: str = DEFAULT_ELEMENT   # the element formulation of K (ELEMENTS)
 
     @property
     def n_dof(self) -> int:
@@ -117,13 +137,14 @@ def unrotate(x: np.ndarray, R: np.ndarray) -> np.ndarray:
     return (x.reshape(-1, 3) @ R).reshape(x.shape)
 
 
-def line_matrices(boom: Boom, x: np.ndarray):
-    """m (scalar mass, 4 per node), K (12 per node) and q (scalar weight) of a straight line of
-    elements through the axial positions x; element matrices are computed once per length."""
+def line_matrices(boom: Boom, x: np.ndarray, formulation: str = DEFAULT_ELEMENT):
+    """m (scalar mass, 4 per node), K (12 per node, of the element formulation) and q (scalar weight)
+    of a straight line of elements through the axial positions x; element matrices are computed once
+    per length."""
     lengths = np.round(np.diff(x), 12)
     b = boom
-    K = _assemble([element.stiffness_matrix(l, b.height, b.width, b.youngs_modulus) for l in lengths],
-                  x.size, N_NODE)
+    stiffness = ELEMENTS[check_element(formulation)]
+    K = _assemble([stiffness(l, b) for l in lengths], x.size, N_NODE)
     m = _assemble([element.scalar_mass(l, b.height, b.width, b.density) for l in lengths], x.size, 4)
     q = np.zeros(4 * x.size)
     for k, l in enumerate(lengths):
@@ -131,16 +152,18 @@ def line_matrices(boom: Boom, x: np.ndarray):
     return m, K, q
 
 
-def assemble(boom: Boom, n_nodes: int) -> BoomModel:
-    """Assemble M, K and Q_g for the boom of N nodes, the lumped tip mass included."""
+def assemble(boom: Boom, n_nodes: int, element: str = DEFAULT_ELEMENT) -> BoomModel:
+    """Assemble M, K and Q_g for the boom of N nodes, the lumped tip mass included; K of the element
+    formulation (ELEMENTS)."""
+    element = check_element(element)
     x, a2 = node_positions(check_solvable(boom), n_nodes)
-    m, K, q = line_matrices(boom, x)
+    m, K, q = line_matrices(boom, x, element)
     tip_r = 4 * (n_nodes - 1)                # the tip's r in the scalar (4 per node) numbering
     m = m.tolil()
     m[tip_r, tip_r] += boom.tip_mass
     q[tip_r] += boom.tip_mass
     return BoomModel(boom=boom, n_nodes=n_nodes, x=x, a2_node=a2, mass_scalar=m.tocsc(),
-                     stiffness=K, weight_scalar=q)
+                     stiffness=K, weight_scalar=q, element=element)
 
 
 def centre_line(model: BoomModel, e: np.ndarray, points_per_element: int = 8) -> np.ndarray:

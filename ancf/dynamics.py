@@ -55,7 +55,7 @@ from . import constraints as cons
 from . import luffing
 from . import geometric, split, stopping
 from .files import write_text_atomic
-from .assembly import BoomModel, assemble, node_dofs, rotate, unrotate
+from .assembly import DEFAULT_ELEMENT, ELEMENTS, BoomModel, assemble, node_dofs, rotate, unrotate
 from .problem import Boom, frame
 from .statics import ConvergenceError
 from .statics import newton as static_newton
@@ -93,6 +93,7 @@ class DynamicResult:
     dt: float
     seconds: float                   # wall time of the run (static start, factorizations, restarts)
     final: State
+    element: str = DEFAULT_ELEMENT   # the element formulation (ancf.assembly.ELEMENTS)
 
 
 @dataclass(frozen=True)
@@ -378,7 +379,8 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
                 observe(k, state)
     return DynamicResult(t=t, phi=phi, tip_deflection=w, constraint_residual=res, iterations=its,
                          multipliers=lam, method=method, profile=profile.name,
-                         n_nodes=model.n_nodes, dt=dt, seconds=time.perf_counter() - t0, final=state)
+                         n_nodes=model.n_nodes, dt=dt, seconds=time.perf_counter() - t0, final=state,
+                         element=model.element)
 
 
 @dataclass(frozen=True)
@@ -429,7 +431,8 @@ def natural_frequencies(model: BoomModel, phi: float = 0.0, count: int = 3) -> n
 
 def write_csv(result: DynamicResult, path) -> None:
     """w(t) as CSV, written atomically (ancf/files.py)."""
-    lines = [f"# ANCF-FFR, N = {result.n_nodes}, profile {result.profile}, dt = {result.dt:g} s, {result.method}",
+    lines = [f"# ANCF-FFR, N = {result.n_nodes}, element {result.element}, profile {result.profile}, "
+             f"dt = {result.dt:g} s, {result.method}",
              "t,phi,w,constraint_residual,iterations"]
     lines += [f"{row[0]:.9g},{row[1]:.12g},{row[2]:.12e},{row[3]:.3e},{row[4]:d}"
               for row in zip(result.t, result.phi, result.tip_deflection, result.constraint_residual,
@@ -493,6 +496,8 @@ def main(argv=None) -> int:
                         help="split-iteration is the paper's method of section 2.5")
     parser.add_argument("--p", type=float, default=0.0,
                         help="the paper's splitting parameter in [0, 1) (eqs. 52-56; split-iteration only)")
+    parser.add_argument("--element", default=DEFAULT_ELEMENT,
+                        help=f"element formulation: {', '.join(ELEMENTS)} (paper: eq. 21 as printed)")
     parser.add_argument("--output", type=Path, help="CSV file for w(t)")
     parser.add_argument("--second-order", action="store_true",
                         help="with the geometric stiffness of the axial force (ancf.geometric; not the paper's)")
@@ -503,7 +508,7 @@ def main(argv=None) -> int:
     if args.output is None:
         parser.error("--output is required unless --benchmark is given")
     try:
-        model = assemble(Boom(tip_mass=args.tip_mass), args.nodes)
+        model = assemble(Boom(tip_mass=args.tip_mass), args.nodes, args.element)
         result = simulate(model, luffing.PROFILES[args.profile], dt=args.dt, t_end=args.t_end,
                           method=args.method, p=args.p, second_order=args.second_order)
     except (ValueError, ConvergenceError) as err:      # ProblemError is a ValueError

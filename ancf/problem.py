@@ -58,7 +58,8 @@ class Boom:
     width: float = 0.1                # w, m: section along the local z axis
     youngs_modulus: float = 2.1e11    # E, Pa
     density: float = 7850.0           # rho, kg/m^3
-    poisson_ratio: float = 0.3        # nu of the 3D reference; ANCF uses mu = 0 (eq. 18)
+    poisson_ratio: float = 0.3        # nu of the 3D reference; the paper's element uses mu = 0 (eq. 18),
+                                      # the assumed-shear element nu in its shear modulus only
     gravity: float = 9.81             # g, m/s^2, along -r2
     hinge_offset: float = 0.295       # H = |O A1|, m (eq. 63)
     pin_distance: float = 1.791       # |A1 A2|, m: hinge to luffing-cylinder pin (paper's Fig. 3)
@@ -106,6 +107,13 @@ class Boom:
     def with_(self, **changes) -> "Boom":
         return dataclasses.replace(self, **changes)
 
+
+
+def cowper_shear_coefficient(nu: float) -> float:
+    """Cowper's shear coefficient of a rectangular section, 10 (1 + nu)/(12 + 11 nu) (G. R. Cowper, "The
+    shear coefficient in Timoshenko's beam theory", J. Appl. Mech. 33 (1966) 335-340, Table 1); 5/6 at
+    nu = 0."""
+    return 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu)
 
 
 def check_solvable(boom: Boom) -> Boom:

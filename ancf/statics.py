@@ -132,7 +132,7 @@ _CONDENSATIONS: dict = {}
 
 
 def _key(model: BoomModel):
-    return (model.boom.with_(tip_mass=0.0), model.n_nodes)
+    return (model.boom.with_(tip_mass=0.0), model.n_nodes, model.element)
 
 
 def _abs_stiffness(model: BoomModel):

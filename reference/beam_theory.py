@@ -78,7 +78,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ancf.problem import PAPER, PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, check_angle
+from ancf.problem import (PAPER, PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, check_angle,
+                          cowper_shear_coefficient)
 
 THEORIES = ("euler-bernoulli", "timoshenko")
 
@@ -105,11 +106,6 @@ class Reactions(NamedTuple):
     O_y: float    # hinge O, along the height
     A2_x: float   # pin A2, along the boom axis
     A2_y: float   # pin A2, along the height
-
-
-def cowper_shear_coefficient(nu: float) -> float:
-    """Cowper (1966) shear coefficient of a rectangular section: 10 (1 + nu)/(12 + 11 nu)."""
-    return 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu)
 
 
 def boom_loads(boom: Boom, phi: float) -> Loads:

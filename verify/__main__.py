@@ -2,7 +2,8 @@
 
     boomcheck campaign [FILE] [--quick] [--force] [--out DIR] [--verbose]   the campaign and its report
     boomcheck report RESULTS_JSON [--out DIR]        rebuild a report from its results.json (no dolfinx)
-    boomcheck table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--angles DEG ...] [--second-order]
+    boomcheck table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--element NAME] [--angles DEG ...]
+                    [--second-order]
                                                                              the ANCF static table (mm)
     boomcheck benchmark [--repeat N] [--json FILE]                           static solver figures
     boomcheck baseline [--write]                                             regression baseline
@@ -18,6 +19,7 @@ import sys
 import time
 from pathlib import Path
 
+from ancf.assembly import DEFAULT_ELEMENT, ELEMENTS, check_element
 from ancf.problem import (PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES, ProblemError,
                           check_angle_deg, load_boom)
 from ancf.split import check_p
@@ -95,10 +97,12 @@ def cmd_table(args) -> int:
     from .ancf_cases import static_table
     boom = load_boom(args.config) if args.config else PAPER
     angles = parse_angles(args.angles) if args.angles else PAPER_ANGLES_DEG
-    args.method, args.p = check_method(args.method), _p_value(args.p)
-    rows = static_table(boom, PAPER_NODE_COUNTS, angles, PAPER_TIP_MASSES, method=args.method, p=args.p)
-    print(f"ANCF-FFR tip deflection w (mm) by {args.method}; the last columns: the paper's split "
-          f"iteration (p = {args.p:g}) and our partitioned Newton against exact Newton, max |dw| / |w|")
+    args.method, args.p, args.element = check_method(args.method), _p_value(args.p), check_element(args.element)
+    rows = static_table(boom, PAPER_NODE_COUNTS, angles, PAPER_TIP_MASSES, method=args.method, p=args.p,
+                        element=args.element)
+    print(f"ANCF-FFR tip deflection w (mm), {args.element} element, by {args.method}; the last columns: "
+          f"the paper's split iteration (p = {args.p:g}) and our partitioned Newton against exact Newton, "
+          "max |dw| / |w|")
     for m in PAPER_TIP_MASSES:
         print(f"\ntip mass {m:g} kg\n{'N':>4} " + " ".join(f"{a:>9g} deg" for a in angles)
               + f"   {'split-Newton':>12} {'part.-Newton':>12}")
@@ -170,6 +174,8 @@ def main(argv=None) -> int:
     p.add_argument("--method", default="newton",
                    help="whose w the table prints: newton, split-iteration (the paper's) or partitioned-newton")
     p.add_argument("--p", default="0", help="the paper's splitting parameter in [0, 1) (eqs. 52-56), dimensionless")
+    p.add_argument("--element", default=DEFAULT_ELEMENT,
+                   help=f"element formulation: {', '.join(ELEMENTS)} (paper: eq. 21 as printed; the default)")
     p.add_argument("--angles", nargs="+", default=None, metavar="DEG",
                    help="boom angles in degrees (default: the paper's 0 15 30 45 60)")
     p.add_argument("--second-order", action="store_true",

@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from ancf import dynamics, luffing
-from ancf.assembly import assemble, node_dofs
+from ancf.assembly import DEFAULT_ELEMENT, assemble, check_element, node_dofs
 from ancf.problem import Boom
 from ancf.split import check_p
 from ancf.statics import check_method, newton, partitioned_newton, small_deformation_warning, split_iteration
@@ -43,7 +43,7 @@ def case_record(model, angle_deg: float, method: str = "newton", p: float = 0.0,
     chosen = {"newton": a, "split-iteration": b, "partitioned-newton": c}[method]
     return {
         "n_nodes": model.n_nodes, "angle_deg": angle_deg, "tip_mass": model.boom.tip_mass,
-        "method": method, "p": p, "w_ancf": chosen.tip_deflection,
+        "element": model.element, "method": method, "p": p, "w_ancf": chosen.tip_deflection,
         "w_over_length": abs(chosen.tip_deflection) / model.boom.length,
         "small_deformation_warning": small_deformation_warning(model, chosen.e, phi),
         "w_newton": a.tip_deflection, "w_split": b.tip_deflection,
@@ -63,22 +63,23 @@ def _checked(method, p):
     return check_method(method), check_p(p)
 
 
-def static_case(boom: Boom, n_nodes: int, angle_deg: float, method: str = "newton", p: float = 0.0) -> dict:
+def static_case(boom: Boom, n_nodes: int, angle_deg: float, method: str = "newton", p: float = 0.0,
+                element: str = DEFAULT_ELEMENT) -> dict:
     method, p = _checked(method, p)
     t0 = time.perf_counter()
-    model = assemble(boom, n_nodes)
+    model = assemble(boom, n_nodes, element)
     return case_record(model, angle_deg, method, p, time.perf_counter() - t0)
 
 
 def static_table(boom: Boom, node_counts, angles_deg, tip_masses, method: str = "newton",
-                 p: float = 0.0) -> list[dict]:
+                 p: float = 0.0, element: str = DEFAULT_ELEMENT) -> list[dict]:
     """Every case, one assembly per (N, tip mass); its time is shared out over the angles."""
-    method, p = _checked(method, p)
+    method, p, element = *_checked(method, p), check_element(element)
     rows = []
     for m in tip_masses:
         for n in node_counts:
             t0 = time.perf_counter()
-            model = assemble(boom.with_(tip_mass=m), n)
+            model = assemble(boom.with_(tip_mass=m), n, element)
             t_asm = (time.perf_counter() - t0) / len(angles_deg)
             rows += [case_record(model, a, method, p, t_asm) for a in angles_deg]
     return rows
@@ -126,10 +127,11 @@ def keeps_shape(n_nodes: int, dt: float, campaign) -> bool:
     return n_nodes in campaign.compared_nodes and dt == campaign.dt
 
 
-def dynamic_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float, keep_shape: bool = False) -> dict:
+def dynamic_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float, keep_shape: bool = False,
+                element: str = DEFAULT_ELEMENT) -> dict:
     """One luffing run's record: w(t), phi(t), cost, constraint residual, first natural frequencies;
     with keep_shape the nodes' deflections from the rigid boom every SHAPE_EVERY-th level ("shape")."""
-    model = assemble(boom, n_nodes)
+    model = assemble(boom, n_nodes, element)
     prof = luffing.PROFILES[profile]
     times, deflections = [], []
 
@@ -141,7 +143,8 @@ def dynamic_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float,
     freqs, shares = sparse_modes(model, 0.0, count=4)
     shape = {"shape": {"t": times, "nodes": n_nodes, "deflection_float32": base64.b64encode(
         np.asarray(deflections, dtype="<f4").tobytes()).decode()}} if keep_shape else {}
-    return {**series(result.t, result.tip_deflection, result.phi), "seconds": result.seconds, **shape,
+    return {**series(result.t, result.tip_deflection, result.phi), "element": element,
+            "seconds": result.seconds, **shape,
             "iterations_per_step": float(np.mean(result.iterations[1:])),
             "max_constraint_residual": float(np.max(result.constraint_residual)),
             "frequencies": [float(f) for f in freqs], "in_plane_fraction": [float(x) for x in shares],
@@ -163,10 +166,12 @@ def shape_of(run: dict, boom: Boom) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def dynamic_unit(runner, boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float,
-                 keep_shape: bool = False, label: str = "") -> dict:
+                 keep_shape: bool = False, label: str = "", element: str = DEFAULT_ELEMENT) -> dict:
     """dynamic_run through the campaign's Runner (boom carries the tip mass), labelled."""
     inputs = {"boom": dataclasses.asdict(boom), "n_nodes": n_nodes, "profile": profile, "dt": dt,
-              "t_end": t_end, "every": RECORD_EVERY, "shape_every": SHAPE_EVERY if keep_shape else None}
-    label = label or f"ANCF dynamics N={n_nodes:3d} dt={dt:g} s m={boom.tip_mass:g} kg {profile}"
+              "t_end": t_end, "every": RECORD_EVERY, "shape_every": SHAPE_EVERY if keep_shape else None,
+              "element": element}
+    label = label or (f"ANCF dynamics N={n_nodes:3d} dt={dt:g} s m={boom.tip_mass:g} kg {profile}"
+                      + ("" if element == DEFAULT_ELEMENT else f" {element}"))
     return runner(label, "ancf-dynamic", inputs, code_digest(*CODE),
-                  lambda: dynamic_run(boom, n_nodes, profile, dt, t_end, keep_shape))
+                  lambda: dynamic_run(boom, n_nodes, profile, dt, t_end, keep_shape, element))

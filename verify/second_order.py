@@ -101,7 +101,7 @@ def table_lines(boom, rows: list[dict]) -> list[str]:
     second, seconds = {}, 0.0
     for m in sorted({r["tip_mass"] for r in rows}):
         for n in sorted({r["n_nodes"] for r in rows}):
-            model = assemble(boom.with_(tip_mass=m), n)
+            model = assemble(boom.with_(tip_mass=m), n, rows[0]["element"])
             for r in (r for r in rows if r["tip_mass"] == m and r["n_nodes"] == n):
                 s = statics.second_order_newton(model, math.radians(r["angle_deg"]))
                 second[(n, r["angle_deg"], m)] = s.tip_deflection
