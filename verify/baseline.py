@@ -24,7 +24,7 @@ from .cache import ROOT
 BASELINE = ROOT / "verify" / "baseline" / "paper-quick.json"
 # Tolerances: ANCF is deterministic numpy/scipy (differences are round-off, ~1e-12); the solid goes
 # through MUMPS, whose pivoting may differ slightly between builds and rank counts (~1e-9).
-RTOL = {"ancf": 1e-8, "solid": 1e-6, "ancf_dynamic": 1e-6}
+RTOL = {"ancf": 1e-8, "ancf_elements": 1e-8, "solid": 1e-6, "ancf_dynamic": 1e-6}
 DYNAMIC_CASE = {"n_nodes": 28, "tip_mass": 0.0, "profile": "paper", "dt": 1e-3, "t_end": 1.0}
 
 
@@ -39,10 +39,14 @@ def dynamic_samples(boom) -> dict:
 
 def snapshot(results: dict, verdict: dict, boom) -> dict:
     """The numbers held against the baseline: the judged ANCF w of every case (from the verdict's rows),
-    the solid's unit responses, an ANCF luffing history."""
+    that of every other element formulation, the solid's unit responses, an ANCF luffing history."""
+    from .metrics import judged_element
+    judged = judged_element(results)
     return {
         "ancf": {f"N={r['n_nodes']} phi={r['angle_deg']:g} m={r['tip_mass']:g}": r["w_ancf"]
                  for r in verdict["static"]["rows"]},
+        "ancf_elements": {f"{r['element']} N={r['n_nodes']} phi={r['angle_deg']:g} m={r['tip_mass']:g}": r["w_ancf"]
+                          for r in results["ancf"] if r.get("element", "paper") != judged},
         "solid": {f"{level} {name}": value for level, rec in results["solid_levels"].items()
                   for name, value in rec["unit"].items()},
         "ancf_dynamic": dynamic_samples(boom),

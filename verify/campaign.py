@@ -26,7 +26,7 @@ from .provenance import provenance
 from .dynamic import load_dynamic, run_dynamic
 from .progress import Progress, Timings
 from .cache import ResultCache, case_key, code_digest
-from .config import CampaignError, numbers, read_campaign_file
+from .config import CampaignError, element_names, numbers, read_campaign_file
 
 DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaigns" / "paper.toml"
 
@@ -58,6 +58,14 @@ class Campaign:
     quick: bool = False
     split_study: dict | None = None  # verify.split_study settings, from the [split_study] table
     second_order: bool = False      # [static] second_order: run the second-order part (verify/second_order.py)
+    elements: tuple = ("paper",)    # [static] elements: the element formulations run on every case; the
+                                    # first is the one the static, second-order and dynamic rows judge
+    element_row: dict | None = None  # [acceptance] element_row: the gate row of another element formulation
+
+    @property
+    def element(self) -> str:
+        """The element formulation the static, second-order and dynamic gate rows judge."""
+        return self.elements[0]
 
     def cases(self):
         return [(a, m) for m in self.tip_masses for a in self.angles_deg]
@@ -129,6 +137,9 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         raise CampaignError(f"{src}: tolerance must be a fraction in (0, 1), got {tol!r}")
     dynamic_tolerances = _dynamic_tolerances(acc, src)
     ranks = _ranks(ref, src)
+    elements = element_names(static, "elements", src, name="[static] elements")
+    dynamic_settings = load_dynamic(dynamic, src, ranks=ranks, elements=elements)
+    element_row = _element_row(acc, src, elements, node_counts, dynamic_settings)
     return Campaign(
         name=head.get("name", path.stem) + ("-quick" if quick else ""), title=head.get("title", path.stem),
         source=src, boom=boom, angles_deg=angles, tip_masses=masses, node_counts=node_counts,
@@ -137,8 +148,9 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         nonlinear_levels=nonlinear_levels if second else (), judged_by=judged_by, gated_nodes=gated,
         tolerance=float(tol), reference_error_target=float(acc.get("reference_error_target", 0.001)),
         support_target=float(acc.get("support_target", 0.001)), dynamic_tolerances=dynamic_tolerances,
-        dynamic=load_dynamic(dynamic, src, ranks=ranks), ranks=ranks, quick=quick,
-        split_study=_split_study_settings(data, quick, src), second_order=second)
+        dynamic=dynamic_settings, ranks=ranks, quick=quick,
+        split_study=_split_study_settings(data, quick, src), second_order=second, elements=elements,
+        element_row=element_row)
 
 
 # The dynamic gate's tolerances when [acceptance] dynamic does not set them (verify/verdict.py says how
@@ -157,6 +169,38 @@ def _dynamic_tolerances(acc: dict, src: str) -> dict:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < 1:
             raise CampaignError(f"{src}: [acceptance] dynamic.{key} must be a fraction in (0, 1), got {value!r}")
     return {k: float(v) for k, v in out.items()}
+
+
+ELEMENT_ROW = {"element": "the element formulation it judges", "static_nodes": "N of its static criterion",
+               "dynamic_nodes": "N of its dynamic criterion",
+               "stages": "every stage's max error of the swing, a fraction"}
+
+
+def _element_row(acc: dict, src: str, elements: tuple, node_counts: tuple, dynamic) -> dict | None:
+    """[acceptance] element_row = { element, static_nodes, dynamic_nodes, stages }: the gate row of an
+    element formulation beside the judged one (verify/verdict.py element_verdict), checked."""
+    row = acc.get("element_row")
+    if row is None:
+        return None
+    where = f"{src}: [acceptance] element_row"
+    if not isinstance(row, dict) or set(row) != set(ELEMENT_ROW):
+        raise CampaignError(f"{where} takes exactly " + ", ".join(f"{k} ({v})" for k, v in ELEMENT_ROW.items())
+                            + f"; got {row!r}")
+    if row["element"] not in elements[1:]:
+        raise CampaignError(f"{where}: element = {row['element']!r} is not among the other elements of "
+                            f"[static] elements {list(elements[1:])}")
+    if row["static_nodes"] not in node_counts or isinstance(row["static_nodes"], bool):
+        raise CampaignError(f"{where}: static_nodes = {row['static_nodes']!r} is not among node_counts {node_counts}")
+    nodes = row["dynamic_nodes"]
+    if dynamic is not None and (isinstance(nodes, bool) or nodes not in dynamic.node_counts
+                                or row["element"] not in dynamic.elements):
+        raise CampaignError(f"{where}: dynamic_nodes = {nodes!r} and element {row['element']!r} must be among "
+                            f"[dynamic] node_counts {dynamic.node_counts} and elements {dynamic.elements}")
+    stages = row["stages"]
+    if isinstance(stages, bool) or not isinstance(stages, (int, float)) or not 0 < stages < 1:
+        raise CampaignError(f"{where}: stages must be a fraction in (0, 1), got {stages!r}")
+    return {"element": row["element"], "static_nodes": int(row["static_nodes"]),
+            "dynamic_nodes": int(row["dynamic_nodes"]), "stages": float(stages)}
 
 
 def _split_study_settings(data: dict, quick: bool, src: str) -> dict | None:
@@ -256,14 +300,16 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
     started = time.time()
 
     ancf = []
-    for m in c.tip_masses:
-        for n in c.node_counts:
-            for a in c.angles_deg:
-                inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "angle_deg": a, "p": c.p,
-                          "method": c.method}
-                ancf.append(runner(f"ANCF N={n:3d} phi={a:4.1f} deg m={m:g} kg", "ancf-static", inputs,
-                                   ancf_code, lambda: ancf_cases.static_case(c.boom.with_(tip_mass=m), n, a,
-                                                                             c.method, c.p)))
+    for element in c.elements:
+        for m in c.tip_masses:
+            for n in c.node_counts:
+                for a in c.angles_deg:
+                    inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "angle_deg": a, "p": c.p,
+                              "method": c.method, "element": element}
+                    ancf.append(runner(f"ANCF N={n:3d} phi={a:4.1f} deg m={m:g} kg {element}", "ancf-static",
+                                       inputs, ancf_code,
+                                       lambda: ancf_cases.static_case(c.boom.with_(tip_mass=m), n, a, c.method,
+                                                                      c.p, element)))
     with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool:
         solid_future = pool.submit(_solid_side, c, runner, boom_inputs, solid_code)
         ancf_side = _ancf_side(c, runner, boom_inputs, progress)

@@ -29,3 +29,15 @@ def numbers(table: dict, key: str, source: str, kind=float, default=None, name: 
         return tuple(kind(v) for v in value)
     except (TypeError, ValueError):
         raise CampaignError(f"{source}: {name} must be a list of {kind.__name__}s, got {value!r}") from None
+
+
+def element_names(table: dict, key: str, source: str, default=None, name: str | None = None) -> tuple:
+    """A non-empty list of element formulations (ancf.assembly.ELEMENTS) without repeats, as a tuple."""
+    from ancf.assembly import DEFAULT_ELEMENT, ELEMENTS
+    value = table.get(key, default if default is not None else [DEFAULT_ELEMENT])
+    name = name or key
+    if (not isinstance(value, list) or not value or any(not isinstance(v, str) or v not in ELEMENTS for v in value)
+            or len(set(value)) < len(value)):
+        raise CampaignError(f"{source}: {name} must be a non-empty list of element formulations without repeats, "
+                            f"of {', '.join(ELEMENTS)}; got {value!r}")
+    return tuple(value)

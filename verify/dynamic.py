@@ -32,7 +32,7 @@ from ancf import luffing
 from ancf.problem import Boom, check_nodes
 
 from . import ancf_cases, dynamic_metrics, solid_process
-from .config import CampaignError, numbers
+from .config import CampaignError, element_names, numbers
 from .cache import code_digest
 
 RESPONSE_CODE = ("verify.dynamic", "reference.modal_response")   # behind reference_response's records
@@ -53,14 +53,15 @@ class DynamicCampaign:
     ranks: int = 1                    # MPI ranks of each solid subprocess
     decomposition_nodes: tuple = ()   # verify/ancf_convergence.py: N of the decomposition study (() = off)
     decomposition_limit: int = 400    # the N that stands for the converged ANCF there
+    elements: tuple = ("paper",)      # the element formulations run; the first is judged by the dynamic row
 
     @property
     def judged_by(self) -> str:
         return self.levels[-1] if self.levels else ""
 
 
-def load_dynamic(table: dict, source: str, ranks: int = 1) -> DynamicCampaign | None:
-    """The [dynamic] table of a campaign file, checked."""
+def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("paper",)) -> DynamicCampaign | None:
+    """The [dynamic] table of a campaign file, checked; its elements default to [static] elements."""
     if not table:
         return None
     from meshes.boom_mesh import LEVELS
@@ -101,10 +102,15 @@ def load_dynamic(table: dict, source: str, ranks: int = 1) -> DynamicCampaign | 
     masses = listed("tip_masses", float, [0.0, 50.0])
     from .ancf_convergence import load_settings
     decomposition_nodes, decomposition_limit = load_settings(table, source)
+    run_elements = element_names(table, "elements", source, default=list(elements), name="dynamic.elements")
+    if run_elements[0] != elements[0]:
+        raise CampaignError(f"{source}: dynamic.elements must begin with the judged element {elements[0]!r} "
+                            f"([static] elements' first), got {list(run_elements)}")
     return DynamicCampaign(node_counts=nodes, tip_masses=masses, profiles=profiles, dt=float(dt),
                            t_end=float(t_end), compared_nodes=compared, levels=tuple(levels),
                            modes=modes, check_rtol=float(rtol), ranks=ranks,
-                           decomposition_nodes=decomposition_nodes, decomposition_limit=decomposition_limit)
+                           decomposition_nodes=decomposition_nodes, decomposition_limit=decomposition_limit,
+                           elements=run_elements)
 
 
 def _first_in_plane(data: dict) -> float | None:
@@ -180,12 +186,14 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                                           lambda: solid_process.modal_units(boom, level, d.tip_masses, count,
                                                                             d.ranks, progress))
             futures["solid"] = pool.submit(solid_units)
-        for profile in d.profiles:                 # the ANCF runs on this core meanwhile
-            for m in d.tip_masses:
-                for n in d.node_counts:
-                    rec = ancf_cases.dynamic_unit(runner, boom.with_(tip_mass=m), n, profile, d.dt, d.t_end,
-                                                  keep_shape=ancf_cases.keeps_shape(n, d.dt, d))
-                    runs["ancf"].append({"n_nodes": n, "tip_mass": m, "profile": profile, **rec})
+        for element in d.elements:                 # the ANCF runs on this core meanwhile
+            for profile in d.profiles:
+                for m in d.tip_masses:
+                    for n in d.node_counts:
+                        keep = element == d.elements[0] and ancf_cases.keeps_shape(n, d.dt, d)
+                        rec = ancf_cases.dynamic_unit(runner, boom.with_(tip_mass=m), n, profile, d.dt, d.t_end,
+                                                      keep_shape=keep, element=element)
+                        runs["ancf"].append({"n_nodes": n, "tip_mass": m, "profile": profile, **rec})
         from . import ancf_convergence
         study = ancf_convergence.run_study(d, boom, runner, progress)    # also beside the solid
         for f in futures.values():
@@ -227,7 +235,8 @@ def comparison(dyn: dict) -> list[dict]:
         f_ref = ref["first_in_plane_frequency"]
         for s in dynamic_metrics.stage_metrics(run["t"], run["w"], ref["t"], ref["w"], f_ref, swing=ref["swing"]):
             rows.append({"profile": run["profile"], "tip_mass": run["tip_mass"], "n_nodes": run["n_nodes"],
-                         "model_frequency": run["first_in_plane_frequency"], "reference_frequency": f_ref, **s})
+                         "element": run.get("element", "paper"), "model_frequency": run["first_in_plane_frequency"],
+                         "reference_frequency": f_ref, **s})
     return rows
 
 

@@ -47,19 +47,28 @@ def reference_values(results: dict) -> dict:
     return out
 
 
-def comparison(results: dict) -> list[dict]:
-    """Every ANCF case against the reference and beam theory, with its relative error."""
+def judged_element(results: dict) -> str:
+    """The element formulation the static, second-order and dynamic rows judge (campaign elements' first)."""
+    return results["campaign"].get("elements", ["paper"])[0]
+
+
+def comparison(results: dict, element: str | None = None) -> list[dict]:
+    """Every ANCF case of one element formulation (default: the judged one) against the reference and
+    beam theory, with its relative error; gated: the judged element's N = gated_nodes."""
+    judged = judged_element(results)
+    element = element or judged
     ref = reference_values(results)
     beam = {_key(b["angle_deg"], b["tip_mass"]): b for b in results["beam_theory"]}
     c = results["campaign"]
     rows = []
-    for r in results["ancf"]:
+    for r in (r for r in results["ancf"] if r.get("element", "paper") == element):
         case = _key(r["angle_deg"], r["tip_mass"])
         w_ref = ref[case]["w"] if case in ref else beam[case]["timoshenko"]
         rows.append({**r, "w_ref": w_ref, "ref_error": ref.get(case, {}).get("error", math.nan),
                      "ref_rule": ref.get(case, {}).get("rule", "none"),
                      "reference": "solid" if case in ref else "timoshenko (no solid level)",
-                     "rel_error": abs(r["w_ancf"] - w_ref) / abs(w_ref), "gated": r["n_nodes"] == c["gated_nodes"],
+                     "rel_error": abs(r["w_ancf"] - w_ref) / abs(w_ref),
+                     "gated": element == judged and r["n_nodes"] == c["gated_nodes"],
                      "w_euler_bernoulli": beam[case]["euler_bernoulli"],
                      "w_timoshenko": beam[case]["timoshenko"]})
     return rows

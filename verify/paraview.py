@@ -41,11 +41,11 @@ def to_boom_frame(r: np.ndarray, boom: Boom, phi: float) -> np.ndarray:
     return r @ frame(phi) + np.array([0.0, -boom.hinge_offset, 0.0])
 
 
-def ancf_static_lines(boom: Boom, cases, n_nodes: int) -> list[dict]:
+def ancf_static_lines(boom: Boom, cases, n_nodes: int, element: str = "paper") -> list[dict]:
     """The centre line of every (angle_deg, tip_mass) at N nodes, deformed and rigid, boom frame (m)."""
     lines = []
     for a, m in cases:
-        model = assemble(boom.with_(tip_mass=m), n_nodes)
+        model = assemble(boom.with_(tip_mass=m), n_nodes, element)
         phi = math.radians(a)
         s = newton(model, phi)
         deformed = to_boom_frame(centre_line(model, s.e, POINTS_PER_ELEMENT), boom, phi)
@@ -80,7 +80,7 @@ def collect(c, runner) -> dict | None:
     if not _complete(solid):                        # the record outlived its files: write them again
         solid = runner(label + ", files missing", "paraview-solid-rewrite", {**inputs, "missing": key}, code,
                        compute)
-    return {"solid": solid, "ancf_static": ancf_static_lines(c.boom, c.cases(), c.gated_nodes)}
+    return {"solid": solid, "ancf_static": ancf_static_lines(c.boom, c.cases(), c.gated_nodes, c.element)}
 
 
 def _complete(record: dict) -> bool:

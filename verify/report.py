@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.ticker  # noqa: E402,F401 (matplotlib.ticker.NullFormatter)
 
 from . import dynamic as dynamic_part  # noqa: E402
-from . import metrics, split_study  # noqa: E402
+from . import elements, metrics, split_study  # noqa: E402
 from ancf.files import write_json_atomic, write_text_atomic  # noqa: E402
 
 from .cache import ROOT  # noqa: E402
@@ -100,21 +100,6 @@ def figure_deflection_vs_angle(rows, mass):
            title=f"Tip deflection, tip mass {mass:g} kg")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=MIN_FONT_PT + 0.5)
-    return _png(fig)
-
-
-def figure_error_vs_nodes(rows, tolerance):
-    fig, axes = plt.subplots(1, 2, figsize=(FULL_WIDTH, 4.4), sharey=True)
-    for ax, mass in zip(axes, sorted({r["tip_mass"] for r in rows})):
-        sel = [r for r in rows if r["tip_mass"] == mass]
-        for a in sorted({r["angle_deg"] for r in sel}):
-            pts = sorted((r["n_nodes"], r["rel_error"]) for r in sel if r["angle_deg"] == a)
-            ax.loglog(*zip(*pts), marker="o", ms=3, label=f"phi = {a:g} deg")
-        ax.axhline(tolerance, color="r", lw=1, ls="--", label=f"{100 * tolerance:g} % gate")
-        ax.set(xlabel="ANCF nodes N", title=f"m = {mass:g} kg")
-        ax.grid(alpha=0.3, which="both")
-    axes[0].set_ylabel("|w_ANCF - w_ref| / |w_ref|")
-    axes[0].legend(fontsize=MIN_FONT_PT + 0.5)
     return _png(fig)
 
 
@@ -261,7 +246,8 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     prov = results["provenance"]
 
     figures = {f"deflection_m{m:g}.png": figure_deflection_vs_angle(rows, m) for m in c["tip_masses"]}
-    figures["error_vs_nodes.png"] = figure_error_vs_nodes(rows, c["tolerance"])
+    figures["error_vs_nodes.png"] = elements.figure_error_vs_nodes(results, c["tolerance"], _png, plt, MIN_FONT_PT,
+                                                                    FULL_WIDTH)
     figures["mesh_convergence.png"] = figure_mesh_convergence(results, ref)
     figures["nonlinear_gap.png"] = figure_nonlinear_gap(gaps)
     dyn = results.get("dynamic")
@@ -338,6 +324,8 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     from . import second_order as second_order_part
     second_md = second_order_part.report_lines(results, verdict.get("second_order"))
     md += [""] + second_md
+    element_md = elements.report_lines(results, verdict)
+    md += [""] + element_md
     gate_lines = dynamic_acceptance_table(dyn_verdict["checks"]) if dyn_verdict else []
     dyn_md = []
     if dyn:
@@ -361,7 +349,9 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     out.mkdir(parents=True, exist_ok=True)
     for name, png in figures.items():
         write_text_atomic(out / name, png, mode="wb")
-    _write_csv(out / "cases.csv", rows)
+    judged = metrics.judged_element(results)
+    _write_csv(out / "cases.csv", rows + [r for e, rs in elements.static_rows(results).items() if e != judged
+                                           for r in rs])
     write_json_atomic(out / "results.json", {"results": results, "verdict": verdict})
     from . import paraview
     paraview_files, paraview_notes = paraview.write(results, out / "paraview")
@@ -369,14 +359,16 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     write_text_atomic(out / "summary.md", "\n".join(md))
     write_text_atomic(out / "index.html", _html(
         c, title_line, passed, facts, rows, results, ref, supports, gaps, figures, prov, _md_section_html(dyn_md),
-        sections=(_md_section_html(decomposition_md), _md_section_html(split_md), _md_section_html(second_md),
+        sections=(_md_section_html(element_md), _md_section_html(decomposition_md), _md_section_html(split_md),
+                  _md_section_html(second_md),
                   paraview_html(paraview_files, paraview_notes)),
         extra_captions={"luffing_animation.gif": animation[1:]} if animation else None))
     return out
 
 
 def _write_csv(path, rows):
-    fields = ["n_nodes", "angle_deg", "tip_mass", "method", "w_ancf", "w_newton", "w_split", "split_minus_newton",
+    fields = ["element", "n_nodes", "angle_deg", "tip_mass", "method",
+              "w_ancf", "w_newton", "w_split", "split_minus_newton",
               "w_ref", "ref_error", "ref_rule", "rel_error", "error_bound", "gated", "passed", "w_euler_bernoulli",
               "w_timoshenko", "newton_iterations", "split_iterations", "newton_residual", "split_residual"]
     buf = io.StringIO()
@@ -554,8 +546,10 @@ def paraview_html(listing, notes=(), folder="paraview") -> str:
 # --- Dynamics ------------------------------------------------------------------------------------
 
 def _dyn_runs(dyn, profile, mass):
-    ancf = sorted((r for r in dyn["runs"]["ancf"] if r["profile"] == profile and r["tip_mass"] == mass),
-                  key=lambda r: r["n_nodes"])
+    """The judged element's ANCF runs (by N) and the solid run of (profile, mass)."""
+    judged = dyn["campaign"].get("elements", ["paper"])[0]
+    ancf = sorted((r for r in dyn["runs"]["ancf"] if r["profile"] == profile and r["tip_mass"] == mass
+                   and r.get("element", "paper") == judged), key=lambda r: r["n_nodes"])
     solid = [r for r in dyn["runs"]["solid"] if r["profile"] == profile and r["tip_mass"] == mass]
     return ancf, solid
 
@@ -772,8 +766,8 @@ def dynamic_table(rows, compared_nodes, model_column="N"):
 
 def frequency_table(dyn):
     """One row per model and mass: its first in-plane frequency and all it computed, labelled."""
-    models = [(f"ANCF N = {r['n_nodes']}", r, [(f, "in" if share > 0.5 else "out")
-                                            for f, share in zip(r["frequencies"], r["in_plane_fraction"])])
+    models = [(f"ANCF N = {r['n_nodes']}" + ("" if r.get("element", "paper") == "paper" else f" {r['element']}"), r,
+               [(f, "in" if share > 0.5 else "out") for f, share in zip(r["frequencies"], r["in_plane_fraction"])])
               for r in dyn["runs"]["ancf"]]
     models += [(f"3D solid {r['level']}", r, [(f, kind.split("-")[0]) for f, kind in r["frequencies"]])
                for r in dyn["runs"]["solid"]]

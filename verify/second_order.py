@@ -39,11 +39,11 @@ def _key(a, m):
 
 # --- The units ---------------------------------------------------------------------------------
 
-def ancf_case(boom, n_nodes: int, angle_deg: float) -> dict:
+def ancf_case(boom, n_nodes: int, angle_deg: float, element: str = "paper") -> dict:
     """w of the second-order and of the linear ANCF-FFR model (Newton) for one case."""
     from ancf import statics
     from ancf.assembly import assemble
-    model = assemble(boom, n_nodes)
+    model = assemble(boom, n_nodes, element)
     phi = math.radians(angle_deg)
     second = statics.second_order_newton(model, phi)
     linear = statics.newton(model, phi)
@@ -73,10 +73,10 @@ def run(c, runner, boom_inputs: dict, code_digest) -> dict:
     for m in c.tip_masses:
         for n in c.node_counts:
             for a in c.angles_deg:
-                inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "angle_deg": a}
+                inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "angle_deg": a, "element": c.element}
                 ancf.append(runner(f"ANCF 2nd order N={n:3d} phi={a:4.1f} deg m={m:g} kg", "ancf-second-order",
                                    inputs, ancf_code,
-                                   lambda: ancf_case(c.boom.with_(tip_mass=m), n, a)))
+                                   lambda: ancf_case(c.boom.with_(tip_mass=m), n, a, c.element)))
     solid_code = code_digest(*SOLID_CODE)
     levels = {}
     for i, level in enumerate(c.nonlinear_levels):

@@ -18,6 +18,11 @@ Dynamic (N = gated_nodes, per profile and tip mass, against the modal reference)
   starting stage: max |w - w_ref| / swing + reference error / swing < starting,
   luffing stage amplitude: |A - A_ref| / A_ref + reference error / A_ref < luffing_amplitude,
 with the tolerances of the campaign's [acceptance] (verify/campaign.py).
+These three rows judge the campaign's element formulation (the first of [static] elements, the paper's).
+Element row ([acceptance] element_row: another element formulation, e.g. assumed-shear):
+  statics at N = static_nodes: |w - w_ref| / |w_ref| + error(w_ref) < tolerance, per angle and mass;
+  dynamics at N = dynamic_nodes, every stage, profile and tip mass:
+  max |w - w_ref| / swing + reference error / swing < stages.
 """
 from __future__ import annotations
 
@@ -90,7 +95,9 @@ def dynamic_verdict(results: dict) -> dict | None:
         return None
     c = results["campaign"]
     tol, n = c["dynamic_tolerances"], c["gated_nodes"]
-    rows, own = dynamic.comparison(dyn), dynamic.reference_error(dyn)
+    judged = metrics.judged_element(results)
+    rows = [r for r in dynamic.comparison(dyn) if r["element"] == judged]
+    own = dynamic.reference_error(dyn)
     own_by = {(r["profile"], r["tip_mass"], r["stage"]): r["total"] for r in own}
     f_own = {(r["profile"], r["tip_mass"]): (r.get("frequency_error") or {}).get("error")
              for r in dyn["runs"]["solid"]}
@@ -149,16 +156,55 @@ def second_order_verdict(results: dict) -> dict | None:
     return {"tolerance": tol, "rows": rows, "notes": notes, "passed": not failing, "failing": failing}
 
 
+def element_verdict(results: dict) -> dict | None:
+    """The element row: another element formulation at its own N, statics and every dynamic stage; None
+    without [acceptance] element_row."""
+    from . import dynamic
+    row = results["campaign"].get("element_row")
+    if not row:
+        return None
+    c, element = results["campaign"], row["element"]
+    tol, failing, checks = c["tolerance"], [], []
+    ref = metrics.reference_values(results)
+    static_rows = [r for r in metrics.comparison(results, element) if r["n_nodes"] == row["static_nodes"]]
+    for r in static_rows:
+        where = f"{element} N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg"
+        own = ref.get((float(r["angle_deg"]), float(r["tip_mass"])), {}).get("error")
+        checks.append((where, "static", "static tip deflection", r["rel_error"], own, tol))
+    dyn = results.get("dynamic")
+    if dyn and dyn["runs"]["solid"]:
+        own_by = {(r["profile"], r["tip_mass"], r["stage"]): r["total"] for r in dynamic.reference_error(dyn)}
+        for r in dynamic.comparison(dyn):
+            if r["element"] == element and r["n_nodes"] == row["dynamic_nodes"]:
+                where = f"{element} N={r['n_nodes']} {r['profile']} m={r['tip_mass']:g} kg"
+                checks.append((where, r["stage"], f"{r['stage']} stage, max error of the swing",
+                               r["max_error_swing"], own_by.get((r["profile"], r["tip_mass"], r["stage"])),
+                               row["stages"]))
+    if not static_rows:
+        failing.append(f"{element} N={row['static_nodes']}: no static case of the element row")
+    out = []
+    for where, criterion, what, measured, own, limit in checks:
+        passed, bound = _bounded(measured, own, limit)
+        out.append({"where": where, "criterion": criterion, "what": what, "measured": measured,
+                    "reference_error": own, "bound": bound, "tolerance": limit, "passed": passed})
+        if not passed:
+            failing.append(f"{where}: {what}: error {_pct(measured)} + the reference's own error {_pct(own)} "
+                           f"= {_pct(bound)}, not below {100 * limit:g} %")
+    return {"element": element, "static_nodes": row["static_nodes"], "dynamic_nodes": row["dynamic_nodes"],
+            "tolerance": tol, "stages": row["stages"], "checks": out, "notes": [],
+            "passed": not failing, "failing": failing}
+
+
 def small_deformation_notes(results: dict) -> list[str]:
     """The ANCF cases whose deflection is beyond the small-deformation assumption (ancf's own word)."""
     return [f"N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg: {r['small_deformation_warning']}"
-            for r in results["ancf"] if r.get("small_deformation_warning")]
+            for r in metrics.comparison(results) if r.get("small_deformation_warning")]
 
 
 def evaluate(results: dict) -> dict:
     """The one verdict of a campaign's results (JSON-ready)."""
     parts = {"static": static_verdict(results), "dynamic": dynamic_verdict(results),
-             "second_order": second_order_verdict(results)}
+             "second_order": second_order_verdict(results), "element": element_verdict(results)}
     failing = [f for part in parts.values() if part for f in part["failing"]]
     return {**parts, "passed": not failing, "failing": failing,
             "notes": [n for part in parts.values() if part for n in part["notes"]],
@@ -173,6 +219,11 @@ def headline(verdict: dict) -> str:
         parts.append("the luffing motion within its tolerances")
     if verdict.get("second_order"):
         parts.append(f"second order within {100 * s['tolerance']:g} % of the nonlinear solid")
+    if verdict.get("element"):
+        e = verdict["element"]
+        parts.append(f"the {e['element']} element at N = {e['static_nodes']} within {100 * e['tolerance']:g} % "
+                     f"(statics) and N = {e['dynamic_nodes']} within {100 * e['stages']:g} % of the swing "
+                     "(every stage)")
     if verdict["passed"]:
         return "PASS: " + " and ".join(parts) + ", the reference's own error included"
     count = len(verdict["failing"])

@@ -1,0 +1,211 @@
+"""The element formulations side by side: the report's part on them (dolfinx-free).
+
+A campaign runs every element formulation of [static] elements on every static case and of
+[dynamic] elements on every luffing run (ancf.assembly.ELEMENTS: "paper", eq. 21 as printed, and
+"assumed-shear", ancf/assumed_shear.py). The first is the one the static, second-order and dynamic
+rows judge; [acceptance] element_row judges another (verify/verdict.py element_verdict). Here: the
+static error against N of each, its discretization error against the beam it tends to (closed-form
+Timoshenko with that element's own shear modulus: nu = 0, k = 1 for eq. 18 with mu = 0; nu and
+Cowper's k for assumed-shear) with the fitted order, the element row's criteria, and the dynamic
+stage errors of each.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import dynamic as dynamic_part
+from . import metrics
+
+# The closed-form beam (results["beam_theory"] column) each element formulation tends to as N grows.
+BEAM_LIMIT = {"paper": "timoshenko_ancf", "assumed-shear": "timoshenko"}
+BEAM_LIMIT_TEXT = {"timoshenko_ancf": "Timoshenko, nu = 0, k = 1 (eq. 18 with mu = 0)",
+                   "timoshenko": "Timoshenko, nu and Cowper's k"}
+
+
+def elements_of(results: dict) -> list[str]:
+    return list(results["campaign"].get("elements", ["paper"]))
+
+
+def static_rows(results: dict) -> dict:
+    """element -> its comparison rows (verify.metrics.comparison)."""
+    return {e: metrics.comparison(results, e) for e in elements_of(results)}
+
+
+def fitted_order(nodes, errors) -> float | None:
+    """-slope of log(error) against log(N), least squares (MOOSE's convergence fit); None below 2 points."""
+    pts = [(n, e) for n, e in zip(nodes, errors) if e > 0 and math.isfinite(e)]
+    if len(pts) < 2:
+        return None
+    n, e = np.log(np.array(pts, float)).T
+    return float(-np.polyfit(n, e, 1)[0])
+
+
+def convergence(results: dict) -> list[dict]:
+    """Per element and N: the largest error against the reference over the cases, and the largest
+    discretization error against the element's own beam limit (BEAM_LIMIT), with the fitted orders."""
+    beam = {(float(b["angle_deg"]), float(b["tip_mass"])): b for b in results["beam_theory"]}
+    out = []
+    for element, rows in static_rows(results).items():
+        column = BEAM_LIMIT.get(element)
+        nodes = sorted({r["n_nodes"] for r in rows})
+        per_n = []
+        for n in nodes:
+            sel = [r for r in rows if r["n_nodes"] == n]
+            disc = ([abs(r["w_ancf"] - beam[(float(r["angle_deg"]), float(r["tip_mass"]))][column])
+                     / abs(beam[(float(r["angle_deg"]), float(r["tip_mass"]))][column]) for r in sel]
+                    if column and all(column in b for b in beam.values()) else [math.nan])
+            per_n.append({"n_nodes": n, "error_max": max(r["rel_error"] for r in sel),
+                          "error_min": min(r["rel_error"] for r in sel), "discretization_max": max(disc)})
+        ref = [abs(beam[(float(r["angle_deg"]), float(r["tip_mass"]))][column] - r["w_ref"]) / abs(r["w_ref"])
+               for r in rows] if column and per_n and not math.isnan(per_n[0]["discretization_max"]) else [math.nan]
+        out.append({"element": element, "beam_limit": column, "rows": per_n, "beam_against_reference": max(ref),
+                    "order_against_reference": fitted_order(nodes, [p["error_max"] for p in per_n]),
+                    "order_against_beam": fitted_order(nodes, [p["discretization_max"] for p in per_n])})
+    return out
+
+
+def figure_error_vs_nodes(results: dict, tolerance: float, png, plt, min_font_pt: float, width: float):
+    """|w - w_ref| / |w_ref| against N, a line per element formulation (the worst case over the angles)
+    with the band of all angles, per tip mass; the gate's tolerance dashed."""
+    rows = static_rows(results)
+    beam = {(float(b["angle_deg"]), float(b["tip_mass"])): b for b in results["beam_theory"]}
+    masses = sorted({r["tip_mass"] for rs in rows.values() for r in rs})
+    fig, axes = plt.subplots(1, len(masses), figsize=(width, 4.6), sharey=True, squeeze=False)
+    for ax, mass in zip(axes[0], masses):
+        all_nodes = set()
+        for k, (element, rs) in enumerate(rows.items()):
+            sel = [r for r in rs if r["tip_mass"] == mass]
+            nodes = sorted({r["n_nodes"] for r in sel})
+            all_nodes |= set(nodes)
+            hi = [max(r["rel_error"] for r in sel if r["n_nodes"] == n) for n in nodes]
+            lo = [min(r["rel_error"] for r in sel if r["n_nodes"] == n) for n in nodes]
+            color = f"C{k}"
+            ax.fill_between(nodes, lo, hi, color=color, alpha=0.2, lw=0)
+            ax.loglog(nodes, hi, marker="os^"[k % 3], ms=4, color=color,
+                      label=f"{element} against the reference (largest over the angles; band: all)")
+            column = BEAM_LIMIT.get(element)
+            if column and all(column in b for b in beam.values()):
+                limit = lambda r: beam[(float(r["angle_deg"]), float(r["tip_mass"]))][column]
+                disc = [max(abs(r["w_ancf"] - limit(r)) / abs(limit(r)) for r in sel if r["n_nodes"] == n)
+                        for n in nodes]
+                ax.loglog(nodes, disc, ls=":", marker="os^"[k % 3], ms=3, mfc="none", color=color,
+                          label=f"{element} against its beam limit ({BEAM_LIMIT_TEXT[column]})")
+        ax.axhline(tolerance, color="r", lw=1, ls="--", label=f"{100 * tolerance:g} % gate")
+        ax.set(xlabel="ANCF nodes N", title=f"m = {mass:g} kg")
+        ax.set_xticks(sorted(all_nodes), [str(n) for n in sorted(all_nodes)])
+        ax.xaxis.set_minor_formatter(plt.NullFormatter())
+        ax.grid(alpha=0.3, which="both")
+    axes[0][0].set_ylabel("relative error of w")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=min_font_pt + 0.5, loc="upper center", ncol=2, bbox_to_anchor=(0.5, 0.0))
+    return png(fig)
+
+
+def _pct(x, spec=".3f"):
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else format(100 * x, spec)
+
+
+def _order(x):
+    return "n/a" if x is None else f"{x:.2f}"
+
+
+def static_lines(results: dict) -> list[str]:
+    conv = convergence(results)
+    nodes = sorted({p["n_nodes"] for c in conv for p in c["rows"]})
+    head = "| element | " + " | ".join(f"N = {n}" for n in nodes) + " | fitted order |"
+    lines = ["Largest static error against the reference over every angle and tip mass (%):", "",
+             head, "|---|" + "---|" * (len(nodes) + 1)]
+    for c in conv:
+        by = {p["n_nodes"]: p for p in c["rows"]}
+        lines.append(f"| {c['element']} | " + " | ".join(_pct(by[n]["error_max"]) if n in by else "–" for n in nodes)
+                     + f" | {_order(c['order_against_reference'])} |")
+    lines += ["", "Largest discretization error against the closed-form beam each element tends to "
+              "(reference/beam_theory.py; %), and its fitted order over N. Against the reference an element's "
+              "error falls to that beam's own distance from it (in parentheses) and stops there:", "",
+              "| element | beam limit | " + " | ".join(f"N = {n}" for n in nodes) + " | fitted order |",
+              "|---|---|" + "---|" * (len(nodes) + 1)]
+    for c in conv:
+        by = {p["n_nodes"]: p for p in c["rows"]}
+        lines.append(f"| {c['element']} | {BEAM_LIMIT_TEXT.get(c['beam_limit'], 'n/a')} "
+                     f"({_pct(c['beam_against_reference'])} % from the reference) | "
+                     + " | ".join(_pct(by[n]["discretization_max"], ".4f") if n in by else "–" for n in nodes)
+                     + f" | {_order(c['order_against_beam'])} |")
+    return lines
+
+
+def dynamic_lines(results: dict, verdict: dict) -> list[str]:
+    """Per profile, tip mass and stage: max |w - w_ref| / swing (%) of every element at the compared N
+    and the element row's N; the first in-plane frequency of each."""
+    dyn = results.get("dynamic")
+    if not dyn or not dyn["runs"]["solid"]:
+        return []
+    rows = dynamic_part.comparison(dyn)
+    elements = list(dict.fromkeys(r["element"] for r in rows))
+    row = verdict.get("element") or {}
+    nodes = sorted(set(dyn["campaign"]["compared_nodes"]) | ({row["dynamic_nodes"]} if row else set()))
+    columns = [(e, n) for e in elements for n in nodes if any(r["element"] == e and r["n_nodes"] == n for r in rows)]
+    by = {(r["profile"], r["tip_mass"], r["stage"], r["element"], r["n_nodes"]): r for r in rows}
+    lines = ["Max |w - w_ref| over each stage, % of the reference's swing, per element formulation and N:", "",
+             "| profile | m (kg) | stage | " + " | ".join(f"{e} N = {n}" for e, n in columns) + " |",
+             "|---|---|---|" + "---|" * len(columns)]
+    keys = list(dict.fromkeys((r["profile"], r["tip_mass"], r["stage"]) for r in rows))
+    for p, m, stage in keys:
+        cells = [_pct(by[(p, m, stage, e, n)]["max_error_swing"], ".2f") if (p, m, stage, e, n) in by else "–"
+                 for e, n in columns]
+        lines.append(f"| {p} | {m:g} | {stage} | " + " | ".join(cells) + " |")
+    freq = {}
+    for r in dyn["runs"]["ancf"]:
+        freq.setdefault((r.get("element", "paper"), r["n_nodes"]), r["first_in_plane_frequency"])
+    f_ref = next((s["first_in_plane_frequency"] for s in dyn["runs"]["solid"] if s["tip_mass"] == 0.0), None)
+    if f_ref:
+        lines += ["", f"First in-plane natural frequency at 0 kg (Hz; the 3D solid: {f_ref:.4f} Hz), and its "
+                  "error (%):", "", "| element | " + " | ".join(f"N = {n}" for n in sorted({n for _, n in freq}))
+                  + " |", "|---|" + "---|" * len({n for _, n in freq})]
+        first = {(r.get("element", "paper"), r["n_nodes"]): r["first_in_plane_frequency"]
+                 for r in dyn["runs"]["ancf"] if r["tip_mass"] == 0.0}
+        for e in elements:
+            cells = [f"{first[(e, n)]:.4f} ({100 * (first[(e, n)] / f_ref - 1):+.3f})" if first.get((e, n)) else "–"
+                     for n in sorted({n for _, n in freq})]
+            lines.append(f"| {e} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def row_lines(verdict: dict) -> list[str]:
+    row = verdict.get("element")
+    if not row:
+        return []
+    lines = [f"The element row ({'PASS' if row['passed'] else 'FAIL'}): the {row['element']} element at N = "
+             f"{row['static_nodes']} in statics (tolerance {100 * row['tolerance']:g} %) and at N = "
+             f"{row['dynamic_nodes']} in every stage of the luffing motion (tolerance {100 * row['stages']:g} % of "
+             "the swing), each with the reference's own error added:", "",
+             "| case | criterion | measured error (%) | reference's own error (%) | error + own error (%) "
+             "| tolerance (%) | result |", "|---|---|---|---|---|---|---|"]
+    for k in row["checks"]:
+        lines.append(f"| {k['where']} | {k['what']} | {_pct(k['measured'])} | {_pct(k['reference_error'], '.4f')} | "
+                     f"{_pct(k['bound'])} | {100 * k['tolerance']:g} | {'pass' if k['passed'] else 'FAIL'} |")
+    return lines
+
+
+INTRO = (
+    "Two element formulations in the same 12 coordinates per node, with the same mass matrix, loads and "
+    "constraints: `paper`, the stiffness of eq. 21 as printed (continuum strains, mu = 0), whose bending is "
+    "carried by a section rotation linear along an element (constant curvature) and locks in shear; and "
+    "`assumed-shear` (ancf/assumed_shear.py, not the paper's), whose transverse shear strain is tied at the "
+    "nodes and whose curvature is that of the section rotation rebuilt from the centre line and that shear. "
+    "The paper's element is the one the first gate rows judge; the element row judges the other.")
+
+
+def report_lines(results: dict, verdict: dict) -> list[str]:
+    """The report's section on the element formulations (Markdown), or [] with one formulation."""
+    if len(elements_of(results)) < 2:
+        return []
+    lines = ["## Element formulations side by side", "", INTRO, ""] + static_lines(results)
+    dyn = dynamic_lines(results, verdict)
+    if dyn:
+        lines += [""] + dyn
+    rows = row_lines(verdict)
+    if rows:
+        lines += [""] + rows
+    return lines
