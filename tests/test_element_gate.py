@@ -6,7 +6,7 @@ import copy
 
 import pytest
 
-from ancf import assembly
+from ancf import assembly, statics
 from verify import metrics
 from verify.ancf_cases import dynamic_run, static_case
 from verify.campaign import CampaignError
@@ -38,8 +38,10 @@ def test_the_element_row_passes_and_meets_the_issues_targets(quick_report):
 
 
 def _scaled(monkeypatch, factor):
+    """The new element's stiffness times factor, with statics' condensations of K forgotten around it."""
     stiffness = assembly.ELEMENTS[NEW]
     monkeypatch.setitem(assembly.ELEMENTS, NEW, lambda l, b: factor * stiffness(l, b))
+    monkeypatch.setattr(statics, "_CONDENSATIONS", {})
 
 
 @pytest.mark.solid

@@ -5,7 +5,7 @@
     boomcheck table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--element NAME] [--angles DEG ...]
                     [--second-order]
                                                                              the ANCF static table (mm)
-    boomcheck benchmark [--repeat N] [--json FILE]                           static solver figures
+    boomcheck benchmark [--repeat N] [--json FILE] [--elements]              static solver figures
     boomcheck baseline [--write]                                             regression baseline
 
 Exit status: 0 pass (or done), 1 the verdict or the baseline failed, 2 bad input, 130 interrupted.
@@ -135,7 +135,10 @@ def cmd_table(args) -> int:
 
 
 def cmd_benchmark(args) -> int:
-    from .benchmark import main
+    from .benchmark import element_cost, main
+    if args.elements:
+        element_cost(repeat=args.repeat)
+        return 0
     main(repeat=args.repeat, json_file=args.json)
     return 0
 
@@ -184,6 +187,8 @@ def main(argv=None) -> int:
     p = sub.add_parser("benchmark", help="timings of the static solver (s)")
     p.add_argument("--repeat", type=int, default=5, help="repetitions of each timing (the best is shown)")
     p.add_argument("--json", type=Path, default=None, help="also write the figures (s) to this JSON file")
+    p.add_argument("--elements", action="store_true",
+                   help="instead: the element formulations' cost against each other, whole processes run in turn")
     p.set_defaults(run=cmd_benchmark)
     p = sub.add_parser("baseline",
                        help="compare the quick campaign with (or --write) the committed regression baseline")

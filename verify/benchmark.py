@@ -6,6 +6,12 @@ Prints assembly and solve time per N (4 ... 28 and up to 400 nodes) for exact Ne
 split iteration (p = 0) and our partitioned Newton (iterations, time, residual), the cost per node
 relative to N = 28, and the time of the whole 50-case paper table per method (assembly included,
 best of the repeats, in process). --json writes the same figures, with `table_seconds` per method.
+
+    python -m verify benchmark --elements [--repeat 5]
+
+Times the element formulations against each other as whole processes run in turn (A B A B ...), the
+ratio taken pair by pair and its median printed: a 10 s luffing run at N = 28 (`python -m ancf.dynamics`;
+its own in-process seconds too) and the 50-case static table (`boomcheck table`).
 """
 from __future__ import annotations
 
@@ -70,6 +76,47 @@ def paper_table_time(repeat=5, cold=False):
                 for a in PAPER_ANGLES_DEG:
                     statics.METHODS[method](model, math.radians(a))
     return {method: _best(lambda: run(method), repeat)[0] for method in METHODS}
+
+
+def element_cost(repeat=5, out=print) -> dict:
+    """Whole-process wall seconds of each element formulation, run in turn, and the median ratio of each
+    against the paper's element (module doc)."""
+    import re
+    import statistics
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+    from ancf.assembly import ELEMENTS
+    from .cache import ROOT
+    jobs = {"dynamics N = 28, 10 s": lambda e, f: [sys.executable, "-m", "ancf.dynamics", "--nodes", "28",
+                                                    "--element", e, "--output", f],
+            "static table, 50 cases": lambda e, f: [sys.executable, "-m", "verify", "table", "--element", e,
+                                                     "--csv", f]}
+    figures = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for job, command in jobs.items():
+            wall = {e: [] for e in ELEMENTS}
+            inner = {e: [] for e in ELEMENTS}
+            for _ in range(repeat):
+                for e in ELEMENTS:
+                    t0 = time.perf_counter()
+                    done = subprocess.run(command(e, str(Path(tmp) / f"{e}.csv")), cwd=ROOT, capture_output=True,
+                                          text=True, check=True)
+                    wall[e].append(time.perf_counter() - t0)
+                    found = re.search(r"rows, ([0-9.]+) s", done.stdout)
+                    if found:
+                        inner[e].append(float(found.group(1)))
+            base = wall["paper"]
+            figures[job] = {e: {"median_seconds": statistics.median(w),
+                                "median_ratio_to_paper": statistics.median(a / b for a, b in zip(w, base)),
+                                **({"median_in_process_seconds": statistics.median(inner[e])} if inner[e] else {})}
+                            for e, w in wall.items()}
+            out(f"{job}, whole process, {repeat} runs in turn: " + "; ".join(
+                f"{e} {v['median_seconds']:.2f} s (ratio to paper {v['median_ratio_to_paper']:.3f}"
+                + (f", in process {v['median_in_process_seconds']:.2f} s" if "median_in_process_seconds" in v else "")
+                + ")" for e, v in figures[job].items()))
+    return figures
 
 
 def main(repeat=5, json_file=None):

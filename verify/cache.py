@@ -7,10 +7,18 @@ project that they import, found by reading their import statements) and the vers
 numerical libraries (`library_versions`): a change to any of them recomputes the record. A record
 is written atomically, so an interrupted run leaves either the whole record or nothing, with the
 usual permissions (ancf/files.py, the one atomic writer).
+
+A stored record is a stranger's until checked: it is accepted only when it is a JSON object whose
+`cache_key` is its own key and whose `record_digest` (a hash of the rest, written with it) still
+matches, so that a truncated, edited or foreign file counts as damaged and is computed again. Two
+campaigns on one cache at once: `lock(key)` (an exclusive lock on a file per key) lets one compute a
+record while the other waits for it and then reads it.
 """
 from __future__ import annotations
 
 import ast
+import contextlib
+import fcntl
 import functools
 import hashlib
 import importlib.metadata
@@ -103,6 +111,20 @@ def case_key(kind: str, inputs: dict, code: str) -> str:
     return f"{kind}-{hashlib.sha256(blob.encode()).hexdigest()[:20]}"
 
 
+def record_digest(record: dict) -> str:
+    """The hash a stored record carries of everything else in it (ResultCache.put)."""
+    body = {k: v for k, v in record.items() if k != "record_digest"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True, default=float).encode()).hexdigest()
+
+
+def file_digest(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
 class ResultCache:
     """One JSON file per case under reports/cache/ (or another directory)."""
 
@@ -110,15 +132,35 @@ class ResultCache:
         self.directory = Path(directory)
 
     def load(self, key: str) -> tuple[dict | None, str]:
-        """(record, state): state "cached", "missing" or "damaged" (unreadable: to be recomputed)."""
+        """(record, state): state "cached", "missing" or "damaged" (unreadable, not a record of this key,
+        or changed since it was written: to be recomputed)."""
         path = self.directory / f"{key}.json"
         if not path.is_file():
             return None, "missing"
         try:
             record = json.loads(path.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError, OSError):
+        except (json.JSONDecodeError, UnicodeDecodeError, OSError, ValueError):
             return None, "damaged"
-        return (record, "cached") if isinstance(record, dict) else (None, "damaged")
+        if (not isinstance(record, dict) or record.get("cache_key") != key
+                or record.get("record_digest") != record_digest(record)):
+            return None, "damaged"
+        return record, "cached"
 
-    def put(self, key: str, record) -> None:
+    def put(self, key: str, record: dict) -> dict:
+        """Store a record under its key, with the key and the digest that load checks; the stored record."""
+        record = {**record, "cache_key": key}
+        record["record_digest"] = record_digest(record)
         write_json_atomic(self.directory / f"{key}.json", record)
+        return record
+
+    @contextlib.contextmanager
+    def lock(self, key: str):
+        """Exclusive use of one key among the processes sharing this cache (blocks until it is free)."""
+        folder = self.directory / "locks"
+        folder.mkdir(parents=True, exist_ok=True)
+        with open(folder / f"{key}.lock", "a") as f:
+            fcntl.flock(f, fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(f, fcntl.LOCK_UN)

@@ -238,15 +238,23 @@ class Runner:
 
     def __call__(self, label: str, kind: str, inputs: dict, code: str, compute):
         key = case_key(kind, inputs, code)
+        solid_process.check_not_stopping()
         with self._lock:
             self.steps += 1
             step = self.steps
         record, state = (None, "forced") if self.force else self.cache.load(key)
-        if record is not None:
-            with self._lock:
-                self.reused += 1
-            self.progress(f"[{step:3d}] {label}: cached")
-            return record
+        if record is None:
+            with self.cache.lock(key):         # another campaign on this cache may be computing it
+                if not self.force:
+                    record, state = self.cache.load(key)
+                if record is None:
+                    return self._compute(step, label, kind, key, state, compute)
+        with self._lock:
+            self.reused += 1
+        self.progress(f"[{step:3d}] {label}: cached")
+        return record
+
+    def _compute(self, step, label, kind, key, state, compute):
         if state == "damaged":
             self.progress(f"[{step:3d}] {label}: the cached record {key}.json is damaged; recomputed ...")
         else:
@@ -260,8 +268,7 @@ class Runner:
             raise
         self.tracker.finish(token)
         record["seconds"] = record.get("seconds", time.perf_counter() - t0)
-        record["cache_key"] = key
-        self.cache.put(key, record)
+        record = self.cache.put(key, record)
         self.progress(f"      [{step:3d}] done in {time.perf_counter() - t0:.1f} s")
         return record
 
@@ -310,10 +317,13 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
                                        inputs, ancf_code,
                                        lambda: ancf_cases.static_case(c.boom.with_(tip_mass=m), n, a, c.method,
                                                                       c.p, element)))
-    with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool:
-        solid_future = pool.submit(_solid_side, c, runner, boom_inputs, solid_code)
-        ancf_side = _ancf_side(c, runner, boom_inputs, progress)
-        solid = solid_future.result()
+    try:
+        with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool, solid_process.stop_all_on_error():
+            solid_future = pool.submit(_solid_side, c, runner, boom_inputs, solid_code)
+            ancf_side = _ancf_side(c, runner, boom_inputs, progress)
+            solid = solid_future.result()
+    finally:
+        solid_process.STOPPING.clear()          # every thread has ended: a later campaign may run
     results = {"campaign": {k: v for k, v in dataclasses.asdict(c).items() if k not in ("boom", "dynamic")}
                | {"boom": boom_inputs}, "ancf": ancf, **solid, **ancf_side,
                "code": {"ancf": ancf_code, "solid": solid_code},

@@ -173,7 +173,7 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
     modal = {}
     K = d.modes
     levels = [(lv, 4 * K if lv == d.judged_by else K) for lv in d.levels]
-    with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool:
+    with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool, solid_process.stop_all_on_error():
         futures = {}
         if levels:
             def solid_units():

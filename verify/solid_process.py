@@ -9,13 +9,16 @@ command lines, logged as INFO by the JIT) is left out unless VERBOSE (the comman
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import logging
 import os
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
 from .cache import ROOT
@@ -44,6 +47,57 @@ class _CompilerLog(logging.Filter):
         return record.levelno > logging.INFO
 
 
+# Ctrl-C: the campaign's threads and children stop together (stop_all). A child runs in its own session,
+# so that a Ctrl-C to the terminal's process group reaches the campaign alone, which ends its children
+# (and their MPI ranks) itself instead of each printing its own traceback.
+STOPPING = threading.Event()
+_CHILDREN: set = set()
+_CHILDREN_LOCK = threading.Lock()
+
+
+class Stopped(KeyboardInterrupt):
+    """Raised in a campaign thread once the campaign is stopping."""
+
+
+def check_not_stopping() -> None:
+    if STOPPING.is_set():
+        raise Stopped("the campaign is stopping")
+
+
+def stop_all(grace: float = 1.0) -> None:
+    """Stop the campaign: no new step starts, every running child is ended (SIGTERM to its process group,
+    SIGKILL after `grace` seconds)."""
+    STOPPING.set()
+    with _CHILDREN_LOCK:
+        children = list(_CHILDREN)
+    for proc in children:
+        _signal(proc, signal.SIGTERM)
+    for proc in children:
+        try:
+            proc.wait(timeout=grace)
+        except subprocess.TimeoutExpired:
+            _signal(proc, signal.SIGKILL)
+            proc.wait()
+
+
+@contextlib.contextmanager
+def stop_all_on_error():
+    """Around work that runs threads beside it: any exception, Ctrl-C above all, stops every thread's
+    next step and every child (stop_all) before the threads are waited for."""
+    try:
+        yield
+    except BaseException:
+        stop_all()
+        raise
+
+
+def _signal(proc, sig) -> None:
+    try:
+        os.killpg(proc.pid, sig)
+    except ProcessLookupError:
+        pass
+
+
 def command(module: str, args: list[str], ranks: int, out: Path) -> list[str]:
     cmd = [sys.executable, "-m", module, *args, "--json", str(out)]
     return (["mpirun", "-n", str(ranks)] + cmd) if ranks > 1 else cmd
@@ -55,16 +109,30 @@ def run(module: str, args: list[str], ranks: int, progress, what: str) -> dict:
                OMPI_MCA_rmaps_base_oversubscribe="1")
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "result.json"
-        proc = subprocess.Popen(command(module, args, ranks, out), cwd=ROOT, env=env,
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        lines = []
-        for line in proc.stdout:
-            line = line.rstrip()
-            if line.startswith("INFO:") and not VERBOSE:          # FFCx's compiler log
-                continue
-            lines.append(line)
-            progress(f"      {line}")
-        if proc.wait() != 0 or not out.is_file():
+        with _CHILDREN_LOCK:
+            check_not_stopping()
+            proc = subprocess.Popen(command(module, args, ranks, out), cwd=ROOT, env=env, stdin=subprocess.DEVNULL,
+                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                    start_new_session=True)
+            _CHILDREN.add(proc)
+        try:
+            lines = []
+            for line in proc.stdout:
+                line = line.rstrip()
+                if line.startswith("INFO:") and not VERBOSE:          # FFCx's compiler log
+                    continue
+                lines.append(line)
+                progress(f"      {line}")
+            proc.wait()
+        except BaseException:
+            _signal(proc, signal.SIGKILL)
+            proc.wait()
+            raise
+        finally:
+            with _CHILDREN_LOCK:
+                _CHILDREN.discard(proc)
+        check_not_stopping()
+        if proc.returncode != 0 or not out.is_file():
             raise RuntimeError(f"{what} failed (exit {proc.returncode}): " + " / ".join(lines[-3:]))
         return json.loads(out.read_text())
 
