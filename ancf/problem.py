@@ -204,9 +204,11 @@ def boom_from_dict(data: dict, source: str = "configuration") -> Boom:
     known = {f.name for f in fields(Boom)}
     unknown = sorted(set(data) - known)
     if unknown:
+        import difflib
+        near = difflib.get_close_matches(unknown[0], sorted(known), n=1, cutoff=0.6)
         raise ProblemError(
-            f"{source}: unknown field(s) {', '.join(unknown)} in [boom]; known fields are "
-            f"{', '.join(sorted(known))}")
+            f"{source}: unknown field(s) {', '.join(unknown)} in [boom]"
+            + (f" (did you mean {near[0]}?)" if near else "") + f"; known fields are {', '.join(sorted(known))}")
     try:
         return check_solvable(Boom(**data))
     except ProblemError as err:

@@ -68,8 +68,7 @@ from reference import convergence as convergence_rule
 from reference import load_cases, supports
 from reference.supports import Supported
 
-SUPPORTS = ("rigid-arm", "stiff-arm", "clamped")
-HALF_SUPPORTS = ("rigid-arm", "clamped")  # symmetric about z = 0: solved on the half model (Model, half=True)
+from reference import HALF_SUPPORTS, SUPPORTS  # noqa: E402  (the names, one place)
 ARM_STIFFNESS = 1000.0                # E_arm / E of the meshed arm
 QUADRATURE = {"quadrature_degree": 4}  # exact for Q2 stiffness on box cells; the default is 5x slower
 CACHE = Path(__file__).resolve().parents[1] / "reports" / "cache" / "solid"

@@ -1,6 +1,7 @@
 """Command line of the verification suite: `boomcheck` (or `python -m verify`).
 
-    boomcheck campaign [FILE] [--quick] [--force] [--out DIR] [--verbose]   the campaign and its report
+    boomcheck campaign [FILE] [--quick] [--force] [--out DIR] [--cache DIR] [--verbose]
+                                                     the campaign and its report
     boomcheck report RESULTS_JSON [--out DIR]        rebuild a report from its results.json (no dolfinx)
     boomcheck table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--element NAME] [--angles DEG ...]
                     [--second-order]
@@ -8,7 +9,9 @@
     boomcheck benchmark [--repeat N] [--json FILE] [--elements]              static solver figures
     boomcheck baseline [--write]                                             regression baseline
 
-Exit status: 0 pass (or done), 1 the verdict or the baseline failed, 2 bad input, 130 interrupted.
+Exit status: 0 pass (or done), 1 the verdict or the baseline failed (or a stored verdict is not the one
+its results give), 2 bad input, 3 the file system refused (a path that cannot be read or written, a full
+disk: the message names the path), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -27,7 +30,7 @@ from ancf.statics import ConvergenceError, check_method
 
 from ancf.files import write_text_atomic
 
-from .cache import ROOT
+from .cache import CACHE_DIR, ROOT
 from .campaign import DEFAULT_CAMPAIGN
 
 
@@ -53,16 +56,22 @@ def _print_verdict(verdict: dict) -> None:
 
 def cmd_campaign(args) -> int:
     from .campaign import load_campaign, run_campaign
-    from .report import write_report
+    from .report import REPORTS, check_report_folder, write_report
     from .solid_process import compiler_log
     from .verdict import evaluate
     compiler_log(args.verbose)
     campaign = load_campaign(args.file, quick=args.quick)
+    out = check_report_folder(args.out or REPORTS / campaign.name)      # before the first step
     print(f"Campaign {campaign.name}: {campaign.title}")
     t0 = time.perf_counter()
-    results = run_campaign(campaign, force=args.force, progress=lambda s: print(s, flush=True))
+    from .cache import ResultCache
+    try:
+        results = run_campaign(campaign, force=args.force, progress=lambda s: print(s, flush=True),
+                               cache=ResultCache(args.cache))
+    except KeyboardInterrupt:
+        raise KeyboardInterrupt(f"every step that finished is kept in {args.cache}; rerun to resume") from None
     verdict = evaluate(results)
-    out = write_report(results, verdict, args.out)
+    out = write_report(results, verdict, out)
     print(f"\nReport: {out / 'index.html'} (and summary.md, cases.csv, results.json)")
     print(f"Wall time {time.perf_counter() - t0:.1f} s; {results['run']['reused']} of "
           f"{results['run']['steps']} steps from the cache")
@@ -71,9 +80,18 @@ def cmd_campaign(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from .report import load_results, write_report
-    results, verdict = load_results(args.results)
-    out = write_report(results, verdict, args.out or args.results.resolve().parent)
+    from .report import VerdictMismatch, check_report_folder, load_results, write_report
+    out = check_report_folder(args.out or args.results.resolve().parent)
+    try:
+        results, verdict = load_results(args.results)
+    except VerdictMismatch as err:
+        print(f"FAIL {err}", file=sys.stderr)
+        return 1
+    try:
+        out = write_report(results, verdict, out)
+    except (KeyError, TypeError, AttributeError, IndexError) as err:
+        raise ValueError(f"{args.results}: its results lack what the report needs ({type(err).__name__}: {err}); "
+                         "rerun the campaign with this version to write them again") from None
     print(f"Report: {out / 'index.html'} (rebuilt from {args.results}; the verdict as stored)")
     _print_verdict(verdict)
     return 0 if verdict["passed"] else 1
@@ -93,8 +111,29 @@ def parse_angles(words) -> tuple:
     return tuple(angles)
 
 
+def check_output_file(path: Path) -> Path:
+    """A file to write, checked before any work: not a folder, in a folder that exists or can be made and
+    can be written (OSError naming the path otherwise)."""
+    import errno
+    import os
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(errno.EISDIR, "is a folder, not a file to write", str(path))
+    parent = path.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise PermissionError(errno.EACCES, "cannot be written into", str(parent))
+    return path
+
+
 def cmd_table(args) -> int:
     from .ancf_cases import static_table
+    if args.csv:
+        check_output_file(args.csv)
+    if args.config:                  # a [boom] variant or a campaign file: every table and key known
+        from .config import read_campaign_file
+        read_campaign_file(args.config)
     boom = load_boom(args.config) if args.config else PAPER
     angles = parse_angles(args.angles) if args.angles else PAPER_ANGLES_DEG
     args.method, args.p, args.element = check_method(args.method), _p_value(args.p), check_element(args.element)
@@ -162,6 +201,8 @@ def main(argv=None) -> int:
     p.add_argument("--force", action="store_true", help="recompute everything, ignoring the cache")
     p.add_argument("--out", type=Path, default=None, help="report directory (default reports/<name>)")
     p.add_argument("--verbose", action="store_true", help="also show FFCx's compiler log")
+    p.add_argument("--cache", type=Path, default=CACHE_DIR,
+                   help="results cache folder (default reports/cache; campaigns may share one, also at once)")
     p.set_defaults(run=cmd_campaign)
     p = sub.add_parser("report", help="rebuild a report from its results.json (needs no dolfinx)",
                        description="Rebuild index.html, summary.md, cases.csv and the figures from a stored "
@@ -201,9 +242,13 @@ def main(argv=None) -> int:
     except (ProblemError, ConvergenceError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("\ninterrupted: every step that finished is kept in reports/cache/; rerun to resume",
-              file=sys.stderr)
+    except OSError as err:
+        where = err.filename or "a file"
+        print(f"error: {where}: {err.strerror or err} (the file system refused it: check the path, its "
+              "permissions and the free space)", file=sys.stderr)
+        return 3
+    except KeyboardInterrupt as err:
+        print(f"\ninterrupted: {err or 'nothing half-written is kept'}", file=sys.stderr)
         return 130
 
 

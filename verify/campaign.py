@@ -26,7 +26,7 @@ from .provenance import provenance
 from .dynamic import load_dynamic, run_dynamic
 from .progress import Progress, Timings
 from .cache import ResultCache, case_key, code_digest
-from .config import CampaignError, element_names, numbers, read_campaign_file
+from .config import CampaignError, element_names, fraction, numbers, read_campaign_file, slug, text
 
 DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaigns" / "paper.toml"
 
@@ -90,28 +90,28 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         boom = boom_from_dict(data.get("boom", {}), source=src)
     except ProblemError as err:
         raise CampaignError(str(err)) from None
-    node_counts = numbers(static, "node_counts", src, int)
+    node_counts = numbers(static, "node_counts", src, int, name="[static] node_counts")
     try:
         for n in node_counts:
             check_nodes(n)
     except ProblemError as err:
         raise CampaignError(f"{src}: node_counts: {err}") from None
-    angles = numbers(static, "angles_deg", src)
+    angles = numbers(static, "angles_deg", src, name="[static] angles_deg")
     try:
         for a in angles:
             check_angle_deg(a, "angles_deg entry")
     except ProblemError as err:
         raise CampaignError(f"{src}: {err}") from None
-    masses = numbers(static, "tip_masses", src, default=[0.0])
-    if any(not math.isfinite(m) or m < 0 for m in masses):
-        raise CampaignError(f"{src}: tip_masses must be zero or positive, got {masses}")
-    levels = tuple(ref.get("solid_levels", []))
+    masses = numbers(static, "tip_masses", src, default=[0.0], name="[static] tip_masses")
+    if any(m < 0 for m in masses):
+        raise CampaignError(f"{src}: [static] tip_masses must be zero or positive (kg), got {list(masses)}")
+    levels = _levels(ref, "solid_levels", src)
     from meshes.boom_mesh import LEVELS
     if "nonlinear_level" in ref:
         raise CampaignError(f"{src}: [reference] nonlinear_level is gone: nonlinear_levels = [...] lists the "
                             "levels of the nonlinear solid (Richardson-extrapolated like solid_levels), run when "
                             "[static] second_order = true")
-    nonlinear_levels = tuple(ref.get("nonlinear_levels", []))
+    nonlinear_levels = _levels(ref, "nonlinear_levels", src)
     second = static.get("second_order", False)
     if not isinstance(second, bool):
         raise CampaignError(f"{src}: [static] second_order must be true or false, got {second!r}")
@@ -130,24 +130,32 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         raise CampaignError(f"{src}: [static] split_p is gone: p is now the paper's splitting parameter in "
                             "[0, 1) (p = 0 the default), and method = \"split-iteration\" selects the paper's method")
     gated = acc.get("gated_nodes", max(node_counts))
-    if gated not in node_counts:
-        raise CampaignError(f"{src}: gated_nodes = {gated} is not among node_counts {node_counts}")
-    tol = acc.get("tolerance", 0.01)
-    if not isinstance(tol, (int, float)) or not 0 < tol < 1:
-        raise CampaignError(f"{src}: tolerance must be a fraction in (0, 1), got {tol!r}")
+    if isinstance(gated, bool) or not isinstance(gated, int) or gated not in node_counts:
+        raise CampaignError(f"{src}: [acceptance] gated_nodes = {gated!r} is not among node_counts {node_counts} "
+                            "(a whole number)")
+    tol = fraction(acc, "tolerance", src, 0.01, "[acceptance]")
+    reference_error_target = fraction(acc, "reference_error_target", src, 0.001, "[acceptance]")
+    support_target = fraction(acc, "support_target", src, 0.001, "[acceptance]")
+    from reference import SUPPORTS
+    support, check_support = ref.get("support", "rigid-arm"), ref.get("check_support", "")
+    for key, value, allowed in (("support", support, SUPPORTS), ("check_support", check_support, ("",) + SUPPORTS)):
+        if not isinstance(value, str) or value not in allowed:
+            raise CampaignError(f"{src}: [reference] {key} must be one of {', '.join(repr(a) for a in allowed)}, "
+                                f"got {value!r}")
+    name = slug(head.get("name", path.stem), src)
+    title = text(head.get("title", path.stem), src, "[campaign] title")
     dynamic_tolerances = _dynamic_tolerances(acc, src)
     ranks = _ranks(ref, src)
     elements = element_names(static, "elements", src, name="[static] elements")
     dynamic_settings = load_dynamic(dynamic, src, ranks=ranks, elements=elements)
     element_row = _element_row(acc, src, elements, node_counts, dynamic_settings)
     return Campaign(
-        name=head.get("name", path.stem) + ("-quick" if quick else ""), title=head.get("title", path.stem),
+        name=name + ("-quick" if quick else ""), title=title,
         source=src, boom=boom, angles_deg=angles, tip_masses=masses, node_counts=node_counts,
-        method=method, p=p, solid_levels=levels,
-        support=ref.get("support", "rigid-arm"), check_support=ref.get("check_support", ""),
+        method=method, p=p, solid_levels=levels, support=support, check_support=check_support,
         nonlinear_levels=nonlinear_levels if second else (), judged_by=judged_by, gated_nodes=gated,
-        tolerance=float(tol), reference_error_target=float(acc.get("reference_error_target", 0.001)),
-        support_target=float(acc.get("support_target", 0.001)), dynamic_tolerances=dynamic_tolerances,
+        tolerance=tol, reference_error_target=reference_error_target,
+        support_target=support_target, dynamic_tolerances=dynamic_tolerances,
         dynamic=dynamic_settings, ranks=ranks, quick=quick,
         split_study=_split_study_settings(data, quick, src), second_order=second, elements=elements,
         element_row=element_row)
@@ -212,6 +220,14 @@ def _split_study_settings(data: dict, quick: bool, src: str) -> dict | None:
         table.update({k[len("split_study_"):]: v for k, v in data.get("quick", {}).items()
                       if k.startswith("split_study_")})
     return split_study.load_study(table, src)
+
+
+def _levels(ref: dict, key: str, src: str) -> tuple:
+    value = ref.get(key, [])
+    if not isinstance(value, list) or any(not isinstance(v, str) for v in value) or len(set(value)) < len(value):
+        raise CampaignError(f"{src}: [reference] {key} must be a list of mesh level names without repeats, "
+                            f"got {value!r}")
+    return tuple(value)
 
 
 def _ranks(ref: dict, src: str) -> int:

@@ -1,6 +1,10 @@
-"""Reading campaign files: the error they raise and the checks their tables share."""
+"""Reading campaign files: the error they raise, the tables and keys a campaign file may hold (one
+schema, checked before any value is read), and the checks their values share."""
 from __future__ import annotations
 
+import difflib
+import math
+import re
 from pathlib import Path
 
 from ancf.problem import ProblemError, read_toml
@@ -10,25 +14,105 @@ class CampaignError(ValueError):
     """A campaign file that cannot be run, with the field that is wrong."""
 
 
+# The tables of a campaign file and their keys (values are checked by the code that reads each table:
+# verify/campaign.py, verify/dynamic.py, verify/split_study.py, verify/ancf_convergence.py; [boom] by
+# ancf.problem.boom_from_dict). Keys that are gone stay known, so that their reader can say what replaced them.
+STATIC_KEYS = ("angles_deg", "tip_masses", "node_counts", "elements", "method", "p", "second_order", "split_p")
+REFERENCE_KEYS = ("solid_levels", "support", "check_support", "nonlinear_levels", "judged_by", "ranks",
+                  "nonlinear_level")
+DYNAMIC_KEYS = ("node_counts", "tip_masses", "profiles", "dt", "t_end", "compared_nodes", "levels", "modes",
+                "check_rtol", "decomposition_nodes", "decomposition_limit", "elements",
+                "solid_levels", "judged_by", "uncertainty")
+SPLIT_STUDY_KEYS = ("p_values", "node_counts", "dynamic_nodes", "dynamic_t_end", "dynamic_dt", "dynamic_profiles",
+                    "dynamic_tip_masses")
+TABLES = {
+    "campaign": ("name", "title"),
+    "boom": None,                                   # ancf.problem.boom_from_dict knows its fields
+    "static": STATIC_KEYS,
+    "reference": REFERENCE_KEYS,
+    "acceptance": ("gated_nodes", "tolerance", "reference_error_target", "support_target", "dynamic", "element_row"),
+    "dynamic": DYNAMIC_KEYS,
+    "split_study": SPLIT_STUDY_KEYS,
+    "quick": ("angles_deg", "tip_masses", "node_counts", "solid_levels", "nonlinear_levels", "check_support")
+             + tuple(f"dynamic_{k}" for k in DYNAMIC_KEYS) + tuple(f"split_study_{k}" for k in SPLIT_STUDY_KEYS),
+}
+
+
+def _nearest(word: str, known) -> str:
+    close = difflib.get_close_matches(word, list(known), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]}?)" if close else ""
+
+
+def check_schema(data: dict, source: str) -> None:
+    """Every table and key of a campaign file known (CampaignError naming file, table and key, with the
+    nearest valid name), every table a table."""
+    for table, value in data.items():
+        if table not in TABLES:
+            raise CampaignError(f"{source}: unknown table [{table}]{_nearest(table, TABLES)}; a campaign file has "
+                                f"{', '.join(f'[{t}]' for t in TABLES)}")
+        if not isinstance(value, dict):
+            raise CampaignError(f"{source}: {table} must be a table ([{table}] with name = value lines), "
+                                f"got {value!r}")
+        known = TABLES[table]
+        if known is None:
+            continue
+        for key in value:
+            if key not in known:
+                raise CampaignError(f"{source}: unknown key {key!r} in [{table}]{_nearest(key, known)}; "
+                                    f"[{table}] takes {', '.join(k for k in known)}")
+
+
 def read_campaign_file(path: Path) -> dict:
     try:
-        return read_toml(path, "campaign file")
+        data = read_toml(path, "campaign file")
     except ProblemError as err:
         raise CampaignError(f"{err} (campaigns are in verify/campaigns/)") from None
+    check_schema(data, str(path))
+    return data
+
+
+SLUG = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")
+RESERVED_NAMES = ("cache",)                          # reports/cache is the results cache
+
+
+def slug(value, source: str, what: str = "[campaign] name") -> str:
+    """A name that becomes a folder under reports/: letters, digits, - and _, not a reserved one."""
+    if not isinstance(value, str) or not SLUG.fullmatch(value) or value in RESERVED_NAMES:
+        raise CampaignError(f"{source}: {what} must be letters, digits, '-' and '_' (at most 64, starting with a "
+                            f"letter or digit; not {', '.join(RESERVED_NAMES)}): it names the report's folder "
+                            f"reports/<name>/; got {value!r}")
+    return value
+
+
+def text(value, source: str, what: str) -> str:
+    if not isinstance(value, str):
+        raise CampaignError(f"{source}: {what} must be a string (in quotes), got {value!r}")
+    return value
+
+
+def fraction(table: dict, key: str, source: str, default: float, what: str) -> float:
+    """A number in (0, 1) (tolerances, error targets)."""
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and 0 < value < 1):
+        raise CampaignError(f"{source}: {what}.{key} must be a fraction in (0, 1), got {value!r}")
+    return float(value)
 
 
 def numbers(table: dict, key: str, source: str, kind=float, default=None, name: str | None = None) -> tuple:
-    """A non-empty list of numbers of one kind (an int list takes no 4.5 and no true), as a tuple."""
+    """A non-empty list of finite numbers of one kind without repeats (an int list takes no 4.5 and no
+    true; a float list no "abc"), as a tuple."""
     value = table.get(key, default)
     name = name or key
     if not isinstance(value, list) or not value:
         raise CampaignError(f"{source}: {name} must be a non-empty list of numbers, got {value!r}")
-    try:
-        if kind is int and not all(isinstance(v, int) and not isinstance(v, bool) for v in value):
-            raise TypeError
-        return tuple(kind(v) for v in value)
-    except (TypeError, ValueError):
-        raise CampaignError(f"{source}: {name} must be a list of {kind.__name__}s, got {value!r}") from None
+    if (any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)
+            or (kind is int and not all(isinstance(v, int) for v in value))):
+        raise CampaignError(f"{source}: {name} must be a list of {kind.__name__}s, got {value!r}")
+    if not all(math.isfinite(v) for v in value):
+        raise CampaignError(f"{source}: {name} must be finite numbers, got {value!r}")
+    if len(set(value)) < len(value):
+        raise CampaignError(f"{source}: {name} lists a value twice, got {value!r}: each case is run once")
+    return tuple(kind(v) for v in value)
 
 
 def element_names(table: dict, key: str, source: str, default=None, name: str | None = None) -> tuple:

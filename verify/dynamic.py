@@ -77,7 +77,11 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
             check_nodes(n)
         except ValueError as err:
             raise CampaignError(f"{source}: dynamic.node_counts: {err}") from None
-    profiles = tuple(table.get("profiles", ["paper"]))
+    profiles = table.get("profiles", ["paper"])
+    if not isinstance(profiles, list) or not profiles or len(set(map(str, profiles))) < len(profiles):
+        raise CampaignError(f"{source}: dynamic.profiles must be a non-empty list of profile names without "
+                            f"repeats ({', '.join(luffing.PROFILES)}), got {profiles!r}")
+    profiles = tuple(profiles)
     for p in profiles:
         if p not in luffing.PROFILES:
             raise CampaignError(f"{source}: dynamic.profiles: unknown profile {p!r}; "
@@ -98,8 +102,16 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
     if isinstance(modes, bool) or not isinstance(modes, int) or not 2 <= modes <= 200:
         raise CampaignError(f"{source}: dynamic.modes must be a whole number from 2 to 200 (K: the reference "
                             f"uses 4 K modes), got {modes!r}")
-    compared = tuple(int(n) for n in table.get("compared_nodes", [n for n in nodes if n >= 22]))
+    compared = table.get("compared_nodes", [n for n in nodes if n >= 22])
+    if compared != []:
+        compared = listed("compared_nodes", int, compared)
+    if any(n not in nodes for n in compared):
+        raise CampaignError(f"{source}: dynamic.compared_nodes {list(compared)} must be among dynamic.node_counts "
+                            f"{list(nodes)}")
+    compared = tuple(compared)
     masses = listed("tip_masses", float, [0.0, 50.0])
+    if any(m < 0 for m in masses):
+        raise CampaignError(f"{source}: dynamic.tip_masses must be zero or positive (kg), got {list(masses)}")
     from .ancf_convergence import load_settings
     decomposition_nodes, decomposition_limit = load_settings(table, source)
     run_elements = element_names(table, "elements", source, default=list(elements), name="dynamic.elements")

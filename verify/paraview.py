@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -29,8 +30,10 @@ from ancf.assembly import assemble, centre_line
 from ancf.problem import Boom, boom_from_dict, frame
 from ancf.statics import newton
 
+from ancf.files import atomic_directory
+
 from . import solid_process
-from .cache import case_key, code_digest
+from .cache import case_key, code_digest, file_digest
 
 FIELDS_CODE = ("verify.paraview", "reference.fields")      # behind the solid's fields (verify.cache.code_digest)
 POINTS_PER_ELEMENT = 8
@@ -68,11 +71,17 @@ def collect(c, runner) -> dict | None:
     folder = Path(runner.cache.directory) / "paraview" / key
 
     def compute():
-        args = ["--level", level, "--support", c.support, "--out", str(folder),
-                "--cases", ",".join(f"{a:g}:{m:g}" for a, m in cases)]
-        args += [f"--set={name}={value!r}" for name, value in boom_inputs.items()]
-        out = solid_process.run("reference.fields", args, c.ranks, lambda s: None,
-                                f"the solid's ParaView fields on level {level!r}")
+        # written into a temporary folder beside the final one and moved into place whole, under the
+        # runner's lock on this key; every file's size and digest recorded for _complete
+        with atomic_directory(folder) as tmp:
+            args = ["--level", level, "--support", c.support, "--out", str(tmp),
+                    "--cases", ",".join(f"{a:g}:{m:g}" for a, m in cases)]
+            args += [f"--set={name}={value!r}" for name, value in boom_inputs.items()]
+            out = solid_process.run("reference.fields", args, c.ranks, lambda s: None,
+                                    f"the solid's ParaView fields on level {level!r}")
+            for f in out["files"]:
+                f["contents"] = {p.name: {"bytes": p.stat().st_size, "sha256": file_digest(p)}
+                                 for p in (tmp / f["file"], (tmp / f["file"]).with_suffix(".h5"))}
         return {**out, "directory": str(folder)}
 
     label = f"solid {level} fields for ParaView ({len(cases)} cases)"
@@ -84,9 +93,30 @@ def collect(c, runner) -> dict | None:
 
 
 def _complete(record: dict) -> bool:
-    folder = Path(record.get("directory", ""))
-    return all((folder / f["file"]).is_file() and (folder / f["file"]).with_suffix(".h5").is_file()
-               for f in record.get("files", []))
+    """Every file the record names is in its folder with the size and digest recorded when written."""
+    folder = Path(str(record.get("directory", "")))
+    files = record.get("files")
+    if not isinstance(files, list) or not files or folder.parent.name != "paraview" or not re.fullmatch(
+            r"paraview-solid(-rewrite)?-[0-9a-f]{20}", folder.name):
+        return False
+    for f in files:
+        contents = f.get("contents") if isinstance(f, dict) else None
+        if not isinstance(contents, dict) or set(contents) != {_plain_name(f["file"]),
+                                                               Path(f["file"]).with_suffix(".h5").name}:
+            return False
+        for name, want in contents.items():
+            path = folder / _plain_name(name)
+            if (not path.is_file() or path.stat().st_size != want.get("bytes")
+                    or file_digest(path) != want.get("sha256")):
+                return False
+    return True
+
+
+def _plain_name(name) -> str:
+    """A file name without a folder (stored results are a stranger's: no '../', no '/tmp/x')."""
+    if not isinstance(name, str) or not name or Path(name).name != name or name.startswith("."):
+        raise ValueError(f"a ParaView file name in the results, {name!r}, is not a plain file name")
+    return name
 
 
 def _segments(n: int) -> np.ndarray:
@@ -107,14 +137,16 @@ def write(results: dict, out: Path) -> tuple[list[dict], list[str]]:
     out.mkdir(parents=True, exist_ok=True)
     listing, notes = [], []
     solid = pv["solid"]
+    for f in solid.get("files", []):               # a stored name is a stranger's: refused, not followed
+        _plain_name(f["file"])
     if not _complete(solid):
         notes.append(f"The solid's ParaView files are no longer in {solid.get('directory')} (the results cache): "
                      "rerun the campaign to write them again.")
     else:
         for f in solid["files"]:
             for suffix in (".xdmf", ".h5"):
-                shutil.copyfile(Path(solid["directory"]) / Path(f["file"]).with_suffix(suffix),
-                                out / Path(f["file"]).with_suffix(suffix))
+                name = Path(_plain_name(f["file"])).with_suffix(suffix)
+                shutil.copyfile(Path(solid["directory"]) / name, out / name)
             listing.append({"file": f["file"], "model": f"3D solid, {solid['level']} level"
                             + (" (symmetric half z >= 0)" if solid.get("half") else ""),
                             "angle_deg": f["angle_deg"], "tip_mass": f["tip_mass"], "w": f["w"],

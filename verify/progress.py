@@ -8,6 +8,7 @@ shown. The tracker is thread-safe: the solid's subprocesses run in a thread besi
 """
 from __future__ import annotations
 
+import fcntl
 import json
 import sys
 import threading
@@ -60,10 +61,18 @@ class Timings:
         return float(value) if isinstance(value, (int, float)) else None
 
     def put(self, kind: str, label: str, seconds: float) -> None:
+        """Record one duration; the file is merged with what other campaigns on the cache wrote meanwhile."""
         self.data[f"{kind}|{label}"] = round(float(seconds), 3)
         if self.path:
             try:
-                write_json_atomic(self.path, self.data)
+                with open(self.path.with_suffix(".lock"), "a") as lock:
+                    fcntl.flock(lock, fcntl.LOCK_EX)
+                    try:
+                        stored = json.loads(self.path.read_text()) if self.path.is_file() else {}
+                    except (OSError, json.JSONDecodeError):
+                        stored = {}
+                    self.data = {**(stored if isinstance(stored, dict) else {}), **self.data}
+                    write_json_atomic(self.path, self.data)
             except OSError:
                 pass                     # estimates are a convenience, never a reason to stop
 

@@ -24,7 +24,7 @@ import matplotlib.ticker  # noqa: E402,F401 (matplotlib.ticker.NullFormatter)
 
 from . import dynamic as dynamic_part  # noqa: E402
 from . import elements, metrics, split_study  # noqa: E402
-from ancf.files import write_json_atomic, write_text_atomic  # noqa: E402
+from ancf.files import atomic_directory, write_json_atomic, write_text_atomic  # noqa: E402
 
 from .cache import ROOT  # noqa: E402
 
@@ -215,20 +215,101 @@ def _md_to_html_table(lines):
 
 # --- The report ----------------------------------------------------------------------------------
 
+class VerdictMismatch(Exception):
+    """A stored verdict that its own stored results do not give (verify/verdict.py judged them again)."""
+
+
 def load_results(path) -> tuple[dict, dict]:
-    """(results, verdict) of a results.json that write_report wrote; ValueError saying what is wrong."""
+    """(results, verdict) of a results.json that write_report wrote, the verdict judged again from the
+    results by the one rule (verify.verdict.evaluate): a stored verdict is never trusted. ValueError
+    saying what is wrong with the file; VerdictMismatch when the stored verdict is not the one its
+    results give."""
+    from .verdict import evaluate
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"{path} does not exist: give the results.json of a campaign's report directory "
                          "(reports/<name>/results.json)")
     try:
         data = json.loads(path.read_text())
-        return data["results"], data["verdict"]
+        results, stored = data["results"], data["verdict"]
+        if not isinstance(results, dict) or not isinstance(stored, dict):
+            raise TypeError
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise ValueError(f"{path} is not valid JSON ({err}); rerun the campaign to write it again") from None
     except (KeyError, TypeError):
         raise ValueError(f"{path} is not a campaign's results.json (it needs 'results' and 'verdict'); "
                          "rerun the campaign with this version to write one") from None
+    bad = _not_finite(results, "results")
+    if bad:
+        raise ValueError(f"{path}: {bad} is not a finite number; a campaign writes none, so the file was changed: "
+                         "rerun the campaign to write it again")
+    try:
+        verdict = evaluate(results)
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError, ZeroDivisionError) as err:
+        what = f"the field {err.args[0]!r} is missing" if isinstance(err, KeyError) else f"{type(err).__name__}: {err}"
+        raise ValueError(f"{path}: its results cannot be judged ({what}); rerun the campaign with this version "
+                         "to write them again") from None
+    differ = _verdict_difference(stored, verdict)
+    if differ:
+        raise VerdictMismatch(f"{path}: the stored verdict is not the one its results give ({differ}); the report "
+                              "is not rebuilt from it: rerun the campaign")
+    return results, verdict
+
+
+def _not_finite(x, where: str) -> str | None:
+    """The first path in a results tree to a number that is not finite (NaN, inf), or None."""
+    if isinstance(x, float):
+        return None if math.isfinite(x) else where
+    if isinstance(x, dict):
+        return next((b for k, v in x.items() if (b := _not_finite(v, f"{where}.{k}"))), None)
+    if isinstance(x, list):
+        return next((b for i, v in enumerate(x) if (b := _not_finite(v, f"{where}[{i}]"))), None)
+    return None
+
+
+def _verdict_difference(stored: dict, verdict: dict) -> str | None:
+    """What differs between a stored verdict and the one judged again, naming the part; None if equal."""
+    canon = lambda x: json.dumps(x, sort_keys=True, default=float)
+    if canon(stored) == canon(verdict):
+        return None
+    for part in ("static", "dynamic", "second_order", "element"):
+        a, b = stored.get(part), verdict.get(part)
+        if canon(a) == canon(b):
+            continue
+        if not isinstance(a, dict) or not isinstance(b, dict):
+            return f"{part}: stored {'none' if not a else 'present'}, judged again {'none' if not b else 'present'}"
+        if a.get("passed") != b.get("passed"):
+            first = (b.get("failing") or a.get("failing") or ["-"])[0]
+            return (f"{part}: stored {'PASS' if a.get('passed') else 'FAIL'}, judged again "
+                    f"{'PASS' if b.get('passed') else 'FAIL'}: {first}")
+        return f"{part}: its numbers differ from those its results give"
+    return "its overall verdict or notes differ from those its results give"
+
+
+REPORT_MARKER = "results.json"      # what makes a folder a report's (check_report_folder)
+
+
+def check_report_folder(out: Path) -> Path:
+    """The report folder, checked before any work: a new folder, or a report's (it holds results.json),
+    whose parent can be written; the report replaces it whole. OSError (naming the path) when the file
+    system refuses, ValueError when the folder is someone else's."""
+    import errno
+    import os
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, "is a file, not a folder for the report", str(out))
+    if out.is_dir() and any(out.iterdir()) and not (out / REPORT_MARKER).is_file():
+        raise ValueError(f"--out {out} is a folder with other files in it and no {REPORT_MARKER}: a report "
+                         "replaces its folder whole; give a new folder or a report's")
+    parent = out.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, "is a file, so the report folder cannot be made in it", str(parent))
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise PermissionError(errno.EACCES, "cannot be written, so the report folder cannot be made in it",
+                              str(parent))
+    return out
 
 
 def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> Path:
@@ -346,24 +427,25 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     md += ["", "## Figures", ""] + [f"![{k}]({k})" for k in figures]
     md += ["", "## Provenance", "", "```", json.dumps(prov, indent=1, sort_keys=True), "```", ""]
 
-    out.mkdir(parents=True, exist_ok=True)
-    for name, png in figures.items():
-        write_text_atomic(out / name, png, mode="wb")
-    judged = metrics.judged_element(results)
-    _write_csv(out / "cases.csv", rows + [r for e, rs in elements.static_rows(results).items() if e != judged
-                                           for r in rs])
-    write_json_atomic(out / "results.json", {"results": results, "verdict": verdict})
-    from . import paraview
-    paraview_files, paraview_notes = paraview.write(results, out / "paraview")
-    md += ["## ParaView files", ""] + paraview_lines(paraview_files) + [""] + paraview_notes if paraview_files else []
-    write_text_atomic(out / "summary.md", "\n".join(md))
-    write_text_atomic(out / "index.html", _html(
-        c, title_line, passed, facts, rows, results, ref, supports, gaps, figures, prov, _md_section_html(dyn_md),
-        sections=(_md_section_html(element_md), _md_section_html(decomposition_md), _md_section_html(split_md),
-                  _md_section_html(second_md),
-                  paraview_html(paraview_files, paraview_notes)),
-        extra_captions={"luffing_animation.gif": animation[1:]} if animation else None))
-    return out
+    final = out
+    with atomic_directory(final) as out:           # the report is moved into place whole (ancf/files.py)
+        for name, png in figures.items():
+            write_text_atomic(out / name, png, mode="wb")
+        judged = metrics.judged_element(results)
+        _write_csv(out / "cases.csv", rows + [r for e, rs in elements.static_rows(results).items() if e != judged
+                                               for r in rs])
+        write_json_atomic(out / "results.json", {"results": results, "verdict": verdict})
+        from . import paraview
+        paraview_files, paraview_notes = paraview.write(results, out / "paraview")
+        md += (["## ParaView files", ""] + paraview_lines(paraview_files) + [""] + paraview_notes
+               if paraview_files else [])
+        write_text_atomic(out / "summary.md", "\n".join(md))
+        write_text_atomic(out / "index.html", _html(
+            c, title_line, passed, facts, rows, results, ref, supports, gaps, figures, prov, _md_section_html(dyn_md),
+            sections=(_md_section_html(element_md), _md_section_html(decomposition_md), _md_section_html(split_md),
+                      _md_section_html(second_md), paraview_html(paraview_files, paraview_notes)),
+            extra_captions={"luffing_animation.gif": animation[1:]} if animation else None))
+    return final
 
 
 def _write_csv(path, rows):

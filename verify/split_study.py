@@ -21,6 +21,7 @@ import numpy as np
 
 from ancf import dynamics, luffing
 from ancf.assembly import assemble
+from ancf.problem import check_nodes
 from ancf.split import check_p
 from ancf.statics import newton, split_iteration
 
@@ -47,15 +48,26 @@ def load_study(table: dict, source: str) -> dict:
         raise CampaignError(f"{source}: [split_study] dynamic_profiles must be a list of "
                             f"{', '.join(luffing.PROFILES)}, got {profiles!r}")
     for key in ("dynamic_t_end", "dynamic_dt"):
-        if isinstance(s[key], bool) or not isinstance(s[key], (int, float)) or not s[key] > 0:
-            raise CampaignError(f"{source}: [split_study] {key} must be a positive number of seconds")
+        if isinstance(s[key], bool) or not isinstance(s[key], (int, float)) or not 0 < s[key] < math.inf:
+            raise CampaignError(f"{source}: [split_study] {key} must be a positive, finite number of seconds, "
+                                f"got {s[key]!r}")
     nodes = s["dynamic_nodes"]
     if isinstance(nodes, bool) or not isinstance(nodes, int) or nodes < 3:
         raise CampaignError(f"{source}: [split_study] dynamic_nodes must be a whole number >= 3, got {nodes!r}")
-    return {"p_values": p_values, "node_counts": list(numbers(s, "node_counts", source, int)),
+    node_counts = numbers(s, "node_counts", source, int, name="[split_study] node_counts")
+    masses = numbers(s, "dynamic_tip_masses", source, name="[split_study] dynamic_tip_masses")
+    try:
+        for n in node_counts:
+            check_nodes(n)
+    except ValueError as err:
+        raise CampaignError(f"{source}: [split_study] node_counts: {err}") from None
+    if any(m < 0 for m in masses):
+        raise CampaignError(f"{source}: [split_study] dynamic_tip_masses must be zero or positive (kg), "
+                            f"got {list(masses)}")
+    return {"p_values": p_values, "node_counts": list(node_counts),
             "dynamic_nodes": nodes, "dynamic_t_end": float(s["dynamic_t_end"]),
             "dynamic_dt": float(s["dynamic_dt"]), "dynamic_profiles": list(profiles),
-            "dynamic_tip_masses": list(numbers(s, "dynamic_tip_masses", source))}
+            "dynamic_tip_masses": list(masses)}
 
 
 def _pair(model, phi, p=0.0) -> dict:

@@ -1,0 +1,292 @@
+"""The campaign under faults and hostile input, each item written as an attack: a campaign file and a
+stored result are a stranger's; nothing is lost, nothing forged, nothing written outside its folder."""
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from ancf import files
+from verify.cache import ResultCache
+from verify.campaign import CampaignError, load_campaign, run_campaign
+from verify.report import write_report
+from verify.verdict import evaluate
+from tests.cli import ROOT
+from tests.test_campaign import ANCF_ONLY
+
+CLI_ENV = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
+
+
+def _write(tmp_path, text, name="c.toml"):
+    f = tmp_path / name
+    f.write_text(text)
+    return f
+
+
+def _boomcheck(*args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "verify", *map(str, args)], cwd=ROOT, env=CLI_ENV,
+                          capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+
+
+# --- 2, 3, 6: the campaign file, one schema, checked before any work --------------------------------
+
+@pytest.mark.parametrize("name", ['"../../../../tmp/x"', '"/tmp/x"', '".."', '""', '"cache"', "5", '"a b"'])
+def test_a_campaign_name_never_becomes_a_path(tmp_path, name):
+    with pytest.raises(CampaignError, match=r"\[campaign\] name must be letters, digits"):
+        load_campaign(_write(tmp_path, ANCF_ONLY.replace('name = "small"', f"name = {name}")))
+
+
+@pytest.mark.parametrize("change,message", [
+    (("tolerance = 0.5", "tolerence = 0.5"), r"unknown key 'tolerence' in \[acceptance\] \(did you mean tolerance\?\)"),
+    (("node_counts = [4, 10]", "node_count = [4, 10]"), r"unknown key 'node_count' in \[static\] \(did you mean "
+                                                        r"node_counts\?\)"),
+    (("[static]", "[statics]"), r"unknown table \[statics\] \(did you mean static\?\)"),
+    (("[reference]", "[reference]\nsolid_level = []"), r"unknown key 'solid_level' in \[reference\]"),
+    (("[campaign]", "[quick]\nangle_deg = [0]\n[campaign]"), r"unknown key 'angle_deg' in \[quick\]"),
+    (('title = "ANCF only"', "title = 5"), r"\[campaign\] title must be a string"),
+    (("[reference]", '[reference]\nsupport = "bogus"'), r"\[reference\] support must be one of"),
+    (("tolerance = 0.5", "tolerance = 0.5\nreference_error_target = nan"),
+     r"reference_error_target must be a fraction"),
+    (("tolerance = 0.5", "tolerance = 0.5\nreference_error_target = -1"), r"reference_error_target must be a fraction"),
+    (("tolerance = 0.5", 'tolerance = "abc"'), r"\[acceptance\]\.tolerance must be a fraction"),
+    (("tip_masses = [0.0, 50.0]", 'tip_masses = ["abc"]'), r"\[static\] tip_masses must be a list of floats"),
+    (("gated_nodes = 10", "gated_nodes = 10.0"), r"gated_nodes = 10.0 is not among"),
+    (("angles_deg = [0, 45]", "angles_deg = [0, 45, 45]"), r"\[static\] angles_deg lists a value twice"),
+    (("[static]", "[dynamic]\ntip_masses = [-5]\n[static]"), r"dynamic.tip_masses must be zero or positive"),
+    (("[static]", "[dynamic]\nnode_counts = [4, 10]\ncompared_nodes = [7]\n[static]"),
+     r"compared_nodes \[7\] must be among"),
+    (("[static]", "[split_study]\nnode_counts = [2]\n[static]"), r"\[split_study\] node_counts: .*at least 3"),
+    (("[static]", "[split_study]\ndynamic_t_end = inf\n[static]"), r"dynamic_t_end must be a positive, finite"),
+])
+def test_every_table_and_key_of_a_campaign_file_is_checked_before_any_work(tmp_path, change, message):
+    assert change[0] in ANCF_ONLY
+    with pytest.raises(CampaignError, match=message) as err:
+        load_campaign(_write(tmp_path, ANCF_ONLY.replace(*change)))
+    assert str(tmp_path / "c.toml") in str(err.value)             # the file is named
+
+
+def test_a_boom_variant_for_table_is_checked_the_same_way(tmp_path):
+    variant = _write(tmp_path, "[boom]\nyoungs_modulos = 2e11\n")
+    out = _boomcheck("table", "--config", variant, "--csv", tmp_path / "t.csv")
+    assert out.returncode == 2 and "did you mean youngs_modulus?" in out.stderr and len(out.stderr.splitlines()) == 1
+    out = _boomcheck("table", "--config", _write(tmp_path, "[bom]\nlength = 8.0\n"), "--csv", tmp_path / "t.csv")
+    assert out.returncode == 2 and "unknown table [bom] (did you mean boom?)" in out.stderr
+    assert not (tmp_path / "t.csv").exists()
+
+
+# --- 4: operating-system errors: one line naming the path, exit 3, checked before the computation ---
+
+def test_os_errors_are_one_line_naming_the_path_with_exit_3(tmp_path):
+    folder = tmp_path / "a-folder"
+    folder.mkdir()
+    out = _boomcheck("table", "--csv", folder)
+    assert out.returncode == 3 and str(folder) in out.stderr and len(out.stderr.strip().splitlines()) == 1
+    assert "ANCF-FFR tip deflection" not in out.stdout                # refused before the computation
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x")
+    campaign = _write(tmp_path, ANCF_ONLY)
+    for target in (a_file, a_file / "report"):
+        t0 = time.perf_counter()
+        out = _boomcheck("campaign", campaign, "--out", target, "--cache", tmp_path / "cache")
+        assert out.returncode == 3 and str(a_file) in out.stderr and "Traceback" not in out.stderr
+        assert "ANCF N=" not in out.stdout and time.perf_counter() - t0 < 30   # before the first step
+    busy = tmp_path / "someone-elses"
+    busy.mkdir()
+    (busy / "notes.txt").write_text("mine")
+    out = _boomcheck("campaign", campaign, "--out", busy, "--cache", tmp_path / "cache")
+    assert out.returncode == 2 and "no results.json" in out.stderr and (busy / "notes.txt").read_text() == "mine"
+
+
+# --- 5: the report as a whole is atomic -------------------------------------------------------------
+
+def test_a_full_disk_leaves_the_old_report_whole(tmp_path, monkeypatch):
+    c = load_campaign(_write(tmp_path, ANCF_ONLY))
+    results = run_campaign(c, cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
+    out = write_report(results, evaluate(results), tmp_path / "report")
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    writes = []
+    real = files.write_text_atomic
+
+    def full_disk(path, text, mode="w"):
+        writes.append(path)
+        if len(writes) == 3:
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        real(path, text, mode)
+    monkeypatch.setattr("verify.report.write_text_atomic", full_disk)
+    changed = {**results, "campaign": {**results["campaign"], "title": "changed"}}
+    with pytest.raises(OSError, match="No space left"):
+        write_report(changed, evaluate(changed), out)
+    after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert after == before                                        # the old report, every file of it
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".report")] == []
+
+
+# --- 8: a stored result is judged again, never trusted ---------------------------------------------
+
+@pytest.fixture(scope="module")
+def stored(tmp_path_factory):
+    """A report of an ANCF-only campaign (it fails: without a solid level nothing is judged)."""
+    tmp = tmp_path_factory.mktemp("stored")
+    c = load_campaign(_write(tmp, ANCF_ONLY))
+    results = run_campaign(c, cache=ResultCache(tmp / "cache"), progress=lambda s: None)
+    out = write_report(results, evaluate(results), tmp / "report")
+    return json.loads((out / "results.json").read_text())
+
+
+def _report_of(tmp_path, data):
+    f = tmp_path / "in" / "results.json"
+    f.parent.mkdir()
+    f.write_text(json.dumps(data))
+    return _boomcheck("report", f, "--out", tmp_path / "out")
+
+
+def test_report_refuses_a_verdict_edited_to_pass(stored, tmp_path):
+    assert not stored["verdict"]["passed"]
+    forged = json.loads(json.dumps(stored))
+    forged["verdict"]["passed"] = forged["verdict"]["static"]["passed"] = True
+    forged["verdict"]["failing"] = forged["verdict"]["static"]["failing"] = []
+    out = _report_of(tmp_path, forged)
+    assert out.returncode == 1 and "stored verdict is not the one its results give" in out.stderr
+    assert "static: stored PASS, judged again FAIL" in out.stderr and "PASS" not in out.stdout
+    assert not (tmp_path / "out").exists()
+
+
+def test_report_refuses_results_that_no_longer_give_their_verdict(stored, tmp_path):
+    scaled = json.loads(json.dumps(stored))
+    for r in scaled["results"]["ancf"]:
+        r["w_ancf"] *= 1.5
+    out = _report_of(tmp_path, scaled)
+    assert out.returncode == 1 and "numbers differ" in out.stderr
+
+
+@pytest.mark.parametrize("attack,message", [
+    (lambda d: d["results"]["ancf"][0].update(w_ancf=float("nan")), r"results.ancf\[0\].w_ancf is not a finite"),
+    (lambda d: d["results"]["ancf"][0].pop("w_ancf"), "the field 'w_ancf' is missing"),
+    (lambda d: d["results"].pop("campaign"), "the field 'campaign' is missing"),
+])
+def test_report_refuses_nan_and_missing_fields_in_one_line(stored, tmp_path, attack, message):
+    data = json.loads(json.dumps(stored))
+    attack(data)
+    out = _report_of(tmp_path, data)
+    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
+    assert message in out.stderr.replace('"', "'") or __import__("re").search(message, out.stderr)
+    assert not (tmp_path / "out").exists()
+
+
+def test_report_never_writes_outside_its_folder(stored, tmp_path):
+    data = json.loads(json.dumps(stored))
+    data["results"]["paraview"] = {"solid": {"level": "coarse", "directory": str(tmp_path / "in"),
+                                             "files": [{"file": "../../escaped.xdmf", "angle_deg": 0.0,
+                                                        "tip_mass": 0.0, "w": -0.09, "von_mises_max": 1.0}]},
+                                   "ancf_static": []}
+    out = _report_of(tmp_path, data)
+    assert out.returncode == 2 and "not a plain file name" in out.stderr
+    assert not list(tmp_path.rglob("escaped*")) and not (tmp_path / "out").exists()
+
+
+# --- 9: a cache record that is valid JSON but not a record -----------------------------------------
+
+@pytest.mark.parametrize("content", ["{}", '{"cache_key": "x"}', "[]"])
+def test_a_foreign_or_edited_cache_record_is_recomputed(tmp_path, content):
+    c = load_campaign(_write(tmp_path, ANCF_ONLY))
+    cache = ResultCache(tmp_path / "cache")
+    first = run_campaign(c, cache=cache, progress=lambda s: None)
+    victim = tmp_path / "cache" / f"{first['ancf'][0]['cache_key']}.json"
+    victim.write_text(content)
+    lines = []
+    again = run_campaign(c, cache=cache, progress=lines.append)
+    assert any("is damaged; recomputed" in line for line in lines)
+    assert again["ancf"][0]["w_ancf"] == first["ancf"][0]["w_ancf"]
+    edited = json.loads(victim.read_text())
+    edited["w_ancf"] *= 2                                         # a stored number changed by hand
+    victim.write_text(json.dumps(edited))
+    assert cache.load(first["ancf"][0]["cache_key"])[1] == "damaged"
+
+
+# --- 1: two campaigns on one cache at once ----------------------------------------------------------
+
+SOLID = ANCF_ONLY.replace("solid_levels = []", 'solid_levels = ["coarse"]').replace(
+    "angles_deg = [0, 45]", "angles_deg = [0]").replace("node_counts = [4, 10]", "node_counts = [4]").replace(
+    "gated_nodes = 10", "gated_nodes = 4")
+
+
+@pytest.mark.solid
+def test_two_campaigns_at_once_on_one_cache_lose_nothing(tmp_path):
+    """Two processes, one cache, the solid's level and its ParaView fields (HDF5) in both; then every
+    record of the cache is checked: each a whole record of its key, every ParaView file complete."""
+    from verify.paraview import _complete
+    campaign = _write(tmp_path, SOLID)
+    cache = tmp_path / "cache"
+    procs = [subprocess.Popen([sys.executable, "-m", "verify", "campaign", str(campaign), "--out",
+                               str(tmp_path / f"report-{k}"), "--cache", str(cache)], cwd=ROOT, env=CLI_ENV,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+             for k in range(2)]
+    outs = [p.communicate(timeout=900) for p in procs]
+    for p, (stdout, stderr) in zip(procs, outs):
+        assert p.returncode in (0, 1), stderr[-2000:]               # 1: one level judges nothing
+        assert "Traceback" not in stderr
+    records = [f for f in cache.glob("*.json") if f.name != "timings.json"]     # the progress estimates
+    assert len(records) >= 4
+    store = ResultCache(cache)
+    for f in records:
+        record, state = store.load(f.stem)
+        assert state == "cached", f.name
+        if f.name.startswith("paraview-solid"):
+            assert _complete(record), f.name
+            assert all((Path(record["directory"]) / name).stat().st_size > 0
+                       for item in record["files"] for name in item["contents"])
+    reports = [json.loads((tmp_path / f"report-{k}" / "results.json").read_text()) for k in range(2)]
+    assert reports[0]["results"]["solid_levels"] == reports[1]["results"]["solid_levels"]
+    assert not list(cache.rglob("*.partial")) and not list(cache.rglob(".*.tmp"))
+
+
+# --- 7: Ctrl-C, to the process or to its group ------------------------------------------------------
+
+def _start_and_interrupt(tmp_path, to_group: bool):
+    """A campaign whose solid child is running, then SIGINT to the campaign alone or to its whole group;
+    (exit code, seconds from the signal to the exit, stderr)."""
+    proc = subprocess.Popen([sys.executable, "-m", "verify", "campaign", str(_write(tmp_path, SOLID)), "--out",
+                             str(tmp_path / "report"), "--cache", str(tmp_path / "cache")], cwd=ROOT, env=CLI_ENV,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
+                            start_new_session=True)
+    started = threading.Event()
+    err = []
+
+    def read_out():
+        for line in proc.stdout:
+            if "solid coarse (rigid-arm) ..." in line:
+                started.set()
+    threading.Thread(target=read_out, daemon=True).start()
+    threading.Thread(target=lambda: err.extend(proc.stderr), daemon=True).start()
+    assert started.wait(300), "the solid step did not start"
+    time.sleep(2.0)                                               # the child is importing dolfinx, meshing
+    t0 = time.perf_counter()
+    (os.killpg if to_group else os.kill)(proc.pid, signal.SIGINT)
+    code = proc.wait(timeout=30)
+    seconds = time.perf_counter() - t0
+    time.sleep(0.2)
+    return code, seconds, "".join(err)
+
+
+def _children_left(cache):
+    """Solid (or picture) processes still running: the campaign's children are these modules."""
+    out = subprocess.run(["pgrep", "-f", r"-m (reference\.[a-z_]+|verify\.render) "], capture_output=True, text=True)
+    return out.stdout.split()
+
+
+@pytest.mark.solid
+@pytest.mark.parametrize("to_group", [False, True], ids=["process", "group"])
+def test_ctrl_c_ends_every_thread_and_child_within_two_seconds(tmp_path, to_group):
+    code, seconds, stderr = _start_and_interrupt(tmp_path, to_group)
+    assert code == 130 and seconds < 2.0, (code, seconds, stderr)
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("interrupted:") and "Traceback" not in stderr, stderr
+    assert not _children_left(tmp_path / "cache")
+    assert not list((tmp_path / "cache").rglob("*.partial"))
+    assert not (tmp_path / "report").exists()
