@@ -507,6 +507,9 @@ def main(argv=None) -> int:
         return 0
     if args.output is None:
         parser.error("--output is required unless --benchmark is given")
+    if args.output.is_dir():
+        print(f"error: {args.output}: is a folder, not a file for w(t)", file=sys.stderr)
+        return 3
     try:
         model = assemble(Boom(tip_mass=args.tip_mass), args.nodes, args.element)
         result = simulate(model, luffing.PROFILES[args.profile], dt=args.dt, t_end=args.t_end,
@@ -514,7 +517,12 @@ def main(argv=None) -> int:
     except (ValueError, ConvergenceError) as err:      # ProblemError is a ValueError
         print(f"error: {err}", file=sys.stderr)
         return 2
-    write_csv(result, args.output)
+    try:
+        write_csv(result, args.output)
+    except OSError as err:
+        print(f"error: {err.filename or args.output}: {err.strerror or err} (the file system refused it)",
+              file=sys.stderr)
+        return 3
     print(f"{args.output}: {result.t.size} rows, {result.seconds:.2f} s, "
           f"max |C| = {result.constraint_residual.max():.1e}")
     return 0

@@ -43,8 +43,8 @@ def test_the_gate_fails_for_a_perturbed_stiffness(quick, factor):
     campaign, results = quick
     perturbed = copy.deepcopy(results)
     boom = PAPER.with_(youngs_modulus=factor * PAPER.youngs_modulus)
-    perturbed["ancf"] = [static_case(boom.with_(tip_mass=r["tip_mass"]), r["n_nodes"], r["angle_deg"])
-                         for r in results["ancf"]]
+    perturbed["ancf"] = [static_case(boom.with_(tip_mass=r["tip_mass"]), r["n_nodes"], r["angle_deg"],
+                                     element=r["element"]) for r in results["ancf"]]
     verdict = evaluate(perturbed)
     assert not verdict["passed"] and len(verdict["static"]["failing"]) == 10
     assert all("not below 1 %" in f for f in verdict["failing"])

@@ -290,3 +290,26 @@ def test_ctrl_c_ends_every_thread_and_child_within_two_seconds(tmp_path, to_grou
     assert not _children_left(tmp_path / "cache")
     assert not list((tmp_path / "cache").rglob("*.partial"))
     assert not (tmp_path / "report").exists()
+
+
+def test_an_unreadable_campaign_file_is_one_line_and_exit_3(tmp_path, monkeypatch, capsys):
+    """As a user without read permission sees it (the suite runs as root, which may read anything: the
+    refusal is made by hand)."""
+    from verify.__main__ import main
+    campaign = _write(tmp_path, ANCF_ONLY)
+    real = Path.read_text
+
+    def refuse(self, *args, **kwargs):
+        if self == campaign:
+            raise PermissionError(errno.EACCES, "Permission denied", str(self))
+        return real(self, *args, **kwargs)
+    monkeypatch.setattr(Path, "read_text", refuse)
+    assert main(["campaign", str(campaign), "--out", str(tmp_path / "r"), "--cache", str(tmp_path / "c")]) == 3
+    err = capsys.readouterr().err
+    assert str(campaign) in err and "Permission denied" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_dynamics_command_refuses_a_folder_for_its_output(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "ancf.dynamics", "--nodes", "4", "--t-end", "0.01", "--output",
+                          str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 3 and str(tmp_path) in out.stderr and "Traceback" not in out.stderr
