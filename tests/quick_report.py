@@ -3,7 +3,7 @@ read its ParaView files back (test_paraview.py); tests/conftest.py builds it onc
 temporary directory, its results in the session's temporary cache (never the tree's reports/cache).
 
 The campaign is paper.toml's [quick] subset without the split-iteration study (its own tests cover
-it) and with a lighter dynamic part (N = 10, 22, 28 only):
+it), with the ParaView files that [quick] leaves out, and with a lighter dynamic part (N = 10, 22, 28 only):
 the coarse and paper solid levels, the 3D picture, and the dynamics (paper profile, 0 kg, 6 s), so
 that every kind of figure, the animation and every kind of ParaView file is in the report.
 """
@@ -17,7 +17,8 @@ def build(cache, out: Path):
     from verify.report import write_report
     from verify.verdict import evaluate
     c = load_campaign(DEFAULT_CAMPAIGN, quick=True)
-    c = dataclasses.replace(c, split_study=None, dynamic=dataclasses.replace(c.dynamic, node_counts=(10, 22, 28)))
+    c = dataclasses.replace(c, split_study=None, paraview=True,
+                            dynamic=dataclasses.replace(c.dynamic, node_counts=(10, 22, 28)))
     results = run_campaign(c, progress=lambda s: print(s, flush=True), cache=cache)
     return c, results, write_report(results, evaluate(results), out)
 

@@ -136,10 +136,13 @@ def stored(tmp_path_factory):
     c = load_campaign(_write(tmp, ANCF_ONLY))
     results = run_campaign(c, cache=ResultCache(tmp / "cache"), progress=lambda s: None)
     out = write_report(results, evaluate(results), tmp / "report")
-    return json.loads((out / "results.json").read_text())
+    from verify.report import load_results
+    results, verdict = load_results(out / "results.json")           # its series back from results.npz
+    return {"results": results, "verdict": verdict}
 
 
 def _report_of(tmp_path, data):
+    """boomcheck report on a results.json written by hand (no archive: every series inline)."""
     f = tmp_path / "in" / "results.json"
     f.parent.mkdir()
     f.write_text(json.dumps(data))
@@ -313,3 +316,24 @@ def test_the_dynamics_command_refuses_a_folder_for_its_output(tmp_path):
     out = subprocess.run([sys.executable, "-m", "ancf.dynamics", "--nodes", "4", "--t-end", "0.01", "--output",
                           str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert out.returncode == 3 and str(tmp_path) in out.stderr and "Traceback" not in out.stderr
+
+
+def test_a_report_reads_its_series_only_from_its_own_archive(tmp_path):
+    """results.json keeps its long series in results.npz (verify/stored.py): a report folder with the
+    archive missing or another report's is refused, never read as if it belonged."""
+    c = load_campaign(_write(tmp_path, ANCF_ONLY + "\n[dynamic]\nnode_counts = [4]\ntip_masses = [0.0]\n"
+                             "dt = 2e-3\nt_end = 1.0\n"))
+    results = run_campaign(c, cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
+    out = write_report(results, evaluate(results), tmp_path / "report")
+    skeleton = json.loads((out / "results.json").read_text())
+    assert '"$array"' in (out / "results.json").read_text() and skeleton["archive"]["file"] == "results.npz"
+    from verify.report import load_results
+    again, _ = load_results(out / "results.json")
+    assert again["dynamic"]["runs"]["ancf"][0]["w"] == results["dynamic"]["runs"]["ancf"][0]["w"]
+    other = write_report({**results, "campaign": {**results["campaign"], "title": "other"}}, evaluate(results),
+                         tmp_path / "other")
+    (out / "results.npz").write_bytes((other / "results.npz").read_bytes() + b"\0")
+    assert _boomcheck("report", out / "results.json", "--out", tmp_path / "x").returncode == 2
+    (out / "results.npz").unlink()
+    refused = _boomcheck("report", out / "results.json", "--out", tmp_path / "x")
+    assert refused.returncode == 2 and "results.npz" in refused.stderr and "missing" in refused.stderr

@@ -1,8 +1,8 @@
-"""The ParaView files of the quick report (verify/paraview.py, reference/fields.py) read back with
-meshio: the solid's tip displacement is the report's number for its level, the ANCF centre line's is
-the report's w at N = 28, the dynamic series ends at the run's w(t_end), and the report lists them all."""
+"""The ParaView files of the quick report (verify/paraview.py, reference/fields.py) read back as
+ParaView reads them (VTK's XDMF reader; meshio for the .vtu): the solid's tip displacement is the
+report's number for its level, the ANCF centre line's is the report's w at N = 28, the dynamic series
+ends at the run's w(t_end), the files are small, and the report lists them all."""
 import math
-import xml.etree.ElementTree as ET
 
 import meshio
 import numpy as np
@@ -10,7 +10,7 @@ import pytest
 
 from ancf.problem import boom_from_dict, frame
 from ancf import luffing
-from verify import metrics
+from verify import metrics, xdmf
 
 pytestmark = pytest.mark.solid
 
@@ -32,18 +32,18 @@ def test_the_solid_fields_hold_the_reports_tip_deflection(report):
     assert level == campaign.solid_levels[-1]
     ref = metrics.reference_values(results)
     assert len(solid["files"]) == len(campaign.cases()) == 10
+    cells = {"coarse": 131 * 2 * 1, "paper": 262 * 4 * 2}[level]          # the half model z >= 0
     for f in solid["files"]:
         path = out / "paraview" / f["file"]
-        assert "von_mises_stress" in path.read_text()                      # both fields in the file
-        with meshio.xdmf.TimeSeriesReader(str(path)) as r:
-            points, cells = r.read_points_cells()
-            _, data, _ = r.read_data(0)
-        assert cells[0].type == "hexahedron27"
-        tip = _tip(points, boom)
-        assert np.linalg.norm(points[tip] - [boom.length, 0, 0]) < 1e-12    # a Q2 node sits on the tip point
-        w_file = data["displacement"][tip, 1]
+        (grid,) = xdmf.read(path)
+        assert {"displacement", "von_mises_stress"} <= set(grid)              # both fields in the file
+        assert grid["cells"] == cells                                         # one hexahedron per cell
+        tip = _tip(grid["points"], boom)
+        assert np.linalg.norm(grid["points"][tip] - [boom.length, 0, 0]) < 1e-6   # a vertex on the tip point
+        w_file = grid["displacement"][tip, 1]
         w_report = ref[(f["angle_deg"], f["tip_mass"])]["levels"][level]
-        assert w_file == pytest.approx(w_report, rel=1e-9), (f["file"], w_file, w_report)
+        assert w_file == pytest.approx(w_report, rel=1e-6), (f["file"], w_file, w_report)     # float32
+        assert grid["von_mises_stress"].max() == pytest.approx(f["von_mises_max"], rel=1e-6)
 
 
 def test_the_ancf_centre_lines_hold_the_reports_w_at_28_nodes(report):
@@ -61,23 +61,34 @@ def test_the_dynamic_series_ends_at_the_runs_w(report):
     campaign, results, out = report
     runs = [r for r in results["dynamic"]["runs"]["ancf"] if "shape" in r]
     assert {r["n_nodes"] for r in runs} == set(campaign.dynamic.compared_nodes)
+    from verify.paraview import FRAME_SECONDS
     for run in runs:
-        pvd = out / "paraview" / f"ancf_dynamic_{run['profile']}_m{run['tip_mass']:g}_N{run['n_nodes']}.pvd"
-        sets = ET.parse(pvd).getroot().find("Collection").findall("DataSet")
-        assert len(sets) == len(run["shape"]["t"]) and float(sets[-1].get("timestep")) == pytest.approx(run["t"][-1])
-        last = meshio.read(pvd.parent / sets[-1].get("file"))
+        name = f"ancf_dynamic_{run['profile']}_m{run['tip_mass']:g}_N{run['n_nodes']}.xdmf"
+        steps = xdmf.read(out / "paraview" / name)
+        assert steps[-1]["time"] == pytest.approx(run["t"][-1])
+        assert len(steps) == round(run["t"][-1] / FRAME_SECONDS) + 1
+        assert math.isclose(steps[10]["time"], 10 * FRAME_SECONDS, rel_tol=1e-9)
         phi = luffing.PROFILES[run["profile"]](run["t"][-1])[0]
-        w_file = frame(phi)[:, 1] @ last.point_data["deflection"][-1]           # the tip node is the last
+        w_file = frame(phi)[:, 1] @ steps[-1]["deflection"][-1]                 # the tip node is the last
         assert w_file == pytest.approx(run["w"][-1], abs=3e-8)                   # deflections kept in float32
-        assert math.isclose(float(sets[10].get("timestep")), run["shape"]["t"][10])
+        assert steps[-1]["cells"] == run["n_nodes"] - 1
 
 
 def test_the_report_lists_every_paraview_file(report):
     campaign, results, out = report
     page = (out / "index.html").read_text()
-    top = [p for p in (out / "paraview").iterdir() if p.suffix in (".xdmf", ".vtu", ".pvd")]
+    top = [p for p in (out / "paraview").iterdir() if p.suffix in (".xdmf", ".vtu")]
     shaped = [r for r in results["dynamic"]["runs"]["ancf"] if "shape" in r]
     assert len(top) == 2 * len(campaign.cases()) + len(shaped) and shaped
     for p in top:
         assert f"paraview/{p.name}" in page, p.name
 
+
+
+def test_the_report_is_small(report):
+    """results.json under 2 MB (its series in results.npz beside it), the ParaView files of the quick
+    campaign's two levels well under the full campaign's 15 MB budget."""
+    campaign, results, out = report
+    size = lambda p: sum(f.stat().st_size for f in p.rglob("*") if f.is_file()) if p.is_dir() else p.stat().st_size
+    assert size(out / "results.json") < 2e6 and (out / "results.npz").is_file()
+    assert size(out / "paraview") < 5e6

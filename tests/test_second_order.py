@@ -201,6 +201,16 @@ def test_the_api_and_the_table_select_the_second_order_model(tmp_path):
                      timeout=300)
     assert out.returncode == 0, out.stderr
     assert "second-order ANCF-FFR" in out.stdout and "-1.306%" in out.stdout.replace(" ", "")
+    # the CSV holds the second-order w and its change in their own columns, the same numbers
+    import csv
+    rows = list(csv.DictReader((tmp_path / "t.csv").open()))
+    assert len(rows) == 10 and {"w_second_order", "second_order_change"} <= set(rows[0])
+    for r in rows:
+        w, w2 = float(r["w_newton"]), float(r["w_second_order"])
+        assert float(r["second_order_change"]) == pytest.approx((w2 - w) / abs(w), rel=1e-12) and w2 != w
+        if r["n_nodes"] == "10" and r["tip_mass"] == "0.0":
+            assert w2 == pytest.approx(statics.second_order_newton(model, math.radians(60)).tip_deflection,
+                                       rel=1e-12)
 
 
 def test_campaign_settings_of_the_second_order_part(tmp_path):

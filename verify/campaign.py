@@ -61,6 +61,8 @@ class Campaign:
     elements: tuple = ("paper",)    # [static] elements: the element formulations run on every case; the
                                     # first is the one the static, second-order and dynamic rows judge
     element_row: dict | None = None  # [acceptance] element_row: the gate row of another element formulation
+    paraview: bool = True           # [campaign] paraview (default on; [quick] paraview, default off): the
+                                    # ParaView files of the report (verify/paraview.py)
 
     @property
     def element(self) -> str:
@@ -142,6 +144,10 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         if not isinstance(value, str) or value not in allowed:
             raise CampaignError(f"{src}: [reference] {key} must be one of {', '.join(repr(a) for a in allowed)}, "
                                 f"got {value!r}")
+    paraview = (data.get("quick", {}).get("paraview", False) if quick else head.get("paraview", True))
+    if not isinstance(paraview, bool):
+        raise CampaignError(f"{src}: [{'quick' if quick else 'campaign'}] paraview must be true or false, "
+                            f"got {paraview!r}")
     name = slug(head.get("name", path.stem), src)
     title = text(head.get("title", path.stem), src, "[campaign] title")
     dynamic_tolerances = _dynamic_tolerances(acc, src)
@@ -158,7 +164,7 @@ def load_campaign(path, quick: bool = False) -> Campaign:
         support_target=support_target, dynamic_tolerances=dynamic_tolerances,
         dynamic=dynamic_settings, ranks=ranks, quick=quick,
         split_study=_split_study_settings(data, quick, src), second_order=second, elements=elements,
-        element_row=element_row)
+        element_row=element_row, paraview=paraview)
 
 
 # The dynamic gate's tolerances when [acceptance] dynamic does not set them (verify/verdict.py says how
@@ -300,7 +306,7 @@ def _solid_side(c: Campaign, runner, boom_inputs: dict, solid_code: str) -> dict
         inputs = {"boom": boom_inputs, "level": level, "support": c.support}
         solid_levels[level] = runner(f"solid {level} ({c.support})", "solid-units", inputs, solid_code,
                                      lambda: solid_process.static_units(c.boom, level, c.support, c.ranks))
-    fields = paraview.collect(c, runner)           # the ParaView files' data (verify/paraview.py)
+    fields = paraview.collect(c, runner) if c.paraview else None     # the ParaView files' data
     support_check = None
     if c.check_support and c.solid_levels:
         level = "paper" if "paper" in c.solid_levels else c.solid_levels[-1]

@@ -26,14 +26,15 @@ DYNAMIC_KEYS = ("node_counts", "tip_masses", "profiles", "dt", "t_end", "compare
 SPLIT_STUDY_KEYS = ("p_values", "node_counts", "dynamic_nodes", "dynamic_t_end", "dynamic_dt", "dynamic_profiles",
                     "dynamic_tip_masses")
 TABLES = {
-    "campaign": ("name", "title"),
+    "campaign": ("name", "title", "paraview"),
     "boom": None,                                   # ancf.problem.boom_from_dict knows its fields
     "static": STATIC_KEYS,
     "reference": REFERENCE_KEYS,
     "acceptance": ("gated_nodes", "tolerance", "reference_error_target", "support_target", "dynamic", "element_row"),
     "dynamic": DYNAMIC_KEYS,
     "split_study": SPLIT_STUDY_KEYS,
-    "quick": ("angles_deg", "tip_masses", "node_counts", "solid_levels", "nonlinear_levels", "check_support")
+    "quick": ("angles_deg", "tip_masses", "node_counts", "solid_levels", "nonlinear_levels", "check_support",
+              "paraview")
              + tuple(f"dynamic_{k}" for k in DYNAMIC_KEYS) + tuple(f"split_study_{k}" for k in SPLIT_STUDY_KEYS),
 }
 

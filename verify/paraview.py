@@ -1,16 +1,19 @@
 """ParaView files of a campaign, under reports/<name>/paraview/ beside the report.
 
 - The 3D solid, per static case on the finest of the campaign's solid levels: displacement (m) and
-  von Mises stress (Pa), dolfinx's XDMF writer (reference/fields.py, in a subprocess like every solid
-  unit: verify/solid_process.py), cached as a unit whose files live in <cache>/paraview/<key>/.
+  von Mises stress (Pa), written by dolfinx's XDMF writer (reference/fields.py, in a subprocess like
+  every solid unit: verify/solid_process.py), cached as a unit whose files live in
+  <cache>/paraview/<key>/, and copied into the report on the cells' vertices, float32 and compressed
+  (`slim_solid`).
 - ANCF-FFR, the same cases at N = gated_nodes: the centre line (eq. 10, 8 points per element) as a
   VTK polyline (.vtu, meshio) in the solid's boom frame (x along the neutral axis from A1, y along
   the height), with its displacement from the rigid boom as point data, so that both open in one view
   and Warp By Vector magnifies both alike.
 - ANCF-FFR, per dynamic run that keeps its shape (verify/ancf_cases.py keeps_shape, SHAPE_EVERY): the centre line
-  through the nodes as a time series (a .pvd collection of .vtu polylines, meshio) in the fixed frame
-  (hinge O at the origin), the points where the boom is, with "deflection" from the rigid boom at
-  phi(t) as point data (Warp By Vector on it magnifies the deflection alone).
+  through the nodes as a time series (an XDMF temporal collection, its HDF5 compressed: verify/xdmf.py,
+  a frame every FRAME_SECONDS) in the fixed frame (hinge O at the origin), the points where the boom
+  is, with "deflection" from the rigid boom at phi(t) as point data (Warp By Vector on it magnifies
+  the deflection alone).
 
 `collect` runs in the campaign (results["paraview"]); `write` writes the files from the results and
 the cached solid files, numpy and meshio only, and returns what it wrote for the report's list.
@@ -20,7 +23,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +34,7 @@ from ancf.statics import newton
 
 from ancf.files import atomic_directory
 
-from . import solid_process
+from . import solid_process, xdmf
 from .cache import case_key, code_digest, file_digest
 
 FIELDS_CODE = ("verify.paraview", "reference.fields")      # behind the solid's fields (verify.cache.code_digest)
@@ -92,6 +94,21 @@ def collect(c, runner) -> dict | None:
     return {"solid": solid, "ancf_static": ancf_static_lines(c.boom, c.cases(), c.gated_nodes, c.element)}
 
 
+def slim_solid(source: Path, target: Path) -> None:
+    """The solid's fields as ParaView opens them fast and small: dolfinx's XDMF of a Q2 field on 27-node
+    hexahedra (reference/fields.py) rewritten on the 8 vertices of each cell, float32, compressed
+    (verify/xdmf.py): what the eye sees of a 393 x 6 x 6 mesh, and the tip point (a vertex) exact to
+    float32."""
+    import h5py
+    with h5py.File(source.with_suffix(".h5"), "r") as h5:
+        points = h5["Mesh/mesh/geometry"][:]
+        corners = h5["Mesh/mesh/topology"][:, :8]           # Hexahedron_27: the 8 vertices first, VTK order
+        fields = {name: h5[f"Function/{name}/0"][:] for name in h5["Function"]}
+    used, cells = np.unique(corners, return_inverse=True)
+    data = {name: (v[used, 0] if v.shape[1] == 1 else v[used]) for name, v in fields.items()}
+    xdmf.write(target, "hexahedron", cells.reshape(corners.shape), points[used], data)
+
+
 def _complete(record: dict) -> bool:
     """Every file the record names is in its folder with the size and digest recorded when written."""
     folder = Path(str(record.get("directory", "")))
@@ -144,9 +161,8 @@ def write(results: dict, out: Path) -> tuple[list[dict], list[str]]:
                      "rerun the campaign to write them again.")
     else:
         for f in solid["files"]:
-            for suffix in (".xdmf", ".h5"):
-                name = Path(_plain_name(f["file"])).with_suffix(suffix)
-                shutil.copyfile(Path(solid["directory"]) / name, out / name)
+            name = _plain_name(f["file"])
+            slim_solid(Path(solid["directory"]) / name, out / name)
             listing.append({"file": f["file"], "model": f"3D solid, {solid['level']} level"
                             + (" (symmetric half z >= 0)" if solid.get("half") else ""),
                             "angle_deg": f["angle_deg"], "tip_mass": f["tip_mass"], "w": f["w"],
@@ -169,25 +185,25 @@ def write(results: dict, out: Path) -> tuple[list[dict], list[str]]:
     return listing, notes
 
 
+# The dynamic series keep a frame every FRAME_SECONDS of the run (of the SHAPE_EVERY levels recorded): 12
+# frames a period of the first mode (2 Hz), which ParaView's animation shows as a continuous motion.
+FRAME_SECONDS = 0.04
+
+
 def write_dynamic(run: dict, boom: Boom, out: Path) -> dict:
-    """The time series of one dynamic run's centre line (through its nodes), fixed frame: a .pvd
-    collection of one .vtu polyline per kept time level, in a folder of the same name."""
-    import meshio
+    """The time series of one dynamic run's centre line (through its nodes), fixed frame: one XDMF
+    temporal collection with its HDF5 file (verify/xdmf.py: float32, compressed), a frame every
+    FRAME_SECONDS."""
     from .ancf_cases import shape_of
     t, r, d = shape_of(run, boom)                                             # (frames,), (frames, N, 3) twice
     profile = luffing.PROFILES[run["profile"]]
     stem = f"ancf_dynamic_{run['profile']}_m{run['tip_mass']:g}_N{run['n_nodes']}"
-    (out / stem).mkdir(parents=True, exist_ok=True)
-    cells = [("line", _segments(r.shape[1]))]
-    entries = []
-    for k, tk in enumerate(t):
-        frame_file = f"{stem}/frame_{k:05d}.vtu"
-        meshio.write(out / frame_file, meshio.Mesh(r[k], cells, point_data={"deflection": d[k]}))
-        entries.append(f'<DataSet timestep="{tk:.6g}" part="0" file="{frame_file}"/>')
-    (out / f"{stem}.pvd").write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
-                                     "<Collection>\n" + "\n".join(entries) + "\n</Collection>\n</VTKFile>\n")
+    every = max(1, int(round(FRAME_SECONDS / (t[1] - t[0])))) if len(t) > 1 else 1
+    keep = list(range(0, len(t), every)) + ([len(t) - 1] if (len(t) - 1) % every else [])
+    t, r, d = t[keep], r[keep], d[keep]
+    xdmf.write(out / f"{stem}.xdmf", "line", _segments(r.shape[1]), r, {"deflection": d}, times=t)
     w_end = float(frame(profile(t[-1])[0])[:, 1] @ d[-1, -1])                 # the tip is the last node
-    return {"file": f"{stem}.pvd", "model": f"ANCF-FFR N = {run['n_nodes']}, {run['profile']} profile",
+    return {"file": f"{stem}.xdmf", "model": f"ANCF-FFR N = {run['n_nodes']}, {run['profile']} profile",
             "tip_mass": run["tip_mass"], "angle_deg": None, "w": w_end,
-            "what": f"centre line time series, {len(t)} times {t[0]:g}-{t[-1]:g} s (.vtu each in {stem}/), "
+            "what": f"centre line time series, {len(t)} times {t[0]:g}-{t[-1]:g} s (.h5 beside it), "
                     "positions and the deflection from the rigid boom at phi(t) (m); fixed frame, hinge O at 0"}

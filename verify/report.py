@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.ticker  # noqa: E402,F401 (matplotlib.ticker.NullFormatter)
 
 from . import dynamic as dynamic_part  # noqa: E402
-from . import elements, metrics, split_study  # noqa: E402
+from . import elements, metrics, split_study, stored  # noqa: E402
 from ancf.files import atomic_directory, write_json_atomic, write_text_atomic  # noqa: E402
 
 from .cache import ROOT  # noqa: E402
@@ -231,8 +231,11 @@ def load_results(path) -> tuple[dict, dict]:
                          "(reports/<name>/results.json)")
     try:
         data = json.loads(path.read_text())
-        results, stored = data["results"], data["verdict"]
-        if not isinstance(results, dict) or not isinstance(stored, dict):
+        if not isinstance(data, dict):
+            raise TypeError
+        data = _with_archive(path, data)
+        results, stored_verdict = data["results"], data["verdict"]
+        if not isinstance(results, dict) or not isinstance(stored_verdict, dict):
             raise TypeError
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise ValueError(f"{path} is not valid JSON ({err}); rerun the campaign to write it again") from None
@@ -249,11 +252,33 @@ def load_results(path) -> tuple[dict, dict]:
         what = f"the field {err.args[0]!r} is missing" if isinstance(err, KeyError) else f"{type(err).__name__}: {err}"
         raise ValueError(f"{path}: its results cannot be judged ({what}); rerun the campaign with this version "
                          "to write them again") from None
-    differ = _verdict_difference(stored, verdict)
+    differ = _verdict_difference(stored_verdict, verdict)
     if differ:
         raise VerdictMismatch(f"{path}: the stored verdict is not the one its results give ({differ}); the report "
                               "is not rebuilt from it: rerun the campaign")
     return results, verdict
+
+
+def _with_archive(path: Path, data: dict) -> dict:
+    """results.json with its series put back from the archive beside it (verify/stored.py), which must be
+    the one written with it (its SHA-256)."""
+    archive = data.pop("archive", None)
+    if archive is None:
+        return data
+    if not isinstance(archive, dict) or archive.get("file") != stored.ARCHIVE:
+        raise ValueError(f"{path}: its 'archive' entry must name {stored.ARCHIVE}, got {archive!r}")
+    blob_path = path.parent / stored.ARCHIVE
+    if not blob_path.is_file():
+        raise ValueError(f"{path}: its series are in {blob_path}, which is missing: copy the report folder whole")
+    blob = blob_path.read_bytes()
+    if stored.digest(blob) != archive.get("sha256"):
+        raise ValueError(f"{blob_path} is not the archive written with {path} (its SHA-256 differs): copy the "
+                         "report folder whole, or rerun the campaign")
+    try:
+        arrays = stored.read_archive(blob)
+    except (OSError, ValueError, KeyError) as err:
+        raise ValueError(f"{blob_path} cannot be read ({err}); rerun the campaign") from None
+    return stored.join(data, arrays)
 
 
 def _not_finite(x, where: str) -> str | None:
@@ -267,13 +292,13 @@ def _not_finite(x, where: str) -> str | None:
     return None
 
 
-def _verdict_difference(stored: dict, verdict: dict) -> str | None:
+def _verdict_difference(kept: dict, verdict: dict) -> str | None:
     """What differs between a stored verdict and the one judged again, naming the part; None if equal."""
     canon = lambda x: json.dumps(x, sort_keys=True, default=float)
-    if canon(stored) == canon(verdict):
+    if canon(kept) == canon(verdict):
         return None
     for part in ("static", "dynamic", "second_order", "element"):
-        a, b = stored.get(part), verdict.get(part)
+        a, b = kept.get(part), verdict.get(part)
         if canon(a) == canon(b):
             continue
         if not isinstance(a, dict) or not isinstance(b, dict):
@@ -434,7 +459,11 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
         judged = metrics.judged_element(results)
         _write_csv(out / "cases.csv", rows + [r for e, rs in elements.static_rows(results).items() if e != judged
                                                for r in rs])
-        write_json_atomic(out / "results.json", {"results": results, "verdict": verdict})
+        skeleton, arrays = stored.split({"results": results, "verdict": verdict})     # verify/stored.py
+        blob = stored.archive_bytes(arrays)
+        write_text_atomic(out / stored.ARCHIVE, blob, mode="wb")
+        write_json_atomic(out / "results.json", {**skeleton, "archive": {"file": stored.ARCHIVE,
+                                                                         "sha256": stored.digest(blob)}})
         from . import paraview
         paraview_files, paraview_notes = paraview.write(results, out / "paraview")
         md += (["## ParaView files", ""] + paraview_lines(paraview_files) + [""] + paraview_notes

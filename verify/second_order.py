@@ -93,7 +93,8 @@ def run(c, runner, boom_inputs: dict, code_digest) -> dict:
 
 def table_lines(boom, rows: list[dict]) -> list[str]:
     """`python -m verify table --second-order`: w of the second-order model (Newton, ancf/geometric.py)
-    for the cases of the linear table's rows, and its change against their linear w_newton."""
+    for the cases of the linear table's rows, and its change against their linear w_newton; each row
+    gains them as w_second_order (m) and second_order_change ((w_2nd - w) / |w|) for the CSV."""
     import time
     from ancf import statics
     from ancf.assembly import assemble
@@ -115,6 +116,8 @@ def table_lines(boom, rows: list[dict]) -> list[str]:
         for n in sorted({r["n_nodes"] for r in rows}):
             sel = sorted((r for r in rows if r["tip_mass"] == m and r["n_nodes"] == n), key=lambda r: r["angle_deg"])
             w2 = [second[(n, r["angle_deg"], m)] for r in sel]
+            for w, r in zip(w2, sel):
+                r["w_second_order"], r["second_order_change"] = w, (w - r["w_newton"]) / abs(r["w_newton"])
             change = max(((w - r["w_newton"]) / abs(r["w_newton"]) for w, r in zip(w2, sel)), key=abs)
             lines.append(f"{n:4d} " + " ".join(f"{1e3 * w:13.4f}" for w in w2) + f"   {100 * change:+8.3f}%")
     lines.append(f"\n{len(second)} cases, seconds: second-order Newton {seconds:.3f} (linear Newton "
