@@ -401,6 +401,16 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
                      f"{100 * tol['starting']:g} % of the swing, "
                      f"luffing amplitude within {100 * tol['luffing_amplitude']:g} %, "
                      "each with the reference's own error added).")
+    if verdict.get("element"):
+        e = verdict["element"]
+        worst = lambda static: max((k["measured"] for k in e["checks"] if (k["criterion"] == "static") == static),
+                                   default=math.nan)
+        facts.append(f"Element row, the {e['element']} element (ancf/assumed_shear.py, not the paper's): "
+                     + ("PASS" if e["passed"] else "FAIL (" + "; ".join(e["failing"][:3]) + ")")
+                     + f"; at N = {e['static_nodes']} its largest static error is {100 * worst(True):.3f} % "
+                     f"(tolerance {100 * e['tolerance']:g} %), at N = {e['dynamic_nodes']} its largest stage error "
+                     f"{100 * worst(False):.2f} % of the swing (tolerance {100 * e['stages']:g} %), "
+                     "the reference's own error added to each (section \"Element formulations side by side\").")
     if dyn_unc:
         worst = max(dyn_unc, key=lambda r: r["total"])
         facts.append(f"The dynamic reference's own estimated error: at most {100 * worst['total']:.3f} % of the swing "
