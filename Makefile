@@ -10,7 +10,7 @@ STAMP := $(VENV)/.installed
 CAMPAIGN ?= verify/campaigns/paper.toml
 ARGS ?=
 
-.PHONY: campaign quick test benchmark setup clean-cache
+.PHONY: campaign quick test test-debian13 benchmark setup clean-cache
 
 campaign: $(STAMP)
 	$(PY) -m verify campaign $(CAMPAIGN) $(ARGS)
@@ -20,6 +20,11 @@ quick: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest $(ARGS)
+
+# The same suite on Debian 13 (dolfinx 0.9, numpy 2, Python 3.13) in a chroot that .ci/debian13 builds
+# once outside the repository (/var/cache/boomcheck/debian13), with its own venv; as root.
+test-debian13:
+	bash .ci/debian13 $(ARGS)
 
 benchmark: $(STAMP)
 	$(PY) -m verify benchmark $(ARGS)

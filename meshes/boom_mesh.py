@@ -9,20 +9,25 @@ With `arm=True` the mesh also holds the stiff arm of the "stiff-arm" support (re
 block x in [-h, 0], y in [-H, h/2] welded to the A1 end face, whose edge x = 0, y = -H is the hinge O.
 
 Physical groups: volumes BOOM and ARM; facets A1 (end face), A2 (interior cross-section), TIP.
-Meshes are cached under meshes/cache/, keyed by a hash of everything that shapes them.
+Meshes are cached under meshes/cache/ (or the folder named by the environment variable
+BOOMCHECK_MESH_CACHE), keyed by a hash of everything that shapes them. The key does not hold gmsh's
+version: another gmsh (the Debian 13 chroot's, .ci/debian13) is given its own folder by that variable.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import inspect
 import json
 import math
+import os
 from pathlib import Path
 
 from ancf.files import atomic_path
 from ancf.problem import PAPER, Boom, ProblemError
 
 GENERATOR_VERSION = 1
-CACHE = Path(__file__).resolve().parent / "cache"
+CACHE = Path(os.environ.get("BOOMCHECK_MESH_CACHE") or Path(__file__).resolve().parent / "cache")
 
 # A level is a refinement step k of one family of cells defined relative to the boom, so that a level
 # means the same resolution on any boom: 2 k cells across the section height h, cells along the axis
@@ -108,17 +113,34 @@ def mesh_file(level: str, boom: Boom, arm: bool = False, half: bool = False) -> 
     return path
 
 
-def _generate(path: Path, boom: Boom, cells: tuple[int, int, int], arm: bool, half: bool = False) -> None:
-    """Build the boxes, fragment them into one conforming model, mesh transfinitely, write atomically."""
+@contextlib.contextmanager
+def gmsh_session():
+    """gmsh initialized (quiet, no configuration files) for the block and finalized after it, leaving the
+    process's Ctrl-C handler alone.
+
+    gmsh 4.13 (Debian 13) sets SIGINT to SIG_DFL in initialize(interruptible=True), its default, and its
+    finalize never restores it (it restores a module variable that initialize assigns only locally), so
+    after the first mesh a Ctrl-C killed the process instead of raising KeyboardInterrupt (the campaign's
+    clean stop, tests/test_hostile.py): interruptible=False where gmsh has it. gmsh 4.8 (Debian 12) has
+    no such argument; it sets SIG_DFL when imported and restores the handler of that moment in finalize."""
     import gmsh
 
+    quiet = {"interruptible": False} if "interruptible" in inspect.signature(gmsh.initialize).parameters else {}
+    gmsh.initialize(["-noenv"], readConfigFiles=False, **quiet)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        yield gmsh
+    finally:
+        gmsh.finalize()
+
+
+def _generate(path: Path, boom: Boom, cells: tuple[int, int, int], arm: bool, half: bool = False) -> None:
+    """Build the boxes, fragment them into one conforming model, mesh transfinitely, write atomically."""
     nx, ny, nz = cells
     L, h, w, x2, H = boom.length, boom.height, boom.width, boom.pin_distance, boom.hinge_offset
     n1, n2 = split_cells(nx, boom)
     na, nh = arm_cells(ny, boom)
-    gmsh.initialize(["-noenv"], readConfigFiles=False)
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
+    with gmsh_session() as gmsh:
         gmsh.model.add("boom")
         occ = gmsh.model.occ
         z0, wz = (0.0, w / 2) if half else (-w / 2, w)          # the width spanned: z0 .. z0 + wz
@@ -174,5 +196,3 @@ def _generate(path: Path, boom: Boom, cells: tuple[int, int, int], arm: bool, ha
             raise RuntimeError(f"expected only 27-node hexahedra (gmsh type 12), got types {list(types)}")
         with atomic_path(path, keep_suffix=True) as tmp:      # gmsh picks the format by the suffix
             gmsh.write(str(tmp))
-    finally:
-        gmsh.finalize()

@@ -23,10 +23,10 @@ from pathlib import Path
 
 import numpy as np
 import ufl
-from dolfinx import fem, io
 from mpi4py import MPI
 
 from ancf.problem import Boom, ProblemError, boom_from_dict
+from reference import fenicsx
 from reference.solid import SUPPORTS, StaticSolver, _assignment, case_load, check_cases, sigma, write_json
 
 
@@ -34,10 +34,8 @@ def von_mises(u, model):
     """sqrt(3/2 s:s), s the deviatoric part of sigma(u), as a Q2 Lagrange field (Pa)."""
     S = sigma(u, model.E, model.boom.poisson_ratio)
     s = S - ufl.tr(S) / 3.0 * ufl.Identity(3)
-    W = fem.FunctionSpace(model.mesh, ("Lagrange", 2))
-    vm = fem.Function(W, name="von_mises_stress")
-    vm.interpolate(fem.Expression(ufl.sqrt(1.5 * ufl.inner(s, s)), W.element.interpolation_points()))
-    return vm
+    W = fenicsx.scalar_space(model.mesh, "Lagrange", 2)
+    return fenicsx.interpolated(W, ufl.sqrt(1.5 * ufl.inner(s, s)), "von_mises_stress")
 
 
 def case_name(level: str, angle_deg: float, tip_mass: float) -> str:
@@ -59,10 +57,7 @@ def write_fields(boom: Boom, level: str, cases, out: Path, support: str = "rigid
         vm_max = model.comm.allreduce(float(np.max(vm.x.array[:vm.function_space.dofmap.index_map.size_local],
                                                    initial=0.0)), op=MPI.MAX)
         name = case_name(level, a, m)
-        with io.XDMFFile(model.comm, str(out / name), "w") as f:
-            f.write_mesh(model.mesh)
-            f.write_function(vm, 0.0)
-            f.write_function(u, 0.0)
+        fenicsx.write_xdmf(model.comm, out / name, model.mesh, [vm, u])   # u last (module doc)
         files.append({"angle_deg": a, "tip_mass": m, "file": name, "w": model.tip_deflection(u),
                       "von_mises_max": vm_max})
     return {"level": level, "support": support, "half": model.half, "dofs": model.dofs,

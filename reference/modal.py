@@ -45,7 +45,8 @@ from petsc4py import PETSc
 from ancf.problem import Boom, ProblemError
 from meshes.boom_mesh import ARM, BOOM, TIP
 from reference.solid import Model, load_vector, stiffness_ufl, unit_loads
-from reference.supports import Supported, assembled, new_vector
+from reference import fenicsx
+from reference.supports import Supported
 from reference.versions import imported_versions
 
 EIGEN_TOLERANCE = 1e-12
@@ -70,7 +71,7 @@ def hinge_vector(model: Model) -> np.ndarray:
     r = fem.Function(model.V)
     H = model.boom.hinge_offset
     r.interpolate(lambda x: np.vstack([x[0], x[1] + H, x[2]]))
-    return r.vector.array_r.copy()
+    return fenicsx.petsc_vector(r).array_r.copy()
 
 
 def mass_ufl(model: Model):
@@ -88,7 +89,7 @@ def mass_ufl(model: Model):
 def point_functional(model: Model, component: int = 1) -> PETSc.Vec:
     """c with c . u = u_component at the tip point (L, 0, 0) for every u of the Q2 space."""
     V = model.V
-    c = new_vector(V)
+    c = fenicsx.new_vector(V)
     c.set(0.0)
     f = fem.Function(V)                               # collective: on every rank
     if model.tip_cell:
@@ -145,7 +146,7 @@ class ModalModel:
         model.boom = self.boom = model.boom.with_(tip_mass=tip_mass)
         if self.M is not None:
             self.M.destroy()
-        self.M = assembled(fem.form(mass_ufl(model)))
+        self.M = fenicsx.assemble_matrix(fem.form(mass_ufl(model)))
         unit, m = self.unit, tip_mass
         self.loads = {"gravity_x": unit["gravity_x"] + m * unit["tip_x"],
                       "gravity_y": unit["gravity_y"] + m * unit["tip_y"],

@@ -41,13 +41,12 @@ import time
 
 import ufl
 from dolfinx import fem
-from dolfinx.fem import petsc as fem_petsc
 from mpi4py import MPI
 from petsc4py import PETSc
 
 from ancf.problem import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, boom_from_dict
 from meshes.boom_mesh import level_cells
-from reference import solid
+from reference import fenicsx, solid
 from reference.supports import Supported
 
 SUPPORT = "rigid-arm"
@@ -88,9 +87,7 @@ class NonlinearSolid:
         self.du = self.linear.supported.new_vector()
 
     def residual(self) -> PETSc.Vec:
-        R = fem_petsc.assemble_vector(self.residual_form)
-        R.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        return R
+        return fenicsx.assemble_vector(self.residual_form)
 
     def tangent(self) -> "Supported":
         """T = dR/du at the current u, factorized on the admissible space of the supports."""
@@ -104,9 +101,10 @@ class NonlinearSolid:
             R.scale(-1.0)
             tangent.solve(R, self.du)
             R.destroy()
-            u.vector.axpy(1.0, self.du)
+            u_vec = fenicsx.petsc_vector(u)
+            u_vec.axpy(1.0, self.du)
             u.x.scatter_forward()
-            ratio = self.du.norm(PETSc.NormType.NORM_INFINITY) / u.vector.norm(PETSc.NormType.NORM_INFINITY)
+            ratio = self.du.norm(PETSc.NormType.NORM_INFINITY) / u_vec.norm(PETSc.NormType.NORM_INFINITY)
             if not math.isfinite(ratio):
                 break
             if ratio <= tol:

@@ -46,13 +46,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import dolfinx.mesh
-import gmsh
 import numpy as np
 import ufl
-from dolfinx import fem, geometry
-from dolfinx.nls import petsc as nls_petsc
-from dolfinx.fem import petsc as fem_petsc
-from dolfinx.io import gmshio
+from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
@@ -65,7 +61,7 @@ from reference.convergence import estimate, level_estimate
 from reference.load_cases import combine
 from reference.versions import imported_versions
 from reference import convergence as convergence_rule
-from reference import load_cases, supports
+from reference import fenicsx, load_cases, supports
 from reference.supports import Supported
 
 from reference import HALF_SUPPORTS, SUPPORTS  # noqa: E402  (the names, one place)
@@ -78,19 +74,10 @@ CACHE = Path(__file__).resolve().parents[1] / "reports" / "cache" / "solid"
 
 def read_mesh(path: Path):
     """(mesh, cell tags, facet tags) of a .msh file: gmsh reads it on rank 0, dolfinx distributes it."""
-    comm = MPI.COMM_WORLD
     path = Path(path)
     if not path.is_file():
         raise ProblemError(f"mesh file {path} does not exist")
-    if comm.rank == 0:
-        gmsh.initialize(["-noenv"], readConfigFiles=False)
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.merge(str(path))
-    try:
-        return gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=3)
-    finally:
-        if comm.rank == 0:
-            gmsh.finalize()
+    return fenicsx.read_msh(path, MPI.COMM_WORLD)
 
 
 # --- Material and kinematics -----------------------------------------------------------------------
@@ -175,7 +162,7 @@ class Model:
         self.mesh, cell_tags, facet_tags = read_mesh(self.mesh_path)
         msh = self.mesh
         self.comm = msh.comm
-        self.V = fem.VectorFunctionSpace(msh, ("Lagrange", 2))
+        self.V = fenicsx.vector_space(msh, "Lagrange", 2)
         self.dofs = self.V.dofmap.index_map.size_global * self.V.dofmap.index_map_bs
         self.dx = ufl.Measure("dx", msh, subdomain_data=cell_tags, metadata=QUADRATURE)
         self.ds = ufl.Measure("ds", msh, subdomain_data=facet_tags, metadata=QUADRATURE)
@@ -183,11 +170,11 @@ class Model:
         self.facet_tags = facet_tags
 
         # Young's modulus per cell: E in the boom, ARM_STIFFNESS E in the arm.
-        Q = fem.FunctionSpace(msh, ("DG", 0))
+        Q = fenicsx.scalar_space(msh, "DG", 0)
         self.E = fem.Function(Q)
         self.E.x.array[:] = boom.youngs_modulus
         arm_cells = cell_tags.indices[cell_tags.values == ARM]
-        self.E.x.array[Q.dofmap.list.array[arm_cells]] = ARM_STIFFNESS * boom.youngs_modulus
+        self.E.x.array[fenicsx.cell_dofs(Q)[arm_cells, 0]] = ARM_STIFFNESS * boom.youngs_modulus
         self.E.x.scatter_forward()
 
         # Load form l(v) with constants, so that one compiled form serves every load case.
@@ -204,8 +191,7 @@ class Model:
 
         # The tip point (L, 0, 0): the cell that holds it, on the rank that owns that cell.
         point = np.array([[boom.length, 0.0, 0.0]])
-        tree = geometry.BoundingBoxTree(msh, 3)
-        cells = geometry.compute_colliding_cells(msh, geometry.compute_collisions(tree, point), point)
+        cells = fenicsx.colliding_cells(msh, point)
         owned = [c for c in cells.links(0) if c < msh.topology.index_map(3).size_local]
         self.tip_point, self.tip_cell = point, owned[:1]
         if self.comm.allreduce(len(self.tip_cell), op=MPI.SUM) == 0:
@@ -244,7 +230,7 @@ class Model:
     def line_dofs(self, marker, V):
         """Dofs of V on the mesh edges where marker(x) holds (a line of Q2 nodes)."""
         edges = dolfinx.mesh.locate_entities(self.mesh, 1, marker)
-        return fem.locate_dofs_topological(V, 1, edges)
+        return fenicsx.locate_dofs_topological(V, 1, edges)
 
     def dirichlet(self) -> list:
         """Homogeneous Dirichlet conditions of the support (the rigid arm's theta = 0 case)."""
@@ -270,11 +256,11 @@ class Model:
             return []
         tol = 1e-8 * self.boom.length
         facets = dolfinx.mesh.locate_entities_boundary(self.mesh, 2, lambda x: np.isclose(x[2], 0.0, atol=tol))
-        dofs = fem.locate_dofs_topological(self.V.sub(2), 2, facets)
+        dofs = fenicsx.locate_dofs_topological(self.V.sub(2), 2, facets)
         return [fem.dirichletbc(PETSc.ScalarType(0.0), dofs, self.V.sub(2))]
 
     def a1_dofs(self):
-        return fem.locate_dofs_topological(self.V, 2, self.facet_tags.indices[self.facet_tags.values == A1])
+        return fenicsx.locate_dofs_topological(self.V, 2, self.facet_tags.indices[self.facet_tags.values == A1])
 
 
 # --- Linear statics: one factorization, many load cases --------------------------------------------
@@ -288,9 +274,7 @@ def stiffness_ufl(model: Model):
 def load_vector(model: Model, load: Load) -> PETSc.Vec:
     """F_i = l(v_i), assembled without any boundary condition."""
     model.set_load(load)
-    F = fem_petsc.assemble_vector(model.l_form)
-    F.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-    return F
+    return fenicsx.assemble_vector(model.l_form)
 
 
 class LinearSolid:
@@ -307,7 +291,7 @@ class LinearSolid:
     def solve(self, F) -> fem.Function:
         """u with K u = F on the admissible space of the supports."""
         u = fem.Function(self.model.V)
-        self.supported.solve(F, u.vector)
+        self.supported.solve(F, fenicsx.petsc_vector(u))
         u.x.scatter_forward()
         return u
 
@@ -393,8 +377,7 @@ def nonlinear_tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DE
     model = Model(boom, level, "stiff-arm")
     u, v = fem.Function(model.V), ufl.TestFunction(model.V)
     residual = ufl.inner(first_piola(u, model.E, boom.poisson_ratio), ufl.grad(v)) * model.dx - model.l_ufl
-    problem = fem_petsc.NonlinearProblem(residual, u, model.dirichlet(), J=ufl.derivative(residual, u))
-    newton = nls_petsc.NewtonSolver(model.comm, problem)
+    newton = fenicsx.newton_solver(model.comm, residual, u, model.dirichlet(), ufl.derivative(residual, u))
     newton.convergence_criterion = "incremental"
     newton.rtol, newton.atol, newton.max_it = 1e-10, 1e-14, 25
     newton.error_on_nonconvergence = False  # reported below as a ProblemError

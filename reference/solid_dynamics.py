@@ -87,7 +87,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from dolfinx import fem
-from dolfinx.fem import petsc as fem_petsc
 from mpi4py import MPI
 from petsc4py import PETSc
 
@@ -97,7 +96,8 @@ from ancf.problem import Boom, ProblemError
 from meshes.boom_mesh import LEVELS, level_cells
 from reference.modal import J, P, hinge_vector, mass_ufl
 from reference.solid import SUPPORTS, LinearSolid, Model, case_load, stiffness_ufl, unit_loads
-from reference.supports import Supported, new_vector
+from reference import fenicsx
+from reference.supports import Supported
 
 BETA, GAMMA = 0.25, 0.5                  # Newmark, the trapezoidal rule (as ancf.dynamics)
 DEFAULT_SUPPORT = "rigid-arm"           # the static reference's default (reference/solid.py)
@@ -149,10 +149,8 @@ class DynamicSolid:
         self.k_ufl = stiffness_ufl(model)
         self.m_ufl = m_ufl = mass_ufl(model)
         self.m_form = fem.form(m_ufl)
-        self.K = fem_petsc.assemble_matrix(fem.form(self.k_ufl))
-        self.K.assemble()
-        self.M = fem_petsc.assemble_matrix(self.m_form)
-        self.M.assemble()
+        self.K = fenicsx.assemble_matrix(fem.form(self.k_ufl))
+        self.M = fenicsx.assemble_matrix(self.m_form)
         # M = M_1 (x) I_3 on the interleaved dofs: one component's block, 1/9 of the entries, for the
         # products with M of every step
         first, last = self.M.getOwnershipRange()
@@ -165,7 +163,7 @@ class DynamicSolid:
         self._effective = {}
 
         # work vectors, the nodal fields r = X - O, J r, P r
-        self.s_vec, self.b_vec, self.x_vec, self.tmp = (new_vector(self.model.V) for _ in range(4))
+        self.s_vec, self.b_vec, self.x_vec, self.tmp = (fenicsx.new_vector(self.model.V) for _ in range(4))
         self.r = hinge_vector(model)
         self.Jr, self.Pr = self.J(self.r), self.P(self.r)
         self.u_fun = fem.Function(V)
@@ -229,7 +227,7 @@ class DynamicSolid:
 
     def tip_deflection(self, u: np.ndarray, component: int = 1) -> float:
         """u_y (or another component) at the neutral-axis tip point (L, 0, 0)."""
-        self.u_fun.vector.array[:] = u
+        fenicsx.petsc_vector(self.u_fun).array[:] = u
         self.u_fun.x.scatter_forward()
         model = self.model
         value = (self.u_fun.eval(model.tip_point, model.tip_cell).reshape(-1)[component]
@@ -239,12 +237,10 @@ class DynamicSolid:
 
     def point_values(self, u: np.ndarray, points: np.ndarray) -> np.ndarray:
         """u at points (n x 3, boom frame), each from the rank that owns its cell (for checks)."""
-        from dolfinx import geometry
-        self.u_fun.vector.array[:] = u
+        fenicsx.petsc_vector(self.u_fun).array[:] = u
         self.u_fun.x.scatter_forward()
         mesh = self.model.mesh
-        tree = geometry.BoundingBoxTree(mesh, 3)
-        cells = geometry.compute_colliding_cells(mesh, geometry.compute_collisions(tree, points), points)
+        cells = fenicsx.colliding_cells(mesh, points)
         size = mesh.topology.index_map(3).size_local
         out = np.zeros((len(points), 3))
         have = np.zeros(len(points))
@@ -269,7 +265,7 @@ class DynamicSolid:
             raise ProblemError(f"the loads' boom must have the same geometry ({', '.join(GEOMETRY)})")
         u = self.static.solve(self.static.load_vector(case_load(loads, phi, loads.tip_mass)))
         zero = np.zeros(self.n_local)
-        return State(0.0, u.vector.array_r.copy(), zero, zero.copy())
+        return State(0.0, fenicsx.petsc_vector(u).array_r.copy(), zero, zero.copy())
 
     def impulse(self, state: State, jump: float) -> np.ndarray:
         """Delta u_t of a jump `jump` of phi_dot: M Delta u_t = -jump M J (r + u), with the supports."""

@@ -28,12 +28,12 @@ from __future__ import annotations
 
 import numpy as np
 import ufl
-from dolfinx import fem, la
-from dolfinx.fem import petsc as fem_petsc
+from dolfinx import fem
 from petsc4py import PETSc
 
 from ancf.problem import ProblemError
 from meshes.boom_mesh import A2
+from reference import fenicsx
 
 
 def lu(A: PETSc.Mat, comm, factorization: str = "lu") -> PETSc.KSP:
@@ -46,16 +46,6 @@ def lu(A: PETSc.Mat, comm, factorization: str = "lu") -> PETSc.KSP:
     ksp.getPC().setFactorSolverType("mumps")
     ksp.setUp()
     return ksp
-
-
-def assembled(form, bcs=(), diagonal: float = 1.0) -> PETSc.Mat:
-    A = fem_petsc.assemble_matrix(form, bcs=list(bcs), diagonal=diagonal)
-    A.assemble()
-    return A
-
-
-def new_vector(V) -> PETSc.Vec:
-    return la.create_petsc_vector(V.dofmap.index_map, V.dofmap.index_map_bs)
 
 
 def arm_rotation(model) -> fem.Function:
@@ -71,9 +61,7 @@ def pin_functionals(model) -> list[PETSc.Vec]:
     v = ufl.TestFunction(model.V)
     out = []
     for i in (0, 1):
-        G = fem_petsc.assemble_vector(fem.form(v("+")[i] / model.boom.area * model.dS(A2)))
-        G.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        out.append(G)
+        out.append(fenicsx.assemble_vector(fem.form(v("+")[i] / model.boom.area * model.dS(A2))))
     return out
 
 
@@ -84,7 +72,7 @@ class Supported:
         """factorization: "lu", or "cholesky" for a form known to be symmetric (reference/nonlinear.py)."""
         self.model, self.form = model, form
         self.bcs = model.dirichlet()        # rigid-arm: u = 0 on A1 (the clamped problem)
-        self.B = assembled(form, self.bcs)
+        self.B = fenicsx.assemble_matrix(form, self.bcs)
         self.ksp = lu(self.B, model.comm, factorization)
         self.work = self.new_vector()
         self.rigid_arm = model.support == "rigid-arm"
@@ -92,18 +80,16 @@ class Supported:
             self._superposition()
 
     def new_vector(self) -> PETSc.Vec:
-        return new_vector(self.model.V)
+        return fenicsx.new_vector(self.model.V)
 
     def _superposition(self):
         model = self.model
-        B_full = assembled(self.form)                      # no boundary conditions: the energy
+        B_full = fenicsx.assemble_matrix(self.form)                    # no boundary conditions: the energy
         lift = arm_rotation(model)
         bc = [fem.dirichletbc(lift, model.a1_dofs())] + model.symmetry()
         b = self.new_vector()
         b.set(0.0)
-        fem_petsc.apply_lifting(b, [self.form], [bc])
-        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        fem_petsc.set_bc(b, bc)
+        fenicsx.apply_lifting(b, self.form, bc)
         self.u_theta = self.new_vector()
         self._clamped_solve(b, self.u_theta)
         Bu = self.new_vector()
@@ -133,7 +119,7 @@ class Supported:
 
         Returns the support unknowns (theta, F_x, F_y) of the rigid arm, empty for Dirichlet supports."""
         b.copy(self.work)
-        fem_petsc.set_bc(self.work, self.bcs)
+        fenicsx.set_bc(self.work, self.bcs)
         self._clamped_solve(self.work, x)
         if not self.rigid_arm:
             return np.zeros(0)

@@ -44,8 +44,10 @@ def test_tip_functional_is_the_point_value(coarse):
     model, _ = coarse
     u = model.static_response(model.loads["gravity_y"])
     from dolfinx import fem
+
+    from reference import fenicsx
     f = fem.Function(model.model.V)
-    f.vector.array[:] = u
+    fenicsx.petsc_vector(f).array[:] = u
     f.x.scatter_forward()
     assert model.tip_deflection(u) == pytest.approx(model.model.tip_deflection(f), rel=1e-12)
 

@@ -31,6 +31,7 @@ def test_the_solid_fields_hold_the_reports_tip_deflection(report):
     level = solid["level"]
     assert level == campaign.solid_levels[-1]
     ref = metrics.reference_values(results)
+    summary = (out / "summary.md").read_text()
     assert len(solid["files"]) == len(campaign.cases()) == 10
     cells = {"coarse": 131 * 2 * 1, "paper": 262 * 4 * 2}[level]          # the half model z >= 0
     for f in solid["files"]:
@@ -43,7 +44,13 @@ def test_the_solid_fields_hold_the_reports_tip_deflection(report):
         w_file = grid["displacement"][tip, 1]
         w_report = ref[(f["angle_deg"], f["tip_mass"])]["levels"][level]
         assert w_file == pytest.approx(w_report, rel=1e-6), (f["file"], w_file, w_report)     # float32
-        assert grid["von_mises_stress"].max() == pytest.approx(f["von_mises_max"], rel=1e-6)
+        # The file keeps the vertices of the Q2 field: its largest stress is no larger than the solid's
+        # over all 27 nodes of a cell, and below it by well under 1 % for a field smooth at the mesh's
+        # scale; the report quotes both.
+        vertex_max = float(grid["von_mises_stress"].max())
+        assert 0.99 * f["von_mises_max"] <= vertex_max <= f["von_mises_max"] * (1 + 1e-6)
+        assert (f"largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa ({vertex_max / 1e6:.2f} MPa "
+                "at the cells' vertices" in summary)
 
 
 def test_the_ancf_centre_lines_hold_the_reports_w_at_28_nodes(report):

@@ -99,7 +99,7 @@ def test_rigid_arm_constraints_hold():
     Hinge moment from the reactions r = K u - F (K without boundary conditions) on the A1 face, paired
     with the arm's virtual rotation e_z x (X - O); compared with the load's own moment about O.
     """
-    from dolfinx.fem import petsc as fem_petsc
+    from reference import fenicsx
 
     solver = solid.StaticSolver(PAPER, "coarse", "rigid-arm")
     arm = solver.solid.supported
@@ -109,13 +109,12 @@ def test_rigid_arm_constraints_hold():
     external = F.copy()  # the loads and the pin forces at A2
     external.axpy(Fx, arm.G[0])
     external.axpy(Fy, arm.G[1])
-    K = fem_petsc.assemble_matrix(solver.solid.a_form)
-    K.assemble()
-    reaction = K * u.vector - external  # nonzero on the A1 face only (equilibrium elsewhere)
+    K = fenicsx.assemble_matrix(solver.solid.a_form)
+    reaction = K * fenicsx.petsc_vector(u) - external  # nonzero on the A1 face only (equilibrium elsewhere)
     rotation = arm.u_theta              # e_z x (X - O) on the A1 face
     assert abs(reaction.dot(rotation)) < 1e-8 * abs(F.dot(rotation))
     for G in arm.G:  # G . u = mean displacement over A2 (G: 1 N spread uniformly)
-        assert abs(G.dot(u.vector)) < 1e-8 * abs(solver.model.tip_deflection(u))
+        assert abs(G.dot(fenicsx.petsc_vector(u))) < 1e-8 * abs(solver.model.tip_deflection(u))
 
 
 @pytest.mark.mpi

@@ -94,11 +94,12 @@ def collect(c, runner) -> dict | None:
     return {"solid": solid, "ancf_static": ancf_static_lines(c.boom, c.cases(), c.gated_nodes, c.element)}
 
 
-def slim_solid(source: Path, target: Path) -> None:
+def slim_solid(source: Path, target: Path) -> float:
     """The solid's fields as ParaView opens them fast and small: dolfinx's XDMF of a Q2 field on 27-node
     hexahedra (reference/fields.py) rewritten on the 8 vertices of each cell, float32, compressed
     (verify/xdmf.py): what the eye sees of a 393 x 6 x 6 mesh, and the tip point (a vertex) exact to
-    float32."""
+    float32. Returns the largest von Mises stress at the vertices (the file's; the solid's own largest,
+    over all 27 nodes of a cell, is at least that)."""
     import h5py
     with h5py.File(source.with_suffix(".h5"), "r") as h5:
         points = h5["Mesh/mesh/geometry"][:]
@@ -107,6 +108,7 @@ def slim_solid(source: Path, target: Path) -> None:
     used, cells = np.unique(corners, return_inverse=True)
     data = {name: (v[used, 0] if v.shape[1] == 1 else v[used]) for name, v in fields.items()}
     xdmf.write(target, "hexahedron", cells.reshape(corners.shape), points[used], data)
+    return float(data["von_mises_stress"].max())
 
 
 def _complete(record: dict) -> bool:
@@ -162,12 +164,12 @@ def write(results: dict, out: Path) -> tuple[list[dict], list[str]]:
     else:
         for f in solid["files"]:
             name = _plain_name(f["file"])
-            slim_solid(Path(solid["directory"]) / name, out / name)
+            vertex_max = slim_solid(Path(solid["directory"]) / name, out / name)
             listing.append({"file": f["file"], "model": f"3D solid, {solid['level']} level"
                             + (" (symmetric half z >= 0)" if solid.get("half") else ""),
                             "angle_deg": f["angle_deg"], "tip_mass": f["tip_mass"], "w": f["w"],
                             "what": "displacement u (m), von Mises stress (Pa); boom frame",
-                            "von_mises_max": f["von_mises_max"]})
+                            "von_mises_max": f["von_mises_max"], "von_mises_max_vertices": vertex_max})
     for line in pv["ancf_static"]:
         points, rigid = np.asarray(line["points"]), np.asarray(line["rigid"])
         name = f"ancf_N{line['n_nodes']}_phi{line['angle_deg']:g}_m{line['tip_mass']:g}.vtu"

@@ -23,13 +23,13 @@ from ancf.statics import newton
 
 def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float):
     """(vtk topology, cell types, nodal points in the boom frame, nodal displacements) of one case."""
-    import dolfinx.plot
+    from reference import fenicsx
     from reference.solid import StaticSolver, case_load
     b = boom.with_(tip_mass=tip_mass)
     solver = StaticSolver(b, level, "rigid-arm", half=False)    # the picture shows the whole section
     F = solver.solid.load_vector(case_load(b, math.radians(angle_deg), tip_mass))
     u = solver.solid.solve(F)
-    topology, cell_types, points = dolfinx.plot.create_vtk_mesh(solver.model.V)
+    topology, cell_types, points = fenicsx.vtk_mesh(solver.model.V)
     return topology, cell_types, points, u.x.array.reshape(-1, 3), solver.model.tip_deflection(u)
 
 

@@ -647,6 +647,8 @@ def paraview_lines(listing, folder="paraview") -> list[str]:
                      f"| {f['tip_mass']:g} | {1e3 * f['w']:.4f}{' (at the end)' if f['angle_deg'] is None else ''} "
                      f"| {f['what']}"
                      + (f"; largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa"
+                        + (f" ({f['von_mises_max_vertices'] / 1e6:.2f} MPa at the cells' vertices, "
+                           "which the file holds)" if 'von_mises_max_vertices' in f else "")
                         if 'von_mises_max' in f else "")
                      + " |")
     return lines

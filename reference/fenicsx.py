@@ -1,0 +1,198 @@
+"""The one place where the dolfinx versions this project runs on differ: 0.5.2 (Debian 12, numpy 1.24,
+Python 3.11) and 0.9.x (Debian 13, numpy 2, Python 3.13), the same code on both (README "Supported
+dolfinx versions"; `make test`, `make test-debian13`).
+
+Every difference between them that reference/, meshes/ and verify/render.py meet is a function here,
+its comment naming the dolfinx version that introduced it; the code tests the version where the
+newer call did not exist before it, nothing else (no third-party compatibility layer). What these
+modules call from dolfinx directly is the same in both: fem.form, fem.Function (x.array,
+x.scatter_forward, interpolate, eval), fem.Constant, fem.dirichletbc, DirichletBC.dof_indices,
+fem.assemble_scalar, fem.Expression, mesh.locate_entities(_boundary), index maps, io.XDMFFile.
+
+Not dolfinx, and the same for the calls used here on both sides: petsc4py 3.18 / 3.22 (KSP, PC with
+MUMPS, Vec and Mat, Mat.createPython, IS.createStride), slepc4py 3.18 / 3.22 (EPS: setOperators,
+setProblemType, setWhichEigenpairs, setDimensions, setTolerances, solve, getConverged, getEigenpair),
+mpi4py 3.1 / 4.0 (COMM_WORLD, allreduce, bcast, allgather of Python objects; mesh.comm is an mpi4py
+communicator in both dolfinx versions, and KSP/EPS/Mat take it as it is), gmsh 4.8 / 4.13 (the calls
+of meshes/boom_mesh.py).
+"""
+from __future__ import annotations
+
+import contextlib
+
+import dolfinx
+import numpy as np
+from dolfinx import fem, geometry, la
+from dolfinx.fem import petsc as fem_petsc
+from dolfinx.io import gmshio   # a submodule: `import dolfinx.io` alone does not load it in 0.5.2
+from petsc4py import PETSc
+
+VERSION = tuple(int(part) for part in dolfinx.__version__.split(".")[:2])   # (0, 5) or (0, 9)
+
+
+# --- Function spaces -------------------------------------------------------------------------------
+
+def vector_space(mesh, family: str = "Lagrange", degree: int = 2, components: int = 3):
+    """A vector-valued space. 0.7 added fem.functionspace(mesh, (family, degree, shape)) and deprecated
+    fem.VectorFunctionSpace(mesh, (family, degree)); 0.8 removed the latter."""
+    if VERSION >= (0, 7):
+        return fem.functionspace(mesh, (family, degree, (components,)))
+    return fem.VectorFunctionSpace(mesh, (family, degree), dim=components)
+
+
+def scalar_space(mesh, family: str, degree: int):
+    """A scalar space. 0.7 added fem.functionspace(mesh, (family, degree)); the call
+    fem.FunctionSpace(mesh, (family, degree)) of 0.5 was deprecated in 0.7 and is gone in 0.8 (there
+    FunctionSpace is the class that functionspace builds)."""
+    if VERSION >= (0, 7):
+        return fem.functionspace(mesh, (family, degree))
+    return fem.FunctionSpace(mesh, (family, degree))
+
+
+def cell_dofs(V) -> np.ndarray:
+    """V's dofs per cell, an array (cells, dofs per cell): dofmap.list is that array since 0.7, an
+    AdjacencyList (flat .array) in 0.5."""
+    dofs = V.dofmap.list
+    if VERSION >= (0, 7):
+        return np.asarray(dofs)
+    return dofs.array.reshape(dofs.num_nodes, -1)
+
+
+def locate_dofs_topological(V, dim: int, entities):
+    """fem.locate_dofs_topological: from 0.8 on it needs the connectivities entity -> cell and cell ->
+    entity computed beforehand (0.5 computed them itself); computing them twice costs nothing."""
+    topology = V.mesh.topology
+    topology.create_connectivity(dim, topology.dim)
+    topology.create_connectivity(topology.dim, dim)
+    return fem.locate_dofs_topological(V, dim, entities)
+
+
+# --- gmsh input ------------------------------------------------------------------------------------
+
+def read_msh(path, comm):
+    """(mesh, cell tags, facet tags) of a .msh file: gmsh reads it on rank 0 of comm, dolfinx distributes it.
+
+    gmshio.model_to_mesh(gmsh.model, comm, rank, gdim=3) returns that triple in 0.5 and 0.9 (0.10 moves
+    it to dolfinx.io.gmsh and returns a MeshData). gmshio.read_from_msh would do all of it in 0.9, but
+    Debian 12's 0.5.2 fails in it (a NameError of its packaging), so both versions take this way.
+    gmsh itself through meshes.boom_mesh.gmsh_session (which keeps Ctrl-C working under gmsh 4.13)."""
+    import gmsh
+
+    from meshes.boom_mesh import gmsh_session
+
+    with gmsh_session() if comm.rank == 0 else contextlib.nullcontext():
+        if comm.rank == 0:
+            gmsh.merge(str(path))
+        mesh, cell_tags, facet_tags = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=3)[:3]
+    return mesh, cell_tags, facet_tags
+
+
+# --- PETSc vectors, assembly and solvers (dolfinx.fem.petsc) ----------------------------------------
+
+def petsc_vector(u) -> PETSc.Vec:
+    """The PETSc vector that shares the values of the Function u (owned and ghosts): u.x.petsc_vec since
+    0.8, u.vector before (deprecated in 0.8, removed in 0.9)."""
+    return u.x.petsc_vec if VERSION >= (0, 8) else u.vector
+
+
+def new_vector(V) -> PETSc.Vec:
+    """A ghosted PETSc vector with V's parallel layout: la.create_petsc_vector(index map, block size) in
+    0.5 and 0.9 (0.10 moves it to la.petsc.create_vector)."""
+    return la.create_petsc_vector(V.dofmap.index_map, V.dofmap.index_map_bs)
+
+
+def assemble_matrix(form, bcs=(), diagonal: float = 1.0) -> PETSc.Mat:
+    """A bilinear form's matrix, finalized, Dirichlet rows and columns zero with `diagonal` on the
+    diagonal: fem.petsc.assemble_matrix(form, bcs=, diagonal=) in 0.5 and 0.9 (0.10 renames diagonal
+    to diag)."""
+    A = fem_petsc.assemble_matrix(form, bcs=list(bcs), diagonal=diagonal)
+    A.assemble()
+    return A
+
+
+def assemble_vector(form) -> PETSc.Vec:
+    """A linear form's vector, the ghosts' contributions added to their owners: fem.petsc.assemble_vector
+    and ghostUpdate, the same in 0.5 and 0.9."""
+    b = fem_petsc.assemble_vector(form)
+    b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    return b
+
+
+def apply_lifting(b: PETSc.Vec, form, bcs) -> None:
+    """b -= A g for the Dirichlet values g of bcs on the bilinear form A, then b = g on their rows:
+    fem.petsc.apply_lifting(b, [form], [bcs]) and set_bc(b, bcs) in 0.5 and 0.9 (0.9 renamed their
+    keyword scale to alpha, which is not used here)."""
+    fem_petsc.apply_lifting(b, [form], [list(bcs)])
+    b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+    fem_petsc.set_bc(b, list(bcs))
+
+
+def set_bc(b: PETSc.Vec, bcs) -> None:
+    """b = the Dirichlet values on their rows: fem.petsc.set_bc(b, bcs), the same in 0.5 and 0.9."""
+    fem_petsc.set_bc(b, list(bcs))
+
+
+def newton_solver(comm, residual, u, bcs, jacobian):
+    """Newton's method for residual(u) = 0: fem.petsc.NonlinearProblem(F, u, bcs, J=) and
+    nls.petsc.NewtonSolver(comm, problem), the same in 0.5 and 0.9 (0.10 deprecates NewtonSolver)."""
+    from dolfinx.nls import petsc as nls_petsc
+
+    problem = fem_petsc.NonlinearProblem(residual, u, list(bcs), J=jacobian)
+    return nls_petsc.NewtonSolver(comm, problem)
+
+
+# --- Expressions, interpolation, point evaluation ----------------------------------------------------
+
+def interpolation_points(V) -> np.ndarray:
+    """The reference points at which fem.Expression is evaluated to interpolate into V: the element's
+    interpolation_points() is a method in 0.5 and 0.9, a property from 0.10."""
+    points = V.element.interpolation_points
+    return points() if callable(points) else points
+
+
+def interpolated(V, expr, name: str):
+    """A Function of V named `name` holding the UFL expression expr (fem.Expression, the same call in
+    0.5 and 0.9)."""
+    f = fem.Function(V, name=name)
+    f.interpolate(fem.Expression(expr, interpolation_points(V)))
+    return f
+
+
+def colliding_cells(mesh, points: np.ndarray):
+    """The cells (owned and ghosts) that hold each point (n x 3), an AdjacencyList. 0.7 replaced the
+    constructor geometry.BoundingBoxTree(mesh, dim) by geometry.bb_tree(mesh, dim) and renamed
+    compute_collisions(tree, points) to compute_collisions_points; compute_colliding_cells is the same."""
+    dim = mesh.topology.dim
+    if VERSION >= (0, 7):
+        candidates = geometry.compute_collisions_points(geometry.bb_tree(mesh, dim), points)
+    else:
+        candidates = geometry.compute_collisions(geometry.BoundingBoxTree(mesh, dim), points)
+    return geometry.compute_colliding_cells(mesh, candidates, points)
+
+
+# --- Output ----------------------------------------------------------------------------------------
+
+def write_xdmf(comm, path, mesh, functions, t: float = 0.0) -> None:
+    """The mesh and each Function at time t in one XDMF file (+ .h5): io.XDMFFile, the same in 0.5 and 0.9.
+
+    It needs Lagrange functions of the mesh's geometry degree (Q2 here, as the displacement and the von
+    Mises stress are). 0.9 offers a better way for other degrees, io.VTXWriter (ADIOS2 .bp, any
+    Lagrange degree, no interpolation onto the geometry's), but Debian 12's 0.5.2 is built without
+    ADIOS2 (it has no VTXWriter) and the report reads these files back as XDMF (verify/paraview.py), so
+    both versions take XDMF."""
+    from dolfinx import io
+
+    with io.XDMFFile(comm, str(path), "w") as f:
+        f.write_mesh(mesh)
+        for u in functions:
+            f.write_function(u, t)
+
+
+def vtk_mesh(V):
+    """(topology, cell types, points) of V's dofs for pyvista: plot.vtk_mesh since 0.7,
+    plot.create_vtk_mesh before."""
+    from dolfinx import plot
+
+    if VERSION >= (0, 7):
+        return plot.vtk_mesh(V)
+    return plot.create_vtk_mesh(V)
