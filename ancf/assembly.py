@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import assumed_shear, element
-from .problem import Boom, ProblemError, check_nodes, check_solvable, frame
+from problem.boom import Boom, ProblemError, check_nodes, check_solvable, frame
 
 N_NODE = element.N_NODE
 

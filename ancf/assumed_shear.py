@@ -38,7 +38,7 @@ What this element does instead, per bending plane (here x-y; x-z alike with b_x,
   beside it, a tie of stiffness EI / l that grows as elements shrink. A tie through the shear term
   alone (bending from u0_y'' only) would have the stiffness kGA l and grow soft.
 * Shear modulus: the transverse shear energy is int kGA gamma~^2 with G = E / (2 (1 + nu)), nu the
-  boom's Poisson ratio, and k Cowper's coefficient of the rectangle (ancf.problem.cowper_shear_
+  boom's Poisson ratio, and k Cowper's coefficient of the rectangle (problem.boom.cowper_shear_
   coefficient): the element tends to Timoshenko's beam of reference/beam_theory.py. Everything else
   keeps eq. 18 with mu = 0: eps_yy, eps_zz, gamma_yz of the section and the parts of gamma_xy, gamma_xz
   linear in y and z (torsion, the section's stretch along x) with diag(E, E, E, E/2, E/2, E/2).
@@ -61,7 +61,7 @@ from functools import lru_cache
 import numpy as np
 
 from .element import N_ELEM, _gauss_box, _read_only, shape_functions
-from .problem import cowper_shear_coefficient
+from problem.boom import cowper_shear_coefficient
 
 NAME = "assumed-shear"
 SECTION_TERMS = (2, 3, 6, 7)      # s_x's terms in y and z (of r_y, r_z); the others are the centre line's

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .assembly import BoomModel, node_dofs
-from .problem import Boom
+from problem.boom import Boom
 
 N_CONSTRAINTS = 7
 N_LOCAL = 12                  # A1 r, A1 r_y, A2 r, A2 r_y: all that the constraints and the moment touch

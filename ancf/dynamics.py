@@ -52,11 +52,11 @@ import scipy.sparse.linalg as spla
 from scipy.linalg import lapack
 
 from . import constraints as cons
-from . import luffing
+from problem import luffing
 from . import geometric, split, stopping
-from .files import write_text_atomic
+from problem.files import write_text_atomic
 from .assembly import DEFAULT_ELEMENT, ELEMENTS, BoomModel, assemble, node_dofs, rotate, unrotate
-from .problem import Boom, frame
+from problem.boom import Boom, frame
 from .statics import ConvergenceError
 from .statics import newton as static_newton
 from .statics import second_order_newton
@@ -430,7 +430,7 @@ def natural_frequencies(model: BoomModel, phi: float = 0.0, count: int = 3) -> n
 
 
 def write_csv(result: DynamicResult, path) -> None:
-    """w(t) as CSV, written atomically (ancf/files.py)."""
+    """w(t) as CSV, written atomically (problem/files.py)."""
     lines = [f"# ANCF-FFR, N = {result.n_nodes}, element {result.element}, profile {result.profile}, "
              f"dt = {result.dt:g} s, {result.method}",
              "t,phi,w,constraint_residual,iterations"]

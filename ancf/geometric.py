@@ -72,7 +72,7 @@ import scipy.sparse as sp
 
 from . import element
 from .assembly import BoomModel
-from .problem import frame
+from problem.boom import frame
 
 PIN_FORCE = slice(4, 7)     # lambda of eqs. 34-36: minus the pin force on A2's r
 

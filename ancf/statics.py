@@ -37,7 +37,7 @@ import scipy.sparse.linalg as spla
 from . import constraints as cons
 from . import geometric, split, stopping
 from .assembly import BoomModel, rotate, unrotate
-from .problem import check_angle, frame
+from problem.boom import check_angle, frame
 
 
 class ConvergenceError(RuntimeError):

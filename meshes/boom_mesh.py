@@ -23,8 +23,8 @@ import math
 import os
 from pathlib import Path
 
-from ancf.files import atomic_path
-from ancf.problem import PAPER, Boom, ProblemError
+from problem.files import atomic_path
+from problem.boom import PAPER, Boom, ProblemError
 
 GENERATOR_VERSION = 1
 CACHE = Path(os.environ.get("BOOMCHECK_MESH_CACHE") or Path(__file__).resolve().parent / "cache")

@@ -78,7 +78,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ancf.problem import (PAPER, PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, check_angle,
+from problem.boom import (PAPER, PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, check_angle,
                           cowper_shear_coefficient)
 
 THEORIES = ("euler-bernoulli", "timoshenko")

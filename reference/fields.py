@@ -25,7 +25,7 @@ import numpy as np
 import ufl
 from mpi4py import MPI
 
-from ancf.problem import Boom, ProblemError, boom_from_dict
+from problem.boom import Boom, ProblemError, boom_from_dict
 from reference import fenicsx
 from reference.solid import SUPPORTS, StaticSolver, _assignment, case_load, check_cases, sigma, write_json
 

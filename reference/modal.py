@@ -42,7 +42,7 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from ancf.problem import Boom, ProblemError
+from problem.boom import Boom, ProblemError
 from meshes.boom_mesh import ARM, BOOM, TIP
 from reference.solid import Model, load_vector, stiffness_ufl, unit_loads
 from reference import fenicsx
@@ -315,7 +315,7 @@ def main(argv=None) -> int:
     parser.add_argument("--masses", default="0", help="comma-separated tip masses, kg")
     parser.add_argument("--modes", type=int, default=20, help="number of modes")
     parser.add_argument("--support", default="rigid-arm", help=f"one of {', '.join(SUPPORTS)}")
-    parser.add_argument("--boom", help="JSON object of ancf.problem.Boom fields (default: the paper's boom)")
+    parser.add_argument("--boom", help="JSON object of problem.boom.Boom fields (default: the paper's boom)")
     parser.add_argument("--json", help="write the modal data to this file (atomically)")
     try:
         args = parser.parse_args(argv)
@@ -330,7 +330,7 @@ def main(argv=None) -> int:
             raise ProblemError(f"--masses must be zero or positive kg, got {args.masses!r}")
         if args.modes < 1:
             raise ProblemError(f"--modes must be a positive whole number, got {args.modes}")
-        from ancf.problem import boom_from_dict
+        from problem.boom import boom_from_dict
         boom = boom_from_dict(json.loads(args.boom)) if args.boom else Boom()
         result = modal_records(boom, args.level, masses, args.modes, args.support, progress=say)
     except ProblemError as err:

@@ -12,7 +12,7 @@ the jump q is continuous and
     Delta q' = -D (f_E + G q)                     (the momentum balance M Delta u_t = -D M J (r + u),
                                                    projected on the modes; the supports' impulses drop out)
 
-exactly, with no time step. Between breaks of the profile (ancf.luffing.Profile.breaks) where phi' is
+exactly, with no time step. Between breaks of the profile (problem.luffing.Profile.breaks) where phi' is
 constant and phi'' = 0 (all of the paper's profile, the constant parts of the smoothed one), the
 equations have constant coefficients and a forcing b0 + b_c cos(Omega tau) + b_s sin(Omega tau)
 (phi = phi_a + Omega tau), solved in closed form: x = (q, q') = x_p(tau) + expm(A tau) (x(0) - x_p(0)),

@@ -44,7 +44,7 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from ancf.problem import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, boom_from_dict
+from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, boom_from_dict
 from meshes.boom_mesh import level_cells
 from reference import fenicsx, solid
 from reference.supports import Supported

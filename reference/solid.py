@@ -52,8 +52,8 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from ancf.files import write_text_atomic
-from ancf.problem import (PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, boom_from_dict,
+from problem.files import write_text_atomic
+from problem.boom import (PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, boom_from_dict,
                           check_angle_deg, load_boom)
 from meshes import boom_mesh
 from meshes.boom_mesh import A1, A2, ARM, BOOM, LEVELS, TIP, level_cells, mesh_file
@@ -474,7 +474,7 @@ def result_from_json(d: dict) -> TipDeflections:
 
 
 def write_json(path: Path, data) -> None:
-    """Write atomically (ancf/files.py)."""
+    """Write atomically (problem/files.py)."""
     write_text_atomic(path, json.dumps(data, indent=1))
 
 

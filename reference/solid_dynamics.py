@@ -90,9 +90,9 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from ancf import luffing
-from ancf.files import write_text_atomic
-from ancf.problem import Boom, ProblemError
+from problem import luffing
+from problem.files import write_text_atomic
+from problem.boom import Boom, ProblemError
 from meshes.boom_mesh import LEVELS, level_cells
 from reference.modal import J, P, hinge_vector, mass_ufl
 from reference.solid import SUPPORTS, LinearSolid, Model, case_load, stiffness_ufl, unit_loads
@@ -360,7 +360,7 @@ def simulate(boom: Boom, level: str, profile="paper", dt: float = 1e-3, t_end: f
              start_loads: Boom | None = None, model: DynamicSolid | None = None) -> DynamicSolidResult:
     """Run the prescribed luffing 0 -> t_end from the static equilibrium at phi(0), at rest.
 
-    profile: "paper", "smoothed" or an ancf.luffing.Profile (e.g. luffing.held(0.0)).
+    profile: "paper", "smoothed" or an problem.luffing.Profile (e.g. luffing.held(0.0)).
     progress: optional callable taking a short string, called about every 0.5 s of simulated time.
     start_loads: the Boom whose loads the initial static equilibrium carries (default: boom), e.g. the
     boom with gravity for a free vibration of the boom without it. model: a DynamicSolid to reuse."""
@@ -409,7 +409,7 @@ def simulate(boom: Boom, level: str, profile="paper", dt: float = 1e-3, t_end: f
 # --- Command line ----------------------------------------------------------------------------------
 
 def write_csv(result: DynamicSolidResult, path) -> None:
-    """t, phi, w as CSV, written atomically (ancf/files.py)."""
+    """t, phi, w as CSV, written atomically (problem/files.py)."""
     lines = [f"# 3D solid, level {result.level} ({result.dofs} dofs), support {result.support}, "
              f"profile {result.profile}, tip mass {result.tip_mass:g} kg, dt = {result.dt:g} s", "t,phi,w"]
     lines += [f"{row[0]:.9g},{row[1]:.12g},{row[2]:.12e}" for row in zip(result.t, result.phi, result.w)]

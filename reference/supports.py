@@ -31,7 +31,7 @@ import ufl
 from dolfinx import fem
 from petsc4py import PETSc
 
-from ancf.problem import ProblemError
+from problem.boom import ProblemError
 from meshes.boom_mesh import A2
 from reference import fenicsx
 

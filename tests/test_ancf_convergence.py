@@ -3,7 +3,7 @@ import dataclasses
 
 import pytest
 
-from ancf.problem import Boom
+from problem.boom import Boom
 from verify import ancf_cases
 from verify import ancf_convergence as ac
 from verify.cache import ResultCache

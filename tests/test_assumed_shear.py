@@ -7,7 +7,7 @@ import pytest
 
 from ancf import assumed_shear, dynamics, element, statics
 from ancf.assembly import ELEMENTS, assemble, check_element
-from ancf.problem import PAPER, ProblemError, cowper_shear_coefficient
+from problem.boom import PAPER, ProblemError, cowper_shear_coefficient
 from reference import beam_theory
 from tests.test_element import _rigid_modes
 

@@ -9,7 +9,7 @@ varying moment) falls as the square of the element length.
 """
 import numpy as np
 
-from ancf.problem import Boom
+from problem.boom import Boom
 from tests.test_element import _clamped_cantilever
 
 BOOM = Boom(length=6.0, pin_distance=1.0)

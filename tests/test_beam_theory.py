@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-from ancf.problem import PAPER, ProblemError
+from problem.boom import PAPER, ProblemError
 from reference.beam_theory import (cowper_shear_coefficient, deflection_curve, reactions,
                                    tip_deflection)
 

@@ -37,7 +37,7 @@ def test_changing_a_record_builder_recomputes_the_record(tmp_path, monkeypatch):
     """The code digest reads the tree at ROOT: a copy of the code in which verify/ancf_cases.py (the
     builder of the static ANCF records, not the solver) gains a line recomputes the record."""
     root = tmp_path / "tree"
-    for part in ("ancf", "verify", "reference", "meshes"):
+    for part in cache.PACKAGES:
         shutil.copytree(cache.ROOT / part, root / part, ignore=shutil.ignore_patterns("__pycache__", "cache"))
     monkeypatch.setattr(cache, "ROOT", root)
     first = _run(tmp_path, tmp_path / "cache")
@@ -56,7 +56,7 @@ def test_a_code_digest_follows_the_imports_of_the_code_it_names(tmp_path, monkey
     the solid does not import, does not, and changes the ANCF records' digest instead."""
     from verify import ancf_cases, solid_process
     root = tmp_path / "tree"
-    for part in ("ancf", "verify", "reference", "meshes"):
+    for part in cache.PACKAGES:
         shutil.copytree(cache.ROOT / part, root / part, ignore=shutil.ignore_patterns("__pycache__", "cache"))
     monkeypatch.setattr(cache, "ROOT", root)
     digests = lambda: (cache.code_digest(*solid_process.STATIC_CODE), cache.code_digest(*ancf_cases.CODE))
@@ -105,7 +105,7 @@ def test_a_damaged_record_is_named_and_recomputed(tmp_path, damage):
 
 
 def test_written_files_get_the_umasks_permissions(tmp_path):
-    from ancf.files import write_text_atomic
+    from problem.files import write_text_atomic
     mask = os.umask(0)
     os.umask(mask)
     write_text_atomic(tmp_path / "a.txt", "x")
@@ -114,7 +114,7 @@ def test_written_files_get_the_umasks_permissions(tmp_path):
 
 
 def test_an_interrupted_write_leaves_nothing(tmp_path):
-    from ancf.files import atomic_path
+    from problem.files import atomic_path
     with pytest.raises(KeyboardInterrupt):
         with atomic_path(tmp_path / "r.json") as tmp:
             tmp.write_text("{\"partial\"")

@@ -7,9 +7,10 @@ from scipy.optimize import brentq
 
 from ancf import constraints as cons
 from ancf import dynamics as dyn
-from ancf import luffing, statics
+from ancf import statics
+from problem import luffing
 from ancf.assembly import assemble
-from ancf.problem import Boom
+from problem.boom import Boom
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,7 @@ import pytest
 
 from ancf import element
 from ancf.assembly import line_matrices
-from ancf.problem import Boom
+from problem.boom import Boom
 
 L_E, H, W, RHO, E = 0.7, 0.1, 0.08, 7850.0, 2.1e11
 

@@ -11,7 +11,7 @@ from verify import metrics
 from verify.ancf_cases import dynamic_run, static_case
 from verify.campaign import CampaignError
 from verify.verdict import evaluate
-from ancf.problem import PAPER
+from problem.boom import PAPER
 from tests.test_campaign import ANCF_ONLY, _campaign
 
 NEW = "assumed-shear"

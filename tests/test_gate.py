@@ -12,7 +12,7 @@ import math
 
 import pytest
 
-from ancf.problem import PAPER
+from problem.boom import PAPER
 from verify import baseline
 from verify.ancf_cases import static_case
 from verify.verdict import evaluate

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from ancf import files
+from problem import files
 from verify.cache import ResultCache
 from verify.campaign import CampaignError, load_campaign, run_campaign
 from verify.report import write_report

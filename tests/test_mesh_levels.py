@@ -2,7 +2,7 @@
 the same resolution (cells per section height, cell aspect ratio) on any other boom."""
 import pytest
 
-from ancf.problem import PAPER, ProblemError
+from problem.boom import PAPER, ProblemError
 from meshes import boom_mesh
 from meshes.boom_mesh import level_cells
 

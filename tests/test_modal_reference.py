@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from ancf import luffing
-from ancf.problem import Boom
+from problem import luffing
+from problem.boom import Boom
 from reference import solid
 from reference.modal import ModalModel
 from reference.modal_response import tip_history

@@ -8,8 +8,8 @@ import meshio
 import numpy as np
 import pytest
 
-from ancf.problem import boom_from_dict, frame
-from ancf import luffing
+from problem.boom import boom_from_dict, frame
+from problem import luffing
 from verify import metrics, xdmf
 
 pytestmark = pytest.mark.solid

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from ancf.problem import Boom
+from problem.boom import Boom
 from verify.post_braking import (amplitude_factor, fitted_amplitude, measured_sensitivity,
                                  phase_sensitivity, ramp_filter, stiffness_sensitivity)
 

@@ -1,7 +1,7 @@
 """The problem description: the paper's defaults, TOML variants, and clear errors for bad input."""
 import pytest
 
-from ancf.problem import PAPER, Boom, ProblemError, load_boom
+from problem.boom import PAPER, Boom, ProblemError, load_boom
 
 
 def test_paper_defaults():
@@ -53,7 +53,7 @@ def test_missing_config_file(tmp_path):
 def test_one_angle_range_for_radians_degrees_and_the_command_line():
     import math
 
-    from ancf.problem import ANGLE_LIMIT_DEG, check_angle, check_angle_deg
+    from problem.boom import ANGLE_LIMIT_DEG, check_angle, check_angle_deg
     from tests.cli import run_module
     limit = math.radians(ANGLE_LIMIT_DEG)
     assert check_angle(limit) == limit and check_angle(-limit) == -limit          # upright is allowed
@@ -70,7 +70,7 @@ def test_one_angle_range_for_radians_degrees_and_the_command_line():
 
 def _at_limits():
     """Booms at each limit of ancf.problem, and the field that a step beyond it breaks."""
-    from ancf.problem import HINGE_RATIO, MAX_SLENDERNESS, MIN_PIN_RATIO, MIN_SLENDERNESS
+    from problem.boom import HINGE_RATIO, MAX_SLENDERNESS, MIN_PIN_RATIO, MIN_SLENDERNESS
     L = PAPER.length
     stiff = PAPER.with_(youngs_modulus=1e15)       # keeps the slenderest boom's deflection small
     return [
@@ -105,7 +105,7 @@ def test_at_each_limit_the_solvers_work_and_beyond_it_the_field_is_named(boom, f
 ])
 def test_absurd_magnitudes_are_refused_naming_the_field(field, value):
     from ancf.assembly import assemble
-    from ancf.problem import boom_from_dict
+    from problem.boom import boom_from_dict
     with pytest.raises(ProblemError, match=rf"^configuration: {field}") as err:
         boom_from_dict({field: value})                   # a configuration file: at once
     assert "\n" not in str(err.value)

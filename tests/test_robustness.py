@@ -14,9 +14,11 @@ import math
 import numpy as np
 import pytest
 
-from ancf import dynamics, luffing, statics
+from ancf import dynamics, statics
+
+from problem import luffing
 from ancf.assembly import assemble
-from ancf.problem import PAPER
+from problem.boom import PAPER
 from reference import beam_theory
 
 SLENDERNESS = (10, 30, 100, 300)

@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from ancf import dynamics, geometric, luffing, split, statics
+from ancf import dynamics, geometric, split, statics
+
+from problem import luffing
 from ancf import constraints as cons
 from ancf.assembly import BoomModel, assemble, line_matrices, rotate, unrotate
-from ancf.problem import PAPER, Boom, frame
+from problem.boom import PAPER, Boom, frame
 from verify import metrics, second_order, verdict
 from verify.cache import ResultCache
 from verify.campaign import CampaignError, load_campaign, run_campaign

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from ancf.problem import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError
+from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError
 from meshes import boom_mesh
 from reference import solid
 from tests.cli import run_module

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from ancf import luffing
-from ancf.problem import Boom, ProblemError
+from problem import luffing
+from problem.boom import Boom, ProblemError
 from reference import solid
 from reference import modal
 from reference import solid_dynamics as sd

@@ -7,7 +7,7 @@ import pytest
 
 from ancf import constraints as cons
 from ancf.assembly import assemble, node_positions
-from ancf.problem import PAPER, ProblemError
+from problem.boom import PAPER, ProblemError
 from ancf import split
 from ancf import statics
 from ancf.statics import ConvergenceError, newton, partitioned_newton, split_iteration

@@ -23,12 +23,12 @@ import time
 from pathlib import Path
 
 from ancf.assembly import DEFAULT_ELEMENT, ELEMENTS, check_element
-from ancf.problem import (PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES, ProblemError,
+from problem.boom import (PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES, ProblemError,
                           check_angle_deg, load_boom)
 from ancf.split import check_p
 from ancf.statics import ConvergenceError, check_method
 
-from ancf.files import write_text_atomic
+from problem.files import write_text_atomic
 
 from .cache import CACHE_DIR, ROOT
 from .campaign import DEFAULT_CAMPAIGN

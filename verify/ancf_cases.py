@@ -19,9 +19,11 @@ import time
 
 import numpy as np
 
-from ancf import dynamics, luffing
+from ancf import dynamics
+
+from problem import luffing
 from ancf.assembly import DEFAULT_ELEMENT, assemble, check_element, node_dofs
-from ancf.problem import Boom
+from problem.boom import Boom
 from ancf.split import check_p
 from ancf.statics import check_method, newton, partitioned_newton, small_deformation_warning, split_iteration
 

@@ -44,7 +44,7 @@ import math
 
 import numpy as np
 
-from ancf.problem import check_nodes
+from problem.boom import check_nodes
 
 from . import ancf_cases, dynamic_metrics, post_braking
 from .config import CampaignError

@@ -14,10 +14,12 @@ import json
 import math
 from pathlib import Path
 
-from ancf import dynamics, luffing
+from ancf import dynamics
+
+from problem import luffing
 from ancf.assembly import assemble
 
-from ancf.files import write_json_atomic
+from problem.files import write_json_atomic
 
 from .cache import ROOT
 

@@ -21,7 +21,7 @@ import time
 from ancf import statics
 from ancf.assembly import assemble
 from ancf.element import scalar_mass, scalar_weight, stiffness_matrix
-from ancf.problem import PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES
+from problem.boom import PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES
 
 METHODS = ("newton", "split-iteration", "partitioned-newton")
 

@@ -6,7 +6,7 @@ A record's key (`case_key`) hashes its kind, its inputs, a digest of the code th
 project that they import, found by reading their import statements) and the versions of the
 numerical libraries (`library_versions`): a change to any of them recomputes the record. A record
 is written atomically, so an interrupted run leaves either the whole record or nothing, with the
-usual permissions (ancf/files.py, the one atomic writer).
+usual permissions (problem/files.py, the one atomic writer).
 
 A stored record is a stranger's until checked: it is accepted only when it is a JSON object whose
 `cache_key` is its own key and whose `record_digest` (a hash of the rest, written with it) still
@@ -25,7 +25,7 @@ import importlib.metadata
 import json
 from pathlib import Path
 
-from ancf.files import write_json_atomic
+from problem.files import write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
 CACHE_DIR = ROOT / "reports" / "cache"
@@ -52,7 +52,7 @@ def library_versions() -> dict:
     return out
 
 
-PACKAGES = ("ancf", "reference", "meshes", "verify")      # this project's code, as far as a digest follows it
+PACKAGES = ("problem", "ancf", "reference", "meshes", "verify")      # this project's code, as far as a digest follows it
 
 
 def _module_file(name: str) -> Path | None:

@@ -16,7 +16,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ancf.problem import Boom, ProblemError, boom_from_dict, check_angle_deg, check_nodes
+from problem.boom import Boom, ProblemError, boom_from_dict, check_angle_deg, check_nodes
 from ancf.split import check_p
 from ancf.statics import check_method
 from reference import beam_theory

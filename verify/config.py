@@ -7,7 +7,7 @@ import math
 import re
 from pathlib import Path
 
-from ancf.problem import ProblemError, read_toml
+from problem.boom import ProblemError, read_toml
 
 
 class CampaignError(ValueError):
@@ -16,7 +16,7 @@ class CampaignError(ValueError):
 
 # The tables of a campaign file and their keys (values are checked by the code that reads each table:
 # verify/campaign.py, verify/dynamic.py, verify/split_study.py, verify/ancf_convergence.py; [boom] by
-# ancf.problem.boom_from_dict). Keys that are gone stay known, so that their reader can say what replaced them.
+# problem.boom.boom_from_dict). Keys that are gone stay known, so that their reader can say what replaced them.
 STATIC_KEYS = ("angles_deg", "tip_masses", "node_counts", "elements", "method", "p", "second_order", "split_p")
 REFERENCE_KEYS = ("solid_levels", "support", "check_support", "nonlinear_levels", "judged_by", "ranks",
                   "nonlinear_level")
@@ -27,7 +27,7 @@ SPLIT_STUDY_KEYS = ("p_values", "node_counts", "dynamic_nodes", "dynamic_t_end",
                     "dynamic_tip_masses")
 TABLES = {
     "campaign": ("name", "title", "paraview"),
-    "boom": None,                                   # ancf.problem.boom_from_dict knows its fields
+    "boom": None,                                   # problem.boom.boom_from_dict knows its fields
     "static": STATIC_KEYS,
     "reference": REFERENCE_KEYS,
     "acceptance": ("gated_nodes", "tolerance", "reference_error_target", "support_target", "dynamic", "element_row"),

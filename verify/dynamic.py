@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ancf import luffing
-from ancf.problem import Boom, check_nodes
+from problem import luffing
+from problem.boom import Boom, check_nodes
 
 from . import ancf_cases, dynamic_metrics, solid_process
 from .config import CampaignError, element_names, numbers

@@ -27,12 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf import luffing
+from problem import luffing
 from ancf.assembly import assemble, centre_line
-from ancf.problem import Boom, boom_from_dict, frame
+from problem.boom import Boom, boom_from_dict, frame
 from ancf.statics import newton
 
-from ancf.files import atomic_directory
+from problem.files import atomic_directory
 
 from . import solid_process, xdmf
 from .cache import case_key, code_digest, file_digest

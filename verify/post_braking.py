@@ -45,7 +45,9 @@ import math
 
 import numpy as np
 
-from ancf import dynamics, luffing
+from ancf import dynamics
+
+from problem import luffing
 from ancf.assembly import assemble
 
 from . import ancf_cases

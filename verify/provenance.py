@@ -8,14 +8,14 @@ import datetime
 import platform
 import subprocess
 
-from .cache import ROOT, library_versions
+from .cache import PACKAGES, ROOT, library_versions
 
 
 def _git() -> str:
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                                 text=True, timeout=10).stdout.strip() or "unknown"
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--", "ancf", "reference", "meshes", "verify"],
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--", *PACKAGES],
                                     cwd=ROOT, capture_output=True, text=True, timeout=10).stdout.strip())
     except (OSError, subprocess.SubprocessError):
         commit, dirty = "unknown", False

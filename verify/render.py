@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ancf.assembly import assemble, centre_line
-from ancf.problem import Boom, frame
+from problem.boom import Boom, frame
 from ancf.statics import newton
 
 

@@ -24,7 +24,7 @@ import matplotlib.ticker  # noqa: E402,F401 (matplotlib.ticker.NullFormatter)
 
 from . import dynamic as dynamic_part  # noqa: E402
 from . import elements, metrics, split_study, stored  # noqa: E402
-from ancf.files import atomic_directory, write_json_atomic, write_text_atomic  # noqa: E402
+from problem.files import atomic_directory, write_json_atomic, write_text_atomic  # noqa: E402
 
 from .cache import ROOT  # noqa: E402
 
@@ -463,7 +463,7 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     md += ["", "## Provenance", "", "```", json.dumps(prov, indent=1, sort_keys=True), "```", ""]
 
     final = out
-    with atomic_directory(final) as out:           # the report is moved into place whole (ancf/files.py)
+    with atomic_directory(final) as out:           # the report is moved into place whole (problem/files.py)
         for name, png in figures.items():
             write_text_atomic(out / name, png, mode="wb")
         judged = metrics.judged_element(results)
@@ -565,7 +565,7 @@ def _figure_html(name: str, data: bytes, caption: str, font_px: float | None = N
 
 def captions_for(c, figures, results) -> dict:
     """Each figure's caption, naming the paper's figure it reproduces (or that it has none)."""
-    from ancf.problem import PAPER
+    from problem.boom import PAPER
     own = {k: v for k, v in results["campaign"]["boom"].items() if k != "tip_mass"}
     papers_boom = own == {k: v for k, v in dataclasses.asdict(PAPER).items() if k != "tip_mass"}
     which = (lambda label: f"the paper's {label}") if papers_boom else (
@@ -763,11 +763,11 @@ def _gif(fig, draw, frames, duration_ms: float, colors: int = 96) -> bytes:
 def figure_animation(dyn, boom, n_nodes):
     """GIF of the luffing motion: the ANCF centre line and the solid's tip, deflections magnified, with
     w(t) beside it; (gif bytes, caption, smallest font in px) or None when no run kept its shape."""
-    from ancf import luffing
+    from problem import luffing
     run, solid = animation_run(dyn, n_nodes)
     if run is None:
         return None
-    from ancf.problem import boom_from_dict, frame
+    from problem.boom import boom_from_dict, frame
     from .ancf_cases import shape_of
     t_shape, r, d = shape_of(run, boom_from_dict(boom))        # positions and deflections, every frame
     step = max(1, round(ANIMATION_FRAME_S / max(np.diff(t_shape).mean(), 1e-12))) if len(t_shape) > 1 else 1

@@ -19,9 +19,11 @@ import time
 
 import numpy as np
 
-from ancf import dynamics, luffing
+from ancf import dynamics
+
+from problem import luffing
 from ancf.assembly import assemble
-from ancf.problem import check_nodes
+from problem.boom import check_nodes
 from ancf.split import check_p
 from ancf.statics import newton, split_iteration
 
