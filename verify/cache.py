@@ -52,7 +52,7 @@ def library_versions() -> dict:
     return out
 
 
-PACKAGES = ("problem", "ancf", "reference", "meshes", "verify")      # this project's code, as far as a digest follows it
+PACKAGES = ("problem", "ancf", "reference", "meshes", "verify")   # this project's code, as far as a digest follows it
 
 
 def _module_file(name: str) -> Path | None:
