@@ -168,6 +168,17 @@ def test_report_refuses_results_that_no_longer_give_their_verdict(stored, tmp_pa
     assert out.returncode == 1 and "numbers differ" in out.stderr
 
 
+@pytest.mark.parametrize("factor,accepted", [(1 + 4e-16, True), (1 + 1e-7, False)])
+def test_a_stored_verdict_is_held_to_round_off_not_to_the_last_bit(stored, factor, accepted):
+    """A verdict judged again on another machine differs at round-off (Debian 12's numpy 1.24 against
+    Debian 13's numpy 2: some 1e-16 relative) and is the same verdict; a number moved by 1e-7 is not."""
+    from verify.report import _verdict_difference
+    kept = json.loads(json.dumps(stored["verdict"]))
+    row = kept["static"]["rows"][0]
+    row["rel_error"] *= factor
+    assert (_verdict_difference(kept, stored["verdict"]) is None) == accepted
+
+
 @pytest.mark.parametrize("attack,message", [
     (lambda d: d["results"]["ancf"][0].update(w_ancf=float("nan")), r"results.ancf\[0\].w_ancf is not a finite"),
     (lambda d: d["results"]["ancf"][0].pop("w_ancf"), "the field 'w_ancf' is missing"),

@@ -187,6 +187,13 @@ def cmd_baseline(args) -> int:
     return main(write=args.write)
 
 
+def cmd_compare(args) -> int:
+    from .compare import main
+    if not 0 <= args.rtol < 1:
+        raise ValueError(f"--rtol must be a fraction in [0, 1), got {args.rtol}")
+    return main(args.old, args.new, args.rtol)
+
+
 def main(argv=None) -> int:
     prog = "boomcheck" if Path(sys.argv[0]).name == "boomcheck" else "python -m verify"
     parser = argparse.ArgumentParser(prog=prog, description=__doc__,
@@ -236,6 +243,13 @@ def main(argv=None) -> int:
     p.add_argument("--write", action="store_true",
                    help="rewrite verify/baseline/paper-quick.json after an intended change")
     p.set_defaults(run=cmd_baseline)
+    p = sub.add_parser("compare", help="two campaigns' results, number by number (exit 1 when they differ)",
+                       description="Compare every number of two results.json files (with their results.npz), "
+                       "wall times, cache keys and provenance left out.")
+    p.add_argument("old", type=Path, help="the first results.json")
+    p.add_argument("new", type=Path, help="the second results.json")
+    p.add_argument("--rtol", type=float, default=0.0, help="relative tolerance (default 0: bit for bit)")
+    p.set_defaults(run=cmd_compare)
     args = parser.parse_args(argv)
     try:
         return args.run(args)

@@ -292,14 +292,21 @@ def _not_finite(x, where: str) -> str | None:
     return None
 
 
+# A verdict judged again on another machine (another numpy, BLAS or Python) differs from the stored one
+# at round-off, some 1e-15 relative; an edited number differs by far more.
+VERDICT_RTOL = 1e-9
+
+
 def _verdict_difference(kept: dict, verdict: dict) -> str | None:
-    """What differs between a stored verdict and the one judged again, naming the part; None if equal."""
-    canon = lambda x: json.dumps(x, sort_keys=True, default=float)
-    if canon(kept) == canon(verdict):
+    """What differs between a stored verdict and the one judged again, naming the part; None if they
+    agree (every number within VERDICT_RTOL, everything else equal)."""
+    from .compare import differences
+    same = lambda a, b: not differences({"v": a}, {"v": b}, rtol=VERDICT_RTOL)
+    if same(kept, verdict):
         return None
     for part in ("static", "dynamic", "second_order", "element"):
         a, b = kept.get(part), verdict.get(part)
-        if canon(a) == canon(b):
+        if same(a, b):
             continue
         if not isinstance(a, dict) or not isinstance(b, dict):
             return f"{part}: stored {'none' if not a else 'present'}, judged again {'none' if not b else 'present'}"
