@@ -5,36 +5,17 @@ The equations of motion in fixed-frame coordinates e, with the prescribed angle 
     M e_tt + K_g(phi) (e - e0(phi)) = Q_g + Q_M(e) - C_e(e)^T lambda,     C(e, t) = 0
 
 K_g(phi) = P K P^T, P = I (x) R(phi): the strain is measured in the floating frame turning with phi(t).
+M commutes with P, so the step matrix A = M / (beta dt^2) + K (K_bar of eq. 62) is constant and
+factorized once per step size (`newmark`). Everything nonlinear acts on the 12 local coordinates E
+(ancf.constraints), so each step condenses exactly onto 19 equations in (u_E, lambda) (`StepEquations`):
 
-Efficiency. M = m (x) I_3 commutes with P, so the effective matrix of a Newmark step is
-A_g = M / (beta dt^2) + K_g(phi) = P A P^T with the constant A = M / (beta dt^2) + K. A is factorized
-once per step size. Everything nonlinear (the 7 constraints, the moment of eq. 29) acts on 12
-coordinates E only: A1's r, r_y and A2's r, r_y. With b = M (e_hat - e0) / (beta dt^2) + Q_g
-(e_hat the Newmark predictor) the step's equation A_g (e - e0) = b + E g is solved exactly as
+    F = u_E - E^T y - W_g g(u_E, lambda) = 0,   C(e0 + u, t) = 0,   y = A_g^{-1} b,  W_g = E^T A_g^{-1} E,
 
-    e - e0 = y + A_g^{-1} E g,     y = A_g^{-1} b,     g = E^T (Q_M - C_e^T lambda),
+solved by `step_newton` (exact tangent), `frozen_tangent` (ours, linear convergence) or the paper's
+split iteration of section 2.5 (ancf.split, an approximation of each step). Velocity jumps of phi(t)
+are impulses (BENCHMARK.md section 4: `impulse`, then `consistent_acceleration`).
 
-with one sparse solve for y per step and A_g^{-1} E = P Z R_b^T, R_b = I_4 (x) R, Z = A^{-1} E
-computed once (Woodbury/static condensation onto E). What is left are 19 equations in (u_E, lambda),
-with W_g = E^T A_g^{-1} E = R_b W R_b^T (12 x 12):
-
-    F = u_E - E^T y - W_g g(u_E, lambda) = 0,     C(e0 + u, t) = 0,
-
-the Schur complement of the full 12N + 7 system on E. They are solved by Newton (exact tangent:
-constraint curvature and moment stiffness; this is Newton on the full system, condensed without
-approximation) or by a frozen-tangent Newton of our own (`frozen-tangent`: constraints linearized at
-the previous iterate, moment force taken there, curvature and moment stiffness left out; it
-converges to the same solution, linearly). Either way an iteration costs one 19 x 19 solve.
-
-The paper solves eq. 62 "by the method of section 2.5" (`split-iteration`, ancf.split): eq. 62 has
-the form of eq. 37 with K_bar = A for K and F_bar for the loads, so the same split (eq. 40), the same
-fixed point of eq. 56 on second-order Taylor polynomials in (e_D, lambda) at the step's rigid
-configuration (e_Dr at phi(t + dt), lambda = 0), and the same first-order linearization of eqs. 30-36
-and of eq. 51's second row give the step's e. A_RR is factorized once per step size beside A. This
-is an approximation of each step; the difference from Newton per step is what it costs.
-
-Velocity jumps of phi(t) are impulses (BENCHMARK.md section 4): `impulse` solves M dv = C_e^T Lambda,
-C_e (v + dv) = -C_t just after; Newmark then restarts from `consistent_acceleration`.
+The condensation and the three step methods in full: docs/newmark_step.md.
 """
 from __future__ import annotations
 
@@ -58,7 +39,7 @@ from problem.files import write_text_atomic
 from .assembly import DEFAULT_ELEMENT, ELEMENTS, BoomModel, assemble, node_dofs, rotate, unrotate
 from problem.boom import Boom, frame
 from .statics import ConvergenceError
-from .statics import newton as static_newton
+from .statics import static_newton
 from .statics import second_order_newton
 
 BETA, GAMMA = 0.25, 0.5       # eqs. 59, 60 (and after eq. 61): the trapezoidal rule, no numerical damping
@@ -177,8 +158,9 @@ def _iterate(eq: StepEquations, u_local, lam, tol, max_iter, exact):
         f"(tolerance {tol_u:.1e} m), constraint residual {c_res:.3e} (tolerance {tol_c:.1e})")
 
 
-def newton(eq: StepEquations, u_local, lam, tol=1e-14, max_iter=50):
-    """Full Newton on a step: exact tangent, quadratic convergence.
+def step_newton(eq: StepEquations, u_local, lam, tol=1e-14, max_iter=50):
+    """Full Newton on the condensed equations of one Newmark step (eq. 62): exact tangent, quadratic
+    convergence.
 
     Returns u_E, lambda, g, the iterations (linear solves) and max |C| at the solution."""
     return _iterate(eq, u_local, lam, tol, max_iter, exact=True)
@@ -188,12 +170,12 @@ def frozen_tangent(eq: StepEquations, u_local, lam, tol=1e-14, max_iter=50):
     """A frozen-tangent Newton on a step, ours and not the paper's: each iteration solves the
     constraints linearized at the previous iterate, C + C_e de = 0, with the moment force of eq. 29
     taken there; curvature and moment stiffness are left out, so convergence is linear.
-    Returns as `newton`."""
+    Returns as `step_newton`."""
     return _iterate(eq, u_local, lam, tol, max_iter, exact=False)
 
 
 METHODS = ("newton", "frozen-tangent", "split-iteration")
-_ITERATIONS = {"newton": newton, "frozen-tangent": frozen_tangent}
+_ITERATIONS = {"newton": step_newton, "frozen-tangent": frozen_tangent}
 
 
 def check_method(method) -> str:

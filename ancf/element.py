@@ -20,7 +20,7 @@ N_ELEM = 24      # coordinates per element
 
 
 def shape_functions(xi, y, z, l):
-    """s_1..s_8 of eqs. 3-10 at xi = x / l, and their derivatives by x, y, z (each shape (..., 8))."""
+    """s_1..s_8 of eqs. 3-9 at xi = x / l, and their derivatives by x, y, z (each shape (..., 8))."""
     xi, y, z = np.broadcast_arrays(np.asarray(xi, float), np.asarray(y, float), np.asarray(z, float))
     zero = np.zeros_like(xi)
     s = np.stack([1 - 3 * xi**2 + 2 * xi**3,
@@ -44,14 +44,17 @@ def shape_functions(xi, y, z, l):
     return s, s_x, s_y, s_z
 
 
-def _read_only(a):
-    """Cached element arrays are shared: make them immutable."""
+def read_only(a):
+    """`a`, made immutable in place and returned: the element matrices are cached (lru_cache) and
+    shared by every model with the same element dimensions and material, so no caller may write into them."""
     a.setflags(write=False)
     return a
 
 
-def _gauss_box(n_x, n_yz, l, h, w):
-    """Tensor Gauss rule on [0, l] x [-h/2, h/2] x [-w/2, w/2]: points (xi, y, z) and weights."""
+def gauss_box(n_x, n_yz, l, h, w):
+    """The tensor Gauss-Legendre rule on an element's volume [0, l] x [-h/2, h/2] x [-w/2, w/2]: n_x
+    points along x (exact to degree 2 n_x - 1) times n_yz in y and in z. Returns the points as
+    (xi = x / l, y, z) and their weights (summing to l h w), each flattened to n_x n_yz^2 entries."""
     gx, wx = np.polynomial.legendre.leggauss(n_x)
     gy, wy = np.polynomial.legendre.leggauss(n_yz)
     xi, y, z = np.meshgrid((gx + 1) / 2, gy * h / 2, gy * w / 2, indexing="ij")
@@ -66,9 +69,9 @@ def scalar_mass(l, h, w, rho):
     s_i s_j is of degree 6 in x and 2 in y, z: 4 Gauss points along x (exact to degree 7) and 2 in
     y and z (exact to degree 3) integrate it exactly.
     """
-    xi, y, z, weight = _gauss_box(4, 2, l, h, w)
+    xi, y, z, weight = gauss_box(4, 2, l, h, w)
     s = shape_functions(xi, y, z, l)[0]
-    return _read_only(rho * np.einsum("q,qi,qj->ij", weight, s, s))
+    return read_only(rho * np.einsum("q,qi,qj->ij", weight, s, s))
 
 
 def mass_matrix(l, h, w, rho):
@@ -82,9 +85,9 @@ def scalar_weight(l, h, w, rho):
 
     s_i is cubic in x and linear in y, z: the mass rule (4 x 2 x 2) is exact.
     """
-    xi, y, z, weight = _gauss_box(4, 2, l, h, w)
+    xi, y, z, weight = gauss_box(4, 2, l, h, w)
     s = shape_functions(xi, y, z, l)[0]
-    return _read_only(rho * weight @ s)
+    return read_only(rho * weight @ s)
 
 
 def strain_matrix(xi, y, z, l):
@@ -117,10 +120,10 @@ def stiffness_matrix(l, h, w, E):
     Entries of B are at most quadratic in x and linear in y, z, so B^T Q B is of degree 4 in x and 2
     in y, z: 3 Gauss points along x (exact to degree 5) and 2 in y and z integrate it exactly.
     """
-    xi, y, z, weight = _gauss_box(3, 2, l, h, w)
+    xi, y, z, weight = gauss_box(3, 2, l, h, w)
     B = strain_matrix(xi, y, z, l)
     K = np.einsum("q,qai,ab,qbj->ij", weight, B, elasticity_matrix(E), B)
-    return _read_only(0.5 * (K + K.T))
+    return read_only(0.5 * (K + K.T))
 
 
 def reference_coordinates(x_a, x_b, offset=(0.0, 0.0, 0.0)):

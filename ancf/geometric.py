@@ -1,66 +1,20 @@
 """Second-order ANCF-FFR: the geometric stiffness K_sigma of the axial force (not in the paper).
 
-The paper's strain (eqs. 14-16) is the small (Cauchy) strain of u = S (e - e0) in the floating frame,
-so its K (eq. 21) cannot see that an axial force changes the bending stiffness (the P-delta effect).
-This module adds the first term that can, and keeps everything else of the model as it is.
+The paper's small strain (eqs. 14-16) cannot see that an axial force N(x) changes the bending
+stiffness (P-delta). This module adds the consistent geometric stiffness of the element's own shape
+functions, from the quadratic part of the Green-Lagrange axial strain under sigma_xx = N(x) / A
+added to the strain energy (eqs. 19-20):
 
-Derivation (ours). The Green-Lagrange axial strain of the displacement u(x, y, z) is
+    K_sigma = int_V N(x) / A  S_,x^T S_,x  dV = k_sigma (x) I_3    (8 x 8 k_sigma per element),
 
-    E_xx = u_x,x + 1/2 u_,x . u_,x.
+symmetric, linear in N, and the same in the floating and the fixed frame (it commutes with P). N(x)
+comes from the equilibrium of the part of the boom beyond x, N(x) = t(x) . F(x), with
+F(x) = rho A g (L - x) + m g + [x < |A1A2|] F_A2 (F_A2 the pin force, -lambda of eqs. 34-36) and t
+the rigid or the deformed tangent. Per element, 3 x 2 x 2 Gauss points integrate k_sigma exactly for
+N linear in x. Statics: ancf.statics.second_order_newton (a fixed point on (u, N)); dynamics:
+`DynamicSigma` (K_sigma u of the last step on the right side of the Newmark step).
 
-Under the axial stress of the linear solution, taken uniform over the section, sigma_xx = N(x) / A,
-the quadratic part adds to the strain energy (eq. 13's integral over the element volume)
-
-    U_sigma = 1/2 int_V N(x) / A  u_,x . u_,x  dV,
-
-and with u_,x = S_,x (e - e0) (eq. 10; S_,x = [s_1,x I, ..., s_8,x I], the x-derivatives of eqs. 3-9)
-
-    U_sigma = 1/2 (e - e0)^T K_sigma (e - e0),   K_sigma = int_V N(x) / A  S_,x^T S_,x  dV = k_sigma (x) I_3,
-    (k_sigma)_ij = int_V N(x) / A  s_i,x s_j,x  dV          (8 x 8 per element; 4 x 4 blocks per node).
-
-This is the consistent geometric stiffness for the element's own shape functions (eq. 10), section
-terms included (s_3,x = -y / l etc.: the gradients r_y, r_z stretch too). Properties the tests check:
-it is symmetric, linear in N and zero for N = 0; being k (x) I_3 it commutes with P = I (x) R(phi),
-P K_sigma P^T = K_sigma, so it is the same matrix in the floating and the fixed frame. Left out: the
-bending and shear parts of the initial stress and the remaining quadratic strain terms (E_yy, ...,
-the shear strains' products), of higher order in the slopes for a slender beam.
-
-Gauss rule: s_i,x s_j,x is of degree 4 in x and 2 in y, z, and N is linear on an element (below), so
-3 points along x and 2 in y and z integrate k_sigma exactly (a deformed tangent makes N non-polynomial:
-the same rule, then an approximation).
-
-The axial force N(x) by equilibrium of the part of the boom beyond x (ours, statically exact for the
-loads of eqs. 25, 29 and the tip mass; the moment M_B has no force):
-
-    N(x) = t(x) . F(x),   F(x) = rho A g (L - x) + m g + [x < |A1A2|] F_A2,
-
-with g = (0, -g, 0) (fixed frame), m the tip mass, F_A2 = -lambda_(34, 35, 36) the pin force on A2
-(the constraint force of eqs. 34-36; our lambda's sign, ancf.statics), and t the boom's tangent: the
-rigid e_x(phi) in the first pass, the deformed r_x / |r_x| of the previous solution in the next ones.
-An axial force from the constitutive law (E A u_x,x) would not do: the nodal r_x is shared at A2, so
-the element cannot carry the jump of N that the pin force makes there.
-
-Statics (ancf.statics.second_order_newton): eq. 37 with K + K_sigma, the moment stiffness and the
-constraint curvature exact, N(x) taken from the solution itself, on the one condensation and
-factorization of the linear K (ancf.statics, ancf.split) for every angle and tip mass: K_sigma u is
-moved to the right side and the pair (u, N) iterated to a fixed point, each pass a linear-model
-Newton solve with the loads Q_g - K_sigma(N_k) u_k. The first pass is the linear solution; the passes
-contract by about the ratio of the axial force to the buckling load.
-
-Dynamics (`DynamicSigma`, used by ancf.dynamics.simulate(second_order=True)): N(x, t) with the rigid
-tangent e_x(phi(t)) and the pin force of the current multipliers, so that
-K_sigma(t) = g_x(phi) K_load + F_A2(t) . e_x K_pin with two constant matrices (N = rho A (L - x) + m,
-and N = 1 on A1-A2); g_x = -g sin phi. The Newmark matrix A = M / (beta dt^2) + K keeps its one
-factorization: K_sigma u goes to the right side of each step at the last step's displacement u_n
-(ancf.dynamics.newmark_step), so the step solves A u = b - K_sigma u_n instead of (A + K_sigma) u = b.
-The difference, A^{-1} K_sigma (u_(n+1) - u_n), is small: K_sigma is a few percent of K in the bending
-modes it changes and A = M / (beta dt^2) + K exceeds K; at the Newmark predictor (u_n + dt v_n + dt^2 / 2 a_n) instead,
-the stiff modes' accelerations made it unstable at N = 200. The tests repeat the step with
-u_n replaced by the step's own u until it is stationary (the exact (A + K_sigma) u = b, at one more
-solve per pass) and compare the two. The static start (ancf.dynamics.initial_state) is
-ancf.statics.second_order_newton with the rigid
-tangent, the dynamics' own axial force; the deformed tangent of the static table adds the transverse loads'
-component along the slope (at phi = 0 the only axial force), which the dynamics leaves out.
+The derivation, its assumptions and what it leaves out: docs/geometric_stiffness.md.
 """
 from __future__ import annotations
 
@@ -81,7 +35,7 @@ PIN_FORCE = slice(4, 7)     # lambda of eqs. 34-36: minus the pin force on A2's 
 def _section_products(l: float, h: float, w: float):
     """Gauss points xi_q along x (3), G_q = w_q int_A s_,x s_,x^T dA / A (3 x 8 x 8), so that
     k_sigma = sum_q N(x_q) G_q (exact for N linear in x, module doc), and s_,x on the axis (3 x 8)."""
-    xi, y, z, weight = element._gauss_box(3, 2, l, h, w)
+    xi, y, z, weight = element.gauss_box(3, 2, l, h, w)
     s_x = element.shape_functions(xi, y, z, l)[1]                   # (12, 8)
     G = np.einsum("q,qi,qj->qij", weight / (h * w), s_x, s_x).reshape(3, 4, 8, 8).sum(axis=1)
     xi_x = xi.reshape(3, 4)[:, 0]

@@ -1,40 +1,22 @@
 """The paper's split iteration (section 2.5, eqs. 40-57) on any linear system with the boom's constraints.
 
-Statics (eq. 37) and every Newmark step (eq. 62) have the same form, in fixed-frame displacements
-u = e - e0(phi) and with our sign of lambda (eq. 37 writes + Pi_e lambda; we write - C_e^T lambda, so
-our lambda is minus the paper's; the formulas below are ours in that respect only):
+Statics (eq. 37) and every Newmark step (eq. 62) have the form, in fixed-frame displacements
+u = e - e0(phi) and with our lambda (minus the paper's),
 
-    A_g u = b + Q_M(e) - C_e(e)^T lambda,    C(e) = 0          (eqs. 37 and 30-36; eq. 62: A = K_bar)
+    A_g u = b + Q_M(e) - C_e(e)^T lambda,    C(e) = 0,    A_g = P A P^T   (A = K, or K_bar of eq. 62)
 
-with A_g = P A P^T, A constant in the floating frame (K, or M / (beta dt^2) + K). The index sets of
-eq. 40: N1, the dependent coordinates e_D, are A1's r1, r2, r3, r_y3 and A2's r1, r2, r3 (the paper's
-e1, e2, e3, e9, e13, e14, e15 when A2 is node 2); N2, e_R, is the rest. Each set is a union of whole
-3-vectors or of the (r1, r2) and r3 parts of one, which the rotation P about r3 maps into themselves:
-A_RR^{-1} is the floating-frame factorization turned by P, once per matrix A for every angle.
+with A constant in the floating frame. Split by eq. 40 into e_D (N1: A1's r, r_y3 and A2's r) and
+e_R (N2), with X = A1's and A2's r_y1, r_y2 the four coordinates of e_R that forces act on, eq. 51
+condenses exactly onto (u_D, X, lambda) (`Condensation` once per A, `Condensed` at an angle):
 
-The forces of the right side act on 11 of the 12 local coordinates (A1's r, r_y and A2's r, r_y;
-ancf.constraints): on all of e_D, and on four of e_R, X = A1's r_y1, r_y2 and A2's
-r_y1, r_y2 (the constraint force of eq. 30 and the moment of eq. 29). The rows of eq. 51 then read
+    u_R = y0 + Y u_D + Z f_R(X, u_D, lambda),    S u_D + T f_R = h + f_D(X, u_D, lambda).
 
-    e_R:  u_R = y0 + Y u_D + Z f_R(X, u_D, lambda),   y0 = A_RR^{-1} b_R, Y = -A_RR^{-1} A_RD, Z = A_RR^{-1} E_X
-    e_D:  S u_D + T f_R = h + f_D(X, u_D, lambda),    S = A_DD + A_DR Y, T = A_DR Z, h = b_D - A_DR y0
+`paper_split` is the paper's method: the fixed point of eq. 56 (parameter p) on second-order Taylor
+polynomials in delta = (u_D, lambda), eq. 57, then eqs. 30-36 and eq. 51's e_D row linearized and
+solved for delta: an approximation of eq. 37. `condensed_newton` is exact Newton on the same 18
+condensed unknowns, which are eq. 37 without approximation.
 
-(the first row solved for u_R exactly as eq. 56 does with K_R^R; condensing it onto X is ours and
-changes nothing: eq. 56 acts row by row, and only X enters the forces).
-
-The paper's method (`paper_split`): with delta = (u_D, lambda), the right side of eq. 56 is expanded
-to second order in delta at (e_Dr, 0) before each iteration (e_Dr, printed as the paper's "(59)", is
-e0's dependent part, u_D = 0); the iteration
-
-    X^(k+1) = (1 - p) [y0_X + Y_X u_D + Z_X f_R(X^(k), delta)] + p X^(k)          (eq. 56)
-
-runs on quadratic polynomials in delta until it is stationary: X = X(delta), the second-order
-Taylor series of eq. 57. Then the constraints 30-36 and the e_D row of eq. 51, with eq. 57 put in,
-are linearized to first order at delta = 0 and solved for delta (14 unknowns); e_R follows from
-eq. 57 at that delta. This is an approximation of eq. 37: its residual is what it leaves out.
-
-`newton` is exact Newton on the same condensed equations (u_D, X, lambda: 18 unknowns), which are
-eq. 37 without approximation (condensation is exact).
+The derivation, the blocks and the index sets in full: docs/split_iteration.md.
 """
 from __future__ import annotations
 
@@ -126,7 +108,7 @@ def condense(A: sp.spmatrix, model: BoomModel) -> Condensation:
 
 @dataclass(frozen=True)
 class Condensed:
-    """The condensed eq. 51 at one angle in the fixed frame (see the module doc)."""
+    """The condensed eq. 51 at one angle in the fixed frame (module doc; docs/split_iteration.md)."""
 
     x0: np.ndarray            # the rigid configuration's 12 local coordinates, E^T e0(phi)
     y0_bar: np.ndarray        # A_RR^{-1} b_R, floating frame (for the whole of e_R)
@@ -175,9 +157,10 @@ def _local(q: Condensed, u_D, X):
 
 # --- exact Newton on the condensed equations -------------------------------------------------------
 
-def newton(q: Condensed, u_D, X, lam, max_iter=25):
-    """Newton on F1 = X - y0_X - Y_X u_D - Z_X f_R = 0, F2 = S u_D + T f_R - h - f_D = 0, C = 0
-    (exact tangent: constraint curvature and moment stiffness). Returns u_D, X, lambda, f_R, the
+def condensed_newton(q: Condensed, u_D, X, lam, max_iter=25):
+    """Newton on the condensed eq. 37 (or eq. 62): F1 = X - y0_X - Y_X u_D - Z_X f_R = 0,
+    F2 = S u_D + T f_R - h - f_D = 0, C = 0 (exact tangent: constraint curvature and moment
+    stiffness). Returns u_D, X, lambda, f_R, the
     iterations and whether it converged: its step (u_D, X, lambda, each block relative to itself)
     reached round-off, or stagnated below STUCK (ancf.stopping). Whether the result solves eq. 37 is
     judged on the full equations (ancf.statics)."""
@@ -296,7 +279,7 @@ def _relative_change(change, value) -> float:
 
 
 def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
-    """The paper's split iteration (see the module doc). Returns u_D, X, lambda, f_R (all at the
+    """The paper's split iteration (module doc; docs/split_iteration.md). Returns u_D, X, lambda, f_R (all at the
     solved delta; f_R from the second-order series), the number of iterations of eq. 56 and whether
     its fixed point settled within max_iter: every coefficient's change below tol of its size, or
     stagnant at round-off below STUCK (ancf.stopping)."""

@@ -9,21 +9,21 @@ Our lambda is minus the paper's (eq. 37 writes + Pi_e lambda on the right side; 
 K_g = P K P^T is constant at a given angle (the strain is measured in the rigid, floating frame), so
 the only nonlinearities are the constraints and the moment of eq. 29.
 
-* `newton`: Newton's method on (e, lambda) with the exact tangent (constraint curvature and moment
-  stiffness included), converging quadratically to round-off. It runs on eq. 37 condensed onto the
-  coordinates the constraints and the moment touch (ancf.split; exact, no approximation): K_R^R, in
-  the floating frame, is factorized once per N for every angle and tip mass.
+* `static_newton` (method "newton"): Newton's method on (e, lambda) with the exact tangent
+  (constraint curvature and moment stiffness included), converging quadratically to round-off. It
+  runs on eq. 37 condensed onto the coordinates the constraints and the moment touch (ancf.split;
+  exact, no approximation): K_R^R, in the floating frame, is factorized once per N for every angle
+  and tip mass.
 * `split_iteration`: the paper's split iteration of section 2.5 (eqs. 40-57) as printed, parameter p
   in [0, 1), p = 0 the default (ancf.split). An approximation: it does not solve eq. 37 exactly, and
   `StaticSolution.residual` and `constraint_residual` say what it leaves out.
-* `partitioned_newton`: a coordinate-partitioned modified Newton of our own making, not the paper's
-  (it was called the split iteration here before the paper's text was used). The coordinates are
-  split by the index sets of eq. 40 into the seven dependent ones e_D and the rest e_i. Each
-  iteration (a) linearizes the constraints at the current iterate, which gives
-  B = [I; -C_d^{-1} C_i] with de = B de_i, (b) solves B^T K_g B de_i = -B^T r, the moment stiffness
-  and the constraint curvature left out, and (c) relaxes the step by its own factor `relaxation` in
-  (0, 2), then returns to C = 0 along e_D and takes lambda from the e_D rows. It converges to the
-  solution of eq. 37, linearly.
+* `partitioned_newton`: a coordinate-partitioned modified Newton of our own making: not the paper's
+  split iteration (`split_iteration` is that), though it splits the coordinates by the same index
+  sets of eq. 40, into the seven dependent ones e_D and the rest e_i. Each iteration (a) linearizes
+  the constraints at the current iterate, which gives B = [I; -C_d^{-1} C_i] with de = B de_i,
+  (b) solves B^T K_g B de_i = -B^T r, the moment stiffness and the constraint curvature left out, and
+  (c) relaxes the step by its own factor `relaxation` in (0, 2), then returns to C = 0 along e_D and
+  takes lambda from the e_D rows. It converges to the solution of eq. 37, linearly.
 """
 from __future__ import annotations
 
@@ -161,9 +161,9 @@ def _full_displacement(st: _Statics, c, q, u_D, X, f_X):
     return u
 
 
-def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
-           second_order: bool = False) -> StaticSolution:
-    """Newton with the exact tangent on the condensed eq. 37 (ancf.split.newton), from the rigid boom;
+def static_newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
+                  second_order: bool = False) -> StaticSolution:
+    """Newton with the exact tangent on the condensed eq. 37 (ancf.split.condensed_newton), from the rigid boom;
     the solution is checked on the full eq. 37. second_order: with the geometric stiffness of the
     axial force (second_order_newton; not the paper's model)."""
     if second_order:
@@ -172,7 +172,8 @@ def newton(model: BoomModel, phi: float, tol: float = 1e-14, max_iter: int = 25,
     st = _Statics(model, phi)
     c, q = st.condensed()
     zero7 = np.zeros(split.N_DEPENDENT)
-    u_D, X, lam, f_X, it, at_floor = split.newton(q, zero7, np.zeros(4), np.zeros(cons.N_CONSTRAINTS), max_iter)
+    u_D, X, lam, f_X, it, at_floor = split.condensed_newton(q, zero7, np.zeros(4), np.zeros(cons.N_CONSTRAINTS),
+                                                            max_iter)
     return st.solution(_full_displacement(st, c, q, u_D, X, f_X), lam, "newton", it, t0, tol, at_floor=at_floor)
 
 
@@ -231,8 +232,8 @@ def partitioned_newton(model: BoomModel, phi: float, relaxation: float = 1.0, to
                        max_iter: int = 200) -> StaticSolution:
     """Our coordinate-partitioned modified Newton (see the module doc), step relaxed by a factor in (0, 2).
 
-    Its tolerance is looser than Newton's: lambda comes from the e_D rows, where K u cancels, and the
-    force residual can stall near 1e-13 (N = 4, 50 kg, 90 deg)."""
+    Its tolerance is looser than Newton's: lambda comes from the e_D rows, where K u cancels, so the
+    force residual can stall above Newton's round-off floor."""
     relaxation = check_relaxation(relaxation)
     t0 = time.perf_counter()
     st = _Statics(model, phi)
@@ -267,7 +268,7 @@ ANDERSON_DEPTH = 3          # passes remembered by the acceleration of the fixed
 def second_order_newton(model: BoomModel, phi: float, tol: float = 1e-14, deformed: bool = True,
                         fixed_point_tol: float = FIXED_POINT_TOL, max_passes: int = MAX_PASSES) -> StaticSolution:
     """Second-order statics, (K + K_sigma(N)) u = loads with eq. 37's constraints and moment, N(x) from
-    the solution itself (module doc), on the linear model's one condensation of K:
+    the solution itself (ancf.geometric, docs/geometric_stiffness.md), on the linear model's one condensation of K:
 
         u_(k+1) = Newton on eq. 37 with the loads Q_g - K_sigma(N_k) u_k,   N_k = N(x) of (u_k, lambda_k),
 
@@ -288,7 +289,7 @@ def second_order_newton(model: BoomModel, phi: float, tol: float = 1e-14, deform
     for passes in range(1, max_passes + 1):
         q = split.with_load(c, q, Q_bar - geometric.sigma_force(model, N, unrotate(u, st.R)))
         # one Newton step per pass: the constraints' small curvature converges within the fixed point
-        u_D, X, lam, f_X, _, _ = split.newton(q, u_D, X, lam, 1)
+        u_D, X, lam, f_X, _, _ = split.condensed_newton(q, u_D, X, lam, 1)
         g = _full_displacement(st, c, q, u_D, X, f_X)
         change = stopping.relative(g - u, g)
         settled = change <= fixed_point_tol
@@ -321,7 +322,7 @@ def _anderson(outputs: list, residuals: list, g: np.ndarray, f: np.ndarray) -> n
     return g - dG @ gamma
 
 
-METHODS = {"newton": newton, "split-iteration": split_iteration, "partitioned-newton": partitioned_newton}
+METHODS = {"newton": static_newton, "split-iteration": split_iteration, "partitioned-newton": partitioned_newton}
 
 
 def check_method(method) -> str:

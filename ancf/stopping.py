@@ -7,8 +7,8 @@ loads' balance, so a fixed tolerance fails booms that have converged. So every i
 when its measure (a residual or a Newton step, relative to its own scale) has stopped falling: it has
 reached the round-off floor of that problem. A floor counts as converged only below STUCK = sqrt(eps)
 relative: above that the iteration is stuck (it oscillates, or it diverges slowly), not at round-off.
-For the paper's boom every solver reaches its tolerance before it stagnates, so the tolerance decides
-there as before.
+For the paper's boom every solver reaches its tolerance before it stagnates, so there the tolerance
+alone decides when an iteration stops.
 """
 from __future__ import annotations
 

@@ -101,7 +101,7 @@ def _timoshenko(boom, phi):
 
 
 def _discretization_errors(name, boom, phi, node_counts, limit):
-    return [abs(statics.newton(assemble(boom, n, name), phi).tip_deflection - limit) / abs(limit)
+    return [abs(statics.static_newton(assemble(boom, n, name), phi).tip_deflection - limit) / abs(limit)
             for n in node_counts]
 
 
@@ -109,7 +109,7 @@ def _discretization_errors(name, boom, phi, node_counts, limit):
 def test_it_converges_to_timoshenkos_beam_at_first_order(angle_deg, tip_mass):
     """Against the closed-form Timoshenko beam it discretizes (nu = 0.3, Cowper's k): the error falls
     with N over the paper's N = 4..28 at a fitted order near 1 (the jump of the axial and shear force
-    at A2, the module doc), and N = 400 is within 1e-5 of it."""
+    at A2, docs/assumed_shear.md), and N = 400 is within 1e-5 of it."""
     boom, phi = PAPER.with_(tip_mass=tip_mass), math.radians(angle_deg)
     limit = _timoshenko(boom, phi)
     nodes = [4, 10, 16, 22, 28]
@@ -137,7 +137,7 @@ def test_the_paper_element_converges_at_second_order_to_its_own_beam():
 @pytest.mark.parametrize("method", ["split", "partitioned", "second_order"])
 def test_every_static_solver_runs_on_it(method):
     model, phi = assemble(PAPER.with_(tip_mass=50.0), 10, NEW), math.radians(30.0)
-    w = statics.newton(model, phi).tip_deflection
+    w = statics.static_newton(model, phi).tip_deflection
     other = {"split": lambda: statics.split_iteration(model, phi),
              "partitioned": lambda: statics.partitioned_newton(model, phi),
              "second_order": lambda: statics.second_order_newton(model, phi)}[method]().tip_deflection

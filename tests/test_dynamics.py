@@ -144,7 +144,7 @@ def test_results_converge_at_second_order_as_dt_halves(model10):
 
 def test_released_deflection_oscillates_at_the_first_frequency_and_conserves_energy():
     free = assemble(Boom(gravity=0.0, bending_moment=0.0), 10)
-    sagged = statics.newton(assemble(Boom(bending_moment=0.0), 10), 0.0).e   # gravity's shape
+    sagged = statics.static_newton(assemble(Boom(bending_moment=0.0), 10), 0.0).e   # gravity's shape
     modes = dyn.natural_modes(free, 0.0, 4)
     f1 = modes.frequencies[np.argmax(modes.in_plane_fraction > 0.99)]    # first in-plane mode
     hold = luffing.held(0.0)

@@ -1,40 +1,62 @@
 """Progress of long steps (verify/progress.py): elapsed time and an estimate of what remains, a bar on
-a terminal, plain lines otherwise; the campaign's Runner feeds it."""
+a terminal, plain lines otherwise; the campaign's Runner feeds it. The tests drive the tracker's clock
+and its ticks themselves (Progress(clock=..., ticker=False)): no test waits on the wall clock."""
 import io
-import time
 
 from verify.cache import ResultCache
-from verify.campaign import Runner
+from verify.runner import Runner
 from verify.progress import Progress, Timings, bar, describe
+
+
+class FakeClock:
+    """A clock that moves only when told to (seconds)."""
+
+    def __init__(self, now: float = 1000.0):
+        self.now = now
+
+    def __call__(self) -> float:
+        return self.now
+
+    def advance(self, seconds: float) -> None:
+        self.now += seconds
 
 
 def test_plain_lines_name_the_step_its_elapsed_time_and_what_remains(tmp_path):
     timings = Timings(tmp_path / "timings.json")
     timings.put("solid-units", "solid paper", 60.0)
-    lines = []
-    p = Progress(lines.append, tty=False, timings=timings, interval=0.05, plain_after=0.1)
+    lines, clock = [], FakeClock()
+    p = Progress(lines.append, tty=False, timings=timings, interval=15.0, plain_after=10.0, clock=clock,
+                 ticker=False)
     token = p.start("solid paper", "solid-units")
-    time.sleep(0.4)
-    p.finish(token)
-    ticks = [ln for ln in lines if "solid paper" in ln]
-    assert ticks and all("\r" not in ln for ln in ticks)
-    assert "elapsed, about" in ticks[-1] and "left" in ticks[-1]
+    for seconds in (5.0, 7.0, 8.0, 7.0, 8.0):     # ticks at 5, 12, 20, 27 and 35 s after the start
+        clock.advance(seconds)
+        p.tick()
+    # none before plain_after (5 s) nor within an interval of the start (12 s) or of the last line (27 s)
+    assert lines == ["      ... solid paper: 20 s elapsed, about 40 s left",
+                     "      ... solid paper: 35 s elapsed, about 25 s left"]
+    assert p.finish(token) == 35.0
+    assert not p.tick()                            # nothing runs any more
+    assert Timings(tmp_path / "timings.json").get("solid-units", "solid paper") == 35.0
     # a step under a second is not worth an estimate: the last long duration stays
-    assert Timings(tmp_path / "timings.json").get("solid-units", "solid paper") == 60.0
+    token = p.start("solid paper", "solid-units")
+    clock.advance(0.5)
+    assert p.finish(token) == 0.5
+    assert Timings(tmp_path / "timings.json").get("solid-units", "solid paper") == 35.0
 
 
 def test_on_a_terminal_the_bar_is_redrawn_in_place_and_cleared_for_lines():
-    out = io.StringIO()
-    lines = []
-    p = Progress(lines.append, tty=True, stream=out, interval=0.05)
+    out, lines, clock = io.StringIO(), [], FakeClock()
+    p = Progress(lines.append, tty=True, stream=out, interval=0.5, clock=clock, ticker=False)
     p.timings.put("k", "step", 10.0)
     token = p.start("step", "k")
-    time.sleep(0.2)
-    p.line("a subprocess line")
+    clock.advance(3.0)
+    p.tick()
+    assert out.getvalue() == "\r\x1b[K[#######.................]  30 % step: 3 s elapsed, about 7 s left"
+    p.line("a subprocess line")                    # the bar cleared, the line emitted, the bar drawn again
     p.finish(token)
     drawn = out.getvalue()
-    assert "\r\x1b[K[" in drawn and "step: 0 s elapsed, about 10 s left" in drawn
-    assert drawn.endswith("\r\x1b[K")                    # nothing left on the line when no step runs
+    assert drawn.count("step: 3 s elapsed, about 7 s left") == 2
+    assert drawn.endswith("\r\x1b[K")              # nothing left on the line when no step runs
     assert lines == ["a subprocess line"]
 
 
@@ -45,8 +67,10 @@ def test_the_bar_and_the_words():
 
 
 def test_the_runner_keeps_the_duration_of_a_step_for_the_next_estimate(tmp_path):
-    lines = []
+    lines, clock = [], FakeClock()
     runner = Runner(ResultCache(tmp_path), force=False, progress=lines.append)
-    runner("a long step", "test-kind", {"x": 1}, "code", lambda: (time.sleep(1.05), {"value": 1})[1])
-    assert 1.0 <= Timings(tmp_path / "timings.json").get("test-kind", "a long step") < 5
+    # the Runner's own tracker (its line sink and its timings file beside the cache) on the fake clock
+    runner.tracker = Progress(runner.tracker.emit, timings=runner.tracker.timings, clock=clock, ticker=False)
+    runner("a long step", "test-kind", {"x": 1}, "code", lambda: (clock.advance(75.0), {"value": 1})[1])
+    assert Timings(tmp_path / "timings.json").get("test-kind", "a long step") == 75.0
     assert lines[0] == "[  1] a long step ..." and "done in" in lines[-1]

@@ -54,7 +54,7 @@ def test_the_report_in_a_1400_px_browser_window(report, tmp_path):
 
 
 def test_the_check_fails_on_a_broken_image_and_a_logged_error(tmp_path):
-    good = base64.b64encode((report_png := _tiny_png())).decode()
+    good = base64.b64encode(_tiny_png()).decode()
     page = tmp_path / "broken.html"
     page.write_text("<!doctype html><html><head><meta charset='utf-8'></head><body>"
                     "<nav id='contents'><a href='#nowhere'>dead link</a></nav>"
@@ -63,12 +63,20 @@ def test_the_check_fails_on_a_broken_image_and_a_logged_error(tmp_path):
                     f"<figure id='shrunk'><img src='data:image/png;base64,{good}' width='2' "
                     "data-min-font-px='12'></figure>"
                     "<script>console.error('something went wrong')</script></body></html>")
-    problems = browser.check(browser.probe(page, width=1400))
+    record = browser.probe(page, width=1400)
+    # what the probe measured in the page: the 40 px wide PNG decoded at its natural width, drawn 2 px
+    # wide where the page says so; the truncated one did not decode
+    images = {i["id"]: i for i in record["images"]}
+    assert (images["good"]["natural"], images["good"]["shown"], images["good"]["complete"]) == (40, 40, True)
+    assert (images["shrunk"]["natural"], images["shrunk"]["shown"]) == (40, 2)
+    assert images["broken"]["natural"] == 0
+    assert record["links"] == [{"href": "nowhere", "text": "dead link", "target": False}]
+    problems = browser.check(record)
     text = "\n".join(problems)
     assert "image broken did not decode" in text
-    assert "image shrunk: its smallest text is" in text and "image good" not in text
+    # 12 px text drawn at 2 / 40 of its size: 0.6 px on the screen (browser.check's font * shown / natural)
+    assert "image shrunk: its smallest text is 0.6 px" in text and "image good" not in text
     assert "contents link #nowhere" in text and "console.error: something went wrong" in text
-    assert report_png[:4] == b"\x89PNG"
 
 
 def _tiny_png():

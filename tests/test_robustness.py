@@ -40,6 +40,15 @@ def _boom(slender, E, scale=1.0, tip_mass=50.0):
 CASES = [(s, E, 1.0) for s in SLENDERNESS for E in MODULI] + [(300, 1e12, 0.25)]
 
 
+# Beyond small deformation the model is still eq. 37, solved to round-off by Newton (tol 1e-14): that
+# solution is the reference of the other methods there. Their distance from it, in units of the
+# horizontal w, is bounded by about 5 times the largest in this sweep (converged runs of 2026-12-17,
+# N = 28; both largest at L/h = 300, E = 1e10 Pa, 60 deg): the partitioned Newton, which solves eq. 37
+# to its force tolerance 1e-12, 1.2e-7; the split iteration, an approximation (eq. 57), 2.1e-4.
+WARNED_PARTITIONED = 1e-6
+WARNED_SPLIT = 1e-3
+
+
 @pytest.mark.parametrize("slender, E, scale", CASES)
 def test_statics_converges_and_is_sane_or_says_it_is_not(slender, E, scale):
     boom = _boom(slender, E, scale)
@@ -49,38 +58,58 @@ def test_statics_converges_and_is_sane_or_says_it_is_not(slender, E, scale):
     scale_w = max(abs(w) for w in beam.values())      # the boom's deflection: its w when horizontal
     coarse = assemble(boom, 4)
     for phi in ANGLES:
-        exact = statics.newton(model, phi)              # Newton must converge on every boom
-        statics.newton(coarse, phi)                     # also with few, long elements (worse conditioned)
+        exact = statics.static_newton(model, phi)       # Newton must converge on every boom
+        few = statics.static_newton(coarse, phi)        # also with few, long elements (worse conditioned)
         warning = statics.small_deformation_warning(model, exact.e, phi)
         if warning is not None:
             assert "not a prediction" in warning
-            for method in statics.METHODS.values():        # the others converge or say they did not
-                try:
-                    method(model, phi)
-                except statics.ConvergenceError as err:
-                    assert "did not" in str(err)
+            _converge_to_newton_or_fail_past_buckling(model, phi, exact.tip_deflection, scale_w)
             continue
         w = exact.tip_deflection
         error = abs(w - beam[phi]) / scale_w
         assert error < 0.01, (phi, w, beam[phi])
-        assert abs(statics.newton(finer, phi).tip_deflection - beam[phi]) / scale_w < error
-        split = statics.split_iteration(model, phi)
-        # an approximation, but an order finer than the element error of N = 28 that it serves
-        assert abs(split.tip_deflection - w) / scale_w < 0.1 * error
-        part = statics.partitioned_newton(model, phi)
-        assert part.tip_deflection == pytest.approx(w, rel=1e-7)
-        for method in statics.METHODS.values():
-            method(coarse, phi)
+        # the element converges: N = 4 (its locking) further from the beam than N = 28, N = 56 nearer
+        error_few = abs(few.tip_deflection - beam[phi]) / scale_w
+        assert abs(statics.static_newton(finer, phi).tip_deflection - beam[phi]) / scale_w < error < error_few
+        for m, reference, element_error in ((model, w, error), (coarse, few.tip_deflection, error_few)):
+            split = statics.split_iteration(m, phi)
+            # an approximation, but an order finer than the element error of the N that it serves
+            assert abs(split.tip_deflection - reference) / scale_w < 0.1 * element_error
+            part = statics.partitioned_newton(m, phi)
+            assert part.tip_deflection == pytest.approx(reference, rel=1e-7)
 
 
-def test_the_grid_has_both_kinds_of_boom():
-    # the sweep must test the sane results somewhere and the warning somewhere
-    kinds = set()
+def _converge_to_newton_or_fail_past_buckling(model, phi, w_newton, scale_w):
+    """On a warned boom the split iteration and the partitioned Newton either reach Newton's w within
+    their bound (WARNED_SPLIT, WARNED_PARTITIONED) or stop with their ConvergenceError, and that only
+    where the axial load exceeds the buckling load (statics.axial_load_ratio > 1; in this sweep
+    L/h = 300, E = 1e9 Pa at 90 deg, where both stop)."""
+    expected = {statics.split_iteration: (WARNED_SPLIT, "split-iteration: the fixed point of eq. 56 did not settle"),
+                statics.partitioned_newton: (WARNED_PARTITIONED, "partitioned-newton did not converge at phi")}
+    for method, (bound, message) in expected.items():
+        try:
+            w = method(model, phi).tip_deflection
+        except statics.ConvergenceError as err:
+            assert str(err).startswith(message), err
+            assert statics.axial_load_ratio(model.boom, phi) > 1.0, err
+            continue
+        assert abs(w - w_newton) / scale_w < bound, (method.__name__, w, w_newton)
+
+
+def test_the_warning_is_given_where_beam_theory_puts_w_beyond_small_deformation():
+    # At 0 deg the boom carries no axial load (axial_load_ratio is 0), so the warning turns on the
+    # deflection alone: it must be given exactly for the booms whose Timoshenko w (reference/
+    # beam_theory.py, the element's section constants) exceeds MAX_W_OVER_LENGTH of the length. The
+    # sweep needs both kinds, so that the statics test meets both of its branches.
+    beyond = []
     for slender, E, scale in CASES:
-        model = assemble(_boom(slender, E, scale), 10)
-        s = statics.newton(model, 0.0)
-        kinds.add(statics.small_deformation_warning(model, s.e, 0.0) is None)
-    assert kinds == {True, False}
+        boom = _boom(slender, E, scale)
+        model = assemble(boom, 28)
+        s = statics.static_newton(model, 0.0)
+        w_beam = beam_theory.tip_deflection(boom, 0.0, "timoshenko", nu=0.0, shear_coefficient=1.0)
+        beyond.append(abs(w_beam) / boom.length > statics.MAX_W_OVER_LENGTH)
+        assert (statics.small_deformation_warning(model, s.e, 0.0) is not None) == beyond[-1], (slender, E, scale)
+    assert set(beyond) == {True, False}
 
 
 @pytest.mark.parametrize("slender, E, scale", CASES)

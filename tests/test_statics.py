@@ -10,7 +10,7 @@ from ancf.assembly import assemble, node_positions
 from problem.boom import PAPER, ProblemError
 from ancf import split
 from ancf import statics
-from ancf.statics import ConvergenceError, newton, partitioned_newton, split_iteration
+from ancf.statics import ConvergenceError, partitioned_newton, split_iteration, static_newton
 
 PHI = math.radians(37.0)
 
@@ -121,7 +121,7 @@ def test_terms_are_the_force_and_tangent_of_newton():
 def test_newton_reaches_round_off_and_the_partitioned_newton_agrees(tip_mass):
     model = assemble(PAPER.with_(tip_mass=tip_mass), 16)
     for phi in np.radians([0, 30, 60]):
-        a = newton(model, phi)
+        a = static_newton(model, phi)
         b = partitioned_newton(model, phi)
         assert a.residual < 1e-14 and a.constraint_residual < 1e-15
         assert a.iterations <= 4
@@ -134,7 +134,7 @@ def test_newton_reaches_round_off_and_the_partitioned_newton_agrees(tip_mass):
 def test_the_papers_split_iteration_is_an_approximation_independent_of_p(n_nodes, tip_mass):
     model = assemble(PAPER.with_(tip_mass=tip_mass), n_nodes)
     for phi in np.radians([0, 45]):
-        exact = newton(model, phi)
+        exact = static_newton(model, phi)
         a, b = split_iteration(model, phi), split_iteration(model, phi, p=0.6)
         assert b.iterations > a.iterations                    # p relaxes eq. 56: slower, same fixed point
         assert b.tip_deflection == pytest.approx(a.tip_deflection, rel=1e-9)
@@ -156,7 +156,7 @@ def test_the_papers_index_set_solves_at_75_and_90_degrees_where_the_old_one_is_s
     model = assemble(PAPER.with_(tip_mass=50.0), 10)
     for deg in (75.0, 90.0):
         phi = math.radians(deg)
-        exact, paper = newton(model, phi), split_iteration(model, phi)
+        exact, paper = static_newton(model, phi), split_iteration(model, phi)
         part = partitioned_newton(model, phi)
         assert part.tip_deflection == pytest.approx(exact.tip_deflection, rel=1e-8)
         assert abs(paper.tip_deflection / exact.tip_deflection - 1) < 1e-4
@@ -178,7 +178,7 @@ def test_equilibrium_balances_the_weight():
     # eqs. 31 and 35 carry the whole weight rho A L g + m g.
     boom = PAPER.with_(tip_mass=50.0, bending_moment=0.0)
     model = assemble(boom, 10)
-    s = newton(model, 0.0)
+    s = static_newton(model, 0.0)
     J = cons.Constraints.of(boom).jacobian(_local(model, s.e))
     reaction = -(J.T @ s.multipliers)                   # force of the supports on A1's r, r_y, A2's r
     weight = (boom.density * boom.area * boom.length + boom.tip_mass) * boom.gravity
@@ -190,15 +190,15 @@ def test_tip_deflection_is_converged_at_28_nodes():
     for tip_mass in (0.0, 50.0):
         boom = PAPER.with_(tip_mass=tip_mass)
         for phi in np.radians([0, 60]):
-            w28 = newton(assemble(boom, 28), phi).tip_deflection
-            w200 = newton(assemble(boom, 200), phi).tip_deflection
+            w28 = static_newton(assemble(boom, 28), phi).tip_deflection
+            w200 = static_newton(assemble(boom, 200), phi).tip_deflection
             assert abs(w28 / w200 - 1) < 0.01
 
 
 def test_deflection_falls_with_the_angle_like_the_gravity_component():
     model = assemble(PAPER.with_(bending_moment=0.0), 10)
-    w0 = newton(model, 0.0).tip_deflection
-    w60 = newton(model, math.radians(60)).tip_deflection
+    w0 = static_newton(model, 0.0).tip_deflection
+    w60 = static_newton(model, math.radians(60)).tip_deflection
     assert w0 < 0 and w60 == pytest.approx(0.5 * w0, rel=1e-3)    # small-deflection: w ~ cos(phi)
 
 
@@ -215,7 +215,7 @@ def test_a_solve_that_does_not_converge_says_so():
 @pytest.mark.parametrize("bad", [float("nan"), "30", 4.0])
 def test_bad_angle_is_rejected(bad):
     with pytest.raises(ProblemError, match="angle"):
-        newton(assemble(PAPER, 4), bad)
+        static_newton(assemble(PAPER, 4), bad)
 
 
 @pytest.mark.parametrize("bad", [1, 2, 4.5, True])
@@ -239,12 +239,12 @@ def test_the_small_deformation_judge_warns_on_a_30_m_boom_and_not_on_the_papers(
     # each measure alone can raise it: a bend by M_B with little deflection, an upright slender boom
     from ancf.statics import MAX_SECTION_ROTATION, MAX_W_OVER_LENGTH, section_rotations
     model = assemble(PAPER.with_(gravity=0.0, bending_moment=5e5, pin_distance=7.0), 28)   # short overhang
-    s = newton(model, 0.0)
+    s = static_newton(model, 0.0)
     assert abs(s.tip_deflection) / PAPER.length < MAX_W_OVER_LENGTH
     assert np.abs(section_rotations(model, s.e, 0.0)).max() > MAX_SECTION_ROTATION
     assert small_deformation_warning(model, s.e, 0.0)
     upright = assemble(PAPER.with_(height=0.04, width=0.04, bending_moment=0.0), 28)
-    s = newton(upright, math.radians(90.0))
+    s = static_newton(upright, math.radians(90.0))
     assert abs(s.tip_deflection) < 1e-3 and small_deformation_warning(upright, s.e, s.phi)
     assert statics.axial_load_ratio(upright.boom, s.phi) > statics.MAX_AXIAL_RATIO
     # the axial ratio is Greenhill's and Euler's columns: at their critical loads it is 1

@@ -81,10 +81,13 @@ class Progress:
     """Lines of the campaign (`line`) and its running steps (`start`, `finish`).
 
     emit: where lines go (print by default). tty: draw a bar (default: when `stream` is a terminal).
-    stream: where the bar is drawn (standard output)."""
+    stream: where the bar is drawn (standard output). clock: the time in seconds that elapsed times
+    are measured on (time.monotonic; a test passes its own). ticker: whether a background thread calls
+    `tick` every `interval` seconds while a step runs (False: only the caller does, as a test does)."""
 
     def __init__(self, emit=print, tty: bool | None = None, stream=None, timings: Timings | None = None,
-                 interval: float | None = None, plain_after: float = PLAIN_AFTER):
+                 interval: float | None = None, plain_after: float = PLAIN_AFTER, clock=time.monotonic,
+                 ticker: bool = True):
         self.emit = emit
         self.stream = stream or sys.stdout
         if tty is None:
@@ -93,6 +96,8 @@ class Progress:
         self.timings = timings or Timings(None)
         self.interval = interval if interval is not None else (TERMINAL_INTERVAL if tty else PLAIN_INTERVAL)
         self.plain_after = plain_after
+        self.clock = clock
+        self.ticker = ticker
         self._lock = threading.RLock()
         self._running = {}               # token -> (label, kind, start, estimate, last plain line)
         self._next = 0
@@ -112,9 +117,9 @@ class Progress:
         with self._lock:
             token = self._next
             self._next += 1
-            now = time.monotonic()
+            now = self.clock()
             self._running[token] = [label, kind, now, self.timings.get(kind, label), now]
-            if self._thread is None:
+            if self.ticker and self._thread is None:
                 self._thread = threading.Thread(target=self._tick, daemon=True)
                 self._thread.start()
             return token
@@ -122,7 +127,7 @@ class Progress:
     def finish(self, token: int, record_time: bool = True) -> float:
         with self._lock:
             label, kind, start, _, _ = self._running.pop(token)
-            seconds = time.monotonic() - start
+            seconds = self.clock() - start
             if record_time and seconds >= 1.0:      # short steps need no estimate
                 self.timings.put(kind, label, seconds)
             self._clear()
@@ -139,7 +144,7 @@ class Progress:
         with self._lock:
             if not self._running:
                 return ""
-            now = time.monotonic()
+            now = self.clock()
             label, _, start, estimate, _ = min(self._running.values(), key=lambda r: r[2])
             elapsed = now - start
             more = len(self._running) - 1
@@ -159,18 +164,27 @@ class Progress:
             self.stream.flush()
             self._shown = True
 
+    def tick(self) -> bool:
+        """One update of the running steps: the bar redrawn on a terminal; otherwise a plain line for
+        each step that has run `plain_after` seconds and had none for `interval` seconds. False when
+        no step runs."""
+        with self._lock:
+            if not self._running:
+                return False
+            if self.tty:
+                self._draw()
+                return True
+            now = self.clock()
+            for r in self._running.values():
+                label, _, start, estimate, last = r
+                if now - start >= self.plain_after and now - last >= self.interval:
+                    r[4] = now
+                    self.emit("      ... " + describe(label, now - start, estimate))
+            return True
+
     def _tick(self):
         while not self._stop.wait(self.interval):
             with self._lock:
-                if not self._running:        # nothing runs: the next start begins a new ticker
+                if not self.tick():          # nothing runs: the next start begins a new ticker
                     self._thread = None
                     return
-                if self.tty:
-                    self._draw()
-                    continue
-                now = time.monotonic()
-                for r in self._running.values():
-                    label, _, start, estimate, last = r
-                    if now - start >= self.plain_after and now - last >= self.interval:
-                        r[4] = now
-                        self.emit("      ... " + describe(label, now - start, estimate))
