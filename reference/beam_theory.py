@@ -1,73 +1,9 @@
 """Closed-form beam theory for the luffing boom: the third, independent static reference.
 
-BENCHMARK.md sections 1, 2, 5, 6. Euler-Bernoulli and Timoshenko beams, small deformations,
-statics at a fixed boom angle phi, solved in closed form by the force method: cut the one
-redundant reaction, compute the released structure's displacement by the unit-load method,
-close with compatibility.
-
-Frame and signs (the boom frame of BENCHMARK.md sec. 2): x along the neutral axis, A1 at x = 0,
-A2 at x = a = |A1A2|, the tip at x = L; y along the section height (up at phi = 0); moments and
-rotations counter-clockwise about +z. Displacements of the neutral axis: u along x, v along y;
-theta is the rotation of the cross-section. The tip deflection is w = v(L) (negative toward the
-ground).
-
-Structure
-    A1 (x = 0): the section is welded to a rigid arm A1-O of length H, perpendicular to the boom,
-        hinged at O = (0, -H). A small arm rotation theta(0) moves A1 by theta(0) e_z x (A1 - O)
-        = theta(0) e_z x (0, H) = (-H theta(0), 0), so v(0) = 0 and u(0) = -H theta(0).
-        The hinge transmits a force (O_x, O_y) and no moment about O.
-    A2 (x = a): pinned on the neutral axis, u(a) = v(a) = 0, rotation free; reaction (A2_x, A2_y).
-Loads (boom frame; the gravity direction -r2 is (-sin phi, -cos phi) in it)
-    q_x = -rho A g sin(phi), q_y = -rho A g cos(phi)   per unit length on 0 < x < L,
-    P = -m g (sin phi, cos phi)                          the tip mass, at (L, 0),
-    M_B                                                  a couple on the section x = a.
-
-Internal forces. N, V, M are the force along x, the force along y and the moment about z that
-the part beyond x exerts on the part before x. With the Timoshenko field (u - y theta, v):
-    N = EA u',   M = EI theta',   V = kGA (v' - theta),
-and equilibrium of a slice: N' = -q_x, V' = -q_y, M' = -V. Euler-Bernoulli is kGA -> infinity
-(theta = v'), which gives EI v'''' = q_y.
-
-Step 1, the overhang a < x < L (statically determinate; free body [x, L], s = L - x):
-    N = q_x s + P_x,   V = q_y s + P_y,   M = q_y s^2/2 + P_y s.
-Step 2, the span 0 < x < a. The arm carries the hinge force to A1 as the same force plus the
-    couple (O - A1) x (O_x, O_y) = (0, -H) x (O_x, O_y) = H O_x. Four reactions, three equations
-    of equilibrium: one redundant, X = O_x (the axial force the hinge takes). Free body [0, x]:
-        N = -X - q_x x,   M = -H X + O_y x + q_y x^2/2.
-    For x > a the free body also holds A2's reaction and the couple, so M(a-) = M(a+) + M_B:
-        M_a := M(a-) = q_y c^2/2 + P_y c + M_B,   c = L - a (the overhang).
-    Eliminating O_y with M(a-) = M_a (and M(0) = M_0 := -H X):
-        O_y = (M_a + H X - q_y a^2/2) / a,
-        M = M_0 (1 - x/a) + M_a x/a + q_y x (x - a)/2,
-        V = -M' = (M_0 - M_a)/a - q_y (x - a/2).
-Step 3, compatibility. Released structure: O on a roller sliding along x (X = 0). The cut must
-    close: u_O = u(0) + H theta(0) = 0 (O moves with the arm, which turns with the section).
-    Unit-load method with a unit force along +x at O on the released structure; its internal
-    forces (step 2 with X = 1 and no load) are n = -1, m = -H (1 - x/a), v = -H/a on the span and
-    zero on the overhang. With the integrals over (0, a)
-        int (1 - x/a)^2 = a/3,  int (1 - x/a) x/a = a/6,  int (1 - x/a) x (x - a)/2 = -a^3/24,
-        int (M_a/a + q_y (x - a/2)) = M_a,
-    u_O = int (N n/EA + M m/EI + V v/kGA) dx = delta_0 + f X with
-        f       = a/EA + H^2 a/(3 EI) + H^2/(a kGA),
-        delta_0 = q_x a^2/(2 EA) - H (M_a a/6 - q_y a^3/24)/EI + H M_a/(a kGA),
-    so X = -delta_0 / f.
-Step 4, the deflection curve. On the span v' = theta + V/kGA and theta' = M/EI give
-    v'' = M/EI - q_y/kGA with v(0) = v(a) = 0; integrating the three terms of M,
-        v = [M_0 (x^2/2 - x^3/(6a) - a x/3) + M_a (x^3/(6a) - a x/6)
-             + q_y x (x^3 - 2 a x^2 + a^3)/24] / EI  -  q_y x (x - a) / (2 kGA).
-    The section rotation at A2, theta_a = v'(a-) - V(a-)/kGA:
-        theta_a = (M_0 a/6 + M_a a/3 - q_y a^3/24)/EI + (M_a - M_0)/(a kGA).
-    theta is continuous at A2 (EI theta' = M is finite); on the overhang, xi = x - a, integrate
-    theta' = M/EI and v' = theta + V/kGA from A2 (v(a) = 0, theta(a) = theta_a):
-        v = theta_a xi + [q_y xi^2 (6c^2 - 4c xi + xi^2)/24 + P_y xi^2 (3c - xi)/6] / EI
-            + [q_y (c xi - xi^2/2) + P_y xi] / kGA,
-    and at the tip (xi = c)
-        w = theta_a c + (q_y c^4/8 + P_y c^3/3)/EI + (q_y c^2/2 + P_y c)/kGA.
-    (The unit-load method with a unit tip force on the released structure gives the same w.)
-
-Shear coefficient: Cowper's for a rectangle, k = 10 (1 + nu)/(12 + 11 nu) (G. R. Cowper, "The
-shear coefficient in Timoshenko's beam theory", J. Appl. Mech. 33 (1966) 335-340, Table 1);
-it is 5/6 at nu = 0. G = E/(2 (1 + nu)).
+Euler-Bernoulli and Timoshenko beams (Cowper's shear coefficient), small deformations, statics at a
+fixed boom angle phi in the boom frame (BENCHMARK.md sections 1, 2, 5, 6): the hinge arm A1-O, the pin
+at A2, self-weight, the tip mass and the couple M_B, solved in closed form by the force method (one
+redundant, the hinge's axial force). The derivation: docs/beam_theory.md.
 
 CLI: python -m reference.beam_theory  prints the tip deflections of the paper's cases in mm.
 """

@@ -2,7 +2,7 @@
 Python 3.11) and 0.9.x (Debian 13, numpy 2, Python 3.13), the same code on both (README "Supported
 dolfinx versions"; `make test`, `make test-debian13`).
 
-Every difference between them that reference/, meshes/ and verify/render.py meet is a function here,
+Every difference between them that reference/, meshes/ and verify/studies/picture.py meet is a function here,
 its comment naming the dolfinx version that introduced it; the code tests the version where the
 newer call did not exist before it, nothing else (no third-party compatibility layer). What these
 modules call from dolfinx directly is the same in both: fem.form, fem.Function (x.array,
@@ -178,7 +178,7 @@ def write_xdmf(comm, path, mesh, functions, t: float = 0.0) -> None:
     It needs Lagrange functions of the mesh's geometry degree (Q2 here, as the displacement and the von
     Mises stress are). 0.9 offers a better way for other degrees, io.VTXWriter (ADIOS2 .bp, any
     Lagrange degree, no interpolation onto the geometry's), but Debian 12's 0.5.2 is built without
-    ADIOS2 (it has no VTXWriter) and the report reads these files back as XDMF (verify/paraview.py), so
+    ADIOS2 (it has no VTXWriter) and the report reads these files back as XDMF (verify/studies/paraview.py), so
     both versions take XDMF."""
     from dolfinx import io
 

@@ -1,6 +1,7 @@
 """The 3D solid's fields for ParaView: displacement and von Mises stress of static load cases.
 
-    python -m reference.fields --level paper --cases 0:0,30:50 --out DIR [--set NAME=VALUE ...] [--json FILE]
+A "fields" job of `python -m reference JOB.json` (reference/jobs.py): {"kind": "fields", "level": "paper",
+"cases": [[0, 0], [30, 50]], "directory": DIR, "boom": {...}, "output": FILE}.
 
 One factorization (reference/solid.py, the rigid-arm supports of the campaign), one solve per case
 (angle in degrees : tip mass in kg), each case written by dolfinx's XDMF writer to
@@ -14,10 +15,7 @@ XDMF time-series reader) get u. The JSON lists the files with each case's tip de
 """
 from __future__ import annotations
 
-import argparse
-import dataclasses
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -25,9 +23,10 @@ import numpy as np
 import ufl
 from mpi4py import MPI
 
-from problem.boom import Boom, ProblemError, boom_from_dict
+from problem.boom import Boom
 from reference import fenicsx
-from reference.solid import SUPPORTS, StaticSolver, _assignment, case_load, check_cases, sigma, write_json
+from reference.load_cases import check_cases
+from reference.solid import StaticSolver, case_load, sigma
 
 
 def von_mises(u, model):
@@ -45,6 +44,8 @@ def case_name(level: str, angle_deg: float, tip_mass: float) -> str:
 def write_fields(boom: Boom, level: str, cases, out: Path, support: str = "rigid-arm") -> dict:
     """Solve every (angle_deg, tip_mass) and write its fields to out; a summary of what was written."""
     start = time.perf_counter()
+    angles, masses = check_cases([a for a, _ in cases], [m for _, m in cases])
+    cases = list(zip(angles, masses))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     solver = StaticSolver(boom, level, support)
@@ -63,44 +64,3 @@ def write_fields(boom: Boom, level: str, cases, out: Path, support: str = "rigid
     return {"level": level, "support": support, "half": model.half, "dofs": model.dofs,
             "mesh": model.mesh_path.name, "ranks": model.comm.size, "files": files,
             "seconds": time.perf_counter() - start}
-
-
-def _cases(text: str):
-    try:
-        pairs = [tuple(float(x) for x in item.split(":")) for item in text.split(",") if item.strip()]
-    except ValueError:
-        pairs = [()]
-    if not pairs or any(len(p) != 2 for p in pairs):
-        raise ProblemError(f"--cases expects ANGLE:MASS pairs separated by commas (deg:kg), got {text!r}")
-    angles, masses = check_cases([a for a, _ in pairs], [m for _, m in pairs])
-    return list(zip(angles, masses))
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m reference.fields", description=__doc__.splitlines()[0])
-    parser.add_argument("--level", default="paper", help="mesh level (meshes/boom_mesh.py LEVELS)")
-    parser.add_argument("--support", default="rigid-arm", help=f"one of {', '.join(SUPPORTS)}")
-    parser.add_argument("--cases", default="0:0", help="ANGLE:MASS pairs, deg:kg, comma-separated")
-    parser.add_argument("--out", required=True, help="directory for the .xdmf/.h5 files")
-    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override a Boom field")
-    parser.add_argument("--json", help="write the summary to this file")
-    args = parser.parse_args(argv)
-    comm = MPI.COMM_WORLD
-    try:
-        boom = boom_from_dict({**dataclasses.asdict(Boom()), **dict(_assignment(s) for s in args.set)})
-        summary = write_fields(boom, args.level, _cases(args.cases), Path(args.out), args.support)
-    except ProblemError as err:
-        if comm.rank == 0:
-            print(f"error: {err}", file=sys.stderr)
-        return 2
-    if comm.rank == 0:
-        for f in summary["files"]:
-            print(f"{f['file']}: w = {1e3 * f['w']:.4f} mm, "
-                  f"largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa")
-        if args.json:
-            write_json(args.json, summary)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

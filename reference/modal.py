@@ -52,15 +52,15 @@ from reference.versions import imported_versions
 EIGEN_TOLERANCE = 1e-12
 
 
-def J(w: np.ndarray) -> np.ndarray:
-    """e_z x w on interleaved (x, y, z) dof values."""
+def cross_ez(w: np.ndarray) -> np.ndarray:
+    """e_z x w on interleaved (x, y, z) dof values (the Euler load's direction for a unit dOmega)."""
     out = np.zeros_like(w)
     out[0::3], out[1::3] = -w[1::3], w[0::3]
     return out
 
 
-def P(w: np.ndarray) -> np.ndarray:
-    """-e_z x (e_z x w) = (w_x, w_y, 0)."""
+def in_plane(w: np.ndarray) -> np.ndarray:
+    """-e_z x (e_z x w) = (w_x, w_y, 0): the centrifugal load's direction for a unit Omega^2."""
     out = w.copy()
     out[2::3] = 0.0
     return out
@@ -151,7 +151,7 @@ class ModalModel:
         self.loads = {"gravity_x": unit["gravity_x"] + m * unit["tip_x"],
                       "gravity_y": unit["gravity_y"] + m * unit["tip_y"],
                       "moment": unit["moment"],
-                      "euler": self.mass_times(J(self.r)), "centrifugal": self.mass_times(P(self.r))}
+                      "euler": self.mass_times(cross_ez(self.r)), "centrifugal": self.mass_times(in_plane(self.r))}
 
     @property
     def dofs(self) -> int:
@@ -236,8 +236,8 @@ class ModalModel:
         omega, Phi = self.modes(count)
         eigen_seconds = time.perf_counter() - start
         proj = lambda F: self.comm.allreduce(Phi.T @ F, op=MPI.SUM)
-        MJPhi = np.column_stack([self.mass_times(J(phi)) for phi in Phi.T])
-        MPPhi = np.column_stack([self.mass_times(P(phi)) for phi in Phi.T])
+        MJPhi = np.column_stack([self.mass_times(cross_ez(phi)) for phi in Phi.T])
+        MPPhi = np.column_stack([self.mass_times(in_plane(phi)) for phi in Phi.T])
         tip = self.comm.allreduce(self.c.array_r @ Phi, op=MPI.SUM)
         data = {
             "level": self.level, "support": self.support, "dofs": self.dofs, "ranks": self.comm.size,
@@ -273,7 +273,7 @@ def natural_frequencies(boom: Boom, level: str, count: int = 4, support: str = "
     return [(f, kind) for f, kind, _ in natural_modes(boom, level, count, support, model)]
 
 
-# --- Command line: the modal data of one level for several tip masses -----------------------------
+# --- The modal data of one level for several tip masses (a "modal" job, reference/jobs.py) ----------
 
 def modal_records(boom: Boom, level: str, masses, count: int, support: str = "rigid-arm", progress=None) -> dict:
     """{"masses": {m: modal data}, ...} of one level: one factorization of K, one eigen solve per mass."""
@@ -291,62 +291,3 @@ def modal_records(boom: Boom, level: str, masses, count: int, support: str = "ri
     return {"level": level, "support": support, "dofs": model.dofs, "ranks": model.comm.size, "count": count,
             "setup_seconds": model.setup_seconds, "seconds": time.perf_counter() - start, "masses": records,
             "mesh": model.model.mesh_path.name, "versions": imported_versions()}
-
-
-def main(argv=None) -> int:
-    import argparse
-    import json
-    import sys
-    from pathlib import Path
-
-    from meshes.boom_mesh import LEVELS, level_cells
-    from reference.solid import SUPPORTS, write_json
-
-    comm = MPI.COMM_WORLD
-    say = (lambda text: print(text, flush=True)) if comm.rank == 0 else (lambda text: None)
-
-    class Parser(argparse.ArgumentParser):
-        def error(self, message):
-            raise ProblemError(message)
-
-    parser = Parser(prog="python -m reference.modal", description="Modes and modal data of the solid boom "
-                    "(reference/modal.py), for the modal reference of the luffing motion")
-    parser.add_argument("--level", default="coarse", help=f"mesh level ({', '.join(LEVELS)})")
-    parser.add_argument("--masses", default="0", help="comma-separated tip masses, kg")
-    parser.add_argument("--modes", type=int, default=20, help="number of modes")
-    parser.add_argument("--support", default="rigid-arm", help=f"one of {', '.join(SUPPORTS)}")
-    parser.add_argument("--boom", help="JSON object of problem.boom.Boom fields (default: the paper's boom)")
-    parser.add_argument("--json", help="write the modal data to this file (atomically)")
-    try:
-        args = parser.parse_args(argv)
-        level_cells(args.level)
-        if args.support not in SUPPORTS:
-            raise ProblemError(f"unknown support {args.support!r}; valid supports are {', '.join(SUPPORTS)}")
-        try:
-            masses = [float(x) for x in args.masses.split(",") if x.strip()]
-        except ValueError:
-            raise ProblemError(f"--masses expects comma-separated numbers of kg, got {args.masses!r}") from None
-        if not masses or any(not math.isfinite(m) or m < 0 for m in masses):
-            raise ProblemError(f"--masses must be zero or positive kg, got {args.masses!r}")
-        if args.modes < 1:
-            raise ProblemError(f"--modes must be a positive whole number, got {args.modes}")
-        from problem.boom import boom_from_dict
-        boom = boom_from_dict(json.loads(args.boom)) if args.boom else Boom()
-        result = modal_records(boom, args.level, masses, args.modes, args.support, progress=say)
-    except ProblemError as err:
-        if comm.rank == 0:
-            print(f"error: {err}", file=sys.stderr, flush=True)
-        return 2
-    if comm.rank == 0:
-        if args.json:
-            write_json(Path(args.json), result)
-            say(f"wrote {args.json}")
-        else:
-            for m, d in result["masses"].items():
-                say(f"tip mass {m} kg: " + ", ".join(f"{f:.4f}" for f in d["frequency_hz"][:8]) + " Hz ...")
-    return 0
-
-
-if __name__ == "__main__":
-    import sys
-    sys.exit(main())

@@ -25,7 +25,7 @@ same mesh, supports and load is returned beside (w_linear: the change linear -> 
 solid's own). Stop when max |du| <= tol max |u|. Load steps: the load in `load_steps` equal increments
 (each from the last state plus K^{-1} times the load increment, T there with the linear stress at that
 load, iterated to the tolerance);
-an elastic problem with one equilibrium does not depend on them, and `--check` shows it.
+an elastic problem with one equilibrium does not depend on them, and `check` shows it.
 
 The supports are those of the linear reference, and as there the arm's rotation theta is linearized
 (u = theta e_z x (X - O) on the A1 face): the finite rotation moves the A1 face by theta^2 |X - O| / 2 more;
@@ -33,10 +33,7 @@ The supports are those of the linear reference, and as there the arm's rotation 
 """
 from __future__ import annotations
 
-import argparse
-import dataclasses
 import math
-import sys
 import time
 
 import ufl
@@ -44,9 +41,10 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, boom_from_dict
+from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError
 from meshes.boom_mesh import level_cells
 from reference import fenicsx, solid
+from reference.load_cases import check_cases
 from reference.supports import Supported
 
 SUPPORT = "rigid-arm"
@@ -155,7 +153,7 @@ def tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DEG, tip_mas
                     load_steps: int = 1, tol: float = TOLERANCE, check: bool = False) -> dict:
     """Every (angle, mass) case of one level on one factorization; with check, each again with the
     load step halved and the tolerance tightened (CHECK_TOLERANCE): w_check."""
-    angles, masses = solid.check_cases(angles_deg, tip_masses)
+    angles, masses = check_cases(angles_deg, tip_masses)
     level_cells(level)
     start = time.perf_counter()
     nl = NonlinearSolid(boom, level)
@@ -175,44 +173,3 @@ def tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DEG, tip_mas
             "ranks": MPI.COMM_WORLD.size, "mesh": nl.model.mesh_path.name, "load_steps": load_steps,
             "tol": tol, "check": check, "check_tol": min(tol, CHECK_TOLERANCE) if check else None,
             "set_up_seconds": set_up, "wall_time": time.perf_counter() - start, "cases": cases}
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m reference.nonlinear", description=__doc__.splitlines()[0])
-    parser.add_argument("--level", default="coarse", help="mesh level (meshes/boom_mesh.py LEVELS)")
-    parser.add_argument("--angles", default=",".join(f"{a:g}" for a in PAPER_ANGLES_DEG), help="boom angles, deg")
-    parser.add_argument("--masses", default=",".join(f"{m:g}" for m in PAPER_TIP_MASSES), help="tip masses, kg")
-    parser.add_argument("--load-steps", type=int, default=1)
-    parser.add_argument("--tol", type=float, default=TOLERANCE, help="relative increment at which Newton stops")
-    parser.add_argument("--check", action="store_true",
-                        help="also solve each case with half the load step and the tolerance tightened")
-    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override a Boom field")
-    parser.add_argument("--json", help="write the results to this file (atomically)")
-    args = parser.parse_args(argv)
-    rank = MPI.COMM_WORLD.rank
-    try:
-        boom = boom_from_dict({**dataclasses.asdict(Boom()), **dict(solid._assignment(s) for s in args.set)})
-        out = tip_deflections(boom, args.level, solid._numbers(args.angles, "--angles"),
-                              solid._numbers(args.masses, "--masses"), args.load_steps, args.tol, args.check)
-    except ProblemError as err:
-        if rank == 0:
-            print(f"error: {err}", file=sys.stderr)
-        return 2
-    if rank == 0:
-        print(f"nonlinear solid, level {out['level']} ({out['dofs']} dofs, {out['support']}, "
-              f"half={out['half']}): {out['wall_time']:.1f} s, set-up {out['set_up_seconds']:.1f} s")
-        for c in out["cases"]:
-            line = (f"  {c['angle_deg']:5g} deg {c['tip_mass']:4g} kg: w = {1e3 * c['w']:.6f} mm, linear "
-                    f"{1e3 * c['w_linear']:.6f} mm, "
-                    f"change {100 * (c['w'] - c['w_linear']) / abs(c['w_linear']):+.4f} %, "
-                    f"{c['iterations']} iterations, theta {c['theta']:.2e}, {c['seconds']:.1f} s")
-            if "w_check" in c:
-                line += f"; check moves w by {abs(c['w_check'] - c['w']) / abs(c['w']):.1e}"
-            print(line)
-        if args.json:
-            solid.write_json(args.json, {"boom": dataclasses.asdict(boom), **out})
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,87 +1,16 @@
-"""The dynamic 3D reference: the prescribed luffing motion of the solid boom in dolfinx.
+"""The dynamic 3D reference: the prescribed luffing motion of the solid boom in dolfinx, by Newmark.
 
-Frame. The boom frame of reference/solid.py (x along the neutral axis from A1, y along the height,
-z along the width) turns with the prescribed angle phi(t) about e_z through the hinge O = (0, -H, 0):
-the global position of the material point X (boom frame) with the small displacement u(X, t) is
-R(phi) (X - O + u) + O, Omega = phi_dot e_z, and its global acceleration is
-
-    R(phi) [u_tt + 2 Omega x u_t + Omega_dot x (X - O + u) + Omega x (Omega x (X - O + u))].
-
-Equation of motion (linear elastodynamics in the rotating frame, small strain, Poisson 0.3):
-
-    rho u_tt - div sigma(u) = rho g_local(phi(t))                                    (gravity turned by phi)
-                            - rho [Omega_dot x (X - O) + Omega x (Omega x (X - O))]    (Euler, centrifugal: known)
-                            - rho [2 Omega x u_t + Omega_dot x u + Omega x (Omega x u)]  (Coriolis and the rest)
-
-with g_local(phi) = -g (sin phi, cos phi, 0), the moment M_B at A2 as in statics (a fixed linear
-traction in the boom frame), and the tip mass m as the surface density m / (h w) on the tip face:
-in the mass matrix, in the weight and in every inertial load above. With e_z x w = J w = (-w_y, w_x, 0)
-and e_z x (e_z x w) = -P w, P w = (w_x, w_y, 0), every inertial load is the mass matrix M applied to a
-nodal field (the fields are linear in X or in the Q2 space, so this is exact):
-
-    M u_tt + K u = F_g(phi) + M s(u, u_t, t),
-    s = -phi_ddot J (r + u) + phi_dot^2 P (r + u) - 2 phi_dot J u_t,     r = X - O (nodal),
-    F_g(phi) = sin(phi) F_x + cos(phi) F_y + F_M                  (the unit loads of reference/solid.py).
-
-Supports: the static ones, fixed in the boom frame (the A2 pin moves with the prescribed rigid motion,
-so in the boom frame it is fixed; the arm at O turns elastically only), realized for every operator
-(K, M, K + M / (beta dt^2)) by reference/supports.py. "stiff-arm" gives its meshed arm the boom's
-density in M (the static model gives it no weight, and neither does this one).
-
-Time integration: Newmark, beta = 1/4, gamma = 1/2 (no numerical damping), the step h of the ANCF
-model (each interval between velocity jumps gets a whole number of equal steps of at most dt, so that
-both models have the same time levels). With c0 = 1 / (beta h^2), c1 = 1 / (beta h), c2 = 1 / (2 beta) - 1:
-
-    (K + c0 M) u_{n+1} = F_g(phi_{n+1}) + M [c0 u_n + c1 v_n + c2 a_n + s(u_{n+1}, v_{n+1}, t_{n+1})],
-    a_{n+1} = c0 (u_{n+1} - u_n) - c1 v_n - c2 a_n,   v_{n+1} = v_n + h ((1 - gamma) a_n + gamma a_{n+1}).
-
-K + c0 M (with the supports) is assembled and factorized once per run (MUMPS LU, one KSP reused; only a
-second step size, when dt does not divide an interval between jumps evenly, gets a second one); a step
-is one product with M, a few vector operations and one solve. The velocity-dependent part of s is on
-the right-hand side, so the step is a fixed point in (u_{n+1}, v_{n+1}), iterated from the Newmark
-predictor with a_{n+1} extrapolated linearly from a_n, a_{n-1}. A change ds of s changes u_{n+1} by
-(K + c0 M)^{-1} M ds, at most beta h^2 |ds| in the M-norm because K >= 0; the velocity part of ds is
-2 phi_dot (gamma / (beta h)) du, so the iteration contracts by about 2 phi_dot gamma h (1e-4 at
-0.1 rad/s and 1 ms; measured: better). The step is accepted when the bound beta h^2 max|ds| of the
-next change is below `tol`, 1e-10 L = 7.8e-10 m by default. While the boom turns that takes two solves:
-after the impulse the cells next to the A2 pin carry fast, undamped motion that no predictor follows
-(the first change there is up to 1e-5 m, the second about 3e-11 m). Why that is enough: a third solve
-changes w by less than 1e-9 of |w| (tests/test_solid_dynamics.py), the solver precision of w; stopping
-after one solve (an explicit Coriolis term) would already move w by about 3e-8 m in 0.5 s. With the
-boom at rest (phi_dot = phi_ddot = 0) s is zero and a step is one solve.
-
-Initial state: the static equilibrium at phi(0) from reference/solid.py (LinearSolid with the supports:
-K u_0 = F_g(phi(0)) with the supports), at rest.
-
-Velocity jumps (the paper's profile at t = 0 and t = 5 s, BENCHMARK.md sec. 4) are impulses. Over the
-jump phi_ddot is a Dirac pulse of weight D = Delta phi_dot; u is continuous and the regular loads give
-no impulse, so the momentum balance across the jump is
-
-    M Delta u_t = -D M J (r + u)       with the supports (the pin and arm impulses as multipliers),
-
-solved with M (superposition as above, one more factorization) for the relative velocity just after.
-It is the Euler load -rho Omega_dot x (X - O + u) integrated over the jump: away from the supports the
-boom keeps its absolute velocity, so its relative velocity jumps by -Delta Omega x (X - O + u). Newmark
-then restarts from consistent accelerations, M a = F_g + M s - K u at the state just after (with
-phi_dot after the jump and the regular phi_ddot). This is the ANCF treatment (ancf.dynamics.impulse,
-restart) in other coordinates: there, with absolute nodal coordinates, M dv = C_e^T Lambda with
-C_e (v + dv) = -C_t after the jump; both are the velocity of least kinetic energy (M-projection of
-the velocity before) that satisfies the supports' new velocity constraints, and both restart Newmark
-from accelerations consistent with the state just after. The smoothed profile has no jumps.
-
-Quantity of interest: w(t) = u_y at the neutral-axis tip point (L, 0, 0) of the boom frame: the
-deflection against the rigid configuration at phi(t), along e_y(phi(t)) (BENCHMARK.md sec. 5).
-
-Natural frequencies and modes: reference/modal.py (the same supports, reference/supports.py).
-
-This Newmark model is the cross-check of the modal reference (reference/modal_response.py), which
-integrates the same equations without a time step; tests/test_modal_reference.py compares them.
+Linear elastodynamics in the boom frame turning with phi(t) about the hinge O: M u_tt + K u =
+F_g(phi) + M s(u, u_t, t), the inertial loads s of the turning frame as M times nodal fields, the
+supports of reference/supports.py, Newmark (beta = 1/4, gamma = 1/2) on the ANCF model's time levels
+with the velocity terms as a fixed point per step, the velocity jumps of the paper's profile as
+impulses, from the static equilibrium at phi(0) (reference/solid.py). w(t) is u_y at (L, 0, 0).
+The derivation: docs/solid_dynamics.md. The cross-check of the modal reference
+(reference/modal_response.py, tests/test_modal_reference.py); a "dynamics" job of `python -m reference`.
 """
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -91,10 +20,9 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from problem import luffing
-from problem.files import write_text_atomic
 from problem.boom import Boom, ProblemError
-from meshes.boom_mesh import LEVELS, level_cells
-from reference.modal import J, P, hinge_vector, mass_ufl
+from meshes.boom_mesh import level_cells
+from reference.modal import cross_ez, hinge_vector, in_plane, mass_ufl
 from reference.solid import SUPPORTS, LinearSolid, Model, case_load, stiffness_ufl, unit_loads
 from reference import fenicsx
 from reference.supports import Supported
@@ -165,7 +93,7 @@ class DynamicSolid:
         # work vectors, the nodal fields r = X - O, J r, P r
         self.s_vec, self.b_vec, self.x_vec, self.tmp = (fenicsx.new_vector(self.model.V) for _ in range(4))
         self.r = hinge_vector(model)
-        self.Jr, self.Pr = self.J(self.r), self.P(self.r)
+        self.Jr, self.Pr = self.cross_ez(self.r), self.in_plane(self.r)
         self.u_fun = fem.Function(V)
 
         # F_g(phi) = sin(phi) F_x + cos(phi) F_y + F_M, from the static reference's unit loads
@@ -179,8 +107,8 @@ class DynamicSolid:
         self.n_local = self.r.size
 
     # --- small helpers ---
-    J = staticmethod(J)        # e_z x w and -e_z x (e_z x w) on dof values (reference/modal.py)
-    P = staticmethod(P)
+    cross_ez = staticmethod(cross_ez)   # J w = e_z x w on dof values (reference/modal.py)
+    in_plane = staticmethod(in_plane)   # P w = -e_z x (e_z x w) = (w_x, w_y, 0)
 
     def max_abs(self, x: np.ndarray) -> float:
         return self.comm.allreduce(float(np.max(np.abs(x))) if x.size else 0.0, op=MPI.MAX)
@@ -222,8 +150,8 @@ class DynamicSolid:
 
     def inertia_field(self, u, v, phi_dot, phi_ddot) -> np.ndarray:
         """s(u, u_t, t) = -phi_ddot J (r + u) + phi_dot^2 P (r + u) - 2 phi_dot J u_t."""
-        return (-phi_ddot * (self.Jr + self.J(u)) + phi_dot ** 2 * (self.Pr + self.P(u))
-                - 2.0 * phi_dot * self.J(v))
+        return (-phi_ddot * (self.Jr + self.cross_ez(u)) + phi_dot ** 2 * (self.Pr + self.in_plane(u))
+                - 2.0 * phi_dot * self.cross_ez(v))
 
     def tip_deflection(self, u: np.ndarray, component: int = 1) -> float:
         """u_y (or another component) at the neutral-axis tip point (L, 0, 0)."""
@@ -269,7 +197,7 @@ class DynamicSolid:
 
     def impulse(self, state: State, jump: float) -> np.ndarray:
         """Delta u_t of a jump `jump` of phi_dot: M Delta u_t = -jump M J (r + u), with the supports."""
-        b = self.mass_times(-jump * (self.Jr + self.J(state.u)))
+        b = self.mass_times(-jump * (self.Jr + self.cross_ez(state.u)))
         self.mass_operator.solve(b, self.x_vec)
         return self.x_vec.array_r.copy()
 
@@ -404,67 +332,3 @@ def simulate(boom: Boom, level: str, profile="paper", dt: float = 1e-3, t_end: f
                               wall_time=end - start, level=level, dt=dt, profile=prof.name,
                               support=support, tip_mass=boom.tip_mass, solves=solves,
                               setup_time=setup, loop_time=end - loop_start)
-
-
-# --- Command line ----------------------------------------------------------------------------------
-
-def write_csv(result: DynamicSolidResult, path) -> None:
-    """t, phi, w as CSV, written atomically (problem/files.py)."""
-    lines = [f"# 3D solid, level {result.level} ({result.dofs} dofs), support {result.support}, "
-             f"profile {result.profile}, tip mass {result.tip_mass:g} kg, dt = {result.dt:g} s", "t,phi,w"]
-    lines += [f"{row[0]:.9g},{row[1]:.12g},{row[2]:.12e}" for row in zip(result.t, result.phi, result.w)]
-    write_text_atomic(path, "\n".join(lines) + "\n")
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):          # one line, no usage block
-        raise ProblemError(message)
-
-
-def main(argv=None) -> int:
-    comm = MPI.COMM_WORLD
-    say = (lambda text: print(text, flush=True)) if comm.rank == 0 else (lambda text: None)
-    parser = _Parser(prog="python -m reference.solid_dynamics", description=__doc__.splitlines()[0])
-    parser.add_argument("--level", default="coarse", help=f"mesh level ({', '.join(LEVELS)})")
-    parser.add_argument("--profile", default="paper", help=f"one of {', '.join(luffing.PROFILES)}")
-    parser.add_argument("--dt", type=float, default=1e-3, help="time step, s")
-    parser.add_argument("--t-end", type=float, default=10.0, help="end time, s")
-    parser.add_argument("--tip-mass", type=float, default=0.0, help="kg")
-    parser.add_argument("--support", default=DEFAULT_SUPPORT, help=f"one of {', '.join(SUPPORTS)}")
-    parser.add_argument("--csv", help="write t, phi, w to this file (atomically)")
-    parser.add_argument("--frequencies", type=int, default=0, metavar="COUNT",
-                        help="also print the first COUNT natural frequencies")
-    try:
-        args = parser.parse_args(argv)
-        level_cells(args.level)
-        _profile(args.profile)
-        _positive(args.dt, "--dt")
-        _positive(args.t_end, "--t-end")
-        if args.support not in SUPPORTS:
-            raise ProblemError(f"unknown support {args.support!r}; valid supports are {', '.join(SUPPORTS)}")
-        boom = Boom(tip_mass=args.tip_mass)
-        model = DynamicSolid(boom, args.level, args.support)
-        if args.frequencies:
-            from reference.modal import natural_modes
-            for f, kind, share in natural_modes(boom, args.level, args.frequencies, args.support):
-                say(f"{f:10.5f} Hz  {kind:12s}  in-plane kinetic energy share {share:.3f}")
-        say(f"solid dynamics: level {args.level} ({model.dofs} dofs, {comm.size} rank(s)), "
-            f"support {args.support}, profile {args.profile}, tip mass {args.tip_mass:g} kg, "
-            f"dt = {args.dt:g} s, t_end = {args.t_end:g} s")
-        result = simulate(boom, args.level, args.profile, args.dt, args.t_end, args.support,
-                          progress=say, model=model)
-    except ProblemError as err:
-        if comm.rank == 0:
-            print(f"error: {err}", file=sys.stderr, flush=True)
-        return 2
-    say(f"{result.t.size - 1} steps: setup {result.setup_time:.1f} s, loop {result.loop_time:.1f} s "
-        f"({1e3 * result.step_time:.2f} ms/step, {result.solves.mean():.3f} solves/step), "
-        f"total {result.wall_time:.1f} s")
-    if args.csv and comm.rank == 0:
-        write_csv(result, args.csv)
-        print(f"wrote {args.csv}", flush=True)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -16,7 +16,9 @@ Realized exactly by superposition on the problem clamped at A1 (B_c: B with u = 
     G_x . u = G_y . u = 0                                                            (A2 pinned),
 
 with F_x, F_y the pin forces (N) and b . u_theta the virtual work of the load in the arm rotation.
-"stiff-arm" and "clamped" are homogeneous Dirichlet sets (reference/solid.py: Model.dirichlet).
+"stiff-arm" (u = 0 on the hinge line of its meshed arm, u_x = u_y = 0 on the neutral-axis line of A2)
+and "clamped" (u = 0 on A1) are homogeneous Dirichlet sets (`dirichlet`); the half model adds
+u_z = 0 on its plane of symmetry z = 0 to each (`symmetry`).
 
 The result is the exact solution of B x = b on the admissible space: the operator b -> x is
 symmetric (it is Z (Z^T B Z)^{-1} Z^T for a basis Z of that space), which the modal reference uses
@@ -26,14 +28,59 @@ One MUMPS LU (`lu`) per operator, set up once and reused for every solve.
 """
 from __future__ import annotations
 
+import dolfinx.mesh
 import numpy as np
 import ufl
 from dolfinx import fem
+from mpi4py import MPI
 from petsc4py import PETSc
 
 from problem.boom import ProblemError
-from meshes.boom_mesh import A2
+from meshes.boom_mesh import A1, A2
 from reference import fenicsx
+
+
+def dirichlet(model) -> list:
+    """The homogeneous Dirichlet conditions of model.support (for "rigid-arm": those of theta = 0,
+    the clamped problem that the superposition starts from)."""
+    boom = model.boom
+    tol = 1e-8 * boom.length
+    zero = PETSc.ScalarType(0.0)
+    V = model.V
+    if model.support == "stiff-arm":
+        hinge = lambda x: np.isclose(x[0], 0.0, atol=tol) & np.isclose(x[1], -boom.hinge_offset, atol=tol)
+        pin = lambda x: np.isclose(x[0], boom.pin_distance, atol=tol) & np.isclose(x[1], 0.0, atol=tol)
+        bcs = [fem.dirichletbc(np.zeros(3, dtype=PETSc.ScalarType), _line_dofs(model, hinge, V), V)]
+        bcs += [fem.dirichletbc(zero, _line_dofs(model, pin, V.sub(i)), V.sub(i)) for i in (0, 1)]
+    else:
+        bcs = [fem.dirichletbc(np.zeros(3, dtype=PETSc.ScalarType), a1_dofs(model), V)]
+    bcs += symmetry(model)
+    for bc in bcs:
+        if model.comm.allreduce(len(bc.dof_indices()[0]), op=MPI.SUM) == 0:
+            raise ProblemError(f"support {model.support!r}: a Dirichlet set is empty on level {model.level!r}")
+    return bcs
+
+
+def symmetry(model) -> list:
+    """u_z = 0 on the plane z = 0 of the half model (none for the full one)."""
+    if not model.half:
+        return []
+    tol = 1e-8 * model.boom.length
+    facets = dolfinx.mesh.locate_entities_boundary(model.mesh, 2, lambda x: np.isclose(x[2], 0.0, atol=tol))
+    dofs = fenicsx.locate_dofs_topological(model.V.sub(2), 2, facets)
+    return [fem.dirichletbc(PETSc.ScalarType(0.0), dofs, model.V.sub(2))]
+
+
+def a1_dofs(model):
+    """The dofs on the A1 face."""
+    tags = model.facet_tags
+    return fenicsx.locate_dofs_topological(model.V, 2, tags.indices[tags.values == A1])
+
+
+def _line_dofs(model, marker, V):
+    """Dofs of V on the mesh edges where marker(x) holds (a line of Q2 nodes)."""
+    edges = dolfinx.mesh.locate_entities(model.mesh, 1, marker)
+    return fenicsx.locate_dofs_topological(V, 1, edges)
 
 
 def lu(A: PETSc.Mat, comm, factorization: str = "lu") -> PETSc.KSP:
@@ -71,7 +118,7 @@ class Supported:
     def __init__(self, model, form, factorization: str = "lu"):
         """factorization: "lu", or "cholesky" for a form known to be symmetric (reference/nonlinear.py)."""
         self.model, self.form = model, form
-        self.bcs = model.dirichlet()        # rigid-arm: u = 0 on A1 (the clamped problem)
+        self.bcs = dirichlet(model)         # rigid-arm: u = 0 on A1 (the clamped problem)
         self.B = fenicsx.assemble_matrix(form, self.bcs)
         self.ksp = lu(self.B, model.comm, factorization)
         self.work = self.new_vector()
@@ -86,7 +133,7 @@ class Supported:
         model = self.model
         B_full = fenicsx.assemble_matrix(self.form)                    # no boundary conditions: the energy
         lift = arm_rotation(model)
-        bc = [fem.dirichletbc(lift, model.a1_dofs())] + model.symmetry()
+        bc = [fem.dirichletbc(lift, a1_dofs(model))] + symmetry(model)
         b = self.new_vector()
         b.set(0.0)
         fenicsx.apply_lifting(b, self.form, bc)

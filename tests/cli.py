@@ -14,3 +14,11 @@ def run_module(module, *args, ranks=None, timeout=900):
     if ranks:
         command = ["mpirun", "-n", str(ranks), *command]
     return subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+def run_job(job: dict, folder, ranks=None, timeout=900, name="job.json"):
+    """python -m reference JOB.json (reference/jobs.py) with `job` written to folder/name."""
+    import json
+    path = Path(folder) / name
+    path.write_text(json.dumps(job))
+    return run_module("reference", str(path), ranks=ranks, timeout=timeout)

@@ -50,9 +50,10 @@ def test_changing_a_record_builder_recomputes_the_record(tmp_path, monkeypatch):
 
 
 def test_a_code_digest_follows_the_imports_of_the_code_it_names(tmp_path, monkeypatch):
-    """The solid units' digest names only verify.solid_process and reference.solid: a change to a module
-    they import, at the top (reference/load_cases.py, through reference.solid) or inside a function
-    (meshes/boom_mesh.py, in solid_process.static_units) changes it; a change to the ANCF solver, which
+    """The solid units' digest names only verify.solid_process, the child's entry reference.__main__ and
+    reference.solid: a change to a module they import, at the top (reference/load_cases.py, through
+    reference.solid) or inside a function (meshes/boom_mesh.py, in solid_process.static_units; the job
+    schema reference/jobs.py, in solid_process.run_job) changes it; a change to the ANCF solver, which
     the solid does not import, does not, and changes the ANCF records' digest instead."""
     from verify import ancf_cases, solid_process
     root = tmp_path / "tree"
@@ -61,7 +62,7 @@ def test_a_code_digest_follows_the_imports_of_the_code_it_names(tmp_path, monkey
     monkeypatch.setattr(cache, "ROOT", root)
     digests = lambda: (cache.code_digest(*solid_process.STATIC_CODE), cache.code_digest(*ancf_cases.CODE))
     solid0, ancf0 = digests()
-    for path in ("reference/load_cases.py", "meshes/boom_mesh.py"):
+    for path in ("reference/load_cases.py", "meshes/boom_mesh.py", "reference/jobs.py", "reference/__main__.py"):
         with open(root / path, "a") as f:
             f.write("\n# changed\n")
         solid1, ancf1 = digests()

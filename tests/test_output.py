@@ -32,17 +32,20 @@ def test_the_compiler_log_is_silenced_unless_verbose(root_log, caplog):
 
 
 def test_a_subprocess_passes_its_lines_on_without_the_compiler_log(tmp_path, monkeypatch):
-    """verify.solid_process.run with a stand-in module that logs like the JIT and writes its JSON."""
+    """verify.solid_process.run_job with a stand-in for `python -m reference JOB.json` that logs like the
+    JIT and writes its result to the job's output."""
     (tmp_path / "standin.py").write_text(
         "import json, sys\n"
+        "job = json.load(open(sys.argv[1]))\n"
         "print('INFO:root:x86_64-linux-gnu-gcc -c libffcx.c', flush=True)\n"
         "print('level coarse: 1234 dofs', flush=True)\n"
-        "json.dump({'ok': 1}, open(sys.argv[sys.argv.index('--json') + 1], 'w'))\n")
+        "json.dump({'ok': 1, 'kind': job['kind']}, open(job['output'], 'w'))\n")
     monkeypatch.setenv("PYTHONPATH", str(tmp_path))
     for verbose, expect_gcc in ((False, False), (True, True)):
         solid_process.compiler_log(verbose)
         lines = []
-        assert solid_process.run("standin", [], 1, lines.append, "stand-in") == {"ok": 1}
+        result = solid_process.run_job({"kind": "static"}, 1, lines.append, "stand-in", entry="standin")
+        assert result == {"ok": 1, "kind": "static"}
         assert any("1234 dofs" in line for line in lines)
         assert any("gcc" in line for line in lines) is expect_gcc
     solid_process.compiler_log(False)

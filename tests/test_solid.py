@@ -10,16 +10,11 @@ import pytest
 from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError
 from meshes import boom_mesh
 from reference import solid
-from tests.cli import run_module
+from tests.cli import run_job
 
 pytestmark = pytest.mark.solid
 
 PAPER = Boom()
-
-
-def run_cli(*args, ranks=None):
-    """python -m reference.solid ... (under mpirun -n ranks if given), from the repository root."""
-    return run_module("reference.solid", *args, ranks=ranks, timeout=900)
 
 
 def test_mesh_is_27_node_hexahedra_with_a2_plane():
@@ -122,13 +117,14 @@ def test_serial_equals_two_ranks(tmp_path):
     """mpirun -n 2 gives the serial tip deflections to solver precision (ghosts filtered, point allreduced).
 
     Solver precision: K of this slender boom (L / h = 78) is ill-conditioned, so LU in another ordering
-    changes w in the 9th-10th digit (seen: 1.5e-9 relative; iterative refinement does not improve the
-    forward error). The bound 1e-7 is far above that and 300 times below the discretization error
-    estimate of the paper level (3.5e-5); a ghost counted twice or a lost facet would be O(1e-2).
+    changes w in the 9th-10th digit (iterative refinement does not improve the forward error). The
+    bound 1e-7 is far above that and far below the discretization error estimate of the paper level
+    (the report's); a ghost counted twice or a lost facet would be O(1e-2).
     """
     out = tmp_path / "two.json"
-    result = run_cli("--level", "coarse", "--levels", "coarse", "--angles", "0,60", "--masses", "0,50",
-                     "--nonlinear-level", "coarse", "--no-cache", "--json", str(out), ranks=2)
+    job = {"kind": "convergence", "levels": ["coarse"], "level": "coarse", "angles_deg": [0, 60],
+           "tip_masses": [0, 50], "nonlinear_level": "coarse", "cache": False, "output": str(out)}
+    result = run_job(job, tmp_path, ranks=2)
     assert result.returncode == 0, result.stderr
     parallel = {(c["angle_deg"], c["tip_mass"]): c for c in json.loads(out.read_text())["cases"]}
     serial = solid.static_tip_deflections(PAPER, "coarse", [0.0, 60.0], [0.0, 50.0])
@@ -148,14 +144,8 @@ def test_nonlinear_tends_to_linear_for_small_loads():
 
 
 def test_bad_input_gives_a_clear_one_line_error(tmp_path):
-    for args, words in ((["--level", "nope"], "valid levels are coarse, paper, fine"),
-                        (["--set", "youngs_modulus=-2.1e11"], "youngs_modulus must be positive"),
-                        (["--support", "glued"], "valid supports are"),
-                        (["--boom", str(tmp_path / "missing.toml")], "does not exist")):
-        result = run_cli(*args)
-        assert result.returncode == 2
-        lines = [ln for ln in result.stderr.splitlines() if not ln.startswith("INFO")]
-        assert len(lines) == 1 and words in lines[0], result.stderr
+    """The API refuses bad input with a ProblemError naming it (the command line's refusals:
+    tests/test_reference_jobs.py)."""
     with pytest.raises(ProblemError, match="valid levels are"):
         boom_mesh.mesh_file("finest", PAPER)
     with pytest.raises(ProblemError, match="does not exist"):

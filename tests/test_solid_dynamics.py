@@ -12,7 +12,7 @@ from problem.boom import Boom, ProblemError
 from reference import solid
 from reference import modal
 from reference import solid_dynamics as sd
-from tests.cli import run_module
+from tests.cli import run_job
 
 pytestmark = pytest.mark.solid
 
@@ -25,9 +25,9 @@ def model():
     return sd.DynamicSolid(PAPER, "coarse")
 
 
-def run_cli(*args, ranks=None):
-    """python -m reference.solid_dynamics ... (under mpirun -n ranks if given), from the repository root."""
-    return run_module("reference.solid_dynamics", *args, ranks=ranks, timeout=600)
+def run_dynamics(folder, ranks=None, **keys):
+    """python -m reference with a "dynamics" job of `keys` (under mpirun -n ranks if given)."""
+    return run_job({"kind": "dynamics", **keys}, folder, ranks=ranks, timeout=600)
 
 
 def read_csv(path):
@@ -51,11 +51,58 @@ def test_held_boom_stays_at_its_static_deflection(model):
     assert np.all(result.solves == 1)        # nothing turns: no fixed-point iteration
 
 
+def beam_first_in_plane_frequency(boom: Boom) -> float:
+    """The first in-plane natural frequency (Hz) of the boom as an Euler-Bernoulli beam: EI v'''' =
+    -rho A v_tt on the span (0, a) and the overhang (a, L), v = 0 at A1 and at the pin A2 (slope and
+    moment continuous there), a free tip, and at A1 the rigid arm: a rotation theta(0) of the section
+    pulls the span's end along the axis by H theta(0), which the pin at A2 resists with the axial force
+    EA H theta(0) / a, a moment H times that at A1: a rotational spring k = EA H^2 / a, EI v''(0) =
+    k v'(0) (the force method's compatibility of docs/beam_theory.md, step 3, without shear; the
+    span's axial inertia left out, its axial modes being far above). With v = c1 cos bx + c2 sin bx +
+    c3 cosh bx + c4 sinh bx on each part the eight conditions are a homogeneous system; its first root
+    b gives omega = b^2 sqrt(EI / (rho A))."""
+    from scipy.optimize import brentq
+    E, I, A = boom.youngs_modulus, boom.second_moment, boom.area
+    a, c = boom.pin_distance, boom.length - boom.pin_distance
+    spring = E * A * boom.hinge_offset ** 2 / a
+
+    def rows(b, x):          # v, v', v'', v''' of the four functions at x
+        C, S, Ch, Sh = math.cos(b * x), math.sin(b * x), math.cosh(b * x), math.sinh(b * x)
+        return np.array([[C, S, Ch, Sh], [-b * S, b * C, b * Sh, b * Ch],
+                         [-b ** 2 * C, -b ** 2 * S, b ** 2 * Ch, b ** 2 * Sh],
+                         [b ** 3 * S, -b ** 3 * C, b ** 3 * Sh, b ** 3 * Ch]])
+
+    def det(b):
+        start, pin, tip = rows(b, 0.0), rows(b, a), rows(b, c)
+        M = np.zeros((8, 8))
+        M[0, :4] = start[0]                                       # v(0) = 0
+        M[1, :4] = E * I * start[2] - spring * start[1]            # EI v''(0) = k v'(0)
+        M[2, :4] = pin[0]                                         # v(a-) = 0
+        M[3, 4:] = start[0]                                       # v(a+) = 0
+        M[4, :4], M[4, 4:] = pin[1], -start[1]                    # slope continuous at A2
+        M[5, :4], M[5, 4:] = pin[2], -start[2]                    # moment continuous at A2
+        M[6, 4:], M[7, 4:] = tip[2], tip[3]                       # free tip: no moment, no shear
+        return np.linalg.det(M / np.abs(M).max(axis=1, keepdims=True))
+
+    grid = np.linspace(0.2, 6.0, 600) / boom.length
+    values = [det(b) for b in grid]
+    first = next(i for i in range(len(grid) - 1) if values[i] * values[i + 1] < 0)
+    b = brentq(det, grid[first], grid[first + 1], xtol=1e-14)
+    return b * b * math.sqrt(E * I / (boom.density * A)) / (2 * math.pi)
+
+
 def test_free_vibration_at_the_first_in_plane_frequency(model):
     """Gravity released from the static sag (boom held at phi = 0): w oscillates about the deflection
     under M_B alone at the solid's first in-plane natural frequency from SLEPc (natural_frequencies),
     within 1 %. Newmark's own period error, (omega dt)^2 / 12 = 2e-4 at dt = 4 ms, is far below that;
-    the crossings are timed by linear interpolation (error O(dt^2) as well)."""
+    the crossings are timed by linear interpolation (error O(dt^2) as well).
+
+    That frequency against the Euler-Bernoulli beam's (beam_first_in_plane_frequency), within 0.2 %:
+    what the beam leaves out, shear and rotary inertia, lowers it by Timoshenko's 1/2 (b r)^2
+    (1 + E / (kappa G)) = 1.5e-4 here (r = h / sqrt(12)); besides, the solid's supports hold its
+    sections in the mean where the beam's hold a point of the axis, and the mesh is the coarse one.
+    0.2 % is 2.5 times below the dynamic gate's 0.5 % on this frequency: a solid off by what the gate
+    would see fails here."""
     light = PAPER.with_(gravity=0.0)
     free = sd.DynamicSolid(light, "coarse")
     result = sd.simulate(light, "coarse", luffing.held(0.0), dt=4e-3, t_end=2.6, start_loads=PAPER,
@@ -70,7 +117,8 @@ def test_free_vibration_at_the_first_in_plane_frequency(model):
     modes = modal.natural_frequencies(light, "coarse", 4)
     f_slepc = min(f for f, kind in modes if kind == "in-plane")
     assert abs(f_dynamic - f_slepc) / f_slepc < 1e-2
-    assert 1.9 < f_slepc < 2.2        # the ANCF model's 2.037 Hz (ancf.dynamics, N = 28), BENCHMARK sec. 4
+    f_beam = beam_first_in_plane_frequency(light)
+    assert abs(f_slepc - f_beam) / f_beam < 2e-3, (f_slepc, f_beam)
 
 
 def test_natural_frequencies_and_tip_mass(model):
@@ -181,8 +229,8 @@ def test_cli_serial_and_two_ranks_agree(tmp_path, short_runs):
     """The CLI under mpirun -n 2 writes the serial w(t) to solver precision (LU in another ordering:
     1e-7 of |w|, the bound of tests/test_solid.py::test_serial_equals_two_ranks)."""
     out = tmp_path / "two.csv"
-    result = run_cli("--level", "coarse", "--profile", "paper", "--dt", "2e-3", "--t-end", "0.1",
-                     "--csv", str(out), ranks=2)
+    result = run_dynamics(tmp_path, ranks=2, level="coarse", profile="paper", dt=2e-3, t_end=0.1, csv=str(out),
+                          output=str(tmp_path / "two.json"))
     assert result.returncode == 0, result.stderr
     assert "2 rank(s)" in result.stdout and result.stdout.count("solid dynamics:") == 1
     data = read_csv(out)
@@ -193,16 +241,16 @@ def test_cli_serial_and_two_ranks_agree(tmp_path, short_runs):
     assert not list(tmp_path.glob(".*.tmp"))
 
 
-@pytest.mark.parametrize("args, words", [
-    (["--level", "nope"], "valid levels are coarse, paper, fine"),
-    (["--profile", "jerky"], "valid profiles are paper, smoothed"),
-    (["--dt", "0"], "dt must be a positive number"),
-    (["--t-end", "-1"], "t-end must be a positive number"),
-    (["--dt", "abc"], "invalid float value"),
-    (["--tip-mass", "-5"], "tip_mass must be zero or positive"),
+@pytest.mark.parametrize("keys, words", [
+    ({"level": "nope"}, "valid levels are coarse, paper, fine"),
+    ({"profile": "jerky"}, "valid profiles are paper, smoothed"),
+    ({"dt": 0}, "dt: must be a positive number"),
+    ({"t_end": -1}, "t_end: must be a positive number"),
+    ({"dt": "abc"}, "dt: must be a finite number"),
+    ({"boom": {"tip_mass": -5}}, "tip_mass must be zero or positive"),
 ])
-def test_bad_input_gives_a_clear_one_line_error(args, words):
-    result = run_cli(*args)
+def test_bad_input_gives_a_clear_one_line_error(tmp_path, keys, words):
+    result = run_dynamics(tmp_path, **keys)
     assert result.returncode == 2
     lines = [ln for ln in result.stderr.splitlines() if not ln.startswith("INFO")]
     assert len(lines) == 1 and words in lines[0], result.stderr

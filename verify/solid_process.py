@@ -1,11 +1,14 @@
-"""The solid's units of work in their own processes: `python -m <module> ... --json FILE`, under
-`mpirun -n ranks` when the campaign's [reference] ranks asks for more than one, and the records the
-campaign caches from them (`static_units`, `modal_units`).
+"""The solid's units of work in their own processes: `python -m reference JOB.json` (reference/jobs.py:
+one job schema, the boom given as its fields), under `mpirun -n ranks` when the campaign's [reference]
+ranks asks for more than one, and the records the campaign caches from them (`static_units`,
+`modal_units`, `fields_units`, `nonlinear_units`).
 
 A subprocess returns its memory (PETSc's and MUMPS's are not given back to the system by a Python
 process that goes on), keeps dolfinx's MPI out of the campaign process, and lets one setting spread
-the solid over ranks. Its lines are passed on as progress; FFCx's compiler log (the C compiler's
-command lines, logged as INFO by the JIT) is left out unless VERBOSE (the command line's --verbose).
+the solid over ranks. The job is checked here before a child starts (reference.jobs.check, without
+dolfinx) and written with the child's result file into a temporary folder. The child's lines are
+passed on as progress; FFCx's compiler log (the C compiler's command lines, logged as INFO by the
+JIT) is left out unless VERBOSE (the command line's --verbose).
 """
 from __future__ import annotations
 
@@ -23,9 +26,11 @@ from pathlib import Path
 
 from .cache import ROOT
 
-# The code behind each kind of record (verify.cache.code_digest): this module and the solid it runs.
-STATIC_CODE = ("verify.solid_process", "reference.solid")
-MODAL_CODE = ("verify.solid_process", "reference.modal")
+# The code behind each kind of record (verify.cache.code_digest): this module (which imports the job
+# schema and its runners, reference.jobs), the child's entry (reference/__main__.py) and the solid it runs.
+ENTRY = "reference"                          # python -m reference JOB.json
+STATIC_CODE = ("verify.solid_process", "reference.__main__", "reference.solid")
+MODAL_CODE = ("verify.solid_process", "reference.__main__", "reference.modal")
 VERBOSE = False
 
 
@@ -98,20 +103,30 @@ def _signal(proc, sig) -> None:
         pass
 
 
-def command(module: str, args: list[str], ranks: int, out: Path) -> list[str]:
-    cmd = [sys.executable, "-m", module, *args, "--json", str(out)]
+def command(job_file: Path, ranks: int, entry: str = ENTRY) -> list[str]:
+    cmd = [sys.executable, "-m", entry, str(job_file)]
     return (["mpirun", "-n", str(ranks)] + cmd) if ranks > 1 else cmd
 
 
-def run(module: str, args: list[str], ranks: int, progress, what: str) -> dict:
-    """The JSON that `python -m module args --json FILE` writes; RuntimeError naming `what` if it fails."""
+def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> dict:
+    """The result of a job (reference/jobs.py) run as `python -m reference JOB.json`; RuntimeError naming
+    `what` if it fails. The job's "output" is set here (a file beside the job, in a temporary folder).
+    entry: the module run with `-m` (a stand-in in the tests)."""
+    from problem.boom import ProblemError
+    from reference import jobs
+    if entry == ENTRY:
+        try:
+            jobs.check(job, "the job")           # a bad job is refused before any process starts
+        except ProblemError as err:
+            raise RuntimeError(f"{what} failed: {err}") from None
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
                OMPI_MCA_rmaps_base_oversubscribe="1")
     with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "result.json"
+        out, job_file = Path(tmp) / "result.json", Path(tmp) / "job.json"
+        job_file.write_text(json.dumps({**job, "output": str(out)}, indent=1))
         with _CHILDREN_LOCK:
             check_not_stopping()
-            proc = subprocess.Popen(command(module, args, ranks, out), cwd=ROOT, env=env, stdin=subprocess.DEVNULL,
+            proc = subprocess.Popen(command(job_file, ranks, entry), cwd=ROOT, env=env, stdin=subprocess.DEVNULL,
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                     start_new_session=True)
             _CHILDREN.add(proc)
@@ -140,17 +155,30 @@ def run(module: str, args: list[str], ranks: int, progress, what: str) -> dict:
 def static_units(boom, level: str, support: str, ranks: int) -> dict:
     """The record of one level's five unit load cases (reference/solid.py), from a subprocess."""
     from meshes.boom_mesh import level_cells
-    args = ["--levels", level, "--level", level, "--support", support, "--nonlinear-level", "none", "--no-cache"]
-    args += [f"--set={name}={value!r}" for name, value in dataclasses.asdict(boom).items()]
-    out = run("reference.solid", args, ranks, lambda s: None, f"the solid of level {level!r}")
-    unit = out["runs"][0]
-    return {"level": level, "support": support, "unit": unit["unit"], "dofs": unit["dofs"], "ranks": unit["ranks"],
-            "seconds": unit["wall_time"], "cells": list(level_cells(level, boom)), "mesh": unit["mesh"],
+    job = {"kind": "static", "boom": dataclasses.asdict(boom), "level": level, "support": support}
+    out = run_job(job, ranks, lambda s: None, f"the solid of level {level!r}")
+    return {"level": level, "support": support, "unit": out["unit"], "dofs": out["dofs"], "ranks": out["ranks"],
+            "seconds": out["wall_time"], "cells": list(level_cells(level, boom)), "mesh": out["mesh"],
             "versions": out.get("versions", {})}
 
 
 def modal_units(boom, level: str, masses, count: int, ranks: int, progress) -> dict:
     """The modal data of one level for every tip mass (reference/modal.py), from a subprocess."""
-    args = ["--level", level, "--masses", ",".join(f"{m:g}" for m in masses), "--modes", str(count),
-            "--boom", json.dumps(dataclasses.asdict(boom))]
-    return run("reference.modal", args, ranks, progress, f"the modal solid of level {level!r}")
+    job = {"kind": "modal", "boom": dataclasses.asdict(boom), "level": level,
+           "tip_masses": [float(m) for m in masses], "modes": count}
+    return run_job(job, ranks, progress, f"the modal solid of level {level!r}")
+
+
+def fields_units(boom, level: str, support: str, cases, directory: Path, ranks: int) -> dict:
+    """The solid's fields of each (angle_deg, tip_mass) written into `directory` (reference/fields.py),
+    and the summary of what was written, from a subprocess."""
+    job = {"kind": "fields", "boom": dataclasses.asdict(boom), "level": level, "support": support,
+           "cases": [[float(a), float(m)] for a, m in cases], "directory": str(directory)}
+    return run_job(job, ranks, lambda s: None, f"the solid's ParaView fields on level {level!r}")
+
+
+def nonlinear_units(boom, level: str, angles, masses, check: bool, ranks: int) -> dict:
+    """The nonlinear solid of one level, every case (reference/nonlinear.py), from a subprocess."""
+    job = {"kind": "nonlinear", "boom": dataclasses.asdict(boom), "level": level,
+           "angles_deg": [float(a) for a in angles], "tip_masses": [float(m) for m in masses], "check": check}
+    return run_job(job, ranks, lambda s: None, f"the nonlinear solid of level {level!r}")

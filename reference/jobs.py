@@ -1,0 +1,312 @@
+"""The solid's jobs: one schema for every run of the 3D reference, and their dispatch.
+
+A job is a JSON object (`python -m reference JOB.json`, reference/__main__.py; the campaign's
+subprocesses, verify/solid_process.py):
+
+    {"kind": KIND, "boom": {Boom fields}, "output": "result.json", ...the kind's own keys...}
+
+"boom" is the one way of giving the boom (problem.boom.Boom's fields; those left out keep the
+paper's values; default the paper's boom), "output" the file the result's JSON is written to
+(atomically; without it, stdout). KINDS lists every kind with its keys and their defaults. `check`
+refuses an unknown kind or key and a bad value with one line naming it (ProblemError), without
+importing dolfinx; `run` runs a checked job and returns its result, plain JSON-ready data.
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from problem import luffing
+from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, ProblemError, boom_from_dict, check_angle_deg
+from meshes.boom_mesh import LEVELS, level_cells
+from reference import SUPPORTS
+
+COMMON = ("kind", "boom", "output")
+
+
+# --- The values' checks: each returns the value as the runner takes it, or raises ProblemError --------
+
+def _level(value):
+    if not isinstance(value, str):
+        raise ProblemError(f"must be the name of a mesh level ({', '.join(LEVELS)}), got {value!r}")
+    level_cells(value)
+    return value
+
+
+def _levels(value):
+    if not isinstance(value, list) or not value:
+        raise ProblemError(f"must be a list of mesh levels ({', '.join(LEVELS)}), got {value!r}")
+    return [_level(v) for v in value]
+
+
+def _optional_level(value):
+    return None if value is None else _level(value)
+
+
+def _support(value):
+    if value not in SUPPORTS:
+        raise ProblemError(f"unknown support {value!r}; valid supports are {', '.join(SUPPORTS)}")
+    return value
+
+
+def _number(value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ProblemError(f"must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _angles(value):
+    if not isinstance(value, list) or not value:
+        raise ProblemError(f"must be a list of boom angles in degrees, got {value!r}")
+    return [check_angle_deg(v) for v in value]
+
+
+def _mass(value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+        raise ProblemError(f"a tip mass must be zero or positive kg, got {value!r}")
+    return float(value)
+
+
+def _masses(value):
+    if not isinstance(value, list) or not value:
+        raise ProblemError(f"must be a list of tip masses in kg, got {value!r}")
+    return [_mass(v) for v in value]
+
+
+def _cases(value):
+    if not isinstance(value, list) or not value or any(not isinstance(c, list) or len(c) != 2 for c in value):
+        raise ProblemError(f"must be a list of [angle_deg, tip_mass] pairs, got {value!r}")
+    return [(check_angle_deg(a), _mass(m)) for a, m in value]
+
+
+def _whole(least: int):
+    def check(value):
+        if isinstance(value, bool) or not isinstance(value, int) or value < least:
+            raise ProblemError(f"must be a whole number of at least {least}, got {value!r}")
+        return value
+    return check
+
+
+def _positive(value):
+    if _number(value) <= 0.0:
+        raise ProblemError(f"must be a positive number, got {value!r}")
+    return float(value)
+
+
+def _newton_tolerance(value):
+    if not 0.0 < _number(value) < 1e-3:
+        raise ProblemError(f"must lie in (0, 1e-3), got {value!r}")
+    return float(value)
+
+
+def _flag(value):
+    if not isinstance(value, bool):
+        raise ProblemError(f"must be true or false, got {value!r}")
+    return value
+
+
+def _path(value):
+    if not isinstance(value, str) or not value.strip():
+        raise ProblemError(f"must be a file or folder name, got {value!r}")
+    return Path(value)
+
+
+def _optional_path(value):
+    return None if value is None else _path(value)
+
+
+def _profile(value):
+    if value not in luffing.PROFILES:
+        raise ProblemError(f"unknown profile {value!r}; valid profiles are {', '.join(luffing.PROFILES)}")
+    return value
+
+
+REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Kind:
+    """One kind of job: what it computes and its keys, each (default or REQUIRED, check)."""
+    what: str
+    keys: dict
+
+
+PAPER_ANGLES, PAPER_MASSES = list(PAPER_ANGLES_DEG), list(PAPER_TIP_MASSES)
+KINDS = {
+    "static": Kind("w of the five unit load cases of one level and of the static cases combined from them "
+                   "(reference/solid.py); the campaign's static unit",
+                   {"level": ("paper", _level), "support": ("rigid-arm", _support),
+                    "angles_deg": (PAPER_ANGLES, _angles), "tip_masses": (PAPER_MASSES, _masses)}),
+    "convergence": Kind("the static cases on several levels, their Richardson value and each level's error "
+                        "(reference/convergence.py), and the stiff-arm nonlinear solid on one level beside its "
+                        "linear one; results kept in reports/cache/solid (reference/cache.py)",
+                        {"levels": (list(LEVELS), _levels), "level": ("paper", _level),
+                         "support": ("rigid-arm", _support), "nonlinear_level": ("coarse", _optional_level),
+                         "angles_deg": (PAPER_ANGLES, _angles), "tip_masses": (PAPER_MASSES, _masses),
+                         "cache": (True, _flag)}),
+    "modal": Kind("the modes and modal data of one level for each tip mass (reference/modal.py)",
+                  {"level": ("coarse", _level), "support": ("rigid-arm", _support),
+                   "tip_masses": ([0.0], _masses), "modes": (20, _whole(1))}),
+    "fields": Kind("displacement and von Mises stress of static cases as XDMF files for ParaView "
+                   "(reference/fields.py)",
+                   {"level": ("paper", _level), "support": ("rigid-arm", _support),
+                    "cases": ([[0.0, 0.0]], _cases), "directory": (REQUIRED, _path)}),
+    "nonlinear": Kind("the geometrically nonlinear solid of one level, every case (reference/nonlinear.py)",
+                      {"level": ("coarse", _level), "angles_deg": (PAPER_ANGLES, _angles),
+                       "tip_masses": (PAPER_MASSES, _masses), "load_steps": (1, _whole(1)),
+                       "tol": (1e-10, _newton_tolerance),        # reference/nonlinear.py TOLERANCE
+                       "check": (False, _flag)}),
+    "dynamics": Kind("the luffing motion of the solid by Newmark, w(t) (reference/solid_dynamics.py)",
+                     {"level": ("coarse", _level), "support": ("rigid-arm", _support),
+                      "profile": ("paper", _profile), "dt": (1e-3, _positive), "t_end": (10.0, _positive),
+                      "frequencies": (0, _whole(0)), "csv": (None, _optional_path)}),
+}
+
+
+def valid_keys(kind: str) -> tuple[str, ...]:
+    return COMMON + tuple(KINDS[kind].keys)
+
+
+def check(job, source: str = "job") -> dict:
+    """The job with every key of its kind, each checked (defaults filled in), "boom" a Boom, "output" a
+    Path or None; a ProblemError of one line naming the key for anything else."""
+    if not isinstance(job, dict):
+        raise ProblemError(f"{source}: a job is a JSON object with a \"kind\", got {type(job).__name__}")
+    kinds = ", ".join(KINDS)
+    if "kind" not in job:
+        raise ProblemError(f"{source}: the job has no \"kind\"; valid kinds are {kinds}")
+    kind = job["kind"]
+    if not isinstance(kind, str) or kind not in KINDS:
+        raise ProblemError(f"{source}: unknown kind {kind!r}{_near(kind, KINDS)}; valid kinds are {kinds}")
+    valid = valid_keys(kind)
+    for key in job:
+        if key not in valid:
+            raise ProblemError(f"{source}: unknown key {key!r} in a {kind!r} job{_near(key, valid)}; "
+                               f"valid keys are {', '.join(valid)}")
+    boom = job.get("boom", {})
+    if not isinstance(boom, dict):
+        raise ProblemError(f"{source}: boom must be an object of problem.boom.Boom fields, got {boom!r}")
+    out = {"kind": kind, "boom": boom_from_dict(boom, source=f"{source}: boom")}
+    for key, (default, check_value) in KINDS[kind].keys.items():
+        if key not in job and default is REQUIRED:
+            raise ProblemError(f"{source}: a {kind!r} job needs {key!r}")
+        try:
+            out[key] = check_value(job.get(key, default))
+        except ProblemError as err:
+            raise ProblemError(f"{source}: {key}: {err}") from None
+    try:
+        out["output"] = _optional_path(job.get("output"))
+    except ProblemError as err:
+        raise ProblemError(f"{source}: output: {err}") from None
+    if kind == "convergence":
+        h = [1.0 / level_cells(level, out["boom"])[0] for level in out["levels"]]
+        if h != sorted(h, reverse=True) or len(set(h)) < len(h):
+            raise ProblemError(f"{source}: levels must go from coarse to fine without repeats, "
+                               f"got {', '.join(out['levels'])}")
+    return out
+
+
+def _near(name, valid) -> str:
+    near = difflib.get_close_matches(name, list(valid), n=1, cutoff=0.6) if isinstance(name, str) else []
+    return f" (did you mean {near[0]!r}?)" if near else ""
+
+
+# --- The runners: a checked job -> its result (plain data) --------------------------------------------
+
+def run(job: dict, say=lambda text: None) -> dict:
+    """The result of a checked job (`check`); `say` takes its progress lines."""
+    return RUNNERS[job["kind"]](job, say)
+
+
+def _static(job, say):
+    from reference import solid
+    from reference.cache import to_json
+    from reference.versions import imported_versions
+    r = solid.static_tip_deflections(job["boom"], job["level"], job["angles_deg"], job["tip_masses"], job["support"])
+    return {**to_json(r), "versions": imported_versions()}
+
+
+def _convergence(job, say):
+    from reference import solid
+    from reference.cache import cached, to_json
+    from reference.convergence import estimate, level_estimate
+    from reference.versions import imported_versions
+    boom, angles, masses = job["boom"], job["angles_deg"], job["tip_masses"]
+
+    def through_cache(kind, key, compute):
+        return cached(kind, boom, key, compute) if job["cache"] else compute()
+
+    def linear(level, support):
+        key = {"level": level, "angles": angles, "masses": masses, "support": support}
+        return through_cache("linear", key,
+                             lambda: solid.static_tip_deflections(boom, level, angles, masses, support))
+
+    levels = job["levels"]
+    runs = [linear(level, job["support"]) for level in levels]
+    h = [1.0 / level_cells(level, boom)[0] for level in levels]
+    nonlinear = linear_stiff = None
+    if job["nonlinear_level"] is not None:
+        level = job["nonlinear_level"]
+        nonlinear = through_cache("nonlinear", {"level": level, "angles": angles, "masses": masses},
+                                  lambda: solid.nonlinear_tip_deflections(boom, level, angles, masses))
+        linear_stiff = linear(level, "stiff-arm")
+    cases = []
+    for case in runs[0].deflections:
+        f = [r.deflections[case] for r in runs]
+        est = estimate(h, f)
+        error = [level_estimate(h, f, i).error for i in range(len(levels))]
+        cases.append({"angle_deg": case[0], "tip_mass": case[1], "w": dict(zip(levels, f)),
+                      "extrapolated": est.value, "order": est.order,
+                      "error": {lv: None if math.isnan(e) else e for lv, e in zip(levels, error)},
+                      **({"nonlinear": nonlinear[case], "linear_same_level": linear_stiff[case]}
+                         if nonlinear else {})})
+    return {"boom": dataclasses.asdict(boom), "campaign_level": job["level"], "levels": levels,
+            "support": job["support"], "cases": cases, "runs": [to_json(r) for r in runs],
+            "versions": imported_versions(), "nonlinear": to_json(nonlinear) if nonlinear else None}
+
+
+def _modal(job, say):
+    from reference import modal
+    return modal.modal_records(job["boom"], job["level"], job["tip_masses"], job["modes"], job["support"],
+                               progress=say)
+
+
+def _fields(job, say):
+    from reference import fields
+    return fields.write_fields(job["boom"], job["level"], job["cases"], job["directory"], job["support"])
+
+
+def _nonlinear(job, say):
+    from reference import nonlinear
+    out = nonlinear.tip_deflections(job["boom"], job["level"], job["angles_deg"], job["tip_masses"],
+                                    job["load_steps"], job["tol"], job["check"])
+    return {"boom": dataclasses.asdict(job["boom"]), **out}
+
+
+def _dynamics(job, say):
+    from reference import solid_dynamics
+    from reference.modal import natural_modes
+    boom, level, support = job["boom"], job["level"], job["support"]
+    model = solid_dynamics.DynamicSolid(boom, level, support)
+    modes = []
+    if job["frequencies"]:
+        for f, kind, share in natural_modes(boom, level, job["frequencies"], support):
+            modes.append({"frequency_hz": f, "kind": kind, "in_plane_share": share})
+            say(f"{f:10.5f} Hz  {kind:12s}  in-plane kinetic energy share {share:.3f}")
+    say(f"solid dynamics: level {level} ({model.dofs} dofs, {model.comm.size} rank(s)), support {support}, "
+        f"profile {job['profile']}, tip mass {boom.tip_mass:g} kg, dt = {job['dt']:g} s, "
+        f"t_end = {job['t_end']:g} s")
+    r = solid_dynamics.simulate(boom, level, job["profile"], job["dt"], job["t_end"], support, progress=say,
+                                model=model)
+    return {"level": r.level, "support": r.support, "profile": r.profile, "tip_mass": r.tip_mass, "dt": r.dt,
+            "t_end": job["t_end"], "dofs": r.dofs, "ranks": r.ranks, "wall_time": r.wall_time,
+            "setup_time": r.setup_time, "loop_time": r.loop_time, "step_time": r.step_time,
+            "solves": r.solves.tolist(), "modes": modes,
+            "t": r.t.tolist(), "phi": r.phi.tolist(), "w": r.w.tolist()}
+
+
+RUNNERS = {"static": _static, "convergence": _convergence, "modal": _modal, "fields": _fields,
+           "nonlinear": _nonlinear, "dynamics": _dynamics}
