@@ -5,11 +5,11 @@ import pytest
 
 from problem.boom import Boom
 from verify import ancf_cases
-from verify import ancf_convergence as ac
+from verify.studies import decomposition as ac
 from verify.cache import ResultCache
-from verify.campaign import Runner
+from verify.runner import Runner
 from verify.config import CampaignError
-from verify.dynamic import DynamicCampaign
+from verify.studies.dynamics import DynamicCampaign
 
 NODES, LIMIT = (4, 8, 16), 48
 

@@ -4,7 +4,8 @@ import json
 import pytest
 
 from verify.cache import ResultCache
-from verify.campaign import CampaignError, load_campaign, run_campaign
+from verify.config import CampaignError
+from verify.campaign import load_campaign, run_campaign
 from verify.report import write_report
 from verify.verdict import evaluate
 
@@ -49,7 +50,7 @@ def test_paper_campaign_file_is_valid():
     (("[static]", "[boom]\nyoungs_modulus = -1\n[static]"), "youngs_modulus must be positive"),
     (("[static]", "[static\n"), "not valid TOML"),
     (("[static]", "[static]\np = 1.0"), r"p must be a number in \[0, 1\)"),
-    (("[static]", "[static]\nsplit_p = 1.0"), "split_p is gone"),
+    (("[static]", "[static]\nsplit_p = 1.0"), "split_p is not a setting"),
     (("[static]", "[static]\nmethod = \"split\""), "unknown static method"),
     (("[static]", "[split_study]\np_values = [0.5, 1.2]\n[static]"), r"p_values.*\[0, 1\)"),
 ])
@@ -135,7 +136,7 @@ t_end = 0.6
     ("dt = -1", "dt must be a positive number"),
     ("node_counts = [4.5, 10]", "dynamic.node_counts must be a list of ints"),   # not truncated to 4
     ('levels = ["huge"]', "must be a list of mesh levels"),
-    ('solid_levels = ["coarse"]', "dynamic.solid_levels is gone"),
+    ('solid_levels = ["coarse"]', "dynamic.solid_levels is not a setting"),
 ])
 def test_bad_dynamic_tables_are_explained(tmp_path, line, message):
     with pytest.raises(CampaignError, match=message):

@@ -9,7 +9,7 @@ import pytest
 from ancf import assembly, statics
 from verify import metrics
 from verify.ancf_cases import dynamic_run, static_case
-from verify.campaign import CampaignError
+from verify.config import CampaignError
 from verify.verdict import evaluate
 from problem.boom import PAPER
 from tests.test_campaign import ANCF_ONLY, _campaign

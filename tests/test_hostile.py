@@ -14,7 +14,8 @@ import pytest
 
 from problem import files
 from verify.cache import ResultCache
-from verify.campaign import CampaignError, load_campaign, run_campaign
+from verify.config import CampaignError
+from verify.campaign import load_campaign, run_campaign
 from verify.report import write_report
 from verify.verdict import evaluate
 from tests.cli import ROOT
@@ -234,7 +235,7 @@ SOLID = ANCF_ONLY.replace("solid_levels = []", 'solid_levels = ["coarse"]').repl
 def test_two_campaigns_at_once_on_one_cache_lose_nothing(tmp_path):
     """Two processes, one cache, the solid's level and its ParaView fields (HDF5) in both; then every
     record of the cache is checked: each a whole record of its key, every ParaView file complete."""
-    from verify.paraview import _complete
+    from verify.studies.paraview import _complete
     campaign = _write(tmp_path, SOLID)
     cache = tmp_path / "cache"
     procs = [subprocess.Popen([sys.executable, "-m", "verify", "campaign", str(campaign), "--out",

@@ -1,4 +1,4 @@
-"""The modal dynamic reference (reference/modal.py, reference/modal_response.py, verify/dynamic.py).
+"""The modal dynamic reference (reference/modal.py, reference/modal_response.py, verify/studies/dynamics.py).
 
 Run: cd /work/main && .venv/bin/python -m pytest tests/test_modal_reference.py
 """
@@ -12,9 +12,9 @@ from problem.boom import Boom
 from reference import solid
 from reference.modal import ModalModel
 from reference.modal_response import tip_history
-from tests.cli import run_module
+from tests.cli import run_job
 from verify import ancf_cases, solid_process
-from verify import dynamic as dynamic_part
+from verify.studies import dynamics as dynamic_part
 from verify.config import CampaignError
 
 pytestmark = pytest.mark.solid
@@ -120,15 +120,15 @@ def test_newmark_solid_converges_to_the_modal_reference(coarse):
     assert filtered[-1] < 1e-3 * 0.16          # below 0.1 % of the swing (0.16 m) at the finest dt
 
 
-def test_modal_cli_refuses_bad_input():
-    out = run_module("reference.modal", "--level", "nowhere", timeout=120)
+def test_modal_job_refuses_bad_input(tmp_path):
+    out = run_job({"kind": "modal", "level": "nowhere"}, tmp_path, timeout=120)
     assert out.returncode == 2 and "unknown mesh level 'nowhere'" in out.stderr
-    out = run_module("reference.modal", "--masses", "-3", timeout=120)
-    assert out.returncode == 2 and "--masses must be zero or positive" in out.stderr
+    out = run_job({"kind": "modal", "tip_masses": [-3]}, tmp_path, timeout=120)
+    assert out.returncode == 2 and "tip_masses: a tip mass must be zero or positive" in out.stderr
 
 
 @pytest.mark.parametrize("table, message", [
-    ({"solid_levels": ["coarse"]}, "dynamic.solid_levels is gone"),
+    ({"solid_levels": ["coarse"]}, "dynamic.solid_levels is not a setting"),
     ({"levels": ["paper", "paper"]}, "coarse to fine without repeats"),
     ({"levels": ["fine", "paper"]}, "coarse to fine without repeats"),
     ({"levels": ["paper"], "modes": 1}, "dynamic.modes must be a whole number"),
@@ -157,8 +157,8 @@ def gate_reference():
 
 
 def _gate(d, ref, boom):
-    from verify.campaign import DYNAMIC_TOLERANCES
-    from verify.verdict import dynamic_verdict
+    from verify.studies.static import DYNAMIC_TOLERANCES
+    from verify.studies.dynamics import judge as dynamic_verdict
     run = ancf_cases.dynamic_run(boom, 28, "paper", d.dt, d.t_end)
     dyn = {"runs": {"ancf": [{"n_nodes": 28, "tip_mass": 0.0, "profile": "paper", **run}], "solid": [ref]}}
     results = {"campaign": {"gated_nodes": 28, "dynamic_tolerances": DYNAMIC_TOLERANCES,
@@ -193,9 +193,9 @@ def test_half_model_gives_the_full_models_statics():
 
 @pytest.mark.mpi
 def test_modal_reference_serial_and_two_ranks_agree():
-    """[reference] ranks: the modal data on 2 MPI ranks (python -m reference.modal under mpirun, as the
-    campaign runs it) give the serial w(t) to round-off (coarse level, 10 modes, 0 kg, the paper
-    profile over 2 s). Ranks change MUMPS's ordering, and its dynamic scheduling of the parallel
+    """[reference] ranks: the modal data on 2 MPI ranks (a "modal" job of python -m reference under
+    mpirun, as the campaign runs it) give the serial w(t) to round-off (coarse level, 10 modes, 0 kg,
+    the paper profile over 2 s). Ranks change MUMPS's ordering, and its dynamic scheduling of the parallel
     factorization follows the machine's load, so the 2-rank round-off varies from run to run: K's
     conditioning (L / h = 78) turns eps into relative changes of the frequencies of order 1e-9.
     Bound: 1e-7 of the swing, still far below any modelling change (a mesh level or a support

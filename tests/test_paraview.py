@@ -1,4 +1,4 @@
-"""The ParaView files of the quick report (verify/paraview.py, reference/fields.py) read back as
+"""The ParaView files of the quick report (verify/studies/paraview.py, reference/fields.py) read back as
 ParaView reads them (VTK's XDMF reader; meshio for the .vtu): the solid's tip displacement is the
 report's number for its level, the ANCF centre line's is the report's w at N = 28, the dynamic series
 ends at the run's w(t_end), the files are small, and the report lists them all."""
@@ -68,7 +68,7 @@ def test_the_dynamic_series_ends_at_the_runs_w(report):
     campaign, results, out = report
     runs = [r for r in results["dynamic"]["runs"]["ancf"] if "shape" in r]
     assert {r["n_nodes"] for r in runs} == set(campaign.dynamic.compared_nodes)
-    from verify.paraview import FRAME_SECONDS
+    from verify.studies.paraview import FRAME_SECONDS
     for run in runs:
         name = f"ancf_dynamic_{run['profile']}_m{run['tip_mass']:g}_N{run['n_nodes']}.xdmf"
         steps = xdmf.read(out / "paraview" / name)

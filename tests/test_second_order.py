@@ -1,5 +1,5 @@
 """Second-order ANCF-FFR (ancf/geometric.py), the nonlinear solid (reference/nonlinear.py) and the second
-gate row (verify/second_order.py)."""
+gate row (verify/studies/second_order.py)."""
 import math
 
 import numpy as np
@@ -12,9 +12,11 @@ from problem import luffing
 from ancf import constraints as cons
 from ancf.assembly import BoomModel, assemble, line_matrices, rotate, unrotate
 from problem.boom import PAPER, Boom, frame
-from verify import metrics, second_order, verdict
+from verify import metrics, verdict
+from verify.studies import second_order
 from verify.cache import ResultCache
-from verify.campaign import CampaignError, load_campaign, run_campaign
+from verify.config import CampaignError
+from verify.campaign import load_campaign, run_campaign
 from verify.report import write_report
 
 from .cli import run_module
@@ -63,11 +65,11 @@ def test_without_gravity_the_second_order_model_is_the_linear_one():
     w moves by less than 2e-4 of itself (the moment's w is 1.4 mm). With gravity, by 1e-2 at 60 deg."""
     model = assemble(PAPER.with_(gravity=0.0), 16)
     for phi in (0.0, 1.0):
-        linear, second = statics.newton(model, phi), statics.newton(model, phi, second_order=True)
+        linear, second = statics.static_newton(model, phi), statics.static_newton(model, phi, second_order=True)
         assert abs(second.tip_deflection - linear.tip_deflection) <= 2e-4 * abs(linear.tip_deflection)
     heavy = assemble(PAPER, 16)
-    linear, second = (statics.newton(heavy, math.radians(60.0)),
-                      statics.newton(heavy, math.radians(60.0), second_order=True))
+    linear, second = (statics.static_newton(heavy, math.radians(60.0)),
+                      statics.static_newton(heavy, math.radians(60.0), second_order=True))
     assert abs(second.tip_deflection - linear.tip_deflection) > 1e-2 * abs(linear.tip_deflection)
 
 
@@ -111,14 +113,14 @@ def test_second_order_statics_is_the_direct_solve_of_K_plus_K_sigma():
     """The fixed point on one factorization of K equals Newton on the condensed K + K_sigma(N) assembled
     and factorized, N the axial force of that solution (ancf.split.condense of the sum)."""
     model, phi = assemble(PAPER.with_(tip_mass=50.0), 16), math.radians(60.0)
-    second = statics.newton(model, phi, second_order=True)
+    second = statics.static_newton(model, phi, second_order=True)
     N = geometric.axial_force(model, second.e, second.multipliers, phi, deformed=True)
     summed = BoomModel(**{**model.__dict__,
                           "stiffness": (model.stiffness + geometric.geometric_stiffness(model, N)).tocsc()})
     st = statics._Statics(summed, phi)
     c = split.condense(summed.stiffness, summed)
     q = split.at_angle(c, st.R, st.e0[cons.local_dofs(summed)], unrotate(st.Q, st.R), phi, summed.boom)
-    u_D, X, lam, f_X, _, _ = split.newton(q, np.zeros(7), np.zeros(4), np.zeros(7))
+    u_D, X, lam, f_X, _, _ = split.condensed_newton(q, np.zeros(7), np.zeros(4), np.zeros(7))
     direct = summed.tip_deflection(st.e0 + statics._full_displacement(st, c, q, u_D, X, f_X), phi)
     assert abs(second.tip_deflection - direct) <= 1e-9 * abs(direct)
     assert second.residual < 1e-10
@@ -161,9 +163,9 @@ def _history(model, profile, dt, steps, step):
 
 
 def test_lagged_K_sigma_in_a_step_is_below_newmarks_own_error():
-    """K_sigma u at the predictor (one solve a step) against the step iterated to (A + K_sigma) u = b,
-    0.3 s of the paper profile from its impulse, N = 10, 50 kg: the difference is below a fifth of what
-    halving the step changes (Newmark's own error) and below 2e-4 of the swing."""
+    """K_sigma u at the last step's displacement u_n (one solve a step) against the step iterated to
+    (A + K_sigma) u = b, 0.3 s of the paper profile from its impulse, N = 10, 50 kg: the difference is
+    below a fifth of what halving the step changes (Newmark's own error) and below 2e-4 of the swing."""
     model, profile = assemble(PAPER.with_(tip_mass=50.0), 10), luffing.PAPER
     lagged = _history(model, profile, 1e-3, 300, lambda nm, s, sg: dynamics.newmark_step(nm, s, profile, sigma=sg)[0])
     iterate = lambda nm, s, sg: iterated_step(nm, s, profile, sg, passes=4)[0]
@@ -191,7 +193,7 @@ def test_second_order_dynamics_at_a_held_angle_stays_at_its_static_state():
     static = statics.second_order_newton(model, phi, deformed=False).tip_deflection
     assert result.tip_deflection[0] == pytest.approx(static, rel=1e-12)
     assert np.abs(result.tip_deflection - static).max() <= 1e-9 * abs(static)
-    assert abs(statics.newton(model, phi).tip_deflection - static) > 5e-3 * abs(static)
+    assert abs(statics.static_newton(model, phi).tip_deflection - static) > 5e-3 * abs(static)
 
 
 def test_the_api_and_the_table_select_the_second_order_model(tmp_path):
@@ -229,7 +231,7 @@ def test_campaign_settings_of_the_second_order_part(tmp_path):
     results = run_campaign(load_campaign(f), cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
     part = results["second_order"]
     assert len(part["ancf"]) == 1 and part["levels"] == {} and metrics.nonlinear_gap(results) is None
-    assert verdict.second_order_verdict(results) is None          # no nonlinear solid: not evaluated
+    assert second_order.judge(results) is None          # no nonlinear solid: not evaluated
     md = (write_report(results, verdict.evaluate(results), tmp_path / "report") / "summary.md").read_text()
     assert "Second gate row: not evaluated" in md
 
@@ -272,12 +274,12 @@ def test_the_second_gate_row_fails_for_a_perturbed_model(coarse_nonlinear, paper
     reference's own error estimated with order 2 assumed) at 1 % and fails with E 2 % off; the change
     linear -> second order matches the solid's within 0.1 % of w."""
     levels = {"coarse": coarse_nonlinear, "paper": paper_nonlinear}
-    judged = verdict.second_order_verdict(_results(levels, PAPER))
+    judged = second_order.judge(_results(levels, PAPER))
     assert judged["passed"] and not judged["failing"]
     assert all(0 < r["error_nonlinear"] < 1e-3 for r in judged["rows"])
     assert all(r["change_difference"] < second_order.CHANGE_TOLERANCE for r in judged["rows"])
     stiff = PAPER.with_(youngs_modulus=1.02 * PAPER.youngs_modulus)
-    judged = verdict.second_order_verdict(_results(levels, stiff))
+    judged = second_order.judge(_results(levels, stiff))
     assert judged["passed"] is False and len(judged["failing"]) == 2
 
 

@@ -161,7 +161,7 @@ def cmd_table(args) -> int:
     print(f"\n{len(rows)} cases, seconds: assembly {times['assembly']:.3f}, Newton {times['newton']:.3f}, "
           f"split iteration {times['split']:.3f}, partitioned Newton {times['partitioned']:.3f}")
     if args.second_order:
-        from .second_order import table_lines
+        from .studies.second_order import table_lines
         print("\n".join(table_lines(boom, rows)))
     if args.csv:
         buf = io.StringIO()
@@ -187,11 +187,35 @@ def cmd_baseline(args) -> int:
     return main(write=args.write)
 
 
+def cmd_decomposition(args) -> int:
+    """The ANCF decomposition study of a campaign file against reference records in a JSON file."""
+    import json
+    from .studies.decomposition import decomposition, report_lines, run_study
+    from .cache import ResultCache
+    from .campaign import load_campaign
+    from .runner import Runner
+    c = load_campaign(args.campaign)
+    if c.dynamic is None or not c.dynamic.decomposition_nodes:
+        print(f"error: {args.campaign}: no [dynamic] decomposition_nodes: nothing to run", file=sys.stderr)
+        return 2
+    references = json.loads(args.reference_json.read_text())
+    runner = Runner(ResultCache(args.cache), False, print)
+    study = run_study(c.dynamic, c.boom, runner, print)
+    rows = decomposition(study, references)
+    if args.rows_json:
+        write_text_atomic(args.rows_json, json.dumps(rows, indent=1))
+    print("\n".join(report_lines(rows, study)))
+    return 0
+
+
 def cmd_compare(args) -> int:
-    from .compare import main
+    from .compare import summary
+    from .report import load_results
     if not 0 <= args.rtol < 1:
         raise ValueError(f"--rtol must be a fraction in [0, 1), got {args.rtol}")
-    return main(args.old, args.new, args.rtol)
+    shown, last = summary(load_results(args.old)[0], load_results(args.new)[0], args.rtol)
+    print("\n".join(shown + [last]))
+    return 1 if shown else 0
 
 
 def main(argv=None) -> int:
@@ -243,6 +267,15 @@ def main(argv=None) -> int:
     p.add_argument("--write", action="store_true",
                    help="rewrite verify/baseline/paper-quick.json after an intended change")
     p.set_defaults(run=cmd_baseline)
+    p = sub.add_parser("decomposition", help="the ANCF decomposition study against reference records (JSON)",
+                       description="Run a campaign's ANCF decomposition study (spatial and temporal parts of the "
+                       "dynamic gap) against reference records in a JSON file and print its section.")
+    p.add_argument("--campaign", type=Path, default=DEFAULT_CAMPAIGN, help="campaign file (default paper.toml)")
+    p.add_argument("--reference-json", type=Path, required=True,
+                   help="a list of records with tip_mass, profile, t, w, first_in_plane_frequency")
+    p.add_argument("--cache", type=Path, default=CACHE_DIR, help="results cache folder (default reports/cache)")
+    p.add_argument("--rows-json", type=Path, help="write the decomposition rows here")
+    p.set_defaults(run=cmd_decomposition)
     p = sub.add_parser("compare", help="two campaigns' results, number by number (exit 1 when they differ)",
                        description="Compare every number of two results.json files (with their results.npz), "
                        "wall times, cache keys and provenance left out.")

@@ -25,7 +25,7 @@ from problem import luffing
 from ancf.assembly import DEFAULT_ELEMENT, assemble, check_element, node_dofs
 from problem.boom import Boom
 from ancf.split import check_p
-from ancf.statics import check_method, newton, partitioned_newton, small_deformation_warning, split_iteration
+from ancf.statics import check_method, partitioned_newton, small_deformation_warning, split_iteration, static_newton
 
 from .cache import code_digest
 
@@ -39,7 +39,7 @@ def case_record(model, angle_deg: float, method: str = "newton", p: float = 0.0,
     """One (N, angle, mass) case of an assembled model: w by the three methods, their differences,
     iterations, residuals, times."""
     phi = math.radians(angle_deg)
-    a = newton(model, phi)
+    a = static_newton(model, phi)
     b = split_iteration(model, phi, p=p)
     c = partitioned_newton(model, phi)
     chosen = {"newton": a, "split-iteration": b, "partitioned-newton": c}[method]
@@ -114,14 +114,14 @@ def sparse_modes(model, phi: float = 0.0, count: int = 4):
     return np.sqrt(np.maximum(omega2, 0.0)) / (2 * math.pi), share
 
 
-def _first_in_plane(freqs, shares) -> float | None:
+def first_in_plane(freqs, shares) -> float | None:
     """The first frequency whose mode is mostly in the luffing plane (in-plane share > 0.5)."""
     return next((float(f) for f, share in zip(freqs, shares) if share > 0.5), None)
 
 
 def first_in_plane_frequency(model, count: int = 4) -> float | None:
     """The first in-plane natural frequency (Hz) at phi = 0 (`sparse_modes`)."""
-    return _first_in_plane(*sparse_modes(model, 0.0, count))
+    return first_in_plane(*sparse_modes(model, 0.0, count))
 
 
 def keeps_shape(n_nodes: int, dt: float, campaign) -> bool:
@@ -150,7 +150,7 @@ def dynamic_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float,
             "iterations_per_step": float(np.mean(result.iterations[1:])),
             "max_constraint_residual": float(np.max(result.constraint_residual)),
             "frequencies": [float(f) for f in freqs], "in_plane_fraction": [float(x) for x in shares],
-            "first_in_plane_frequency": _first_in_plane(freqs, shares)}
+            "first_in_plane_frequency": first_in_plane(freqs, shares)}
 
 
 def shape_of(run: dict, boom: Boom) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -12,10 +12,9 @@ the differences listed, 2 when a file cannot be read.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
-IGNORED = frozenset({"seconds", "setup_seconds", "wall_seconds", "started", "cache_key", "record_digest", "code",
-                     "provenance", "run", "versions", "directory", "source", "contents", "sha256", "bytes"})
+IGNORED = frozenset({"seconds", "setup_seconds", "wall_seconds", "wall_time", "started", "cache_key", "record_digest",
+                     "code", "provenance", "run", "versions", "directory", "source", "contents", "sha256", "bytes"})
 
 
 def _leaves(tree, path=()):
@@ -52,15 +51,10 @@ def differences(old: dict, new: dict, rtol: float = 0.0) -> list[str]:
     return sorted(out)
 
 
-def main(old: Path, new: Path, rtol: float = 0.0) -> int:
-    from .report import load_results
-    trees = [load_results(path)[0] for path in (old, new)]
-    found = differences(*trees, rtol=rtol)
-    count = sum(1 for _ in _leaves(trees[0]))
-    for line in found[:50]:
-        print(line)
-    if len(found) > 50:
-        print(f"... and {len(found) - 50} more")
-    print(f"{count} numbers and names compared: " + (f"{len(found)} differ (rtol {rtol:g})" if found
-                                                       else f"all agree (rtol {rtol:g})"))
-    return 1 if found else 0
+def summary(old: dict, new: dict, rtol: float = 0.0) -> tuple[list[str], str]:
+    """(the differences, up to 50, and a last line saying how many of how many)."""
+    found = differences(old, new, rtol=rtol)
+    count = sum(1 for _ in _leaves(old))
+    shown = found[:50] + ([f"... and {len(found) - 50} more"] if len(found) > 50 else [])
+    return shown, f"{count} numbers and names compared: " + (f"{len(found)} differ (rtol {rtol:g})" if found
+                                                           else f"all agree (rtol {rtol:g})")

@@ -14,9 +14,9 @@ class CampaignError(ValueError):
     """A campaign file that cannot be run, with the field that is wrong."""
 
 
-# The tables of a campaign file and their keys (values are checked by the code that reads each table:
-# verify/campaign.py, verify/dynamic.py, verify/split_study.py, verify/ancf_convergence.py; [boom] by
-# problem.boom.boom_from_dict). Keys that are gone stay known, so that their reader can say what replaced them.
+# The tables of a campaign file and their keys (values are checked by the study that reads each table,
+# verify/studies/; [boom] by problem.boom.boom_from_dict). A few keys are known only so that their reader
+# can refuse them with what to write instead (split_p, nonlinear_level, dynamic.solid_levels, ...).
 STATIC_KEYS = ("angles_deg", "tip_masses", "node_counts", "elements", "method", "p", "second_order", "split_p")
 REFERENCE_KEYS = ("solid_levels", "support", "check_support", "nonlinear_levels", "judged_by", "ranks",
                   "nonlinear_level")
@@ -125,4 +125,17 @@ def element_names(table: dict, key: str, source: str, default=None, name: str | 
             or len(set(value)) < len(value)):
         raise CampaignError(f"{source}: {name} must be a non-empty list of element formulations without repeats, "
                             f"of {', '.join(ELEMENTS)}; got {value!r}")
+    return tuple(value)
+
+
+def levels(table: dict, key: str, source: str) -> tuple:
+    """A list of mesh level names (meshes/boom_mesh.py LEVELS) without repeats, checked."""
+    from meshes.boom_mesh import LEVELS
+    value = table.get(key, [])
+    if not isinstance(value, list) or any(not isinstance(v, str) for v in value) or len(set(value)) < len(value):
+        raise CampaignError(f"{source}: [reference] {key} must be a list of mesh level names without repeats, "
+                            f"got {value!r}")
+    for level in value:
+        if level not in LEVELS:
+            raise CampaignError(f"{source}: unknown mesh level {level!r}; levels are {', '.join(LEVELS)}")
     return tuple(value)

@@ -35,6 +35,7 @@ import math
 
 import numpy as np
 
+INGREDIENTS = ("modes", "mesh", "time")     # of the dynamic reference's own error, in this order (studies/dynamics.py)
 STAGES = (("starting", 0.0, 0.5), ("luffing", 0.5, 5.0), ("braking", 5.0, 5.5), ("steady", 5.5, 10.0))
 
 

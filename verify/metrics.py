@@ -85,7 +85,7 @@ def support_difference(results: dict) -> dict | None:
 
 
 def nonlinear_level(results: dict) -> dict | None:
-    """The finest level of the nonlinear solid (verify/second_order.py), or None when it did not run."""
+    """The finest level of the nonlinear solid (verify/studies/second_order.py), or None when it did not run."""
     part = results.get("second_order")
     if not part or not part["nonlinear_levels"]:
         return None

@@ -1,17 +1,17 @@
 """The ANCF side of the dynamic gap, decomposed: spatial (N) and temporal (dt) parts, phase and model.
 
-Usage (from verify/campaign.py and verify/report.py):
+A part of the dynamics study (verify/studies/dynamics.py runs it and puts its section in the report):
 
-    from verify import ancf_convergence
-    study = ancf_convergence.run_study(c.dynamic, c.boom, runner, progress)   # cached units; {} if off
-    rows = ancf_convergence.decomposition(study, reference_runs)            # solid records, see below
-    md += ancf_convergence.report_lines(rows, study)
+    from verify.studies import decomposition
+    study = decomposition.run_study(c.dynamic, c.boom, runner, progress)   # cached units; {} if off
+    rows = decomposition.decomposition(study, reference_runs)            # solid records, see below
+    md += decomposition.report_lines(rows, study)
 
 From the shell, against reference records in a JSON file (a list of such dicts):
 
-    python -m verify.ancf_convergence --reference-json refs.json [--cache DIR] [--rows-json rows.json]
+    python -m verify decomposition --reference-json refs.json [--campaign FILE] [--cache DIR] [--rows-json rows.json]
 
-`reference_runs`: records shaped like the solid records of verify/dynamic.py, dicts with "tip_mass",
+`reference_runs`: records shaped like the solid records of verify/studies/dynamics.py, dicts with "tip_mass",
 "profile", "t", "w" and "first_in_plane_frequency" (the judged level's runs, or a stand-in). The
 campaign's [dynamic] table sets `decomposition_nodes` (paper.toml: [22, 28, 100, 200]; absent or []
 the study is off, as [quick] does with dynamic_decomposition_nodes = []) and `decomposition_limit` (400): the
@@ -19,9 +19,8 @@ N that stands for the converged ANCF.
 
 What is run, per profile and tip mass of [dynamic], to its t_end: ancf.dynamics.simulate for every
 N of decomposition_nodes and for the limit at the campaign's dt, and at dt / FINE_FACTOR (dt / 4) for
-the N of TEMPORAL_NODES that are in decomposition_nodes (28 and 200). Reduced from "every N at both
-steps" because a 10 s run at dt / 4 costs several times a run at dt (N = 400 at dt / 4 the most) and
-the whole of it would run for minutes on a 2-core machine. The trapezoidal rule's relative period
+the N of TEMPORAL_NODES that are in decomposition_nodes (28 and 200), not every N at both steps: a
+10 s run at dt / 4 costs several times one at dt (N = 400 the most). The trapezoidal rule's relative period
 error, (omega dt)^2 / 12, is negligible for the first mode at dt = 1 ms and does not depend on N; the
 temporal part comes from the higher modes the impulses excite, and the two N show how it varies
 with N. The limit runs at dt only. Every run is one cached unit, the same record as the dynamic
@@ -40,14 +39,14 @@ error relative to the reference's swing, max w_ref - min w_ref over its run):
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
 from problem.boom import check_nodes
 
-from . import ancf_cases, dynamic_metrics, post_braking
-from .config import CampaignError
+from .. import ancf_cases, dynamic_metrics, post_braking
+from ..config import CampaignError
+from ..page import fmt, percent
 
 DEFAULT_NODES = (22, 28, 100, 200)
 DEFAULT_LIMIT = 400
@@ -84,7 +83,7 @@ def planned_runs(nodes, limit, dt, temporal_nodes=TEMPORAL_NODES, fine_factor=FI
 
 def run_study(d, boom, runner, progress=print, temporal_nodes=TEMPORAL_NODES,
               fine_factor=FINE_FACTOR) -> dict:
-    """All runs of the decomposition for a verify.dynamic.DynamicCampaign d; {} when the study is off.
+    """All runs of the decomposition for a verify.studies.dynamics.DynamicCampaign d; {} when the study is off.
 
     d needs profiles, tip_masses, dt, t_end and decomposition_nodes / decomposition_limit (defaults
     DEFAULT_NODES, DEFAULT_LIMIT where d lacks them)."""
@@ -192,10 +191,6 @@ def decomposition(ancf_runs, reference_runs) -> list[dict]:
     return rows
 
 
-def _pct(x, digits=2):
-    return "–" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.{digits}f}"
-
-
 def _table(rows) -> list[str]:
     head = ("| N | f₁ (Hz) | f₁ − f_ref (%) | stage | gap max (% swing) | gap aligned (% swing) | "
             "gap, time scaled by f_ref / f₁ (% swing) | "
@@ -205,17 +200,18 @@ def _table(rows) -> list[str]:
     for r in rows:
         steady = r["stage"] == "steady"
         lag = r["phase_lag_deg"]
-        out.append(f"| {r['n_nodes']} | {r['frequency']:.5f} | {_pct(r['frequency_error'], 3)} | {r['stage']} "
-                   f"| {_pct(r['gap_swing'])} | {_pct(r['gap_aligned_swing'])} | {_pct(r['gap_scaled_swing'])} "
-                   f"| {_pct(r['amplitude_error'], 1)} "
-                   f"| {'–' if lag is None else f'{lag:.1f}'} | {_pct(r['spatial_swing'])} "
-                   f"| {_pct(r['spatial_aligned_swing'])} | {_pct(r['temporal_swing'])} "
-                   f"| {_pct(r['predicted_amplitude_error'], 1) if steady else ''} |")
+        out.append(f"| {r['n_nodes']} | {r['frequency']:.5f} | {percent(r['frequency_error'], '.3f')} | {r['stage']} "
+                   f"| {percent(r['gap_swing'], '.2f')} | {percent(r['gap_aligned_swing'], '.2f')} "
+                   f"| {percent(r['gap_scaled_swing'], '.2f')} "
+                   f"| {percent(r['amplitude_error'], '.1f')} "
+                   f"| {fmt(lag, '.1f')} | {percent(r['spatial_swing'], '.2f')} "
+                   f"| {percent(r['spatial_aligned_swing'], '.2f')} | {percent(r['temporal_swing'], '.2f')} "
+                   f"| {percent(r['predicted_amplitude_error'], '.1f') if steady else ''} |")
     return out
 
 
 def _stage_list(stages, keys):
-    return ", ".join(f"{st} " + " / ".join(_pct(r[k], 1) for k in keys) for st, r in stages.items())
+    return ", ".join(f"{st} " + " / ".join(percent(r[k], '.1f') for k in keys) for st, r in stages.items())
 
 
 def _temporal_note(by_n, settings) -> str:
@@ -225,7 +221,7 @@ def _temporal_note(by_n, settings) -> str:
         return ""
     r = by_n[max(ns)]["steady"]
     return (f", against a temporal part (N = {max(ns)}, dt against dt / {FINE_FACTOR}) of "
-            f"{_pct(r['temporal_swing'])} % of the swing")
+            f"{percent(r['temporal_swing'], '.2f')} % of the swing")
 
 
 def _text(rows, settings) -> list[str]:
@@ -257,22 +253,24 @@ def _text(rows, settings) -> list[str]:
                 kind = "phase: its f₁ error explains it"
             else:
                 kind = "not only phase: its f₁ error does not explain it"
-            text.append(f"Its steady-stage gap of {_pct(steady['gap_swing'], 1)} % of the swing has a spatial part of "
-                        f"{_pct(steady['spatial_swing'], 1)} % (against N = {limit}) and a temporal part of "
-                        f"{_pct(steady['temporal_swing'], 1)} %; its f₁ is "
-                        f"{_pct(steady['frequency_error'], 3)} % off the "
-                        f"reference's, which predicts a post-braking amplitude error of {_pct(predicted, 1)} % against "
-                        f"the {_pct(measured, 1)} % measured: {kind}.")
+            text.append(f"Its steady-stage gap of {percent(steady['gap_swing'], '.1f')} % of the swing has a spatial "
+                        "part of "
+                        f"{percent(steady['spatial_swing'], '.1f')} % (against N = {limit}) and a temporal part of "
+                        f"{percent(steady['temporal_swing'], '.1f')} %; its f₁ is "
+                        f"{percent(steady['frequency_error'], '.3f')} % off the "
+                        "reference's, which predicts a post-braking amplitude error of "
+                        f"{percent(predicted, '.1f')} % against "
+                        f"the {percent(measured, '.1f')} % measured: {kind}.")
     if limit in by_n:
         lim = by_n[limit]
         st = lim.get("steady")
         any_stage = next(iter(lim.values()))
         text.append(f"The converged ANCF (N = {limit}) has f₁ = {any_stage['frequency']:.5f} Hz, "
-                    f"{_pct(any_stage['frequency_error'], 3)} % from the reference's "
+                    f"{percent(any_stage['frequency_error'], '.3f')} % from the reference's "
                     f"{'–' if f_ref is None else f'{f_ref:.5f}'} Hz (expected: within "
-                    "about 0.02 %)" + (f"; its post-braking gap is {_pct(st['gap_swing'])} % of the swing, "
-                                      f"{_pct(st['gap_stage'], 1)} % of the post-braking amplitude "
-                                      f"({_pct(st['gap_aligned_stage'], 1)} % once the phase is aligned)"
+                    "about 0.02 %)" + (f"; its post-braking gap is {percent(st['gap_swing'], '.2f')} % of the swing, "
+                                      f"{percent(st['gap_stage'], '.1f')} % of the post-braking amplitude "
+                                      f"({percent(st['gap_aligned_stage'], '.1f')} % once the phase is aligned)"
                                       + _temporal_note(by_n, settings) if st else "") + ".")
     if sens is not None and f_ref:
         text.append(f"Sensitivity: d ln A / d ln f₁ = {sens:.1f} for the post-braking amplitude A "
@@ -308,36 +306,3 @@ def report_lines(rows, study=None) -> list[str]:
         md += [f"### {profile} profile, tip mass {m:g} kg (swing {1e3 * group[0]['swing_ref']:.2f} mm)", ""]
         md += _table(group) + [""] + _text(group, settings) + [""]
     return md
-
-
-def main(argv=None) -> int:
-    """Run the study of a campaign file against reference records in a JSON file; print the section."""
-    import argparse
-    import json
-    from pathlib import Path
-
-    from .cache import ResultCache
-    from .campaign import Runner, load_campaign
-    parser = argparse.ArgumentParser(prog="python -m verify.ancf_convergence", description=__doc__.splitlines()[0])
-    parser.add_argument("--campaign", type=Path, default=Path(__file__).parent / "campaigns" / "paper.toml")
-    parser.add_argument("--reference-json", type=Path, required=True,
-                        help="a list of records with tip_mass, profile, t, w, first_in_plane_frequency")
-    parser.add_argument("--cache", type=Path, help="cache directory (default: the campaign cache)")
-    parser.add_argument("--rows-json", type=Path, help="write the decomposition rows here")
-    args = parser.parse_args(argv)
-    c = load_campaign(args.campaign)
-    if c.dynamic is None or not c.dynamic.decomposition_nodes:
-        print(f"{args.campaign}: no [dynamic] decomposition_nodes: nothing to run")
-        return 2
-    runner = Runner(ResultCache(args.cache) if args.cache else ResultCache(), False, print)
-    study = run_study(c.dynamic, c.boom, runner, print)
-    rows = decomposition(study, json.loads(args.reference_json.read_text()))
-    if args.rows_json:
-        args.rows_json.write_text(json.dumps(rows, indent=1))
-    print("\n".join(report_lines(rows, study)))
-    return 0
-
-
-if __name__ == "__main__":
-    import sys
-    sys.exit(main())

@@ -24,6 +24,7 @@ from __future__ import annotations
 import concurrent.futures
 import dataclasses
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,12 +32,13 @@ import numpy as np
 from problem import luffing
 from problem.boom import Boom, check_nodes
 
-from . import ancf_cases, dynamic_metrics, solid_process
-from .config import CampaignError, element_names, numbers
-from .cache import code_digest
+from .. import ancf_cases, dynamic_metrics, metrics, solid_process
+from ..page import Figure, Section, figures_html, md_section_html
+from ..rule import checks
+from ..config import CampaignError, element_names, numbers
+from ..cache import code_digest
 
-RESPONSE_CODE = ("verify.dynamic", "reference.modal_response")   # behind reference_response's records
-INGREDIENTS = ("modes", "mesh", "time")     # of the reference's own error, in this order
+RESPONSE_CODE = ("verify.studies.dynamics", "reference.modal_response")   # behind reference_response's records
 
 
 @dataclass(frozen=True)
@@ -51,13 +53,34 @@ class DynamicCampaign:
     modes: int = 12                   # K: judged with 4 K, modes ingredient 2 K against 4 K
     check_rtol: float = 1e-9          # the time ingredient: DOP853 at this tolerance
     ranks: int = 1                    # MPI ranks of each solid subprocess
-    decomposition_nodes: tuple = ()   # verify/ancf_convergence.py: N of the decomposition study (() = off)
+    decomposition_nodes: tuple = ()   # verify/studies/decomposition.py: N of the decomposition study (() = off)
     decomposition_limit: int = 400    # the N that stands for the converged ANCF there
     elements: tuple = ("paper",)      # the element formulations run; the first is judged by the dynamic row
 
     @property
     def judged_by(self) -> str:
         return self.levels[-1] if self.levels else ""
+
+
+KEY = "dynamic"         # its part of the verdict: the dynamic gate row
+SIDE = "ancf"           # its ANCF runs here, its modal solid in a thread of its own beside them
+
+
+def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
+    """[dynamic], with [quick]'s dynamic_* keys over it in a quick run; its elements default to [static]'s."""
+    table = dict(data.get("dynamic", {}))
+    if quick:
+        table.update({k[len("dynamic_"):]: v for k, v in data.get("quick", {}).items() if k.startswith("dynamic_")})
+    return {"dynamic": load_dynamic(table, src, ranks=fields["ranks"], elements=fields["elements"])}
+
+
+def run(c, runner) -> dict:
+    if not c.dynamic:
+        return {"dynamic": None}
+    started = time.time()
+    dynamic = run_dynamic(c.dynamic, c.boom, runner, runner.progress)
+    dynamic["wall_seconds"] = time.time() - started
+    return {"dynamic": dynamic}
 
 
 def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("paper",)) -> DynamicCampaign | None:
@@ -67,7 +90,7 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
     from meshes.boom_mesh import LEVELS
     for old in ("solid_levels", "judged_by", "uncertainty"):
         if old in table:
-            raise CampaignError(f"{source}: dynamic.{old} is gone: the dynamic reference is modal, set "
+            raise CampaignError(f"{source}: dynamic.{old} is not a setting: the dynamic reference is modal, set "
                                 "levels (coarse to fine, the finest judged) and modes in [dynamic] "
                                 "(see verify/campaigns/paper.toml)")
     listed = lambda key, kind, default: numbers(table, key, source, kind, default, name=f"dynamic.{key}")
@@ -112,7 +135,7 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
     masses = listed("tip_masses", float, [0.0, 50.0])
     if any(m < 0 for m in masses):
         raise CampaignError(f"{source}: dynamic.tip_masses must be zero or positive (kg), got {list(masses)}")
-    from .ancf_convergence import load_settings
+    from .decomposition import load_settings
     decomposition_nodes, decomposition_limit = load_settings(table, source)
     run_elements = element_names(table, "elements", source, default=list(elements), name="dynamic.elements")
     if run_elements[0] != elements[0]:
@@ -123,10 +146,6 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
                            modes=modes, check_rtol=float(rtol), ranks=ranks,
                            decomposition_nodes=decomposition_nodes, decomposition_limit=decomposition_limit,
                            elements=run_elements)
-
-
-def _first_in_plane(data: dict) -> float | None:
-    return next((f for f, s in zip(data["frequency_hz"], data["in_plane_share"]) if s > 0.5), None)
 
 
 def _times(d: DynamicCampaign, profile: str) -> np.ndarray:
@@ -152,7 +171,7 @@ def reference_response(d: DynamicCampaign, boom: Boom, records: list[dict], prof
     pairs = {"modes": (f"{2 * K} against {4 * K} modes, {judged['level']} level", 1.0,
                        tip_history(judged, prof, t, 2 * K), w)}
     h = [1.0 / level_cells(r["level"], boom)[0] for r in records]
-    freqs = [_first_in_plane(r) for r in records]
+    freqs = [ancf_cases.first_in_plane(r["frequency_hz"], r["in_plane_share"]) for r in records]
     if len(records) > 1:
         factor, order = finest_error_bound(h, freqs)
         how = (f"{factor:.2f} x ({records[-2]['level']} against {judged['level']}), the grid convergence index "
@@ -206,8 +225,8 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                         rec = ancf_cases.dynamic_unit(runner, boom.with_(tip_mass=m), n, profile, d.dt, d.t_end,
                                                       keep_shape=keep, element=element)
                         runs["ancf"].append({"n_nodes": n, "tip_mass": m, "profile": profile, **rec})
-        from . import ancf_convergence
-        study = ancf_convergence.run_study(d, boom, runner, progress)    # also beside the solid
+        from . import decomposition
+        study = decomposition.run_study(d, boom, runner, progress)    # also beside the solid
         for f in futures.values():
             f.result()
     if levels:
@@ -223,7 +242,8 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                              lambda: reference_response(d, boom, records, profile))
                 runs["solid"].append({"tip_mass": m, "profile": profile, "level": d.judged_by,
                                       "modes": judged["count"], "dofs": judged["dofs"], "ranks": judged["ranks"],
-                                      "first_in_plane_frequency": _first_in_plane(judged),
+                                      "first_in_plane_frequency": ancf_cases.first_in_plane(
+                                          judged["frequency_hz"], judged["in_plane_share"]),
                                       "frequencies": [[f, "in-plane" if s > 0.5 else "out-of-plane"] for f, s in
                                                       zip(judged["frequency_hz"][:6], judged["in_plane_share"][:6])],
                                       **rec})
@@ -265,3 +285,125 @@ def reference_error(dyn: dict) -> list[dict]:
                          "what": {name: parts[name]["what"] for name in parts},
                          "total": sum(p["error_swing"] for p in parts.values()), "swing": ref["swing"]})
     return rows
+
+
+# --- Judge -----------------------------------------------------------------------------------------
+
+def judge(results: dict) -> dict | None:
+    """The luffing motion of N = gated_nodes against the modal reference; None without one:
+    first in-plane frequency |f - f_ref| / f_ref + error(f_ref) < frequency; starting stage max |w - w_ref|
+    / swing + reference error / swing < starting; luffing stage amplitude |A - A_ref| / A_ref + reference
+    error / A_ref < luffing_amplitude; the tolerances of [acceptance] dynamic."""
+    dyn = results.get("dynamic")
+    if not dyn or not dyn["runs"]["solid"]:
+        return None
+    c = results["campaign"]
+    tol, n = c["dynamic_tolerances"], c["gated_nodes"]
+    judged = metrics.judged_element(results)
+    rows = [r for r in comparison(dyn) if r["element"] == judged]
+    own = reference_error(dyn)
+    own_by = {(r["profile"], r["tip_mass"], r["stage"]): r["total"] for r in own}
+    f_own = {(r["profile"], r["tip_mass"]): (r.get("frequency_error") or {}).get("error")
+             for r in dyn["runs"]["solid"]}
+    items = []
+    for r in (r for r in rows if r["n_nodes"] == n):
+        key, where = (r["profile"], r["tip_mass"]), f"N={n} {r['profile']} m={r['tip_mass']:g} kg"
+        ref_own = own_by.get((*key, r["stage"]))
+        if r["stage"] == "starting":
+            f, f_ref = r["model_frequency"], r["reference_frequency"]
+            measured = abs(f - f_ref) / f_ref if f and f_ref else math.nan
+            items.append((where, "frequency", f"first in-plane frequency {f or math.nan:.4f} Hz against "
+                          f"{f_ref or math.nan:.4f} Hz", measured, f_own.get(key), tol["frequency"]))
+            items.append((where, "starting", "starting stage, max error of the swing", r["max_error_swing"], ref_own,
+                          tol["starting"]))
+        if r["stage"] == "luffing":
+            amp_own = (ref_own * r["swing_ref"] / r["amplitude_ref"] if ref_own is not None and r["amplitude_ref"]
+                       else None)
+            items.append((where, "luffing_amplitude", "luffing stage amplitude", abs(r["amplitude_error"]), amp_own,
+                          tol["luffing_amplitude"]))
+    out, failing = checks(items)
+    if not items:
+        failing.append(f"N={n}: no dynamic run of the gated N against the reference (dynamic.node_counts)")
+    notes = []
+    over = [r for r in own if r["total"] >= c["reference_error_target"]]
+    if over:
+        worst = max(over, key=lambda r: r["total"])
+        notes.append(f"The dynamic reference's own error is above its target {100 * c['reference_error_target']:g} % "
+                     f"of the swing in {len(over)} of {len(own)} stages (at most {100 * worst['total']:.3f} %: "
+                     f"{worst['profile']} profile, {worst['tip_mass']:g} kg, {worst['stage']}).")
+    return {"tolerances": tol, "gated_nodes": n, "rows": rows, "reference_error": own, "checks": out,
+            "notes": notes, "passed": not failing, "failing": failing}
+
+
+def headline(part: dict) -> str:
+    return "the luffing motion within its tolerances"
+
+
+# --- Section ---------------------------------------------------------------------------------------
+
+def section(results: dict, verdict: dict, out) -> Section | None:
+    """w(t) by stage against the reference, the gate's table, the frequencies, the reference's own error,
+    the figures and the animation, then the ANCF decomposition."""
+    from . import decomposition, dynamics_page as page
+    dyn = results.get("dynamic")
+    if not dyn:
+        return None
+    c, part = results["campaign"], verdict.get("dynamic")
+    rows, own = (part["rows"], part["reference_error"]) if part else ([], [])
+    figures = []
+    d = dyn["campaign"]
+    for profile in d["profiles"]:
+        for m in d["tip_masses"]:
+            for window, suffix in ((None, ""), ("stages", "_stages")):
+                data = page.figure_dynamic_history(dyn, profile, m, window=window)
+                if data:
+                    figures.append(Figure(f"dynamic_{profile}_m{m:g}{suffix}.png", data,
+                                          _caption(c, profile, m, window == "stages")))
+    animation = page.figure_animation(dyn, c["boom"], c["gated_nodes"])
+    if animation:
+        figures.append(Figure("luffing_animation.gif", animation[0], animation[1], animation[2]))
+    facts = []
+    if part:
+        tol = part["tolerances"]
+        facts.append(f"Dynamic gate, N = {c['gated_nodes']} against the modal 3D reference: "
+                     + ("PASS" if part["passed"] else "FAIL (" + "; ".join(part["failing"]) + ")")
+                     + f" (first in-plane frequency within {100 * tol['frequency']:g} %, starting stage within "
+                     f"{100 * tol['starting']:g} % of the swing, "
+                     f"luffing amplitude within {100 * tol['luffing_amplitude']:g} %, "
+                     "each with the reference's own error added).")
+    if own:
+        worst = max(own, key=lambda r: r["total"])
+        facts.append(f"The dynamic reference's own estimated error: at most {100 * worst['total']:.3f} % of the swing "
+                     f"({worst['profile']} profile, {worst['tip_mass']:g} kg, {worst['stage']}; target "
+                     f"{100 * c['reference_error_target']:g} %).")
+    md = ["## Dynamics: the luffing motion", "", page.DYNAMIC_TEXT, ""]
+    md += (page.dynamic_acceptance_table(part["checks"]) if part else []) + [""] + page.frequency_table(dyn)
+    md += ["", f"Per stage against the 3D solid ({d['judged_by']} level, modal):", ""]
+    md += page.dynamic_table(rows, d["compared_nodes"]) if rows else ["No dynamic 3D reference was run in this "
+                                                                       "campaign."]
+    if own:
+        md += ["", "### The dynamic reference's own error", "", page.REFERENCE_ERROR_TEXT, ""]
+        md += page.reference_error_table(own, c["reference_error_target"])
+    html = md_section_html(md) + ("<h3>Dynamic figures</h3>" + figures_html(figures) if figures else "")
+    if dyn.get("decomposition"):
+        more = decomposition.report_lines(decomposition.decomposition(dyn["decomposition"], dyn["runs"]["solid"]),
+                                          dyn["decomposition"])
+        md += [""] + more
+        html += md_section_html(more)
+    return Section(markdown=md, html=html, figures=figures, facts=facts)
+
+
+def _caption(c: dict, profile: str, m: float, stages: bool) -> str:
+    from problem.boom import PAPER
+    from .dynamics_page import paper_figures
+    own = {k: v for k, v in c["boom"].items() if k != "tip_mass"}
+    papers_boom = own == {k: v for k, v in dataclasses.asdict(PAPER).items() if k != "tip_mass"}
+    which = (lambda label: f"the paper's {label}") if papers_boom else (
+        lambda label: f"for this boom what the paper's {label} shows for its own")
+    figs = paper_figures(profile, m)
+    if figs:
+        ref = which(f"Figs. {figs['stages'][0]}-{figs['stages'][-1]}" if stages else f"Fig. {figs['overview']}")
+    else:
+        ref = ("no paper figure: the smoothed profile is this project's second case" if profile != "paper"
+               else "no paper figure for this tip mass")
+    return f"w(t), {profile} profile, m = {m:g} kg" + (", by stage" if stages else ", the whole run") + f" ({ref})"

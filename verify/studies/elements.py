@@ -15,8 +15,112 @@ import math
 
 import numpy as np
 
-from . import dynamic as dynamic_part
-from . import metrics
+from . import dynamics as dynamic_part
+from .. import metrics
+from ..config import CampaignError
+from ..page import Section, md_section_html, percent
+from ..rule import checks
+
+KEY = "element"         # its part of the verdict: the element row
+SIDE = "ancf"           # nothing of its own to run (the static and dynamics studies run every element)
+
+
+# --- Settings --------------------------------------------------------------------------------------
+
+ELEMENT_ROW = {"element": "the element formulation it judges", "static_nodes": "N of its static criterion",
+               "dynamic_nodes": "N of its dynamic criterion",
+               "stages": "every stage's max error of the swing, a fraction"}
+
+
+def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
+    """[acceptance] element_row = { element, static_nodes, dynamic_nodes, stages }: the gate row of an
+    element formulation beside the judged one, checked against [static] and [dynamic]."""
+    row = data.get("acceptance", {}).get("element_row")
+    if row is None:
+        return {"element_row": None}
+    elements, node_counts, dynamic = fields["elements"], fields["node_counts"], fields.get("dynamic")
+    where = f"{src}: [acceptance] element_row"
+    if not isinstance(row, dict) or set(row) != set(ELEMENT_ROW):
+        raise CampaignError(f"{where} takes exactly " + ", ".join(f"{k} ({v})" for k, v in ELEMENT_ROW.items())
+                            + f"; got {row!r}")
+    if row["element"] not in elements[1:]:
+        raise CampaignError(f"{where}: element = {row['element']!r} is not among the other elements of "
+                            f"[static] elements {list(elements[1:])}")
+    if row["static_nodes"] not in node_counts or isinstance(row["static_nodes"], bool):
+        raise CampaignError(f"{where}: static_nodes = {row['static_nodes']!r} is not among node_counts {node_counts}")
+    nodes = row["dynamic_nodes"]
+    if dynamic is not None and (isinstance(nodes, bool) or nodes not in dynamic.node_counts
+                                or row["element"] not in dynamic.elements):
+        raise CampaignError(f"{where}: dynamic_nodes = {nodes!r} and element {row['element']!r} must be among "
+                            f"[dynamic] node_counts {dynamic.node_counts} and elements {dynamic.elements}")
+    stages = row["stages"]
+    if isinstance(stages, bool) or not isinstance(stages, (int, float)) or not 0 < stages < 1:
+        raise CampaignError(f"{where}: stages must be a fraction in (0, 1), got {stages!r}")
+    return {"element_row": {"element": row["element"], "static_nodes": int(row["static_nodes"]),
+                            "dynamic_nodes": int(row["dynamic_nodes"]), "stages": float(stages)}}
+
+
+def run(c, runner) -> dict:
+    """Nothing of its own: the static and dynamics studies run every element formulation."""
+    return {}
+
+
+# --- Judge -----------------------------------------------------------------------------------------
+
+def judge(results: dict) -> dict | None:
+    """The element row: another element formulation at its own N, statics and every dynamic stage; None
+    without [acceptance] element_row."""
+    row = results["campaign"].get("element_row")
+    if not row:
+        return None
+    c, element = results["campaign"], row["element"]
+    tol, failing, items = c["tolerance"], [], []
+    ref = metrics.reference_values(results)
+    static_rows_ = [r for r in metrics.comparison(results, element) if r["n_nodes"] == row["static_nodes"]]
+    for r in static_rows_:
+        where = f"{element} N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg"
+        own = ref.get((float(r["angle_deg"]), float(r["tip_mass"])), {}).get("error")
+        items.append((where, "static", "static tip deflection", r["rel_error"], own, tol))
+    dyn = results.get("dynamic")
+    if dyn and dyn["runs"]["solid"]:
+        own_by = {(r["profile"], r["tip_mass"], r["stage"]): r["total"] for r in dynamic_part.reference_error(dyn)}
+        for r in dynamic_part.comparison(dyn):
+            if r["element"] == element and r["n_nodes"] == row["dynamic_nodes"]:
+                where = f"{element} N={r['n_nodes']} {r['profile']} m={r['tip_mass']:g} kg"
+                items.append((where, r["stage"], f"{r['stage']} stage, max error of the swing",
+                              r["max_error_swing"], own_by.get((r["profile"], r["tip_mass"], r["stage"])),
+                              row["stages"]))
+    if not static_rows_:
+        failing.append(f"{element} N={row['static_nodes']}: no static case of the element row")
+    out, failed = checks(items)
+    return {"element": element, "static_nodes": row["static_nodes"], "dynamic_nodes": row["dynamic_nodes"],
+            "tolerance": tol, "stages": row["stages"], "checks": out, "notes": [],
+            "passed": not (failing + failed), "failing": failing + failed}
+
+
+def headline(part: dict) -> str:
+    return (f"the {part['element']} element at N = {part['static_nodes']} within {100 * part['tolerance']:g} % "
+            f"(statics) and N = {part['dynamic_nodes']} within {100 * part['stages']:g} % of the swing (every stage)")
+
+
+# --- Section ---------------------------------------------------------------------------------------
+
+def section(results: dict, verdict: dict, out) -> Section | None:
+    md = report_lines(results, verdict)
+    facts = []
+    e = verdict.get("element")
+    if e:
+        worst = lambda static: max((k["measured"] for k in e["checks"] if (k["criterion"] == "static") == static),
+                                   default=math.nan)
+        facts.append(f"Element row, the {e['element']} element (ancf/assumed_shear.py, not the paper's): "
+                     + ("PASS" if e["passed"] else "FAIL (" + "; ".join(e["failing"][:3]) + ")")
+                     + f"; at N = {e['static_nodes']} its largest static error is {100 * worst(True):.3f} % "
+                     f"(tolerance {100 * e['tolerance']:g} %), at N = {e['dynamic_nodes']} its largest stage error "
+                     f"{100 * worst(False):.2f} % of the swing (tolerance {100 * e['stages']:g} %), "
+                     "the reference's own error added to each (section \"Element formulations side by side\").")
+    if not md and not facts:
+        return None
+    return Section(markdown=md, html=md_section_html(md), facts=facts)
 
 # The closed-form beam (results["beam_theory"] column) each element formulation tends to as N grows.
 BEAM_LIMIT = {"paper": "timoshenko_ancf", "assumed-shear": "timoshenko"}
@@ -103,10 +207,6 @@ def figure_error_vs_nodes(results: dict, tolerance: float, png, plt, min_font_pt
     return png(fig)
 
 
-def _pct(x, spec=".3f"):
-    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else format(100 * x, spec)
-
-
 def _order(x):
     return "n/a" if x is None else f"{x:.2f}"
 
@@ -119,7 +219,7 @@ def static_lines(results: dict) -> list[str]:
              head, "|---|" + "---|" * (len(nodes) + 1)]
     for c in conv:
         by = {p["n_nodes"]: p for p in c["rows"]}
-        lines.append(f"| {c['element']} | " + " | ".join(_pct(by[n]["error_max"]) if n in by else "–" for n in nodes)
+        lines.append(f"| {c['element']} | " + " | ".join(percent(by[n]["error_max"]) if n in by else "–" for n in nodes)
                      + f" | {_order(c['order_against_reference'])} |")
     lines += ["", "Largest discretization error against the closed-form beam each element tends to "
               "(reference/beam_theory.py; %), and its fitted order over N. Against the reference an element's "
@@ -129,8 +229,8 @@ def static_lines(results: dict) -> list[str]:
     for c in conv:
         by = {p["n_nodes"]: p for p in c["rows"]}
         lines.append(f"| {c['element']} | {BEAM_LIMIT_TEXT.get(c['beam_limit'], 'n/a')} "
-                     f"({_pct(c['beam_against_reference'])} % from the reference) | "
-                     + " | ".join(_pct(by[n]["discretization_max"], ".4f") if n in by else "–" for n in nodes)
+                     f"({percent(c['beam_against_reference'])} % from the reference) | "
+                     + " | ".join(percent(by[n]["discretization_max"], ".4f") if n in by else "–" for n in nodes)
                      + f" | {_order(c['order_against_beam'])} |")
     return lines
 
@@ -152,7 +252,7 @@ def dynamic_lines(results: dict, verdict: dict) -> list[str]:
              "|---|---|---|" + "---|" * len(columns)]
     keys = list(dict.fromkeys((r["profile"], r["tip_mass"], r["stage"]) for r in rows))
     for p, m, stage in keys:
-        cells = [_pct(by[(p, m, stage, e, n)]["max_error_swing"], ".2f") if (p, m, stage, e, n) in by else "–"
+        cells = [percent(by[(p, m, stage, e, n)]["max_error_swing"], ".2f") if (p, m, stage, e, n) in by else "–"
                  for e, n in columns]
         lines.append(f"| {p} | {m:g} | {stage} | " + " | ".join(cells) + " |")
     freq = {}
@@ -183,8 +283,9 @@ def row_lines(verdict: dict) -> list[str]:
              "| case | criterion | measured error (%) | reference's own error (%) | error + own error (%) "
              "| tolerance (%) | result |", "|---|---|---|---|---|---|---|"]
     for k in row["checks"]:
-        lines.append(f"| {k['where']} | {k['what']} | {_pct(k['measured'])} | {_pct(k['reference_error'], '.4f')} | "
-                     f"{_pct(k['bound'])} | {100 * k['tolerance']:g} | {'pass' if k['passed'] else 'FAIL'} |")
+        lines.append(f"| {k['where']} | {k['what']} | {percent(k['measured'])} | "
+                     f"{percent(k['reference_error'], '.4f')} | "
+                     f"{percent(k['bound'])} | {100 * k['tolerance']:g} | {'pass' if k['passed'] else 'FAIL'} |")
     return lines
 
 

@@ -21,6 +21,7 @@ the cached solid files, numpy and meshio only, and returns what it wrote for the
 from __future__ import annotations
 
 import dataclasses
+import html
 import math
 import re
 from pathlib import Path
@@ -30,14 +31,17 @@ import numpy as np
 from problem import luffing
 from ancf.assembly import assemble, centre_line
 from problem.boom import Boom, boom_from_dict, frame
-from ancf.statics import newton
+from ancf.statics import static_newton
 
 from problem.files import atomic_directory
 
-from . import solid_process, xdmf
-from .cache import case_key, code_digest, file_digest
+from .. import solid_process, xdmf
+from ..cache import case_key, code_digest, file_digest
+from ..config import CampaignError
+from ..page import Section, md_section_html
 
-FIELDS_CODE = ("verify.paraview", "reference.fields")      # behind the solid's fields (verify.cache.code_digest)
+# behind the solid's fields (verify.cache.code_digest)
+FIELDS_CODE = ("verify.studies.paraview", "verify.solid_process", "reference.__main__", "reference.fields")
 POINTS_PER_ELEMENT = 8
 
 
@@ -52,12 +56,67 @@ def ancf_static_lines(boom: Boom, cases, n_nodes: int, element: str = "paper") -
     for a, m in cases:
         model = assemble(boom.with_(tip_mass=m), n_nodes, element)
         phi = math.radians(a)
-        s = newton(model, phi)
+        s = static_newton(model, phi)
         deformed = to_boom_frame(centre_line(model, s.e, POINTS_PER_ELEMENT), boom, phi)
         rigid = to_boom_frame(centre_line(model, model.reference_coordinates(phi), POINTS_PER_ELEMENT), boom, phi)
         lines.append({"angle_deg": a, "tip_mass": m, "n_nodes": n_nodes, "w": s.tip_deflection,
                       "points": np.round(deformed, 12).tolist(), "rigid": np.round(rigid, 12).tolist()})
     return lines
+
+
+SIDE = "solid"          # its solid unit runs in the solid's thread
+
+
+def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
+    """[campaign] paraview (default on) or, in a quick run, [quick] paraview (default off)."""
+    table, default = ("quick", False) if quick else ("campaign", True)
+    paraview = data.get(table, {}).get("paraview", default)
+    if not isinstance(paraview, bool):
+        raise CampaignError(f"{src}: [{'quick' if quick else 'campaign'}] paraview must be true or false, "
+                            f"got {paraview!r}")
+    return {"paraview": paraview}
+
+
+def run(c, runner) -> dict:
+    return {"paraview": collect(c, runner) if c.paraview else None}
+
+
+def section(results: dict, verdict: dict, out: Path) -> Section | None:
+    """The ParaView files written into out/paraview and their list (each tied to the report's numbers)."""
+    listing, notes = write(results, Path(out) / "paraview")
+    if not listing and not notes:
+        return None
+    md = (["## ParaView files", ""] + paraview_lines(listing) + [""] + notes) if listing else []
+    return Section(markdown=md, html=paraview_html(listing, notes))
+
+
+def paraview_lines(listing, folder="paraview") -> list[str]:
+    """Markdown rows of the ParaView files, with the numbers that tie each one to the report."""
+    lines = ["| file | model | angle (deg) | tip mass (kg) | tip deflection w (mm) | contents |",
+             "|---|---|---|---|---|---|"]
+    for f in listing:
+        lines.append(f"| {folder}/{f['file']} | {f['model']} | "
+                     f"{'' if f['angle_deg'] is None else format(f['angle_deg'], 'g')} "
+                     f"| {f['tip_mass']:g} | {1e3 * f['w']:.4f}{' (at the end)' if f['angle_deg'] is None else ''} "
+                     f"| {f['what']}"
+                     + (f"; largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa"
+                        + (f" ({f['von_mises_max_vertices'] / 1e6:.2f} MPa at the cells' vertices, "
+                           "which the file holds)" if 'von_mises_max_vertices' in f else "")
+                        if 'von_mises_max' in f else "")
+                     + " |")
+    return lines
+
+
+def paraview_html(listing, notes=(), folder="paraview") -> str:
+    if not listing:
+        return "".join(f"<h2>ParaView files</h2><p>{html.escape(n)}</p>" for n in notes[:1])
+    lines = paraview_lines(listing, folder) + ([""] + list(notes) if notes else [])
+    return ("<h2>ParaView files</h2><p>" + html.escape(
+        f"In {folder}/ beside this page. Open the .xdmf (Xdmf3 reader), .vtu and .pvd files in ParaView; "
+        "the solid and the static ANCF lines share the boom frame (x along the neutral axis from A1, y along "
+        "the height): Warp By Vector with the same factor on both overlays them; the solid's half model "
+        "(z >= 0) shows whole with Reflect (plane Z). The dynamic series are in the fixed frame, hinge O at "
+        "the origin.") + "</p>" + md_section_html(lines))
 
 
 def collect(c, runner) -> dict | None:
@@ -76,11 +135,7 @@ def collect(c, runner) -> dict | None:
         # written into a temporary folder beside the final one and moved into place whole, under the
         # runner's lock on this key; every file's size and digest recorded for _complete
         with atomic_directory(folder) as tmp:
-            args = ["--level", level, "--support", c.support, "--out", str(tmp),
-                    "--cases", ",".join(f"{a:g}:{m:g}" for a, m in cases)]
-            args += [f"--set={name}={value!r}" for name, value in boom_inputs.items()]
-            out = solid_process.run("reference.fields", args, c.ranks, lambda s: None,
-                                    f"the solid's ParaView fields on level {level!r}")
+            out = solid_process.fields_units(c.boom, level, c.support, cases, tmp, c.ranks)
             for f in out["files"]:
                 f["contents"] = {p.name: {"bytes": p.stat().st_size, "sha256": file_digest(p)}
                                  for p in (tmp / f["file"], (tmp / f["file"]).with_suffix(".h5"))}
@@ -196,7 +251,7 @@ def write_dynamic(run: dict, boom: Boom, out: Path) -> dict:
     """The time series of one dynamic run's centre line (through its nodes), fixed frame: one XDMF
     temporal collection with its HDF5 file (verify/xdmf.py: float32, compressed), a frame every
     FRAME_SECONDS."""
-    from .ancf_cases import shape_of
+    from ..ancf_cases import shape_of
     t, r, d = shape_of(run, boom)                                             # (frames,), (frames, N, 3) twice
     profile = luffing.PROFILES[run["profile"]]
     stem = f"ancf_dynamic_{run['profile']}_m{run['tip_mass']:g}_N{run['n_nodes']}"

@@ -7,6 +7,7 @@ same factor about the rigid boom at angle phi and drawn in the fixed frame (hing
 from __future__ import annotations
 
 import base64
+import dataclasses
 import math
 import os
 import subprocess
@@ -18,7 +19,10 @@ import numpy as np
 
 from ancf.assembly import assemble, centre_line
 from problem.boom import Boom, frame
-from ancf.statics import newton
+from ancf.statics import static_newton
+
+from ..cache import code_digest
+from ..page import Figure, Section, figures_html
 
 
 def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float):
@@ -33,12 +37,49 @@ def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float
     return topology, cell_types, points, u.x.array.reshape(-1, 3), solver.model.tip_deflection(u)
 
 
+SIDE = "ancf"           # beside the solid's thread (its own solid solve is one small level)
+
+
+def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
+    return {}
+
+
+def run(c, runner) -> dict:
+    """The picture of the case at half the largest angle and the largest tip mass, on the coarsest level;
+    a failed drawing is a note, not the campaign's end."""
+    if not c.solid_levels:
+        return {"render": None}
+    boom_inputs = dataclasses.asdict(c.boom)
+    case = (max(c.angles_deg) / 2, max(c.tip_masses))
+    inputs = {"boom": boom_inputs, "level": c.solid_levels[0], "case": case, "n": c.gated_nodes}
+    try:
+        return {"render": runner(f"3D picture ({c.solid_levels[0]} level)", "render", inputs,
+                                 code_digest("verify.studies.picture"),
+                                 lambda: picture(c.boom, c.solid_levels[0], *case, n_nodes=c.gated_nodes))}
+    except RuntimeError as err:
+        runner.progress(f"      {err}")
+        return {"render": {"error": str(err)}}
+
+
+def section(results: dict, verdict: dict, out) -> Section | None:
+    render = results.get("render")
+    if not render:
+        return None
+    if "error" in render:
+        return Section(facts=[render["error"]])
+    figure = Figure("solid_and_ancf_3d.png", base64.b64decode(render["png_base64"]),
+                    render["caption"] + " (no paper figure)")
+    return Section(markdown=["## The 3D picture", ""], html="<h2>The 3D picture</h2>" + figures_html([figure]),
+                   figures=[figure])
+
+
 def picture(boom: Boom, level: str, angle_deg: float, tip_mass: float, n_nodes: int = 28,
             magnification: float = 20.0) -> dict:
     """The figure of one case, as base64 PNG with its caption.
 
-    The fields are computed here; the drawing runs in a separate Python process that imports only
-    numpy and pyvista: VTK's software OpenGL in the same process as PETSc/MPI was seen to abort.
+    The fields are computed here; the drawing runs in a separate Python process that imports neither
+    dolfinx nor PETSc (`python -m verify.studies.picture`): VTK's software OpenGL aborts in a process
+    that has PETSc and MPI loaded.
     """
     phi = math.radians(angle_deg)
     R = frame(phi)
@@ -47,7 +88,7 @@ def picture(boom: Boom, level: str, angle_deg: float, tip_mass: float, n_nodes: 
     to_global = lambda p: (p - O) @ R.T
 
     model = assemble(boom.with_(tip_mass=tip_mass), n_nodes)
-    s = newton(model, phi)
+    s = static_newton(model, phi)
     e0 = model.reference_coordinates(phi)
     line = centre_line(model, e0 + magnification * (s.e - e0), points_per_element=6)
     r = np.arange(model.n_nodes)[:, None] * 12 + np.arange(3)          # every node's r
@@ -60,8 +101,8 @@ def picture(boom: Boom, level: str, angle_deg: float, tip_mass: float, n_nodes: 
                  deformed=to_global(X + magnification * u), u_mm=1e3 * np.linalg.norm(u, axis=1),
                  line=line, nodes=nodes)
         out = Path(tmp) / "picture.png"
-        run = subprocess.run([sys.executable, "-m", "verify.render", str(scene), str(out)],
-                             capture_output=True, text=True, timeout=600, cwd=Path(__file__).parent.parent)
+        run = subprocess.run([sys.executable, "-m", "verify.studies.picture", str(scene), str(out)],
+                             capture_output=True, text=True, timeout=600, cwd=Path(__file__).parents[2])
         if run.returncode != 0 or not out.is_file():
             tail = (run.stderr or run.stdout).strip().splitlines()[-3:]
             raise RuntimeError(f"the 3D picture could not be drawn (exit {run.returncode}): {' | '.join(tail)}")

@@ -21,15 +21,18 @@ from __future__ import annotations
 import dataclasses
 import math
 
-
 from reference.convergence import estimate
 
-from . import solid_process
+from .. import metrics, solid_process
+from ..cache import code_digest
+from ..config import CampaignError, levels
+from ..page import HALF_WIDTH, Figure, Section, figures_html, md_section_html, percent, plt, png
+from ..rule import bounded, failure
 
 # The code behind this module's records (verify.cache.code_digest): this module and the model it runs.
-ANCF_CODE = ("verify.second_order",)
-SOLID_CODE = ("verify.second_order", "reference.nonlinear")
-CHANGE_TOLERANCE = 0.001      # |change_ANCF - change_solid| below 0.1 % of w (issue 10's acceptance)
+ANCF_CODE = ("verify.studies.second_order",)
+SOLID_CODE = ("verify.studies.second_order", "verify.solid_process", "reference.__main__", "reference.nonlinear")
+CHANGE_TOLERANCE = 0.001      # |change_ANCF - change_solid| below 0.1 % of w
 CHECK_TARGET = 1e-4           # load step halved, tolerance tightened: w moves by less than 0.01 %
 
 
@@ -46,7 +49,7 @@ def ancf_case(boom, n_nodes: int, angle_deg: float, element: str = "paper") -> d
     model = assemble(boom, n_nodes, element)
     phi = math.radians(angle_deg)
     second = statics.second_order_newton(model, phi)
-    linear = statics.newton(model, phi)
+    linear = statics.static_newton(model, phi)
     return {"n_nodes": n_nodes, "angle_deg": angle_deg, "tip_mass": boom.tip_mass,
             "w_second_order": second.tip_deflection, "w_linear": linear.tip_deflection,
             "passes": second.iterations,
@@ -56,18 +59,40 @@ def ancf_case(boom, n_nodes: int, angle_deg: float, element: str = "paper") -> d
 def solid_level(boom, level: str, angles, masses, ranks: int, check: bool, progress) -> dict:
     """The nonlinear solid of one level in its own process (reference/nonlinear.py)."""
     from meshes.boom_mesh import level_cells
-    args = ["--level", level, "--angles", ",".join(f"{a!r}" for a in angles),
-            "--masses", ",".join(f"{m!r}" for m in masses)] + (["--check"] if check else [])
-    args += [f"--set={name}={value!r}" for name, value in dataclasses.asdict(boom).items()]
-    out = solid_process.run("reference.nonlinear", args, ranks, lambda s: None,
-                            f"the nonlinear solid of level {level!r}")
+    out = solid_process.nonlinear_units(boom, level, angles, masses, check, ranks)
     out["cells"] = list(level_cells(level, boom))
     out["seconds"] = out["wall_time"]
     return out
 
 
-def run(c, runner, boom_inputs: dict, code_digest) -> dict:
+KEY = "second_order"    # its part of the verdict: the second gate row
+SIDE = "solid"          # its units run in the solid's thread (the nonlinear solid is most of it)
+
+
+def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
+    """[static] second_order (true or false) and [reference] nonlinear_levels ([quick]'s over it)."""
+    ref = dict(data.get("reference", {}))
+    if quick and "nonlinear_levels" in data.get("quick", {}):
+        ref["nonlinear_levels"] = data["quick"]["nonlinear_levels"]
+    if "nonlinear_level" in ref:
+        raise CampaignError(f"{src}: [reference] nonlinear_level is not a setting: nonlinear_levels = [...] lists "
+                            "the levels of the nonlinear solid (Richardson-extrapolated like solid_levels), run when "
+                            "[static] second_order = true")
+    nonlinear_levels = levels(ref, "nonlinear_levels", src)
+    second = data.get("static", {}).get("second_order", False)
+    if not isinstance(second, bool):
+        raise CampaignError(f"{src}: [static] second_order must be true or false, got {second!r}")
+    return {"second_order": second, "nonlinear_levels": nonlinear_levels if second else ()}
+
+
+def run(c, runner) -> dict:
+    """The second-order part of campaign c, or None when [static] second_order is off."""
+    return {"second_order": units(c, runner) if c.second_order else None}
+
+
+def units(c, runner) -> dict:
     """Every unit of the second-order part of campaign c (verify.campaign.Campaign)."""
+    boom_inputs = dataclasses.asdict(c.boom)
     ancf_code = code_digest(*ANCF_CODE)
     ancf = []
     for m in c.tip_masses:
@@ -191,10 +216,6 @@ def comparison(results: dict) -> list[dict]:
 
 # --- Report --------------------------------------------------------------------------------------
 
-def _pct(x, fmt=".3f"):
-    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:{fmt}}"
-
-
 def report_lines(results: dict, judged: dict | None) -> list[str]:
     """Markdown: the second gate row (judged: verify.verdict's second-order part, None when not
     evaluated), the table per angle and mass (mm, %), the reference's own error, the step/tolerance
@@ -226,12 +247,12 @@ def report_lines(results: dict, judged: dict | None) -> list[str]:
     for r in sorted(rows, key=lambda r: (r["tip_mass"], r["angle_deg"])):
         lines.append(f"| {r['angle_deg']:g} | {r['tip_mass']:g} | {1e3 * r['w_second_order']:.4f} | "
                      f"{1e3 * r['w_ancf_linear']:.4f} | "
-                     + (f"{1e3 * r['w_nonlinear']:.4f} | {1e3 * r['w_solid_linear']:.4f} | {_pct(r['error'])} | "
-                        f"{_pct(r['error_linear_pair'])} | {_pct(r['error_linear_vs_nonlinear'])} | "
+                     + (f"{1e3 * r['w_nonlinear']:.4f} | {1e3 * r['w_solid_linear']:.4f} | {percent(r['error'])} | "
+                        f"{percent(r['error_linear_pair'])} | {percent(r['error_linear_vs_nonlinear'])} | "
                         if "error" in r else "- | - | - | - | - | ")
-                     + f"{_pct(r['change_ancf'], '+.3f')} | "
-                     + (f"{_pct(r['change_solid'], '+.3f')} | {_pct(r['change_difference'])} | "
-                        f"{_pct(r['error_nonlinear'], '.4f')} |" if "error" in r else "- | - | - |"))
+                     + f"{percent(r['change_ancf'], '+.3f')} | "
+                     + (f"{percent(r['change_solid'], '+.3f')} | {percent(r['change_difference'])} | "
+                        f"{percent(r['error_nonlinear'], '.4f')} |" if "error" in r else "- | - | - |"))
     lines.append("")
     lines.append("change = (w_second-order - w_linear) / |w_linear| for ANCF-FFR, "
                  "(w_nonlinear - w_linear) / |w_linear| "
@@ -262,3 +283,57 @@ def report_lines(results: dict, judged: dict | None) -> list[str]:
     lines += ["", f"ANCF-FFR, {len(part['ancf'])} cases in process: second order {t2:.3f} s, linear (Newton) "
               f"{t1:.3f} s."]
     return lines
+
+
+def judge(results: dict) -> dict | None:
+    """The second gate row: second-order ANCF-FFR against the nonlinear solid; None without one."""
+    rows = [r for r in comparison(results) if "error" in r]
+    if not rows:
+        return None
+    tol, failing = results["campaign"]["tolerance"], []
+    for r in rows:
+        r["passed"], r["error_bound"] = bounded(r["error"], r["error_nonlinear"], tol)
+        if not r["passed"]:
+            failing.append(failure(f"second order N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg",
+                                   r["error"], r["error_nonlinear"], r["error_bound"], tol,
+                                   "the nonlinear reference's own error"))
+    assumed = sum(r.get("rule_nonlinear") == "assumed-order" for r in rows)
+    notes = [f"The nonlinear reference's own error assumes order 2 (two levels) in {assumed} cases."] if assumed else []
+    if any(r.get("rule_nonlinear") == "spread" for r in rows):
+        notes.append("The second gate row judged with an unconverged nonlinear reference (the spread of its levels).")
+    return {"tolerance": tol, "rows": rows, "notes": notes, "passed": not failing, "failing": failing}
+
+
+def headline(part: dict) -> str:
+    return f"second order within {100 * part['tolerance']:g} % of the nonlinear solid"
+
+
+def section(results: dict, verdict: dict, out) -> Section | None:
+    """The second gate row's table, the reference's own error, the step check; the nonlinear gap figure."""
+    md = report_lines(results, verdict.get("second_order"))
+    gaps = metrics.nonlinear_gap(results)
+    figures, facts = [], []
+    if gaps:
+        figures.append(Figure("nonlinear_gap.png", figure_nonlinear_gap(gaps),
+                              "Geometrically nonlinear against linear 3D solid (no paper figure)"))
+        (a, m), g = max(gaps.items(), key=lambda kv: abs(kv[1]["gap"]))
+        finest = metrics.nonlinear_level(results)
+        facts.append(f"Geometric nonlinearity (total-Lagrangian solid, {finest['level']} level, "
+                     f"{finest['support']} supports) moves w by up to {100 * g['gap']:+.2f} % "
+                     f"(at {a:g} deg, {m:g} kg): what the small-deformation assumption of ANCF-FFR costs. "
+                     "The gate judges ANCF-FFR against the linear solid, the same physics.")
+    if not md and not figures:
+        return None
+    return Section(markdown=md, html=md_section_html(md) + figures_html(figures), figures=figures, facts=facts)
+
+
+def figure_nonlinear_gap(gaps):
+    fig, ax = plt.subplots(figsize=(HALF_WIDTH, 4.2))
+    for mass in sorted({m for _, m in gaps}):
+        pts = sorted((a, 100 * g["gap"]) for (a, m), g in gaps.items() if m == mass)
+        ax.plot(*zip(*pts), marker="o", label=f"m = {mass:g} kg")
+    ax.set(xlabel="boom angle phi (deg)", ylabel="(w_nonlinear - w_linear) / |w_linear| (%)",
+           title="What the small-deformation assumption costs (3D solid)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return png(fig)

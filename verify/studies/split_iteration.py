@@ -1,7 +1,7 @@
 """The paper's split iteration (section 2.5) against exact Newton: truncation error, iterations, time.
 
 The paper's second conclusion: its low-order Taylor approximations lose little accuracy and save much
-time. Measured here, statics and dynamics, against Newton on the same model (ancf.statics.newton,
+time. Measured here, statics and dynamics, against Newton on the same model (ancf.statics.static_newton,
 ancf.dynamics with method "newton"), which solves eq. 37 and each eq. 62 to round-off:
 
 * statics: for every case of the campaign, |w_split - w_newton| / |w_newton| (the truncation error)
@@ -14,6 +14,7 @@ Times are of the run that computed the record (the campaign caches it): figures,
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -25,9 +26,11 @@ from problem import luffing
 from ancf.assembly import assemble
 from problem.boom import check_nodes
 from ancf.split import check_p
-from ancf.statics import newton, split_iteration
+from ancf.statics import split_iteration, static_newton
 
-from .config import CampaignError, numbers
+from ..cache import code_digest
+from ..config import CampaignError, numbers
+from ..page import Section, md_section_html
 
 DEFAULTS = {"p_values": [0.0, 0.3, 0.6, 0.9], "node_counts": [4, 10, 16, 22, 28, 50, 100, 200, 400],
             "dynamic_nodes": 28, "dynamic_t_end": 10.0, "dynamic_dt": 1e-3,
@@ -73,7 +76,7 @@ def load_study(table: dict, source: str) -> dict:
 
 
 def _pair(model, phi, p=0.0) -> dict:
-    a, b = newton(model, phi), split_iteration(model, phi, p=p)
+    a, b = static_newton(model, phi), split_iteration(model, phi, p=p)
     return {"truncation_error": abs(b.tip_deflection - a.tip_deflection) / abs(a.tip_deflection),
             "w_newton": a.tip_deflection, "w_split": b.tip_deflection,
             "force_residual": b.residual, "constraint_residual": b.constraint_residual,
@@ -109,7 +112,7 @@ def static_study(boom, node_counts, angles_deg, tip_masses, sweep_nodes, p_value
     for m in tip_masses:
         for n in node_counts:
             for a in angles_deg:
-                newton(models[m, n], math.radians(a))
+                static_newton(models[m, n], math.radians(a))
     newton_seconds = time.perf_counter() - t0
     w0 = np.array(by_p[0]["w"])
     for r in by_p:                    # the fixed point does not depend on p: same w to this spread
@@ -131,6 +134,34 @@ def dynamic_run(boom, n_nodes, profile, tip_mass, dt, t_end, p=0.0) -> dict:
             "split_constraint_residual": float(b.constraint_residual.max()),
             "newton_iterations": float(a.iterations[1:].mean()), "split_iterations": float(b.iterations[1:].mean()),
             "newton_seconds": a.seconds, "split_seconds": b.seconds}
+
+
+SIDE = "ancf"           # its units run beside the solid's thread
+
+
+def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
+    """[split_study], with [quick]'s split_study_* keys over it in a quick run; None without the table."""
+    if "split_study" not in data:
+        return {"split_study": None}
+    table = dict(data["split_study"])
+    if quick:
+        table.update({k[len("split_study_"):]: v for k, v in data.get("quick", {}).items()
+                      if k.startswith("split_study_")})
+    return {"split_study": load_study(table, src)}
+
+
+def run(c, runner) -> dict:
+    if not c.split_study:
+        return {"split_study": None}
+    return {"split_study": run_study(c.split_study, c, runner, dataclasses.asdict(c.boom),
+                                     code_digest("verify.studies.split_iteration"))}
+
+
+def section(results: dict, verdict: dict, out) -> Section | None:
+    if not results.get("split_study"):
+        return None
+    md = report_lines(results["split_study"])
+    return Section(markdown=md, html=md_section_html(md))
 
 
 def run_study(study: dict, campaign, runner, boom_inputs, code) -> dict:

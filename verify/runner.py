@@ -1,0 +1,66 @@
+"""The campaign's runner: each unit of work through the cache, with progress lines and their times.
+
+A unit is (label, kind, inputs, code, compute): its key is a hash of kind, inputs and the digest of the
+code behind it (verify/cache.py); a cached record is reused, a missing or damaged one computed under
+the key's lock (another campaign on the same cache may be computing it) and stored atomically.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+from . import solid_process
+from .cache import ResultCache, case_key
+from .progress import Progress, Timings
+
+
+class Runner:
+    """Runs units of work through the cache, with progress lines and their times (thread-safe: the
+    solid's subprocesses run in a thread beside the ANCF runs)."""
+
+    def __init__(self, cache: ResultCache, force: bool, progress):
+        self.cache, self.force = cache, force
+        self.steps, self.reused = 0, 0
+        self._lock = threading.Lock()
+        # lines, and the running steps' elapsed time and estimate (a bar on a terminal): verify/progress.py
+        self.tracker = Progress(progress, timings=Timings(Path(cache.directory) / "timings.json"))
+
+    def progress(self, text: str) -> None:
+        self.tracker.line(text)
+
+    def __call__(self, label: str, kind: str, inputs: dict, code: str, compute):
+        key = case_key(kind, inputs, code)
+        solid_process.check_not_stopping()
+        with self._lock:
+            self.steps += 1
+            step = self.steps
+        record, state = (None, "forced") if self.force else self.cache.load(key)
+        if record is None:
+            with self.cache.lock(key):         # another campaign on this cache may be computing it
+                if not self.force:
+                    record, state = self.cache.load(key)
+                if record is None:
+                    return self._compute(step, label, kind, key, state, compute)
+        with self._lock:
+            self.reused += 1
+        self.progress(f"[{step:3d}] {label}: cached")
+        return record
+
+    def _compute(self, step, label, kind, key, state, compute):
+        if state == "damaged":
+            self.progress(f"[{step:3d}] {label}: the cached record {key}.json is damaged; recomputed ...")
+        else:
+            self.progress(f"[{step:3d}] {label} ...")
+        t0 = time.perf_counter()
+        token = self.tracker.start(label, kind)
+        try:
+            record = compute()
+        except BaseException:
+            self.tracker.finish(token, record_time=False)
+            raise
+        self.tracker.finish(token)
+        record["seconds"] = record.get("seconds", time.perf_counter() - t0)
+        record = self.cache.put(key, record)
+        self.progress(f"      [{step:3d}] done in {time.perf_counter() - t0:.1f} s")
+        return record
