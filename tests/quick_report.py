@@ -17,8 +17,7 @@ def build(cache, out: Path):
     from verify.report import write_report
     from verify.verdict import evaluate
     c = load_campaign(DEFAULT_CAMPAIGN, quick=True)
-    c = dataclasses.replace(c, split_study=None, paraview=True,
-                            dynamic=dataclasses.replace(c.dynamic, node_counts=(10, 22, 28)))
+    c = c.with_(split_study=None, paraview=True, dynamic=dataclasses.replace(c.dynamic, node_counts=(10, 22, 28)))
     results = run_campaign(c, progress=lambda s: print(s, flush=True), cache=cache)
     return c, results, write_report(results, evaluate(results), out)
 

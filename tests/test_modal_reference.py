@@ -152,12 +152,13 @@ def gate_reference():
     records = [solid_process.modal_units(PAPER, level, [0.0], count, 1, progress=print)["masses"]["0"]
                for level, count in (("coarse", 8), ("paper", 32))]
     ref = dynamic_part.reference_response(d, PAPER, records, "paper")
-    ref.update(tip_mass=0.0, profile="paper", first_in_plane_frequency=dynamic_part._first_in_plane(records[-1]))
+    ref.update(tip_mass=0.0, profile="paper", first_in_plane_frequency=ancf_cases.first_in_plane(
+        records[-1]["frequency_hz"], records[-1]["in_plane_share"]))
     return d, ref
 
 
 def _gate(d, ref, boom):
-    from verify.studies.static import DYNAMIC_TOLERANCES
+    from verify.studies.dynamics import DYNAMIC_TOLERANCES
     from verify.studies.dynamics import judge as dynamic_verdict
     run = ancf_cases.dynamic_run(boom, 28, "paper", d.dt, d.t_end)
     dyn = {"runs": {"ancf": [{"n_nodes": 28, "tip_mass": 0.0, "profile": "paper", **run}], "solid": [ref]}}

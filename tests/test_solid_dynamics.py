@@ -149,7 +149,7 @@ def test_impulse_at_start(model):
     jump = luffing.PAPER(0.0, after=True)[1] - luffing.PAPER(0.0)[1]
     state = model.static_state(0.0)
     dv = model.impulse(state, jump)
-    rigid = -jump * (model.Jr + model.J(state.u))
+    rigid = -jump * (model.Jr + model.cross_ez(state.u))
     b = PAPER
     # points with z >= 0: the model is the symmetric half (reference/solid.py, Model(half=True))
     far = np.array([[0.9, 0.0, 0.0], [b.pin_distance - 0.5, 0.03, 0.02], [b.pin_distance + 0.5, 0.0, 0.0],

@@ -13,12 +13,21 @@ def test_every_study_has_the_interface():
     for study in STUDIES:
         name = study.__name__
         assert study.SIDE in ("solid", "ancf"), name
+        assert isinstance(study.KEYS, dict), name            # its tables and keys: the file's schema
         for function, params in (("load", ["data", "src", "quick", "fields"]), ("run", ["c", "runner"]),
                                  ("section", ["results", "verdict", "out"])):
             assert list(inspect.signature(getattr(study, function)).parameters) == params, (name, function)
         if getattr(study, "KEY", None):
             assert list(inspect.signature(study.judge).parameters) == ["results"], name
             assert callable(study.headline), name
+
+
+def test_the_schema_is_the_union_of_the_studies_keys():
+    from verify.campaign import SCHEMA
+    for study in STUDIES:
+        for table, keys in study.KEYS.items():
+            assert SCHEMA[table] is None if keys is None else set(keys) <= set(SCHEMA[table]), (study.__name__, table)
+    assert set(SCHEMA) == {t for s in STUDIES for t in s.KEYS}
 
 
 def _imports(path: Path) -> set[str]:

@@ -132,8 +132,9 @@ def cmd_table(args) -> int:
     if args.csv:
         check_output_file(args.csv)
     if args.config:                  # a [boom] variant or a campaign file: every table and key known
+        from .campaign import SCHEMA
         from .config import read_campaign_file
-        read_campaign_file(args.config)
+        read_campaign_file(args.config, SCHEMA)
     boom = load_boom(args.config) if args.config else PAPER
     angles = parse_angles(args.angles) if args.angles else PAPER_ANGLES_DEG
     args.method, args.p, args.element = check_method(args.method), _p_value(args.p), check_element(args.element)

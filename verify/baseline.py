@@ -9,7 +9,6 @@ A difference beyond the tolerances names the quantity and by how much it moved.
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 from pathlib import Path
@@ -83,7 +82,7 @@ def quick_results(progress=print, cache=None):
     """(campaign, results) of the quick campaign without its dynamic part; cache: a verify.cache.ResultCache
     (default the tree's reports/cache)."""
     from .campaign import DEFAULT_CAMPAIGN, load_campaign, run_campaign
-    c = dataclasses.replace(load_campaign(DEFAULT_CAMPAIGN, quick=True), dynamic=None)
+    c = load_campaign(DEFAULT_CAMPAIGN, quick=True).with_(dynamic=None)
     return c, run_campaign(c, progress=progress, cache=cache)
 
 

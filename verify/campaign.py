@@ -11,14 +11,11 @@ from __future__ import annotations
 import concurrent.futures
 import dataclasses
 import time
-from dataclasses import dataclass
 from pathlib import Path
-
-from problem.boom import Boom
 
 from . import solid_process
 from .cache import ResultCache, library_versions
-from .config import read_campaign_file
+from .config import merge_keys, read_campaign_file
 from .provenance import provenance
 from .runner import Runner
 from .studies import STUDIES
@@ -26,38 +23,34 @@ from .studies import STUDIES
 DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaigns" / "paper.toml"
 
 
-@dataclass(frozen=True)
+# The schema of a campaign file: every study's tables and keys (verify/config.py check_schema).
+SCHEMA = merge_keys(*(study.KEYS for study in STUDIES))
+
+
 class Campaign:
-    name: str
-    title: str
-    source: str
-    boom: Boom
-    angles_deg: tuple
-    tip_masses: tuple
-    node_counts: tuple
-    method: str                     # the static method whose w is judged (ancf.statics.METHODS)
-    p: float                        # the paper's splitting parameter in [0, 1) (eqs. 52-56)
-    solid_levels: tuple
-    support: str
-    check_support: str
-    nonlinear_levels: tuple         # [reference] nonlinear_levels: the nonlinear solid's levels
-                                    # (verify/studies/second_order.py)
-    judged_by: str
-    gated_nodes: int
-    tolerance: float
-    reference_error_target: float
-    support_target: float
-    dynamic_tolerances: dict         # [acceptance] dynamic: frequency, starting, luffing_amplitude (fractions)
-    dynamic: object = None          # verify.studies.dynamics.DynamicCampaign, from the [dynamic] table
-    ranks: int = 1                  # [reference] ranks: MPI ranks of each solid subprocess
-    quick: bool = False
-    split_study: dict | None = None  # verify.studies.split_iteration settings, from the [split_study] table
-    second_order: bool = False      # [static] second_order: run the second-order part (verify/studies/second_order.py)
-    elements: tuple = ("paper",)    # [static] elements: the element formulations run on every case; the
-                                    # first is the one the static, second-order and dynamic rows judge
-    element_row: dict | None = None  # [acceptance] element_row: the gate row of another element formulation
-    paraview: bool = True           # [campaign] paraview (default on; [quick] paraview, default off): the
-                                    # ParaView files of the report (verify/studies/paraview.py)
+    """A campaign's settings: the fields its studies' `load` returned (verify/studies/), read as
+    attributes (c.tolerance, c.gated_nodes, c.dynamic); read-only, `with_` gives a changed copy."""
+
+    def __init__(self, fields: dict):
+        object.__setattr__(self, "_fields", dict(fields))
+
+    def __getattr__(self, name):
+        try:
+            return self.__dict__["_fields"][name]
+        except KeyError:
+            raise AttributeError(f"a campaign has no setting {name!r}") from None
+
+    def __setattr__(self, name, value):
+        raise AttributeError("a campaign's settings are read-only: use with_(name=value)")
+
+    def with_(self, **changes) -> Campaign:
+        unknown = set(changes) - set(self._fields)
+        if unknown:
+            raise AttributeError(f"a campaign has no setting {', '.join(sorted(unknown))}")
+        return Campaign(self._fields | changes)
+
+    def as_dict(self) -> dict:
+        return dict(self._fields)
 
     @property
     def element(self) -> str:
@@ -72,11 +65,11 @@ def load_campaign(path, quick: bool = False) -> Campaign:
     """Read and check a campaign file, each study its own tables (verify/studies/); with quick=True its
     [quick] table overrides the rest."""
     path = Path(path)
-    data = read_campaign_file(path)
+    data = read_campaign_file(path, SCHEMA)
     fields: dict = {}
     for study in STUDIES:
         fields |= study.load(data, str(path), quick, fields)
-    return Campaign(**fields)
+    return Campaign(fields)
 
 
 def _run_studies(studies, c: Campaign, runner) -> dict:
@@ -101,7 +94,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
             parts |= solid_side.result()
     finally:
         solid_process.STOPPING.clear()          # every thread has ended: a later campaign may run
-    results = {"campaign": {k: v for k, v in dataclasses.asdict(c).items() if k not in ("boom", "dynamic")}
+    results = {"campaign": {k: v for k, v in c.as_dict().items() if k not in ("boom", "dynamic")}
                | {"boom": dataclasses.asdict(c.boom)}, **parts,
                "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
                        "reused": runner.reused, "peak_memory_bytes": _peak_memory()}}

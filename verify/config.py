@@ -14,29 +14,17 @@ class CampaignError(ValueError):
     """A campaign file that cannot be run, with the field that is wrong."""
 
 
-# The tables of a campaign file and their keys (values are checked by the study that reads each table,
-# verify/studies/; [boom] by problem.boom.boom_from_dict). A few keys are known only so that their reader
-# can refuse them with what to write instead (split_p, nonlinear_level, dynamic.solid_levels, ...).
-STATIC_KEYS = ("angles_deg", "tip_masses", "node_counts", "elements", "method", "p", "second_order", "split_p")
-REFERENCE_KEYS = ("solid_levels", "support", "check_support", "nonlinear_levels", "judged_by", "ranks",
-                  "nonlinear_level")
-DYNAMIC_KEYS = ("node_counts", "tip_masses", "profiles", "dt", "t_end", "compared_nodes", "levels", "modes",
-                "check_rtol", "decomposition_nodes", "decomposition_limit", "elements",
-                "solid_levels", "judged_by", "uncertainty")
-SPLIT_STUDY_KEYS = ("p_values", "node_counts", "dynamic_nodes", "dynamic_t_end", "dynamic_dt", "dynamic_profiles",
-                    "dynamic_tip_masses")
-TABLES = {
-    "campaign": ("name", "title", "paraview"),
-    "boom": None,                                   # problem.boom.boom_from_dict knows its fields
-    "static": STATIC_KEYS,
-    "reference": REFERENCE_KEYS,
-    "acceptance": ("gated_nodes", "tolerance", "reference_error_target", "support_target", "dynamic", "element_row"),
-    "dynamic": DYNAMIC_KEYS,
-    "split_study": SPLIT_STUDY_KEYS,
-    "quick": ("angles_deg", "tip_masses", "node_counts", "solid_levels", "nonlinear_levels", "check_support",
-              "paraview")
-             + tuple(f"dynamic_{k}" for k in DYNAMIC_KEYS) + tuple(f"split_study_{k}" for k in SPLIT_STUDY_KEYS),
-}
+def merge_keys(*tables: dict) -> dict:
+    """One schema of a campaign file from each study's KEYS (table -> its keys; None: any key, checked by
+    its reader): the union of the keys of each table."""
+    out: dict = {}
+    for keys in tables:
+        for table, names in keys.items():
+            if names is None or out.get(table, ()) is None:
+                out[table] = None
+            else:
+                out[table] = tuple(dict.fromkeys(out.get(table, ()) + tuple(names)))
+    return out
 
 
 def _nearest(word: str, known) -> str:
@@ -44,17 +32,17 @@ def _nearest(word: str, known) -> str:
     return f" (did you mean {close[0]}?)" if close else ""
 
 
-def check_schema(data: dict, source: str) -> None:
-    """Every table and key of a campaign file known (CampaignError naming file, table and key, with the
-    nearest valid name), every table a table."""
+def check_schema(data: dict, source: str, tables: dict) -> None:
+    """Every table and key of a campaign file known to the schema `tables` (merge_keys of the studies' KEYS;
+    CampaignError naming file, table and key, with the nearest valid name), every table a table."""
     for table, value in data.items():
-        if table not in TABLES:
-            raise CampaignError(f"{source}: unknown table [{table}]{_nearest(table, TABLES)}; a campaign file has "
-                                f"{', '.join(f'[{t}]' for t in TABLES)}")
+        if table not in tables:
+            raise CampaignError(f"{source}: unknown table [{table}]{_nearest(table, tables)}; a campaign file has "
+                                f"{', '.join(f'[{t}]' for t in tables)}")
         if not isinstance(value, dict):
             raise CampaignError(f"{source}: {table} must be a table ([{table}] with name = value lines), "
                                 f"got {value!r}")
-        known = TABLES[table]
+        known = tables[table]
         if known is None:
             continue
         for key in value:
@@ -63,12 +51,13 @@ def check_schema(data: dict, source: str) -> None:
                                     f"[{table}] takes {', '.join(k for k in known)}")
 
 
-def read_campaign_file(path: Path) -> dict:
+def read_campaign_file(path: Path, tables: dict) -> dict:
+    """A campaign file's tables, every table and key known to the schema `tables` (verify.campaign.SCHEMA)."""
     try:
         data = read_toml(path, "campaign file")
     except ProblemError as err:
         raise CampaignError(f"{err} (campaigns are in verify/campaigns/)") from None
-    check_schema(data, str(path))
+    check_schema(data, str(path), tables)
     return data
 
 

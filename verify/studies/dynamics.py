@@ -66,12 +66,40 @@ KEY = "dynamic"         # its part of the verdict: the dynamic gate row
 SIDE = "ancf"           # its ANCF runs here, its modal solid in a thread of its own beside them
 
 
+DYNAMIC_KEYS = ("node_counts", "tip_masses", "profiles", "dt", "t_end", "compared_nodes", "levels", "modes",
+                "check_rtol", "decomposition_nodes", "decomposition_limit", "elements",
+                "solid_levels", "judged_by", "uncertainty")       # the last three refused with what to write
+KEYS = {"dynamic": DYNAMIC_KEYS, "acceptance": ("dynamic",), "quick": tuple(f"dynamic_{k}" for k in DYNAMIC_KEYS)}
+
+
 def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
-    """[dynamic], with [quick]'s dynamic_* keys over it in a quick run; its elements default to [static]'s."""
+    """[dynamic], with [quick]'s dynamic_* keys over it in a quick run (its elements default to [static]'s),
+    and [acceptance] dynamic, the dynamic gate's tolerances."""
     table = dict(data.get("dynamic", {}))
     if quick:
         table.update({k[len("dynamic_"):]: v for k, v in data.get("quick", {}).items() if k.startswith("dynamic_")})
-    return {"dynamic": load_dynamic(table, src, ranks=fields["ranks"], elements=fields["elements"])}
+    return {"dynamic": load_dynamic(table, src, ranks=fields["ranks"], elements=fields["elements"]),
+            "dynamic_tolerances": _dynamic_tolerances(data.get("acceptance", {}), src)}
+
+
+# The dynamic gate's tolerances when [acceptance] dynamic does not set them (judge says how
+# each is measured): the first in-plane frequency, the starting stage's max error as a fraction
+# of the swing (before phase accumulates), the luffing stage's amplitude.
+DYNAMIC_TOLERANCES = {"frequency": 0.005, "starting": 0.02, "luffing_amplitude": 0.02}
+
+
+def _dynamic_tolerances(acc: dict, src: str) -> dict:
+    table = acc.get("dynamic", {})
+    if not isinstance(table, dict) or set(table) - set(DYNAMIC_TOLERANCES):
+        raise CampaignError(f"{src}: [acceptance] dynamic takes {', '.join(DYNAMIC_TOLERANCES)} (fractions), "
+                            f"got {table!r}")
+    out = DYNAMIC_TOLERANCES | table
+    for key, value in out.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < 1:
+            raise CampaignError(f"{src}: [acceptance] dynamic.{key} must be a fraction in (0, 1), got {value!r}")
+    return {k: float(v) for k, v in out.items()}
+
+
 
 
 def run(c, runner) -> dict:

@@ -32,6 +32,9 @@ ELEMENT_ROW = {"element": "the element formulation it judges", "static_nodes": "
                "stages": "every stage's max error of the swing, a fraction"}
 
 
+KEYS = {"acceptance": ("element_row",)}
+
+
 def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     """[acceptance] element_row = { element, static_nodes, dynamic_nodes, stages }: the gate row of an
     element formulation beside the judged one, checked against [static] and [dynamic]."""

@@ -67,6 +67,9 @@ def ancf_static_lines(boom: Boom, cases, n_nodes: int, element: str = "paper") -
 SIDE = "solid"          # its solid unit runs in the solid's thread
 
 
+KEYS = {"campaign": ("paraview",), "quick": ("paraview",)}
+
+
 def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     """[campaign] paraview (default on) or, in a quick run, [quick] paraview (default off)."""
     table, default = ("quick", False) if quick else ("campaign", True)

@@ -40,6 +40,9 @@ def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float
 SIDE = "ancf"           # beside the solid's thread (its own solid solve is one small level)
 
 
+KEYS: dict = {}          # no settings of its own
+
+
 def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     return {}
 

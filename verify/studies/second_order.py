@@ -69,6 +69,10 @@ KEY = "second_order"    # its part of the verdict: the second gate row
 SIDE = "solid"          # its units run in the solid's thread (the nonlinear solid is most of it)
 
 
+KEYS = {"static": ("second_order",), "reference": ("nonlinear_levels", "nonlinear_level"),
+        "quick": ("nonlinear_levels",)}
+
+
 def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     """[static] second_order (true or false) and [reference] nonlinear_levels ([quick]'s over it)."""
     ref = dict(data.get("reference", {}))

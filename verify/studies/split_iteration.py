@@ -139,6 +139,11 @@ def dynamic_run(boom, n_nodes, profile, tip_mass, dt, t_end, p=0.0) -> dict:
 SIDE = "ancf"           # its units run beside the solid's thread
 
 
+SPLIT_STUDY_KEYS = ("p_values", "node_counts", "dynamic_nodes", "dynamic_t_end", "dynamic_dt", "dynamic_profiles",
+                    "dynamic_tip_masses")
+KEYS = {"split_study": SPLIT_STUDY_KEYS, "quick": tuple(f"split_study_{k}" for k in SPLIT_STUDY_KEYS)}
+
+
 def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     """[split_study], with [quick]'s split_study_* keys over it in a quick run; None without the table."""
     if "split_study" not in data:

@@ -33,6 +33,13 @@ from ..rule import bounded, failure, pct
 KEY = "static"          # its part of the verdict
 SIDE = "solid"          # its units run one after another beside the ANCF-side studies
 
+# The keys it reads, by table (the campaign file's schema is the union of every study's KEYS).
+KEYS = {"campaign": ("name", "title"), "boom": None,         # problem.boom.boom_from_dict knows its fields
+        "static": ("angles_deg", "tip_masses", "node_counts", "elements", "method", "p", "split_p"),
+        "reference": ("solid_levels", "support", "check_support", "judged_by", "ranks"),
+        "acceptance": ("gated_nodes", "tolerance", "reference_error_target", "support_target"),
+        "quick": ("angles_deg", "tip_masses", "node_counts", "solid_levels", "check_support")}
+
 # The paper's figures (Han et al. 2018) that the static figures reproduce: tip mass (kg) -> its figure.
 PAPER_STATIC_FIGURES = {0.0: 4, 50.0: 5}
 
@@ -100,26 +107,8 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
             "tolerance": fraction(acc, "tolerance", src, 0.01, "[acceptance]"),
             "reference_error_target": fraction(acc, "reference_error_target", src, 0.001, "[acceptance]"),
             "support_target": fraction(acc, "support_target", src, 0.001, "[acceptance]"),
-            "dynamic_tolerances": _dynamic_tolerances(acc, src), "ranks": _ranks(ref, src), "quick": quick,
+            "ranks": _ranks(ref, src), "quick": quick,
             "elements": element_names(static, "elements", src, name="[static] elements")}
-
-
-# The dynamic gate's tolerances when [acceptance] dynamic does not set them (verify/studies/dynamics.py
-# says how each is measured): the first in-plane frequency, the starting stage's max error as a fraction
-# of the swing (before phase accumulates), the luffing stage's amplitude.
-DYNAMIC_TOLERANCES = {"frequency": 0.005, "starting": 0.02, "luffing_amplitude": 0.02}
-
-
-def _dynamic_tolerances(acc: dict, src: str) -> dict:
-    table = acc.get("dynamic", {})
-    if not isinstance(table, dict) or set(table) - set(DYNAMIC_TOLERANCES):
-        raise CampaignError(f"{src}: [acceptance] dynamic takes {', '.join(DYNAMIC_TOLERANCES)} (fractions), "
-                            f"got {table!r}")
-    out = DYNAMIC_TOLERANCES | table
-    for key, value in out.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < 1:
-            raise CampaignError(f"{src}: [acceptance] dynamic.{key} must be a fraction in (0, 1), got {value!r}")
-    return {k: float(v) for k, v in out.items()}
 
 
 def _ranks(ref: dict, src: str) -> int:
