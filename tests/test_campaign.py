@@ -74,6 +74,17 @@ def test_rerun_reuses_the_cache_and_force_recomputes(tmp_path):
     assert [r["w_newton"] for r in second["ancf"]] == [r["w_newton"] for r in first["ancf"]]
     forced = run_campaign(c, cache=cache, force=True, progress=lambda s: None)
     assert forced["run"]["reused"] == 0
+    assert second["run"]["slowest_steps"] == []                   # nothing computed, nothing slow
+
+
+def test_the_slowest_steps_are_the_ten_longest_with_their_share(tmp_path):
+    """8 computed steps: all listed, longest first, each with its share of their summed time."""
+    results = run_campaign(_campaign(tmp_path), cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
+    slowest = results["run"]["slowest_steps"]
+    assert len(slowest) == 8 and sorted(s["step"] for s in slowest) == list(range(1, 9))
+    assert [s["seconds"] for s in slowest] == sorted((s["seconds"] for s in slowest), reverse=True)
+    assert sum(s["share"] for s in slowest) == pytest.approx(1.0)
+    assert all(s["share"] == pytest.approx(s["seconds"] / sum(t["seconds"] for t in slowest)) for s in slowest)
 
 
 def test_an_interrupted_run_keeps_what_finished(tmp_path):
@@ -161,3 +172,15 @@ dynamic_tip_masses = [0.0]
     assert [r["n_nodes"] for r in study["static"]["sweep"]] == [4, 50] and len(study["dynamic"]) == 1
     md = (write_report(results, evaluate(results), tmp_path / "report") / "summary.md").read_text()
     assert "## The paper's split iteration against Newton" in md and "| 0.6 |" in md
+
+
+def test_the_runner_lists_ten_of_twelve_steps(tmp_path):
+    from verify.runner import Runner
+    runner = Runner(ResultCache(tmp_path), False, lambda s: None)
+    for i in range(12):
+        runner(f"step {i}", "test-step", {"i": i}, "code", lambda i=i: {"value": i})
+    slowest = runner.slowest()
+    listed = {s["step"] for s in slowest}
+    assert len(slowest) == 10 and len(runner.computed) == 12
+    assert min(s["seconds"] for s in slowest) >= max(s["seconds"] for s in runner.computed if s["step"] not in listed)
+    assert 0 < sum(s["share"] for s in slowest) < 1

@@ -75,6 +75,11 @@ def cmd_campaign(args) -> int:
     print(f"\nReport: {out / 'index.html'} (and summary.md, cases.csv, results.json)")
     print(f"Wall time {time.perf_counter() - t0:.1f} s; {results['run']['reused']} of "
           f"{results['run']['steps']} steps from the cache")
+    slowest = results["run"]["slowest_steps"]
+    if slowest:
+        print("The slowest computed steps (s; share of the computed steps' total, two threads at once):")
+        for s in slowest:
+            print(f"  [{s['step']:3d}] {s['seconds']:7.1f} s {100 * s['share']:5.1f} %  {s['label']}")
     _print_verdict(verdict)
     return 0 if verdict["passed"] else 1
 

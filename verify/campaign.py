@@ -97,7 +97,8 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
     results = {"campaign": {k: v for k, v in c.as_dict().items() if k not in ("boom", "dynamic")}
                | {"boom": dataclasses.asdict(c.boom)}, **parts,
                "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
-                       "reused": runner.reused, "peak_memory_bytes": _peak_memory()}}
+                       "reused": runner.reused, "peak_memory_bytes": _peak_memory(),
+                       "slowest_steps": runner.slowest(10)}}
     results["provenance"] = provenance(results)
     return results
 

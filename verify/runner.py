@@ -22,6 +22,7 @@ class Runner:
     def __init__(self, cache: ResultCache, force: bool, progress):
         self.cache, self.force = cache, force
         self.steps, self.reused = 0, 0
+        self.computed: list[dict] = []          # each computed step: its number, label and wall time (s)
         self._lock = threading.Lock()
         # lines, and the running steps' elapsed time and estimate (a bar on a terminal): verify/progress.py
         self.tracker = Progress(progress, timings=Timings(Path(cache.directory) / "timings.json"))
@@ -62,5 +63,14 @@ class Runner:
         self.tracker.finish(token)
         record["seconds"] = record.get("seconds", time.perf_counter() - t0)
         record = self.cache.put(key, record)
-        self.progress(f"      [{step:3d}] done in {time.perf_counter() - t0:.1f} s")
+        seconds = time.perf_counter() - t0
+        with self._lock:
+            self.computed.append({"step": step, "label": label, "seconds": seconds})
+        self.progress(f"      [{step:3d}] done in {seconds:.1f} s")
         return record
+
+    def slowest(self, count: int = 10) -> list[dict]:
+        """The `count` slowest computed steps, each with its share of all computed steps' time."""
+        total = sum(s["seconds"] for s in self.computed)
+        top = sorted(self.computed, key=lambda s: -s["seconds"])[:count]
+        return [{**s, "share": s["seconds"] / total if total else 0.0} for s in top]
