@@ -3,7 +3,7 @@
 A campaign runs every element formulation of [static] elements on every static case and of
 [dynamic] elements on every luffing run (ancf.assembly.ELEMENTS: "paper", eq. 21 as printed, and
 "assumed-shear", ancf/assumed_shear.py). The first is the one the static, second-order and dynamic
-rows judge; [acceptance] element_row judges another (verify/verdict.py element_verdict). Here: the
+rows judge; [acceptance] element_row judges another (`judge` below, the element row). Here: the
 static error against N of each, its discretization error against the beam it tends to (closed-form
 Timoshenko with that element's own shear modulus: nu = 0, k = 1 for eq. 18 with mu = 0; nu and
 Cowper's k for assumed-shear) with the fitted order, the element row's criteria, and the dynamic

@@ -11,7 +11,7 @@ Units of work, run through the campaign's Runner (cached by their inputs and cod
 The nonlinear reference is estimated over the levels by reference/convergence.estimate (the one rule
 for a reference's own error), and so is the linear solid of the same units (same meshes, supports and
 loads), so that the change linear -> nonlinear of the solid is compared with that of ANCF-FFR.
-`comparison(results)` gives the rows; verify/verdict.py judges them (the second gate row: second-order
+`comparison(results)` gives the rows; `judge` judges them (the second gate row: second-order
 ANCF at the gated N against the nonlinear solid); `report_lines(results, verdict)` the Markdown.
 
 No dolfinx import here: the solid runs in subprocesses.
