@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from . import solid_process
-from .cache import ResultCache, library_versions
+from .cache import ResultCache
 from .config import merge_keys, read_campaign_file
 from .provenance import provenance
 from .runner import Runner
@@ -86,7 +86,6 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
     a thread beside the others (the ANCF runs, the 3D picture, the dynamics with its own modal solid)."""
     runner = Runner(cache or ResultCache(), force, progress)
     started = time.time()
-    library_versions()          # part of every key; read here, on the main thread: importing gmsh sets a signal handler
     try:
         with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool, solid_process.stop_all_on_error():
             solid_side = pool.submit(_run_studies, [s for s in STUDIES if s.SIDE == "solid"], c, runner)

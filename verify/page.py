@@ -91,6 +91,17 @@ def image_size(data: bytes) -> tuple[int, int]:
 
 # --- Text, tables, HTML --------------------------------------------------------------------------
 
+def papers_figure(campaign: dict, label: str) -> str:
+    """How a caption names the paper's figure `label` ("Fig. 4"): as the paper's own when the campaign's
+    boom is the paper's (any tip mass), else as what that figure shows for the paper's boom."""
+    import dataclasses
+    from problem.boom import PAPER
+    own = {k: v for k, v in campaign["boom"].items() if k != "tip_mass"}
+    if own == {k: v for k, v in dataclasses.asdict(PAPER).items() if k != "tip_mass"}:
+        return f"the paper's {label}"
+    return f"for this boom what the paper's {label} shows for its own"
+
+
 def percent(x, spec: str = ".3f") -> str:
     """A fraction as a number of percent in a table cell, or "n/a" when it is unknown (None, NaN)."""
     return fmt(None if x is None else 100 * x, spec)

@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 from . import solid_process
-from .cache import ResultCache, case_key
+from .cache import ResultCache, case_key, library_versions
 from .progress import Progress, Timings
 
 
@@ -21,6 +21,8 @@ class Runner:
 
     def __init__(self, cache: ResultCache, force: bool, progress):
         self.cache, self.force = cache, force
+        library_versions()      # part of every key, read on the thread that builds the runner: importing gmsh
+                                # sets a signal handler, which only the main thread may; the units run in threads
         self.steps, self.reused = 0, 0
         self.computed: list[dict] = []          # each computed step: its number, label and wall time (s)
         self._lock = threading.Lock()

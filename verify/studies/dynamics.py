@@ -33,7 +33,7 @@ from problem import luffing
 from problem.boom import Boom, check_nodes
 
 from .. import ancf_cases, dynamic_metrics, metrics, solid_process
-from ..page import Figure, Section, figures_html, md_section_html
+from ..page import Figure, Section, figures_html, md_section_html, papers_figure
 from ..rule import checks
 from ..config import CampaignError, element_names, numbers
 from ..cache import code_digest
@@ -422,15 +422,11 @@ def section(results: dict, verdict: dict, out) -> Section | None:
 
 
 def _caption(c: dict, profile: str, m: float, stages: bool) -> str:
-    from problem.boom import PAPER
     from .dynamics_page import paper_figures
-    own = {k: v for k, v in c["boom"].items() if k != "tip_mass"}
-    papers_boom = own == {k: v for k, v in dataclasses.asdict(PAPER).items() if k != "tip_mass"}
-    which = (lambda label: f"the paper's {label}") if papers_boom else (
-        lambda label: f"for this boom what the paper's {label} shows for its own")
     figs = paper_figures(profile, m)
     if figs:
-        ref = which(f"Figs. {figs['stages'][0]}-{figs['stages'][-1]}" if stages else f"Fig. {figs['overview']}")
+        label = f"Figs. {figs['stages'][0]}-{figs['stages'][-1]}" if stages else f"Fig. {figs['overview']}"
+        ref = papers_figure(c, label)
     else:
         ref = ("no paper figure: the smoothed profile is this project's second case" if profile != "paper"
                else "no paper figure for this tip mass")

@@ -26,8 +26,8 @@ from reference.convergence import RULES
 from .. import ancf_cases, metrics, solid_process
 from ..cache import code_digest
 from ..config import CampaignError, element_names, fraction, levels, numbers, slug, text
-from ..page import (FULL_WIDTH, HALF_WIDTH, MIN_FONT_PT, Figure, Section, figures_html, fmt, md_to_html_table, plt,
-                    png)
+from ..page import (FULL_WIDTH, HALF_WIDTH, MIN_FONT_PT, Figure, Section, figures_html, fmt, md_to_html_table,
+                    papers_figure, plt, png)
 from ..rule import bounded, failure, pct
 
 KEY = "static"          # its part of the verdict
@@ -256,13 +256,10 @@ def section(results: dict, verdict: dict, out: Path) -> Section:
 
 
 def _deflection_caption(results: dict, m: float) -> str:
-    from problem.boom import PAPER
     n = PAPER_STATIC_FIGURES.get(float(m))
-    own = {k: v for k, v in results["campaign"]["boom"].items() if k != "tip_mass"}
-    papers_boom = own == {k: v for k, v in dataclasses.asdict(PAPER).items() if k != "tip_mass"}
-    which = f"the paper's Fig. {n}" if papers_boom else f"for this boom what the paper's Fig. {n} shows for its own"
     return (f"Tip deflection against boom angle, m = {m:g} kg, every N, the 3D reference and Euler-Bernoulli ("
-            + (which if n else "no paper figure: the paper has 0 and 50 kg") + ")")
+            + (papers_figure(results["campaign"], f"Fig. {n}") if n else "no paper figure: the paper has 0 and 50 kg")
+            + ")")
 
 
 def figure_deflection_vs_angle(rows, mass):
