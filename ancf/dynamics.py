@@ -7,19 +7,23 @@ The equations of motion in fixed-frame coordinates e, with the prescribed angle 
 K_g(phi) = P K P^T, P = I (x) R(phi): the strain is measured in the floating frame turning with phi(t).
 M commutes with P, so the step matrix A = M / (beta dt^2) + K (K_bar of eq. 62) is constant and
 factorized once per step size (`newmark`). Everything nonlinear acts on the 12 local coordinates E
-(ancf.constraints), so each step condenses exactly onto 19 equations in (u_E, lambda) (`StepEquations`):
+(ancf.constraints), so each step condenses exactly onto 19 equations in (u_E, lambda):
 
     F = u_E - E^T y - W_g g(u_E, lambda) = 0,   C(e0 + u, t) = 0,   y = A_g^{-1} b,  W_g = E^T A_g^{-1} E,
 
-solved by `step_newton` (exact tangent), `frozen_tangent` (ours, linear convergence) or the paper's
-split iteration of section 2.5 (ancf.split, an approximation of each step). Velocity jumps of phi(t)
-are impulses (BENCHMARK.md section 4: `impulse`, then `consistent_acceleration`).
+solved by Newton ("newton", exact tangent), a frozen tangent ("frozen-tangent", ours, linear
+convergence) or the paper's split iteration of section 2.5 (ancf.split, an approximation of each
+step). The first two run in a compiled loop, ancf/newmark_loop.c (built and loaded by ancf.compiled),
+a whole interval between velocity jumps in one call; the split iteration steps here in Python.
+Velocity jumps of phi(t) are impulses (BENCHMARK.md section 4: `impulse`, then `consistent_acceleration`).
 
 The condensation and the three step methods in full: docs/newmark_step.md.
 """
 from __future__ import annotations
 
 import argparse
+import ctypes
+import functools
 import math
 import sys
 import time
@@ -30,11 +34,10 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.linalg import lapack
 
 from . import constraints as cons
 from problem import luffing
-from . import geometric, split, stopping
+from . import compiled, geometric, split
 from problem.files import write_text_atomic
 from .assembly import DEFAULT_ELEMENT, ELEMENTS, BoomModel, assemble, node_dofs, rotate, unrotate
 from problem.boom import Boom, frame
@@ -77,105 +80,98 @@ class DynamicResult:
     element: str = DEFAULT_ELEMENT   # the element formulation (ancf.assembly.ELEMENTS)
 
 
-@dataclass(frozen=True)
 class Newmark:
-    """What every step of size dt shares: A = M / (beta dt^2) + K (K_bar of eq. 62) factorized, Z, W,
-    and A split by eq. 40 for the paper's method."""
+    """What every step of size dt shares: A = M / (beta dt^2) + K (K_bar of eq. 62) factorized (banded
+    Cholesky, A is SPD), Z = A^{-1} E, W = E^T Z, and, for the paper's method only, A split by eq. 40."""
 
-    model: BoomModel
-    dt: float
-    solve: object            # A^{-1}, floating frame
-    Z: np.ndarray            # A^{-1} E, 12N x 12
-    W: np.ndarray            # E^T A^{-1} E, 12 x 12
-    local: np.ndarray        # E as indices
-    e0_bar: np.ndarray       # e0(0): the rigid boom in the floating frame, e0(phi) = P e0_bar
-    gravity: np.ndarray      # g as a fixed-frame vector
-    split: split.Condensation  # A split by eq. 40, A_RR factorized (the paper's method)
-    constraints: cons.Constraints
+    def __init__(self, model: BoomModel, dt: float):
+        if not dt > 0.0:
+            raise ValueError(f"time step must be positive, got {dt!r}")
+        self.model, self.dt = model, float(dt)
+        self.A = (model.mass_matrix / (BETA * dt * dt) + model.stiffness).tocsc()
+        self.kd = int(np.max(np.abs(self.A.tocoo().row - self.A.tocoo().col)))
+        band = np.zeros((self.kd + 1, model.n_dof))       # LAPACK's lower band storage
+        for d in range(self.kd + 1):
+            band[d, :model.n_dof - d] = self.A.diagonal(-d)
+        self.cholesky = sla.cholesky_banded(band, lower=True)
+        self.local = cons.local_dofs(model)
+        E = np.zeros((model.n_dof, N_LOCAL))
+        E[self.local, np.arange(N_LOCAL)] = 1.0
+        self.Z = sla.cho_solve_banded((self.cholesky, True), E)       # A^{-1} E, 12N x 12
+        self.W = 0.5 * (self.Z[self.local] + self.Z[self.local].T)     # E^T A^{-1} E, 12 x 12
+        self.e0_bar = model.reference_coordinates(0.0)    # e0(phi) = P e0_bar
+        self.gravity = np.array([0.0, -model.boom.gravity, 0.0])
+        self.constraints = cons.Constraints.of(model.boom)
+
+    @functools.cached_property
+    def split(self) -> split.Condensation:
+        """A split by eq. 40, A_RR factorized (the paper's method)."""
+        return split.condense(self.A, self.model)
 
 
 def newmark(model: BoomModel, dt: float) -> Newmark:
     """Factorize A = M / (beta dt^2) + K (SPD) once for the step size dt."""
-    if not dt > 0.0:
-        raise ValueError(f"time step must be positive, got {dt!r}")
-    A = (model.mass_matrix / (BETA * dt * dt) + model.stiffness).tocsc()
-    lu = spla.splu(A, permc_spec="NATURAL")      # banded in the natural order: no fill beyond it
-    local = cons.local_dofs(model)
-    E = np.zeros((model.n_dof, N_LOCAL))
-    E[local, np.arange(N_LOCAL)] = 1.0
-    Z = lu.solve(E)
-    W = Z[local]
-    return Newmark(model=model, dt=float(dt), solve=lu.solve, Z=Z, W=0.5 * (W + W.T), local=local,
-                   e0_bar=model.reference_coordinates(0.0),
-                   gravity=np.array([0.0, -model.boom.gravity, 0.0]), split=split.condense(A, model),
-                   constraints=cons.Constraints.of(model.boom))
+    return Newmark(model, dt)
 
 
-@dataclass
-class StepEquations:
-    """The condensed equations of one step: F = u_E - y_E - W_g g(u_E, lambda) = 0, C(e, t) = 0."""
-
-    t: float
-    phi: float
-    x0: np.ndarray           # E^T e0(phi): the rigid configuration's local coordinates
-    y_local: np.ndarray      # E^T A_g^{-1} b: the local displacement without local forces
-    W_g: np.ndarray          # E^T A_g^{-1} E = R_b W R_b^T (12 x 12)
-    constraints: cons.Constraints
-    length: float            # for the tolerances
+def _csr(matrix, keep: list) -> compiled.Csr:
+    m = sp.csr_matrix(matrix)
+    arrays = [np.ascontiguousarray(m.indptr, dtype=np.int64), np.ascontiguousarray(m.indices, dtype=np.int64),
+              np.ascontiguousarray(m.data, dtype=float)]
+    keep += arrays
+    return compiled.Csr(*(a.ctypes.data for a in arrays))
 
 
-def _iterate(eq: StepEquations, u_local, lam, tol, max_iter, exact):
-    """Newton (exact = True) or the frozen-tangent Newton on the condensed step equations. It stops at
-    |F| <= tol L and |C| <= 1e-14 L, or once both have stopped falling below STUCK L (their round-off
-    floor; ancf.stopping)."""
-    tol_u, tol_c = tol * eq.length, 1e-14 * eq.length
-    u_local, lam = u_local.copy(), lam.copy()
-    matrix = np.zeros((N_LOCAL + cons.N_CONSTRAINTS,) * 2)
-    stagnant = stopping.Stagnation(**stopping.NEWTON) if exact else stopping.Stagnation()
-    for it in range(max_iter + 1):
-        C, J, g, G = eq.constraints.terms(eq.x0 + u_local, lam, eq.phi, exact)
-        F = u_local - eq.y_local - eq.W_g @ g
-        f_res, c_res = np.abs(F).max(), np.abs(C).max()
-        if f_res <= tol_u and c_res <= tol_c:
-            return u_local, lam, g, it, c_res
-        measure = max(f_res, c_res) / eq.length
-        if stagnant(measure) and measure <= stopping.STUCK:
-            return u_local, lam, g, it, c_res
-        if it == max_iter:
-            break
-        # d(F, C)/d(u_E, lambda); the frozen tangent drops dg/du_E (curvature, moment stiffness)
-        matrix[:N_LOCAL, :N_LOCAL] = _I_LOCAL - eq.W_g @ G if exact else _I_LOCAL
-        matrix[:N_LOCAL, N_LOCAL:] = eq.W_g @ J.T
-        matrix[N_LOCAL:, :N_LOCAL] = J
-        step, info = lapack.dgesv(matrix, -np.concatenate([F, C]))[2:]
-        if info != 0:
-            raise ConvergenceError(f"singular step matrix at t = {eq.t:.9g} s (LAPACK info {info})")
-        u_local += step[:N_LOCAL]
-        lam += step[N_LOCAL:]
-    raise ConvergenceError(
-        f"{'newton' if exact else 'frozen-tangent'} step did not converge at t = {eq.t:.9g} s "
-        f"(phi = {eq.phi:.9g} rad) after {max_iter} iterations: residual {f_res:.3e} m "
-        f"(tolerance {tol_u:.1e} m), constraint residual {c_res:.3e} (tolerance {tol_c:.1e})")
+class _Loop:
+    """The compiled loop (ancf/newmark_loop.c) set up for one Newmark, method and model order: the
+    Problem it reads and the arrays behind its pointers (kept alive here)."""
 
+    def __init__(self, nm: Newmark, exact: bool, tol: float, max_iter: int, sigma):
+        model, keep = nm.model, []
 
-def step_newton(eq: StepEquations, u_local, lam, tol=1e-14, max_iter=50):
-    """Full Newton on the condensed equations of one Newmark step (eq. 62): exact tangent, quadratic
-    convergence.
+        def ptr(array, dtype=float):
+            array = np.ascontiguousarray(array, dtype=dtype)
+            keep.append(array)
+            return array.ctypes.data
+        zero = compiled.Csr(None, None, None)
+        self.problem = compiled.Problem(
+            n_vec=4 * model.n_nodes, kd=nm.kd, chol=ptr(nm.cholesky.T), mass=_csr(model.mass_scalar, keep),
+            weight=ptr(model.weight_scalar), Z=ptr(nm.Z), W=ptr(nm.W), local=ptr(nm.local, np.int64),
+            e0_bar=ptr(nm.e0_bar), second_order=int(sigma is not None),
+            k_load=_csr(sigma.k_load, keep) if sigma is not None else zero,
+            k_pin=_csr(sigma.k_pin, keep) if sigma is not None else zero,
+            gravity=model.boom.gravity, hinge_offset=model.boom.hinge_offset, moment=model.boom.bending_moment,
+            length=model.boom.length, h=nm.dt, tol=tol, max_iter=max_iter, exact=int(exact),
+            tip=12 * model.tip_node)
+        self.keep, self.nm, self.exact = keep, nm, exact
+        self.work = np.empty(5 * model.n_dof)
+        self.fail = np.zeros(3)
+        self.lib = compiled.library()
 
-    Returns u_E, lambda, g, the iterations (linear solves) and max |C| at the solution."""
-    return _iterate(eq, u_local, lam, tol, max_iter, exact=True)
-
-
-def frozen_tangent(eq: StepEquations, u_local, lam, tol=1e-14, max_iter=50):
-    """A frozen-tangent Newton on a step, ours and not the paper's: each iteration solves the
-    constraints linearized at the previous iterate, C + C_e de = 0, with the moment force of eq. 29
-    taken there; curvature and moment stiffness are left out, so convergence is linear.
-    Returns as `step_newton`."""
-    return _iterate(eq, u_local, lam, tol, max_iter, exact=False)
+    def run(self, t, phi, e, v, a, lam, w, residual, iterations, multipliers, sigma_u=None) -> None:
+        """Steps from level 0 of t, phi (s, rad) to the last: e, v, a, lam (contiguous, float) updated in
+        place; w, residual, iterations (int64), multipliers filled at rows 1 .. len(t) - 1."""
+        levels = [np.cos(phi), np.sin(phi), *self.nm.constraints.pin(phi)]
+        lv = compiled.Levels(*(x.ctypes.data for x in levels))
+        failed = self.lib.newmark_steps(
+            ctypes.byref(self.problem), ctypes.byref(lv), t.size - 1, e.ctypes.data, v.ctypes.data,
+            a.ctypes.data, lam.ctypes.data, None if sigma_u is None else sigma_u.ctypes.data, w.ctypes.data,
+            residual.ctypes.data, iterations.ctypes.data, multipliers.ctypes.data, self.work.ctypes.data,
+            self.fail.ctypes.data)
+        if failed:
+            code, f_res, c_res = self.fail
+            at = f"t = {t[failed]:.9g} s (phi = {phi[failed]:.9g} rad)"
+            if code == -2:
+                raise ConvergenceError(f"singular step matrix at {at}: a zero pivot")
+            L = self.nm.model.boom.length
+            raise ConvergenceError(
+                f"{'newton' if self.exact else 'frozen-tangent'} step did not converge at {at} after "
+                f"{self.problem.max_iter} iterations: residual {f_res:.3e} m (tolerance "
+                f"{self.problem.tol * L:.1e} m), constraint residual {c_res:.3e} (tolerance {1e-14 * L:.1e})")
 
 
 METHODS = ("newton", "frozen-tangent", "split-iteration")
-_ITERATIONS = {"newton": step_newton, "frozen-tangent": frozen_tangent}
+_EXACT = {"newton": True, "frozen-tangent": False}    # the compiled loop's methods: exact or frozen tangent
 
 
 def check_method(method) -> str:
@@ -185,55 +181,54 @@ def check_method(method) -> str:
     return method
 
 
-def _paper_step(nm: Newmark, eq: StepEquations, R, b_bar, p):
+def _paper_step(nm: Newmark, t: float, phi: float, R, x0, b_bar, p):
     """Eq. 62 by the paper's split iteration (ancf.split.paper_split): u = e - e0 (fixed frame),
     lambda, the iterations of eq. 56 and max |C| at the result (what the linearization leaves)."""
-    q = split.at_angle(nm.split, R, eq.x0, b_bar, eq.phi, nm.model.boom)
+    q = split.at_angle(nm.split, R, x0, b_bar, phi, nm.model.boom)
     u_D, X, lam, f_X, iterations, settled = split.paper_split(q, p)
     if not settled:
-        raise ConvergenceError(f"split-iteration: the fixed point of eq. 56 did not settle at t = {eq.t:.9g} s "
+        raise ConvergenceError(f"split-iteration: the fixed point of eq. 56 did not settle at t = {t:.9g} s "
                                f"(p = {p:g}); a p nearer 0 settles faster")
     u = rotate(split.displacement(nm.split, q, u_D, f_X), R)
-    C = eq.constraints.value(eq.x0 + u[nm.local], eq.phi)
+    C = nm.constraints.value(x0 + u[nm.local], phi)
     return u, lam, iterations, float(np.abs(C).max())
 
 
+def _split_step(nm: Newmark, state: State, profile: luffing.Profile, p: float, sigma=None):
+    """One step of the paper's method: eqs. 59, 60 in the compiled loop's newmark_predict and
+    newmark_update, eq. 62 by the split iteration (`_paper_step`). The new State, iterations, max |C|."""
+    t = state.t + nm.dt
+    phi, phi_n = profile(t)[0], profile(state.t)[0]
+    loop = _Loop(nm, True, 1e-14, 50, sigma)
+    e, v, a, lam = (np.array(x, dtype=float) for x in (state.e, state.v, state.a, state.multipliers))
+    e0, d, b, work = (np.empty(nm.model.n_dof) for _ in range(4))
+    loop.lib.newmark_predict(ctypes.byref(loop.problem), math.cos(phi), math.sin(phi), math.cos(phi_n),
+                             math.sin(phi_n), e.ctypes.data, v.ctypes.data, a.ctypes.data, lam.ctypes.data, None,
+                             e0.ctypes.data, d.ctypes.data, b.ctypes.data, work.ctypes.data)
+    u, lam, iterations, residual = _paper_step(nm, t, phi, frame(phi), e0[nm.local], b, p)
+    u = np.ascontiguousarray(u, dtype=float)
+    loop.lib.newmark_update(ctypes.byref(loop.problem), u.ctypes.data, d.ctypes.data, e0.ctypes.data,
+                            e.ctypes.data, v.ctypes.data, a.ctypes.data)
+    return State(t=t, e=e, v=v, a=a, multipliers=lam), iterations, float(residual)
+
+
 def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: str = "newton",
-                 tol: float = 1e-14, max_iter: int = 50, p: float = 0.0, sigma=None):
+                 tol: float = 1e-14, max_iter: int = 50, p: float = 0.0, sigma=None, sigma_displacement=None):
     """One step t -> t + dt (eqs. 59-62). Returns the new State, iterations, max |C|.
     p is the paper's splitting parameter (eqs. 52-56), used by method 'split-iteration' only.
     sigma: the second-order model's ancf.geometric.DynamicSigma (K_sigma u of the last step on the
-    right side), or None for the paper's linear model."""
-    model, dt = nm.model, nm.dt
-    t = state.t + dt
-    phi = profile(t)[0]
-    R = frame(phi)
-    e0 = rotate(nm.e0_bar, R)
-    c0 = 1.0 / (BETA * dt * dt)
-    d_hat = state.e + dt * state.v + (0.5 - BETA) * dt * dt * state.a - e0      # eq. 60 predictor
-    # b = M (e_hat - e0) / (beta dt^2) + Q_g, turned into the floating frame (M commutes with P)
-    b = c0 * (model.mass_scalar @ (d_hat.reshape(-1, 3) @ R)) + np.outer(model.weight_scalar,
-                                                                        R.T @ nm.gravity)
-    if sigma is not None:     # second order: A u = b - K_sigma u_n (ancf.geometric, one factorization)
-        u_n = state.e.reshape(-1, 3) @ frame(profile(state.t)[0]) - nm.e0_bar.reshape(-1, 3)   # floating frame
-        b = b - sigma.force(u_n, phi, state.multipliers)
-    R_b = np.zeros((N_LOCAL, N_LOCAL))
-    for i in range(0, N_LOCAL, 3):
-        R_b[i:i + 3, i:i + 3] = R
-    y = nm.solve(b.ravel()) if method != "split-iteration" else np.zeros(model.n_dof)   # floating
-    eq = StepEquations(t=t, phi=phi, x0=e0[nm.local], y_local=rotate(y[nm.local], R),
-                       W_g=R_b @ nm.W @ R_b.T, constraints=nm.constraints, length=model.boom.length)
+    right side), or None for the paper's linear model; sigma_displacement: the floating-frame u that
+    K_sigma acts on instead of the last step's (newton and frozen-tangent)."""
     if method == "split-iteration":
-        u, lam, iterations, residual = _paper_step(nm, eq, R, b.ravel(), p)
-    else:
-        guess = d_hat[nm.local] + BETA * dt * dt * state.a[nm.local]             # a_{n+1} = a_n
-        u_local, lam, g, iterations, residual = _ITERATIONS[method](eq, guess, state.multipliers, tol,
-                                                                    max_iter)
-        u = rotate(y + nm.Z @ unrotate(g, R), R)                               # e - e0(phi)
-        u[nm.local] = u_local         # the same up to the tolerance; keeps e on C = 0 exactly
-    a = c0 * (u - d_hat)                                                         # eq. 60 solved for a
-    v = state.v + dt * ((1 - GAMMA) * state.a + GAMMA * a)                       # eq. 59
-    return State(t=t, e=e0 + u, v=v, a=a, multipliers=lam), iterations, float(residual)
+        return _split_step(nm, state, profile, p, sigma)
+    t = np.array([state.t, state.t + nm.dt])
+    phi = np.array([profile(t[0])[0], profile(t[1])[0]])
+    e, v, a, lam = (np.array(x, dtype=float) for x in (state.e, state.v, state.a, state.multipliers))
+    w, residual, its, multipliers = np.zeros(2), np.zeros(2), np.zeros(2, dtype=np.int64), np.zeros((2, 7))
+    sigma_u = None if sigma_displacement is None else np.ascontiguousarray(sigma_displacement, dtype=float)
+    _Loop(nm, _EXACT[check_method(method)], tol, max_iter, sigma).run(t, phi, e, v, a, lam, w, residual, its,
+                                                                      multipliers, sigma_u)
+    return State(t=float(t[1]), e=e, v=v, a=a, multipliers=lam), int(its[1]), float(residual[1])
 
 
 def _dense_jacobian(model: BoomModel, e):
@@ -318,12 +313,13 @@ def tip_deflection(model: BoomModel, e, phi: float) -> float:
 def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: float = 1e-3,
              t_end: float = 10.0, method: str = "newton", tol: float = 1e-14, max_iter: int = 50,
              initial: State | None = None, p: float = 0.0, second_order: bool = False,
-             observe=None) -> DynamicResult:
+             observe=None, observe_every: int = 1) -> DynamicResult:
     """Run 0 -> t_end. Each interval between velocity jumps gets a whole number of equal steps of at
     most dt, so that every jump is a time level; Newmark restarts there after the impulse.
     second_order: the geometric stiffness of the axial force (ancf.geometric) with one factorization.
-    observe: called as observe(k, state) at every time level k (0 the initial state), e.g. to keep
-    the boom's shape now and then; it must not change the state."""
+    observe: called as observe(k, state) at every observe_every-th time level k (0 the initial state),
+    e.g. to keep the boom's shape now and then; it must not change the state. Newton and the frozen
+    tangent run in the compiled loop (ancf/newmark_loop.c), from one observed level to the next."""
     check_method(method)
     sigma = None
     if second_order:
@@ -332,32 +328,52 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
     for name, value in (("dt", dt), ("t_end", t_end)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
             raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
+    if not (isinstance(observe_every, int) and observe_every >= 1):
+        raise ValueError(f"observe_every must be a whole number of time levels >= 1, got {observe_every!r}")
     t0 = time.perf_counter()
     state = initial if initial is not None else initial_state(model, profile, second_order)
     levels = luffing.time_levels(profile, t_end, dt, state.t)
     n = sum(count for _, _, count in levels) + 1
-    t, phi, w, res = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    its, lam = np.zeros(n, dtype=int), np.empty((n, cons.N_CONSTRAINTS))
-    integrators = {}
+    t, phi = np.empty(n), np.empty(n)
+    t[0] = state.t
+    k = 0
+    for a, b, count in levels:                         # every time level: no drift, jumps hit exactly
+        t[k + 1:k + count + 1] = a + (np.arange(count) + 1) * ((b - a) / count)
+        t[k + count] = b
+        k += count
+    phi[:] = [profile(tk)[0] for tk in t]
+    w, res, its = np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64)
+    lam = np.zeros((n, cons.N_CONSTRAINTS))
+    integrators, loops = {}, {}
     k = 0
     for a, b, count in levels:
         state = restart(model, state, profile, sigma)
         h = (b - a) / count
         nm = integrators.get(h) or integrators.setdefault(h, newmark(model, h))
         if k == 0:
-            t[0], phi[0] = state.t, profile(state.t)[0]
             w[0], lam[0] = tip_deflection(model, state.e, phi[0]), state.multipliers
             res[0] = np.max(np.abs(nm.constraints.value(state.e[nm.local], phi[0])))
             if observe:
                 observe(0, state)
-        for i in range(count):
-            state, its[k + 1], res[k + 1] = newmark_step(nm, state, profile, method, tol, max_iter, p, sigma)
-            t_exact = b if i == count - 1 else a + (i + 1) * h     # no drift; jumps hit exactly
-            state = State(t=t_exact, e=state.e, v=state.v, a=state.a, multipliers=state.multipliers)
-            k += 1
-            t[k], phi[k] = state.t, profile(state.t)[0]
-            w[k], lam[k] = tip_deflection(model, state.e, phi[k]), state.multipliers
-            if observe:
+        if method == "split-iteration":
+            for i in range(count):
+                state, its[k + 1], res[k + 1] = _split_step(nm, state, profile, p, sigma)
+                k += 1
+                state = State(t=t[k], e=state.e, v=state.v, a=state.a, multipliers=state.multipliers)
+                w[k], lam[k] = tip_deflection(model, state.e, phi[k]), state.multipliers
+                if observe and k % observe_every == 0:
+                    observe(k, state)
+            continue
+        loop = loops.get(h) or loops.setdefault(h, _Loop(nm, _EXACT[method], tol, max_iter, sigma))
+        e, v, acc, mult = (np.array(x, dtype=float) for x in (state.e, state.v, state.a, state.multipliers))
+        end = k + count
+        while k < end:
+            stop = min(end, (k // observe_every + 1) * observe_every) if observe else end
+            part = slice(k, stop + 1)
+            loop.run(t[part], phi[part], e, v, acc, mult, w[part], res[part], its[part], lam[part])
+            k = stop
+            state = State(t=t[k], e=e.copy(), v=v.copy(), a=acc.copy(), multipliers=mult.copy())
+            if observe and k % observe_every == 0:
                 observe(k, state)
     return DynamicResult(t=t, phi=phi, tip_deflection=w, constraint_residual=res, iterations=its,
                          multipliers=lam, method=method, profile=profile.name,
@@ -422,44 +438,55 @@ def write_csv(result: DynamicResult, path) -> None:
     write_text_atomic(path, "\n".join(lines) + "\n")
 
 
+def _loop_seconds_per_step(model: BoomModel, steps: int = 1000, repeat: int = 5, sigma=None) -> tuple[float, float]:
+    """The compiled loop's wall time per step (best of `repeat` runs of the paper profile's first `steps`
+    steps at dt = 1 ms, Newton) and the factorization's (newmark: Cholesky of A, Z)."""
+    t0 = time.perf_counter()
+    nm = newmark(model, 1e-3)
+    factorization = time.perf_counter() - t0
+    start = restart(model, initial_state(model, luffing.PAPER, sigma is not None), luffing.PAPER, sigma)
+    loop = _Loop(nm, True, 1e-14, 50, sigma)
+    t = np.arange(steps + 1) * nm.dt
+    phi = np.array([luffing.PAPER(tk)[0] for tk in t])
+    best = math.inf
+    for _ in range(repeat):
+        e, v, a, lam = (np.array(x, dtype=float) for x in (start.e, start.v, start.a, start.multipliers))
+        w, res, mult = np.zeros(steps + 1), np.zeros(steps + 1), np.zeros((steps + 1, cons.N_CONSTRAINTS))
+        its = np.zeros(steps + 1, dtype=np.int64)
+        t1 = time.perf_counter()
+        loop.run(t, phi, e, v, a, lam, w, res, its, mult)
+        best = min(best, time.perf_counter() - t1)
+    return best / steps, factorization
+
+
 def benchmark(out=sys.stdout) -> None:
     """Wall times of the time loop and the first frequencies (not a test: prints only)."""
     model = assemble(Boom(), 28)
     result = simulate(model, luffing.PAPER, dt=1e-3, t_end=10.0)
     print(f"N = 28, paper profile, 10 s at dt = 1 ms ({result.t.size - 1} steps, Newton): "
-          f"{result.seconds:.2f} s wall, {result.iterations[1:].mean():.2f} iterations/step, "
+          f"{result.seconds:.3f} s wall (static start and restarts included), "
+          f"{result.iterations[1:].mean():.2f} iterations/step, "
           f"max |C| = {result.constraint_residual.max():.1e}", file=out)
     swing = np.ptp(result.tip_deflection)
     for method in ("frozen-tangent", "split-iteration"):
         other = simulate(model, luffing.PAPER, dt=1e-3, t_end=10.0, method=method)
-        print(f"{method:>32}: {other.seconds:.2f} s wall, {other.iterations[1:].mean():.2f} iterations/step, "
+        print(f"{method:>32}: {other.seconds:.3f} s wall, {other.iterations[1:].mean():.2f} iterations/step, "
               f"max |w - w_newton| = {np.max(np.abs(other.tip_deflection - result.tip_deflection)):.1e} m "
               f"({np.max(np.abs(other.tip_deflection - result.tip_deflection)) / swing:.1e} of the swing)",
               file=out)
     second = simulate(model, luffing.PAPER, dt=1e-3, t_end=10.0, second_order=True)
-    print(f"{'second order (ancf.geometric)':>32}: {second.seconds:.2f} s wall ({second.seconds / result.seconds:.2f} "
+    print(f"{'second order (ancf.geometric)':>32}: {second.seconds:.3f} s wall ({second.seconds / result.seconds:.2f} "
           f"x the linear run), max |w - w_linear| = "
           f"{np.max(np.abs(second.tip_deflection - result.tip_deflection)) / swing:.1e} "
           "of the swing", file=out)
-    print("time per step against N (Newton, paper profile, the first 1000 steps at dt = 1 ms; linear, "
-          "second order):", file=out)
+    print("the compiled loop's time per step against N (Newton, the paper profile's first 1000 steps at "
+          "dt = 1 ms, best of 5; linear, second order):", file=out)
     for n_nodes in (4, 10, 16, 22, 28, 50, 100, 200):
         m = assemble(Boom(), n_nodes)
-        state = restart(m, initial_state(m, luffing.PAPER), luffing.PAPER)
-        t_start = time.perf_counter()
-        nm = newmark(m, 1e-3)
-        t_loop = time.perf_counter()
-        start = state
-        for _ in range(1000):
-            state = newmark_step(nm, state, luffing.PAPER)[0]
-        t_done = time.perf_counter()
-        sigma, state = geometric.DynamicSigma(m), start
-        t_second = time.perf_counter()
-        for _ in range(1000):
-            state = newmark_step(nm, state, luffing.PAPER, sigma=sigma)[0]
-        t_second_done = time.perf_counter()
-        print(f"  N = {n_nodes:3d}: {1e3 * (t_done - t_loop):7.1f} us/step, {1e3 * (t_second_done - t_second):7.1f} "
-              f"us/step (factorization and Z: {1e3 * (t_loop - t_start):.1f} ms)", file=out)
+        linear, factorization = _loop_seconds_per_step(m)
+        second_order, _ = _loop_seconds_per_step(m, sigma=geometric.DynamicSigma(m))
+        print(f"  N = {n_nodes:3d}: {1e6 * linear:7.1f} us/step, {1e6 * second_order:7.1f} us/step "
+              f"(factorization and Z: {1e3 * factorization:.1f} ms)", file=out)
     modes = natural_modes(model, 0.0, 3)
     kinds = ["in-plane" if f > 0.5 else "out-of-plane" for f in modes.in_plane_fraction]
     print("first frequencies of the N = 28 boom at phi = 0: "

@@ -19,12 +19,13 @@ The derivation, its assumptions and what it leaves out: docs/geometric_stiffness
 from __future__ import annotations
 
 import dataclasses
+import math
 from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
 
-from . import element
+from . import compiled, element
 from .assembly import BoomModel
 from problem.boom import frame
 
@@ -155,9 +156,12 @@ class DynamicSigma:
         self.gravity = model.boom.gravity
 
     def coefficients(self, phi: float, multipliers) -> tuple[float, float]:
-        """(g_x, F_A2 . e_x): gravity's and the pin force's component along the rigid axis e_x(phi)."""
-        e_x = frame(phi)[:, 0]
-        return -self.gravity * e_x[1], float(-np.asarray(multipliers)[PIN_FORCE] @ e_x)
+        """(g_x, F_A2 . e_x): gravity's and the pin force's component along the rigid axis e_x(phi), as the
+        compiled Newmark loop takes them (ancf/newmark_loop.c, sigma_coefficients)."""
+        lam, out = np.ascontiguousarray(multipliers, dtype=float), np.empty(2)
+        compiled.library().sigma_coefficients(self.gravity, math.cos(phi), math.sin(phi), lam.ctypes.data,
+                                              out.ctypes.data)
+        return float(out[0]), float(out[1])
 
     def force(self, u: np.ndarray, phi: float, multipliers) -> np.ndarray:
         """K_sigma u for u in either frame (K_sigma commutes with P), same frame out."""

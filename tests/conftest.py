@@ -1,6 +1,7 @@
 """Shared fixtures. The suite writes only into temporary directories: its campaign results go to a
-session's temporary cache, and `reports/` of the working tree is checked unchanged at the end
-(generated meshes in meshes/cache may be shared)."""
+session's temporary cache, ancf's compiled loop is built into a session's folder, and `reports/` of the
+working tree is checked unchanged at the end (generated meshes in meshes/cache may be shared)."""
+import os
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,19 @@ def _tree(path: Path) -> dict:
     if not path.is_dir():
         return {}
     return {str(p.relative_to(path)): p.stat().st_mtime_ns for p in path.rglob("*") if p.is_file()}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def build_dir(tmp_path_factory):
+    """ancf.compiled builds its loop here, not in the user's ~/.cache (subprocesses inherit it)."""
+    folder = tmp_path_factory.mktemp("build")
+    previous = os.environ.get("BOOMCHECK_BUILD_DIR")
+    os.environ["BOOMCHECK_BUILD_DIR"] = str(folder)
+    yield folder
+    if previous is None:
+        os.environ.pop("BOOMCHECK_BUILD_DIR")
+    else:
+        os.environ["BOOMCHECK_BUILD_DIR"] = previous
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -128,25 +128,16 @@ def test_second_order_statics_is_the_direct_solve_of_K_plus_K_sigma():
 
 # The exactly iterated Newmark step of the second-order model, against which the lagged one is checked.
 
-class _Fixed:
-    """An ancf.geometric.DynamicSigma whose force acts on a given displacement instead of the last step's."""
-
-    def __init__(self, sigma, u_bar: np.ndarray):
-        self.sigma, self.u_bar = sigma, u_bar
-
-    def force(self, u, phi, multipliers):
-        return self.sigma.force(self.u_bar, phi, multipliers).reshape(u.shape)
-
-
 def iterated_step(nm, state, profile, sigma, passes: int = 4, **options):
-    """ancf.dynamics.newmark_step repeated with K_sigma u at the previous pass's u (floating frame):
-    the fixed point solves (A + K_sigma) u = b exactly. Returns as newmark_step."""
+    """ancf.dynamics.newmark_step repeated with K_sigma u at the previous pass's u (floating frame,
+    sigma_displacement): the fixed point solves (A + K_sigma) u = b exactly. Returns as newmark_step."""
     new, iterations, residual = dynamics.newmark_step(nm, state, profile, sigma=sigma, **options)
     for _ in range(passes - 1):
         phi = profile(new.t)[0]
         R = frame(phi)
         u_bar = unrotate(new.e - rotate(nm.e0_bar, R), R)
-        new, its, residual = dynamics.newmark_step(nm, state, profile, sigma=_Fixed(sigma, u_bar), **options)
+        new, its, residual = dynamics.newmark_step(nm, state, profile, sigma=sigma, sigma_displacement=u_bar,
+                                                   **options)
         iterations += its
     return new, iterations, residual
 

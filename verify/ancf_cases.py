@@ -138,10 +138,10 @@ def dynamic_run(boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float,
     times, deflections = [], []
 
     def keep(k, state):
-        if k % SHAPE_EVERY == 0:
-            times.append(state.t)
-            deflections.append((state.e - model.reference_coordinates(prof(state.t)[0])).reshape(-1, 12)[:, :3])
-    result = dynamics.simulate(model, prof, dt=dt, t_end=t_end, observe=keep if keep_shape else None)
+        times.append(state.t)
+        deflections.append((state.e - model.reference_coordinates(prof(state.t)[0])).reshape(-1, 12)[:, :3])
+    result = dynamics.simulate(model, prof, dt=dt, t_end=t_end, observe=keep if keep_shape else None,
+                               observe_every=SHAPE_EVERY)
     freqs, shares = sparse_modes(model, 0.0, count=4)
     shape = {"shape": {"t": times, "nodes": n_nodes, "deflection_float32": base64.b64encode(
         np.asarray(deflections, dtype="<f4").tobytes()).decode()}} if keep_shape else {}

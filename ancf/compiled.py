@@ -1,0 +1,123 @@
+"""ancf's C: the constraints and the moment (ancf/constraints.c, their one definition) and the Newmark loop
+(ancf/newmark_loop.c), built once per source into one library with the system's C compiler, loaded with
+ctypes.
+
+Why C through ctypes: a step of the luffing boom is one banded solve of 12 N unknowns and a Newton
+iteration on 19 equations, some 10 us of arithmetic, and from Python it is some 100 numpy calls. A
+compiled loop runs the whole interval in one call. The C file needs no headers and no Python API, so
+one build serves every Python and numpy; ctypes is in the standard library and loads it in
+milliseconds (numba would add half a second to every process, Cython a build step to the install).
+The compiler is the one dolfinx's FFCx already needs (Debian's gcc), found as $CC or `cc`. The
+constraints are C too so that the loop and every Python solver (ancf.constraints) use one definition.
+
+The library is built into $BOOMCHECK_BUILD_DIR, else $XDG_CACHE_HOME/boomcheck (~/.cache/boomcheck),
+under a name that carries the digest of the source and of the compiler command, written to a
+temporary file and moved into place whole, so that processes building at once do not see half a file.
+"""
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import shlex
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from problem.boom import ProblemError
+
+SOURCES = tuple(Path(__file__).with_name(name) for name in ("constraints.c", "newmark_loop.c"))
+FLAGS = ("-O3", "-shared", "-fPIC")          # no -ffast-math: IEEE arithmetic, as numpy's
+
+
+class CompilerError(ProblemError):
+    """The loop cannot be built: no C compiler, or it refused the source (the message says which)."""
+
+
+def build_dir() -> Path:
+    """Where the built library is kept (module doc)."""
+    if os.environ.get("BOOMCHECK_BUILD_DIR"):
+        return Path(os.environ["BOOMCHECK_BUILD_DIR"])
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "boomcheck"
+
+
+def _compiler() -> list[str]:
+    command = shlex.split(os.environ.get("CC") or "cc")
+    if not command or shutil.which(command[0]) is None:
+        name = command[0] if command else "$CC"
+        raise CompilerError(f"ancf's constraints and Newmark loop are C and need a C compiler: {name!r} was not "
+                            "found (Debian: apt-get install gcc, or set CC to one)")
+    return command
+
+
+def _build(target: Path, command: list[str]) -> None:
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, partial = tempfile.mkstemp(prefix=target.name + ".", suffix=".partial", dir=target.parent)
+    os.close(fd)
+    try:
+        run = subprocess.run([*command, *FLAGS, "-o", partial, *map(str, SOURCES)], capture_output=True, text=True)
+        if run.returncode != 0:
+            tail = "\n".join((run.stderr or run.stdout).strip().splitlines()[-5:])
+            names = " ".join(source.name for source in SOURCES)
+            raise CompilerError(f"{' '.join(command)} could not build {names} (exit {run.returncode}):\n{tail}")
+        os.replace(partial, target)
+    finally:
+        if os.path.exists(partial):
+            os.unlink(partial)
+
+
+@functools.lru_cache(maxsize=None)
+def library() -> ctypes.CDLL:
+    """The loaded loop, built first if this source and compiler have no library yet."""
+    command = _compiler()
+    text = b"".join(source.read_bytes() for source in SOURCES) + " ".join([*command, *FLAGS]).encode()
+    target = build_dir() / f"ancf-{hashlib.sha256(text).hexdigest()[:16]}.so"
+    if not target.exists():
+        try:
+            _build(target, command)
+        except OSError as err:
+            raise CompilerError(f"{err.filename or target.parent}: {err.strerror or err} (the build folder of "
+                                "ancf's C; set BOOMCHECK_BUILD_DIR to one that can be written)") from None
+    lib = ctypes.CDLL(str(target))
+    for name, (restype, *argtypes) in SIGNATURES.items():
+        function = getattr(lib, name)
+        function.restype, function.argtypes = restype, argtypes
+    return lib
+
+
+_P, _L, _D = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
+SIGNATURES = {            # name: (result, arguments...), as in the C files; arrays are pointers to float64
+    "constraint_value": (None, _P, _D, _D, _D, _P),
+    "constraint_jacobian": (None, _P, _P),
+    "add_constraint_curvature": (None, _P, _D, _P),
+    "add_moment_force": (None, _P, _D, _P),
+    "add_moment_stiffness": (None, _P, _D, _P),
+    "constraint_terms": (None, _P, _P, _D, _D, _D, _D, _P, _P, _P, _P),
+    "sigma_coefficients": (None, _D, _D, _D, _P, _P),
+    "newmark_predict": (None, _P, _D, _D, _D, _D, *[_P] * 9),
+    "newmark_update": (None, *[_P] * 7),
+    "newmark_steps": (_L, _P, _P, _L, *[_P] * 11),
+}
+
+
+class Csr(ctypes.Structure):
+    """newmark_loop.c's Csr."""
+
+    _fields_ = [("ptr", _P), ("idx", _P), ("val", _P)]
+
+
+class Problem(ctypes.Structure):
+    """newmark_loop.c's Problem, field for field."""
+
+    _fields_ = [("n_vec", _L), ("kd", _L), ("chol", _P), ("mass", Csr), ("weight", _P), ("Z", _P), ("W", _P),
+                ("local", _P), ("e0_bar", _P), ("second_order", _L), ("k_load", Csr), ("k_pin", Csr),
+                ("gravity", _D), ("hinge_offset", _D), ("moment", _D), ("length", _D), ("h", _D), ("tol", _D),
+                ("max_iter", _L), ("exact", _L), ("tip", _L)]
+
+
+class Levels(ctypes.Structure):
+    """newmark_loop.c's Levels."""
+
+    _fields_ = [("c", _P), ("s", _P), ("pin_x", _P), ("pin_y", _P)]

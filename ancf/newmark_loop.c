@@ -1,0 +1,327 @@
+/* The Newmark time loop of ancf/dynamics.py (eqs. 58-62) for the methods "newton" and "frozen-tangent",
+ * compiled (ancf/compiled.py builds it with the system's C compiler and loads it with ctypes).
+ *
+ * One step t_n -> t_{n+1} of size h, beta = 1/4, gamma = 1/2 (eqs. 59, 60), fixed-frame coordinates e,
+ * the prescribed angle phi(t) (eqs. 34-35), R = R(phi_{n+1}), P = I (x) R:
+ *
+ *   d   = e_n + h v_n + (1/2 - beta) h^2 a_n - e0(phi_{n+1})            predictor (eq. 60)
+ *   b   = M P^T d / (beta h^2) + Q_g(floating) [- K_sigma u_n]            (M commutes with P)
+ *   y   = A^{-1} b,   A = M / (beta h^2) + K                              (K_bar of eq. 62, constant)
+ *   F   = u_E - R_b y_E - W_g g(u_E, lambda) = 0,  C(e0 + u, t) = 0        19 equations (docs/newmark_step.md)
+ *   u   = P (y + Z R_b^T g),  u_E = the Newton solution,  a = (u - d) / (beta h^2),  v = v_n + h (a_n + a) / 2
+ *
+ * with E the 12 local coordinates (A1 r, A1 r_y, A2 r, A2 r_y; ancf/constraints.py), Z = A^{-1} E,
+ * W = E^T Z, W_g = R_b W R_b^T, and g = Q_M - C_x^T lambda the local force (eqs. 29-36). The Newton
+ * iteration is the method "newton" (exact tangent) or "frozen-tangent" (docs/newmark_step.md), with the
+ * stopping rule of ancf/stopping.py. No headers, no libm: cos and sin come in as arrays; the build needs only `cc`.
+ */
+
+#define N_LOCAL 12
+#define N_CONS 7
+#define N_EQ 19
+
+void constraint_terms(const double *x, const double *lam, double H, double moment, double px, double py,
+                      double *C, double *J, double *g, double *G);       /* ancf/constraints.c */
+#define EPS 2.220446049250313e-16
+#define STUCK 1.4901161193847656e-08           /* sqrt(EPS), ancf.stopping.STUCK */
+
+typedef struct {                /* a scalar matrix k (of k (x) I_3) in CSR, n_vec rows */
+    const long *ptr;
+    const long *idx;
+    const double *val;
+} Csr;
+
+typedef struct {
+    long n_vec;                 /* 4 N nodal 3-vectors; n_dof = 3 n_vec */
+    long kd;                    /* the band of A's Cholesky factor */
+    const double *chol;         /* L of A = L L^T, LAPACK's lower band storage, column-major (cholesky_solve) */
+    Csr mass;                   /* m, M = m (x) I_3 */
+    const double *weight;       /* q, Q_g = q (x) g */
+    const double *Z;            /* A^{-1} E, n_dof x 12 row-major */
+    const double *W;            /* E^T A^{-1} E, 12 x 12 */
+    const long *local;          /* E as 12 indices */
+    const double *e0_bar;       /* e0(0), the rigid boom in the floating frame */
+    long second_order;          /* 1: K_sigma = (g_x k_load + F_A2 . e_x k_pin) (x) I_3 (ancf.geometric.DynamicSigma) */
+    Csr k_load, k_pin;
+    double gravity;             /* m/s^2, along -r2 */
+    double hinge_offset;        /* H (eq. 31) */
+    double moment;              /* M_B (eq. 29) */
+    double length;              /* L, for the tolerances */
+    double h;                   /* the step */
+    double tol;                 /* |F| <= tol L */
+    long max_iter;
+    long exact;                 /* 1: exact tangent (newton), 0: frozen tangent */
+    long tip;                   /* index of the tip's r1 */
+} Problem;
+
+typedef struct {                /* the per-level inputs of one interval, level 0 its start */
+    const double *c, *s;        /* cos phi, sin phi at each level */
+    const double *pin_x, *pin_y;  /* A2's prescribed position (eqs. 34, 35) at each level */
+} Levels;
+
+static double absd(double x) { return x < 0.0 ? -x : x; }
+
+static double max_abs(const double *x, int n)          /* NaN if any is NaN */
+{
+    double m = 0.0;
+    for (int i = 0; i < n; i++) {
+        if (x[i] != x[i]) return x[i];
+        if (absd(x[i]) > m) m = absd(x[i]);
+    }
+    return m;
+}
+
+/* y = R x (forward) or R^T x for every 3-vector, R = [[c, -s, 0], [s, c, 0], [0, 0, 1]] (problem.boom.frame) */
+static void turn(double *y, const double *x, long n_vec, double c, double s, int forward)
+{
+    double sg = forward ? s : -s;
+    for (long i = 0; i < n_vec; i++) {
+        double x0 = x[3 * i], x1 = x[3 * i + 1];
+        y[3 * i] = c * x0 - sg * x1;
+        y[3 * i + 1] = sg * x0 + c * x1;
+        y[3 * i + 2] = x[3 * i + 2];
+    }
+}
+
+/* y += alpha (k (x) I_3) x */
+static void csr_add(double *y, double alpha, const Csr *k, const double *x, long n_vec)
+{
+    for (long i = 0; i < n_vec; i++) {
+        double y0 = 0.0, y1 = 0.0, y2 = 0.0;
+        for (long j = k->ptr[i]; j < k->ptr[i + 1]; j++) {
+            const double *xj = x + 3 * k->idx[j];
+            y0 += k->val[j] * xj[0];
+            y1 += k->val[j] * xj[1];
+            y2 += k->val[j] * xj[2];
+        }
+        y[3 * i] += alpha * y0;
+        y[3 * i + 1] += alpha * y1;
+        y[3 * i + 2] += alpha * y2;
+    }
+}
+
+/* x = A^{-1} x with A = L L^T banded (LAPACK dpbtrs on the lower factor, in its column-major band
+ * storage: L[i][j] = chol[j (kd + 1) + i - j], so that each column's band is contiguous) */
+static void cholesky_solve(const Problem *p, double *x)
+{
+    long n = 3 * p->n_vec, kd = p->kd;
+    for (long j = 0; j < n; j++) {
+        const double *col = p->chol + j * (kd + 1);
+        long m = j + kd < n - 1 ? kd : n - 1 - j;
+        double z = x[j] / col[0];
+        x[j] = z;
+        for (long i = 1; i <= m; i++) x[j + i] -= col[i] * z;
+    }
+    for (long j = n - 1; j >= 0; j--) {
+        const double *col = p->chol + j * (kd + 1);
+        long m = j + kd < n - 1 ? kd : n - 1 - j;
+        double z = x[j];
+        for (long i = 1; i <= m; i++) z -= col[i] * x[j + i];
+        x[j] = z / col[0];
+    }
+}
+
+/* Gaussian elimination with partial pivoting (as LAPACK dgesv): A x = b, A overwritten; 0 if singular */
+static int dense_solve(double A[N_EQ][N_EQ], double *b)
+{
+    for (int k = 0; k < N_EQ; k++) {
+        int piv = k;
+        for (int i = k + 1; i < N_EQ; i++)
+            if (absd(A[i][k]) > absd(A[piv][k])) piv = i;
+        if (A[piv][k] == 0.0) return 0;
+        if (piv != k) {
+            for (int j = 0; j < N_EQ; j++) { double t = A[k][j]; A[k][j] = A[piv][j]; A[piv][j] = t; }
+            double t = b[k]; b[k] = b[piv]; b[piv] = t;
+        }
+        double inv = 1.0 / A[k][k];
+        for (int i = k + 1; i < N_EQ; i++) {
+            double f = A[i][k] * inv;
+            if (f == 0.0) continue;
+            for (int j = k + 1; j < N_EQ; j++) A[i][j] -= f * A[k][j];
+            b[i] -= f * b[k];
+        }
+    }
+    for (int k = N_EQ - 1; k >= 0; k--) {
+        double z = b[k];
+        for (int j = k + 1; j < N_EQ; j++) z -= A[k][j] * b[j];
+        b[k] = z / A[k][k];
+    }
+    return 1;
+}
+
+/* Newton on the condensed step (docs/newmark_step.md). Returns the iterations, or -1 (no convergence)
+ * or -2 (singular); res = {max |F|, max |C|} at the end. */
+static int iterate(const Problem *p, const double *x0, const double *y_loc, double W_g[N_LOCAL][N_LOCAL],
+                   double px, double py, double *u, double *lam, double *g, double *res)
+{
+    double tol_u = p->tol * p->length, tol_c = 1e-14 * p->length;
+    double C[N_CONS], J[N_CONS][N_LOCAL], G[N_LOCAL][N_LOCAL], F[N_LOCAL], x[N_LOCAL];   /* row-major */
+    double A[N_EQ][N_EQ], rhs[N_EQ];
+    int window = p->exact ? 1 : 8;
+    double factor = p->exact ? 0.25 : 1.0;   /* ancf.stopping.Stagnation */
+    double best = -1.0;
+    int since = 0;
+    for (int it = 0; it <= p->max_iter; it++) {
+        for (int i = 0; i < N_LOCAL; i++) x[i] = x0[i] + u[i];
+        constraint_terms(x, lam, p->hinge_offset, p->moment, px, py, &C[0], &J[0][0], g, p->exact ? &G[0][0] : 0);
+        for (int i = 0; i < N_LOCAL; i++) {
+            double sum = 0.0;
+            for (int j = 0; j < N_LOCAL; j++) sum += W_g[i][j] * g[j];
+            F[i] = u[i] - y_loc[i] - sum;
+        }
+        double f_res = max_abs(F, N_LOCAL), c_res = max_abs(C, N_CONS);
+        res[0] = f_res; res[1] = c_res;
+        if (f_res <= tol_u && c_res <= tol_c) return it;
+        double measure = (f_res > c_res ? f_res : c_res) / p->length;
+        if (best < 0.0 || measure < factor * best) { if (best < 0.0 || measure < best) best = measure; since = 0; }
+        else since++;
+        if (since >= window && measure <= STUCK) return it;
+        if (it == p->max_iter) break;
+        for (int i = 0; i < N_EQ; i++)                                   /* d(F, C) / d(u_E, lambda) */
+            for (int j = 0; j < N_EQ; j++) A[i][j] = (i == j && i < N_LOCAL) ? 1.0 : 0.0;
+        for (int k = 0; k < N_LOCAL; k++)                                /* - W_g G (G is sparse) */
+            for (int j = 0; j < N_LOCAL && p->exact; j++)
+                if (G[k][j] != 0.0)
+                    for (int i = 0; i < N_LOCAL; i++) A[i][j] -= W_g[i][k] * G[k][j];
+        for (int k = 0; k < N_CONS; k++)                                 /* W_g J^T and J (J is sparse) */
+            for (int j = 0; j < N_LOCAL; j++)
+                if (J[k][j] != 0.0) {
+                    for (int i = 0; i < N_LOCAL; i++) A[i][N_LOCAL + k] += W_g[i][j] * J[k][j];
+                    A[N_LOCAL + k][j] = J[k][j];
+                }
+        for (int i = 0; i < N_LOCAL; i++) rhs[i] = -F[i];
+        for (int k = 0; k < N_CONS; k++) rhs[N_LOCAL + k] = -C[k];
+        if (!dense_solve(A, rhs)) return -2;
+        for (int i = 0; i < N_LOCAL; i++) u[i] += rhs[i];
+        for (int k = 0; k < N_CONS; k++) lam[k] += rhs[N_LOCAL + k];
+    }
+    return -1;
+}
+
+/* K_sigma's two coefficients at phi (cos c, sin s) and the multipliers lam (ancf.geometric.DynamicSigma):
+ * gravity's component along the rigid axis e_x(phi), g_x, and the pin force's, F_A2 . e_x, F_A2 = -lambda
+ * of eqs. 34-36 */
+void sigma_coefficients(double gravity, double c, double s, const double *lam, double *out)
+{
+    out[0] = -gravity * s;
+    out[1] = -(lam[4] * c + lam[5] * s);
+}
+
+/* A step's start (eqs. 59, 60) at phi_{n+1} (cos c, sin s) from phi_n (c_n, s_n): e0 = e0(phi_{n+1}), the
+ * predictor d = e_n + h v_n + (1/2 - beta) h^2 a_n - e0 (fixed frame) and b = m P^T d / (beta h^2) +
+ * q (x) R^T g, minus K_sigma u_n in the second-order model, u_n the floating-frame displacement at t_n or
+ * sigma_u if given. work: n_dof doubles. */
+void newmark_predict(const Problem *p, double c, double s, double c_n, double s_n, const double *e,
+                     const double *v, const double *a, const double *lam, const double *sigma_u, double *e0,
+                     double *d, double *b, double *work)
+{
+    long n = 3 * p->n_vec;
+    double h = p->h, c0 = 1.0 / (0.25 * h * h);
+    turn(e0, p->e0_bar, p->n_vec, c, s, 1);                              /* e0(phi_{n+1}) */
+    for (long i = 0; i < n; i++)                                         /* eq. 60's predictor */
+        d[i] = e[i] + h * v[i] + (0.5 - 0.25) * h * h * a[i] - e0[i];
+    turn(work, d, p->n_vec, c, s, 0);                                    /* P^T d */
+    double gb0 = -p->gravity * s, gb1 = -p->gravity * c;                /* R^T (0, -g, 0) */
+    for (long i = 0; i < p->n_vec; i++) {
+        b[3 * i] = p->weight[i] * gb0;
+        b[3 * i + 1] = p->weight[i] * gb1;
+        b[3 * i + 2] = 0.0;
+    }
+    csr_add(b, c0, &p->mass, work, p->n_vec);
+    if (!p->second_order) return;
+    if (sigma_u) {
+        for (long i = 0; i < n; i++) work[i] = sigma_u[i];
+    } else {                                                             /* u_n, floating frame of phi_n */
+        turn(work, e, p->n_vec, c_n, s_n, 0);
+        for (long i = 0; i < n; i++) work[i] -= p->e0_bar[i];
+    }
+    double coef[2];
+    sigma_coefficients(p->gravity, c, s, lam, coef);
+    csr_add(b, -coef[0], &p->k_load, work, p->n_vec);                   /* b -= K_sigma u_n */
+    csr_add(b, -coef[1], &p->k_pin, work, p->n_vec);
+}
+
+/* A step's end: a = (u - d) / (beta h^2) (eq. 60 solved for a), v (eq. 59), e = e0 + u; u = e - e0(phi_{n+1}) */
+void newmark_update(const Problem *p, const double *u, const double *d, const double *e0, double *e, double *v,
+                    double *a)
+{
+    double h = p->h, c0 = 1.0 / (0.25 * h * h);
+    for (long i = 0; i < 3 * p->n_vec; i++) {
+        double a_new = c0 * (u[i] - d[i]);
+        v[i] += h * (0.5 * a[i] + 0.5 * a_new);
+        a[i] = a_new;
+        e[i] = e0[i] + u[i];
+    }
+}
+
+/* Steps 1..count of an interval from its level 0 by Newton or the frozen tangent, the state (e, v, a,
+ * lambda) updated in place; work holds 5 n_dof doubles. Per step k: w[k], max |C| [k], iterations[k],
+ * lambda[k] (7). sigma_u: the floating-frame displacement K_sigma acts on in the first step (NULL: the last
+ * step's u_n, as in every later step). Returns 0, or the step (1-based) that failed with its code in
+ * fail[0] (-1 no convergence, -2 singular) and its residuals max |F|, max |C| in fail[1], fail[2]. */
+long newmark_steps(const Problem *p, const Levels *lv, long count, double *e, double *v, double *a,
+                   double *lam, const double *sigma_u, double *w, double *residual, long *iterations,
+                   double *multipliers, double *work, double *fail)
+{
+    long n = 3 * p->n_vec;
+    double h = p->h;
+    double *d = work, *y = work + n, *b = work + 2 * n, *e0 = work + 3 * n, *scratch = work + 4 * n;
+    for (long k = 1; k <= count; k++) {
+        double c = lv->c[k], s = lv->s[k];
+        newmark_predict(p, c, s, lv->c[k - 1], lv->s[k - 1], e, v, a, lam, k == 1 ? sigma_u : 0, e0, d, b,
+                        scratch);
+        for (long i = 0; i < n; i++) y[i] = b[i];
+        cholesky_solve(p, y);                                            /* y = A^{-1} b, floating frame */
+        double x0[N_LOCAL], y_loc[N_LOCAL], u_loc[N_LOCAL], g[N_LOCAL], gb[N_LOCAL], W_g[N_LOCAL][N_LOCAL];
+        for (int i = 0; i < N_LOCAL; i++) x0[i] = e0[p->local[i]];
+        for (int i = 0; i < N_LOCAL; i += 3) {                           /* R_b y_E */
+            double t0 = y[p->local[i]], t1 = y[p->local[i + 1]];
+            y_loc[i] = c * t0 - s * t1;
+            y_loc[i + 1] = s * t0 + c * t1;
+            y_loc[i + 2] = y[p->local[i + 2]];
+        }
+        for (int I = 0; I < N_LOCAL; I += 3)                             /* W_g = R_b W R_b^T, block by block */
+            for (int J = 0; J < N_LOCAL; J += 3) {
+                double T[3][3];                                          /* T = R W_IJ */
+                for (int j = 0; j < 3; j++) {
+                    double w0 = p->W[I * N_LOCAL + J + j], w1 = p->W[(I + 1) * N_LOCAL + J + j];
+                    T[0][j] = c * w0 - s * w1;
+                    T[1][j] = s * w0 + c * w1;
+                    T[2][j] = p->W[(I + 2) * N_LOCAL + J + j];
+                }
+                for (int i = 0; i < 3; i++) {                            /* T R^T */
+                    W_g[I + i][J] = c * T[i][0] - s * T[i][1];
+                    W_g[I + i][J + 1] = s * T[i][0] + c * T[i][1];
+                    W_g[I + i][J + 2] = T[i][2];
+                }
+            }
+        for (int i = 0; i < N_LOCAL; i++)                                /* the guess: a_{n+1} = a_n */
+            u_loc[i] = d[p->local[i]] + 0.25 * h * h * a[p->local[i]];
+        double res[2] = {0.0, 0.0};
+        int its = iterate(p, x0, y_loc, W_g, lv->pin_x[k], lv->pin_y[k], u_loc, lam, g, res);
+        if (its < 0) {
+            fail[0] = its; fail[1] = res[0]; fail[2] = res[1];
+            return k;
+        }
+        for (int i = 0; i < N_LOCAL; i += 3) {                           /* R_b^T g */
+            gb[i] = c * g[i] + s * g[i + 1];
+            gb[i + 1] = -s * g[i] + c * g[i + 1];
+            gb[i + 2] = g[i + 2];
+        }
+        for (long i = 0; i < n; i++) {                                   /* y + Z R_b^T g */
+            double sum = 0.0;
+            const double *z = p->Z + i * N_LOCAL;
+            for (int j = 0; j < N_LOCAL; j++) sum += z[j] * gb[j];
+            y[i] += sum;
+        }
+        double *u = b;                                                   /* b is no longer needed */
+        turn(u, y, p->n_vec, c, s, 1);                                   /* u = e - e0(phi) */
+        for (int i = 0; i < N_LOCAL; i++) u[p->local[i]] = u_loc[i];     /* keeps e on C = 0 exactly */
+        newmark_update(p, u, d, e0, e, v, a);
+        w[k] = -s * e[p->tip] + c * e[p->tip + 1] - p->hinge_offset;     /* w, section 5 */
+        residual[k] = res[1];
+        iterations[k] = its;
+        for (int j = 0; j < N_CONS; j++) multipliers[N_CONS * k + j] = lam[j];
+    }
+    return 0;
+}
