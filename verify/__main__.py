@@ -4,8 +4,8 @@
                                                      the campaign and its report
     boomcheck report RESULTS_JSON [--out DIR]        rebuild a report from its results.json (no dolfinx)
     boomcheck table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--element NAME] [--angles DEG ...]
-                    [--second-order]
-                                                                             the ANCF static table (mm)
+                    [--compare] [--second-order]
+                                              the ANCF static table (mm) by one method (--compare: all three)
     boomcheck benchmark [--repeat N] [--json FILE] [--elements]              static solver figures
     boomcheck baseline [--write]                                             regression baseline
 
@@ -30,9 +30,8 @@ from ancf.statics import ConvergenceError, check_method
 
 from problem.files import write_text_atomic
 
-from .cache import CACHE_DIR, ROOT
-from .campaign import DEFAULT_CAMPAIGN
-
+# The campaign, the cache and the report are imported by the commands that use them: `table` needs none.
+ROOT = Path(__file__).resolve().parent.parent      # the repository (verify.cache.ROOT)
 
 
 def _p_value(text) -> float:
@@ -55,16 +54,17 @@ def _print_verdict(verdict: dict) -> None:
 
 
 def cmd_campaign(args) -> int:
-    from .campaign import load_campaign, run_campaign
+    from .cache import CACHE_DIR, ResultCache
+    from .campaign import DEFAULT_CAMPAIGN, load_campaign, run_campaign
     from .report import REPORTS, check_report_folder, write_report
     from .solid_process import compiler_log
     from .verdict import evaluate
+    args.file, args.cache = args.file or DEFAULT_CAMPAIGN, args.cache or CACHE_DIR
     compiler_log(args.verbose)
     campaign = load_campaign(args.file, quick=args.quick)
     out = check_report_folder(args.out or REPORTS / campaign.name)      # before the first step
     print(f"Campaign {campaign.name}: {campaign.title}")
     t0 = time.perf_counter()
-    from .cache import ResultCache
     try:
         results = run_campaign(campaign, force=args.force, progress=lambda s: print(s, flush=True),
                                cache=ResultCache(args.cache))
@@ -133,7 +133,7 @@ def check_output_file(path: Path) -> Path:
 
 
 def cmd_table(args) -> int:
-    from .ancf_cases import static_table
+    from .table import static_table
     if args.csv:
         check_output_file(args.csv)
     if args.config:                  # a [boom] variant or a campaign file: every table and key known
@@ -144,28 +144,33 @@ def cmd_table(args) -> int:
     angles = parse_angles(args.angles) if args.angles else PAPER_ANGLES_DEG
     args.method, args.p, args.element = check_method(args.method), _p_value(args.p), check_element(args.element)
     rows = static_table(boom, PAPER_NODE_COUNTS, angles, PAPER_TIP_MASSES, method=args.method, p=args.p,
-                        element=args.element)
-    print(f"ANCF-FFR tip deflection w (mm), {args.element} element, by {args.method}; the last columns: "
-          f"the paper's split iteration (p = {args.p:g}) and our partitioned Newton against exact Newton, "
-          "max |dw| / |w|")
+                        element=args.element, compare=args.compare, with_newton=args.second_order)
+    by = f"{args.method} (p = {args.p:g})" if args.method == "split-iteration" else args.method
+    print(f"ANCF-FFR tip deflection w (mm), {args.element} element, by {by}" + (
+        f"; the last columns: the paper's split iteration (p = {args.p:g}) and our partitioned Newton against "
+        "exact Newton, max |dw| / |w|" if args.compare else ""))
     for m in PAPER_TIP_MASSES:
         print(f"\ntip mass {m:g} kg\n{'N':>4} " + " ".join(f"{a:>9g} deg" for a in angles)
-              + f"   {'split-Newton':>12} {'part.-Newton':>12}")
+              + (f"   {'split-Newton':>12} {'part.-Newton':>12}" if args.compare else ""))
         for n in PAPER_NODE_COUNTS:
             sel = [r for r in rows if r["tip_mass"] == m and r["n_nodes"] == n]
-            split = max(abs(r["split_minus_newton"] / r["w_newton"]) for r in sel)
-            part = max(abs(r["partitioned_minus_newton"] / r["w_newton"]) for r in sel)
-            print(f"{n:4d} " + " ".join(f"{1e3 * r['w_ancf']:12.4f}" + ("!" if r["small_deformation_warning"] else " ")
-                                        for r in sel) + f"   {split:12.1e} {part:12.1e}")
+            line = f"{n:4d} " + " ".join(f"{1e3 * r['w_ancf']:12.4f}" + ("!" if r["small_deformation_warning"] else " ")
+                                         for r in sel)
+            if args.compare:
+                split = max(abs(r["split_minus_newton"] / r["w_newton"]) for r in sel)
+                part = max(abs(r["partitioned_minus_newton"] / r["w_newton"]) for r in sel)
+                line += f"   {split:12.1e} {part:12.1e}"
+            print(line.rstrip())
         flagged = [r for r in rows if r["tip_mass"] == m and r["small_deformation_warning"]]
         if flagged:
             worst = max(flagged, key=lambda r: r["w_over_length"])
             print(f"   ! {len(flagged)} of {len(rows) // len(PAPER_TIP_MASSES)} cases; "
                   f"the worst (N = {worst['n_nodes']}, "
                   f"{worst['angle_deg']:g} deg): {worst['small_deformation_warning']}")
-    times = {k: sum(r[f"{k}_seconds"] for r in rows) for k in ("assembly", "newton", "split", "partitioned")}
-    print(f"\n{len(rows)} cases, seconds: assembly {times['assembly']:.3f}, Newton {times['newton']:.3f}, "
-          f"split iteration {times['split']:.3f}, partitioned Newton {times['partitioned']:.3f}")
+    names = {"assembly": "assembly", "newton": "Newton", "split": "split iteration",
+             "partitioned": "partitioned Newton"}                        # what was computed, as timed
+    print(f"\n{len(rows)} cases, seconds: " + ", ".join(f"{name} {sum(r[f'{k}_seconds'] for r in rows):.3f}"
+                                                      for k, name in names.items() if f"{k}_seconds" in rows[0]))
     if args.second_order:
         from .studies.second_order import table_lines
         print("\n".join(table_lines(boom, rows)))
@@ -197,9 +202,10 @@ def cmd_decomposition(args) -> int:
     """The ANCF decomposition study of a campaign file against reference records in a JSON file."""
     import json
     from .studies.decomposition import decomposition, report_lines, run_study
-    from .cache import ResultCache
-    from .campaign import load_campaign
+    from .cache import CACHE_DIR, ResultCache
+    from .campaign import DEFAULT_CAMPAIGN, load_campaign
     from .runner import Runner
+    args.campaign, args.cache = args.campaign or DEFAULT_CAMPAIGN, args.cache or CACHE_DIR
     c = load_campaign(args.campaign)
     if c.dynamic is None or not c.dynamic.decomposition_nodes:
         print(f"error: {args.campaign}: no [dynamic] decomposition_nodes: nothing to run", file=sys.stderr)
@@ -232,13 +238,13 @@ def main(argv=None) -> int:
     p = sub.add_parser("campaign", help="run a campaign and write its report",
                        description="Run every model on every case of a campaign file (cached, resumable) and "
                        "write its report; exit 1 when the verdict fails.")
-    p.add_argument("file", nargs="?", default=DEFAULT_CAMPAIGN, type=Path,
+    p.add_argument("file", nargs="?", default=None, type=Path,
                    help="campaign file (TOML; default verify/campaigns/paper.toml)")
     p.add_argument("--quick", action="store_true", help="only the campaign's [quick] subset (what CI gates on)")
     p.add_argument("--force", action="store_true", help="recompute everything, ignoring the cache")
     p.add_argument("--out", type=Path, default=None, help="report directory (default reports/<name>)")
     p.add_argument("--verbose", action="store_true", help="also show FFCx's compiler log")
-    p.add_argument("--cache", type=Path, default=CACHE_DIR,
+    p.add_argument("--cache", type=Path, default=None,
                    help="results cache folder (default reports/cache; campaigns may share one, also at once)")
     p.set_defaults(run=cmd_campaign)
     p = sub.add_parser("report", help="rebuild a report from its results.json (needs no dolfinx)",
@@ -253,7 +259,11 @@ def main(argv=None) -> int:
     p.add_argument("--config", type=Path, default=None,
                    help="TOML file with a [boom] variant (SI units: m, Pa, kg/m^3, kg, N m)")
     p.add_argument("--method", default="newton",
-                   help="whose w the table prints: newton, split-iteration (the paper's) or partitioned-newton")
+                   help="the method the table computes and prints: newton (the default), split-iteration (the "
+                   "paper's) or partitioned-newton")
+    p.add_argument("--compare", action="store_true",
+                   help="also compute the other two methods: the columns split - Newton and partitioned - Newton "
+                   "(max |dw| / |w|), and all three methods' columns in the CSV")
     p.add_argument("--p", default="0", help="the paper's splitting parameter in [0, 1) (eqs. 52-56), dimensionless")
     p.add_argument("--element", default=DEFAULT_ELEMENT,
                    help=f"element formulation: {', '.join(ELEMENTS)} (paper: eq. 21 as printed; the default)")
@@ -276,10 +286,10 @@ def main(argv=None) -> int:
     p = sub.add_parser("decomposition", help="the ANCF decomposition study against reference records (JSON)",
                        description="Run a campaign's ANCF decomposition study (spatial and temporal parts of the "
                        "dynamic gap) against reference records in a JSON file and print its section.")
-    p.add_argument("--campaign", type=Path, default=DEFAULT_CAMPAIGN, help="campaign file (default paper.toml)")
+    p.add_argument("--campaign", type=Path, default=None, help="campaign file (default paper.toml)")
     p.add_argument("--reference-json", type=Path, required=True,
                    help="a list of records with tip_mass, profile, t, w, first_in_plane_frequency")
-    p.add_argument("--cache", type=Path, default=CACHE_DIR, help="results cache folder (default reports/cache)")
+    p.add_argument("--cache", type=Path, default=None, help="results cache folder (default reports/cache)")
     p.add_argument("--rows-json", type=Path, help="write the decomposition rows here")
     p.set_defaults(run=cmd_decomposition)
     p = sub.add_parser("compare", help="two campaigns' results, number by number (exit 1 when they differ)",
