@@ -10,7 +10,7 @@ STAMP := $(VENV)/.installed
 CAMPAIGN ?= verify/campaigns/paper.toml
 ARGS ?=
 
-.PHONY: campaign quick test test-debian13 benchmark setup clean-cache
+.PHONY: campaign quick test test-debian13 benchmark benchmark-exudyn setup clean-cache
 
 campaign: $(STAMP)
 	$(PY) -m verify campaign $(CAMPAIGN) $(ARGS)
@@ -28,6 +28,13 @@ test-debian13:
 
 benchmark: $(STAMP)
 	$(PY) -m verify benchmark $(ARGS)
+
+# Our solver against Exudyn 1.13.6 (verify/exudyn_models.py), whole processes in turn. Installs exudyn into
+# the venv the first time, with numpy pinned at the version there (Debian's: dolfinx is built against it).
+benchmark-exudyn: $(STAMP)
+	$(PY) -c 'import exudyn' 2>/dev/null || $(PY) -m pip install "exudyn==1.13.6" \
+		"numpy==$$($(PY) -c 'import numpy; print(numpy.__version__)')"
+	$(PY) -m verify benchmark --exudyn $(ARGS)
 
 setup: $(STAMP)
 

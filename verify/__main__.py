@@ -6,7 +6,7 @@
     boomcheck table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--element NAME] [--angles DEG ...]
                     [--second-order]
                                                                              the ANCF static table (mm)
-    boomcheck benchmark [--repeat N] [--json FILE] [--elements]              static solver figures
+    boomcheck benchmark [--repeat N] [--json FILE] [--elements | --exudyn]   solver timings
     boomcheck baseline [--write]                                             regression baseline
 
 Exit status: 0 pass (or done), 1 the verdict or the baseline failed (or a stored verdict is not the one
@@ -180,7 +180,15 @@ def cmd_table(args) -> int:
 
 
 def cmd_benchmark(args) -> int:
-    from .benchmark import element_cost, main
+    from .benchmark import element_cost, exudyn_cost, main
+    if args.exudyn:
+        from .exudyn_models import ExudynMissing
+        try:
+            exudyn_cost(repeat=args.repeat)
+        except ExudynMissing as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 2
+        return 0
     if args.elements:
         element_cost(repeat=args.repeat)
         return 0
@@ -267,6 +275,9 @@ def main(argv=None) -> int:
     p.add_argument("--json", type=Path, default=None, help="also write the figures (s) to this JSON file")
     p.add_argument("--elements", action="store_true",
                    help="instead: the element formulations' cost against each other, whole processes run in turn")
+    p.add_argument("--exudyn", action="store_true",
+                   help="instead: our solver against Exudyn 1.13.6 (verify/exudyn_models.py), whole processes run "
+                   "in turn (needs: pip install exudyn==1.13.6, or make benchmark-exudyn)")
     p.set_defaults(run=cmd_benchmark)
     p = sub.add_parser("baseline",
                        help="compare the quick campaign with (or --write) the committed regression baseline")

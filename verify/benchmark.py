@@ -12,6 +12,13 @@ best of the repeats, in process). --json writes the same figures, with `table_se
 Times the element formulations against each other as whole processes run in turn (A B A B ...), the
 ratio taken pair by pair and its median printed: a 10 s luffing run at N = 28 (`python -m ancf.dynamics`;
 its own in-process seconds too) and the 50-case static table (`boomcheck table`).
+
+    python -m verify benchmark --exudyn [--repeat 5]
+
+The same machinery (`in_turn`, `medians`) for our solver against Exudyn 1.13.6 (verify/exudyn_models.py):
+`python -m ancf.dynamics` against `python -m verify.exudyn_models dynamics` (N = 28, paper profile, 10 s
+at dt = 1 ms) and `python -m verify table` against `python -m verify.exudyn_models statics`; exit 2 when
+exudyn is not installed.
 """
 from __future__ import annotations
 
@@ -78,44 +85,82 @@ def paper_table_time(repeat=5, cold=False):
     return {method: _best(lambda: run(method), repeat)[0] for method in METHODS}
 
 
+def in_turn(commands: dict, repeat: int = 5) -> tuple[dict, dict]:
+    """Whole processes run in turn (A B A B ...), `repeat` rounds: per label the wall seconds of each run
+    and, where its output says "rows, X s", its own in-process seconds. commands: label -> (file -> argv),
+    the file a scratch path for the process's output."""
+    import re
+    import subprocess
+    import tempfile
+    from pathlib import Path
+    from .cache import ROOT
+    wall = {label: [] for label in commands}
+    inner = {label: [] for label in commands}
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeat):
+            for label, command in commands.items():
+                t0 = time.perf_counter()
+                done = subprocess.run(command(str(Path(tmp) / f"{label}.csv")), cwd=ROOT, capture_output=True,
+                                      text=True, check=True)
+                wall[label].append(time.perf_counter() - t0)
+                found = re.search(r"rows, ([0-9.]+) s", done.stdout)
+                if found:
+                    inner[label].append(float(found.group(1)))
+    return wall, inner
+
+
+def medians(wall: dict, inner: dict, base: str) -> dict:
+    """Per label: the median wall seconds, the median of the run-by-run ratios to `base`'s run of the same
+    round, and the median in-process seconds where there were any."""
+    import statistics
+    return {label: {"median_seconds": statistics.median(w),
+                    f"median_ratio_to_{base}": statistics.median(a / b for a, b in zip(w, wall[base])),
+                    **({"median_in_process_seconds": statistics.median(inner[label])} if inner[label] else {})}
+            for label, w in wall.items()}
+
+
+def _print_medians(job, figures, base, repeat, out):
+    out(f"{job}, whole process, {repeat} runs in turn: " + "; ".join(
+        f"{label} {v['median_seconds']:.2f} s (ratio to {base} {v[f'median_ratio_to_{base}']:.3f}"
+        + (f", in process {v['median_in_process_seconds']:.2f} s" if "median_in_process_seconds" in v else "")
+        + ")" for label, v in figures.items()))
+
+
 def element_cost(repeat=5, out=print) -> dict:
     """Whole-process wall seconds of each element formulation, run in turn, and the median ratio of each
     against the paper's element (module doc)."""
-    import re
-    import statistics
-    import subprocess
     import sys
-    import tempfile
-    from pathlib import Path
     from ancf.assembly import ELEMENTS
-    from .cache import ROOT
     jobs = {"dynamics N = 28, 10 s": lambda e, f: [sys.executable, "-m", "ancf.dynamics", "--nodes", "28",
                                                     "--element", e, "--output", f],
             "static table, 50 cases": lambda e, f: [sys.executable, "-m", "verify", "table", "--element", e,
                                                      "--csv", f]}
     figures = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        for job, command in jobs.items():
-            wall = {e: [] for e in ELEMENTS}
-            inner = {e: [] for e in ELEMENTS}
-            for _ in range(repeat):
-                for e in ELEMENTS:
-                    t0 = time.perf_counter()
-                    done = subprocess.run(command(e, str(Path(tmp) / f"{e}.csv")), cwd=ROOT, capture_output=True,
-                                          text=True, check=True)
-                    wall[e].append(time.perf_counter() - t0)
-                    found = re.search(r"rows, ([0-9.]+) s", done.stdout)
-                    if found:
-                        inner[e].append(float(found.group(1)))
-            base = wall["paper"]
-            figures[job] = {e: {"median_seconds": statistics.median(w),
-                                "median_ratio_to_paper": statistics.median(a / b for a, b in zip(w, base)),
-                                **({"median_in_process_seconds": statistics.median(inner[e])} if inner[e] else {})}
-                            for e, w in wall.items()}
-            out(f"{job}, whole process, {repeat} runs in turn: " + "; ".join(
-                f"{e} {v['median_seconds']:.2f} s (ratio to paper {v['median_ratio_to_paper']:.3f}"
-                + (f", in process {v['median_in_process_seconds']:.2f} s" if "median_in_process_seconds" in v else "")
-                + ")" for e, v in figures[job].items()))
+    for job, command in jobs.items():
+        wall, inner = in_turn({e: (lambda f, e=e: command(e, f)) for e in ELEMENTS}, repeat)
+        figures[job] = medians(wall, inner, "paper")
+        _print_medians(job, figures[job], "paper", repeat, out)
+    return figures
+
+
+def exudyn_cost(repeat=5, out=print) -> dict:
+    """Our solver against Exudyn (verify.exudyn_models) as whole processes run in turn, ours first: the
+    10 s luffing run at N = 28, dt = 1 ms, and the 50-case static table; medians and the median ratio
+    Exudyn / ours. Exudyn must be importable (verify.exudyn_models.require_exudyn)."""
+    import sys
+    from .exudyn_models import require_exudyn
+    require_exudyn()
+    py = sys.executable
+    jobs = {"dynamics N = 28, paper profile, 10 s at 1 ms": {
+                "ours": lambda f: [py, "-m", "ancf.dynamics", "--nodes", "28", "--output", f],
+                "exudyn": lambda f: [py, "-m", "verify.exudyn_models", "dynamics", "--nodes", "28", "--output", f]},
+            "static table, 50 cases": {
+                "ours": lambda f: [py, "-m", "verify", "table", "--csv", f],
+                "exudyn": lambda f: [py, "-m", "verify.exudyn_models", "statics"]}}
+    figures = {}
+    for job, commands in jobs.items():
+        figures[job] = medians(*in_turn(commands, repeat), "ours")
+        _print_medians(job, figures[job], "ours", repeat, out)
     return figures
 
 
