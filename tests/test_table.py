@@ -7,11 +7,10 @@ import sys
 
 import pytest
 
-from ancf import statics
 from ancf.assembly import assemble
 from problem.boom import PAPER
 from tests.cli import ROOT
-from verify import table
+from verify import ancf_cases
 from verify.__main__ import main
 from verify.ancf_cases import case_record
 
@@ -24,8 +23,8 @@ def _rows(path):
 def test_the_table_computes_only_the_method_asked_for(tmp_path, monkeypatch, capsys):
     def refuse(*args, **kwargs):
         raise AssertionError("a method the table was not asked for was computed")
-    monkeypatch.setattr(table, "split_iteration", refuse)
-    monkeypatch.setitem(statics.METHODS, "partitioned-newton", refuse)
+    monkeypatch.setattr(ancf_cases, "split_iteration", refuse)
+    monkeypatch.setattr(ancf_cases, "partitioned_newton", refuse)
     out = tmp_path / "t.csv"
     assert main(["table", "--angles", "0", "30", "--csv", str(out)]) == 0
     printed = capsys.readouterr().out
@@ -58,9 +57,9 @@ def test_compare_gives_the_comparison_columns_and_the_campaigns_record(tmp_path,
 def test_a_record_of_one_method_is_the_campaigns_record_cut_down():
     model = assemble(PAPER.with_(tip_mass=50.0), 10)
     full = case_record(model, 30.0, "split-iteration", 0.2)
-    one = table.method_record(model, 30.0, "split-iteration", 0.2, with_newton=True)   # what --second-order needs
-    assert set(one) < set(full) and {"w_split", "w_newton", "newton_seconds"} <= set(one)
-    assert "w_partitioned" not in one and "split_minus_newton" not in one
+    one = case_record(model, 30.0, "split-iteration", 0.2, methods=("newton",))   # what --second-order needs
+    assert set(one) < set(full) and {"w_split", "w_newton", "split_minus_newton", "newton_seconds"} <= set(one)
+    assert "w_partitioned" not in one and "partitioned_iterations" not in one
     for k in one:
         if not k.endswith("seconds") and k != "constraint_residual":   # full: max over Newton and partitioned
             assert one[k] == full[k], k
@@ -81,8 +80,7 @@ def test_the_table_imports_only_the_solver(tmp_path):
     assert code == 0
     roots = {m.split(".")[0] for m in modules}
     assert not roots & {"matplotlib", "pyvista", "dolfinx", "gmsh", "PIL", "petsc4py", "mpi4py", "ufl"}
-    unused = {"verify.campaign", "verify.cache", "verify.report", "verify.page", "verify.studies",
-              "verify.ancf_cases", "ancf.dynamics", "problem.luffing"}
+    unused = {"verify.campaign", "verify.report", "verify.page", "verify.studies", "verify.runner"}
     assert not unused & set(modules)
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from ancf import dynamics
 
 from problem import luffing
-from ancf.assembly import DEFAULT_ELEMENT, assemble, check_element, node_dofs
+from ancf.assembly import DEFAULT_ELEMENT, assemble, node_dofs
 from problem.boom import Boom
 from ancf.split import check_p
 from ancf.statics import check_method, partitioned_newton, small_deformation_warning, split_iteration, static_newton
@@ -34,31 +34,41 @@ RECORD_EVERY = 5          # store every 5th time level (5 ms at dt = 1 ms); metr
 SHAPE_EVERY = 10          # the nodes' deflections at every 10th time level, for the runs that keep_shape
 
 
+SHORT = {"newton": "newton", "split-iteration": "split", "partitioned-newton": "partitioned"}   # column prefixes
+ALL_METHODS = tuple(SHORT)
+
+
 def case_record(model, angle_deg: float, method: str = "newton", p: float = 0.0,
-                assembly_seconds: float = 0.0) -> dict:
-    """One (N, angle, mass) case of an assembled model: w by the three methods, their differences,
-    iterations, residuals, times."""
+                assembly_seconds: float = 0.0, methods=ALL_METHODS) -> dict:
+    """One (N, angle, mass) case of an assembled model by `methods` (the campaign's: all three; the
+    method judged among them): w by each, the differences from exact Newton where it ran, iterations,
+    residuals, times. constraint_residual is the exact methods' largest, split_constraint_residual
+    the split iteration's."""
     phi = math.radians(angle_deg)
-    a = static_newton(model, phi)
-    b = split_iteration(model, phi, p=p)
-    c = partitioned_newton(model, phi)
-    chosen = {"newton": a, "split-iteration": b, "partitioned-newton": c}[method]
-    return {
+    solvers = {"newton": lambda: static_newton(model, phi), "split-iteration": lambda: split_iteration(model, phi, p=p),
+               "partitioned-newton": lambda: partitioned_newton(model, phi)}
+    runs = {name: solvers[name]() for name in ALL_METHODS if name in methods or name == method}
+    chosen, newton = runs[method], runs.get("newton")
+    record = {
         "n_nodes": model.n_nodes, "angle_deg": angle_deg, "tip_mass": model.boom.tip_mass,
         "element": model.element, "method": method, "p": p, "w_ancf": chosen.tip_deflection,
         "w_over_length": abs(chosen.tip_deflection) / model.boom.length,
         "small_deformation_warning": small_deformation_warning(model, chosen.e, phi),
-        "w_newton": a.tip_deflection, "w_split": b.tip_deflection,
-        "split_minus_newton": b.tip_deflection - a.tip_deflection,
-        "w_partitioned": c.tip_deflection, "partitioned_minus_newton": c.tip_deflection - a.tip_deflection,
-        "newton_iterations": a.iterations, "split_iterations": b.iterations,
-        "partitioned_iterations": c.iterations,
-        "newton_residual": a.residual, "split_residual": b.residual, "partitioned_residual": c.residual,
-        "constraint_residual": max(a.constraint_residual, c.constraint_residual),
-        "split_constraint_residual": b.constraint_residual,
-        "assembly_seconds": assembly_seconds, "newton_seconds": a.seconds, "split_seconds": b.seconds,
-        "partitioned_seconds": c.seconds,
     }
+    for name, run in runs.items():
+        record[f"w_{SHORT[name]}"] = run.tip_deflection
+        if newton is not None and name != "newton":
+            record[f"{SHORT[name]}_minus_newton"] = run.tip_deflection - newton.tip_deflection
+    for field in ("iterations", "residual"):
+        record |= {f"{SHORT[name]}_{field}": getattr(run, field) for name, run in runs.items()}
+    exact = [run.constraint_residual for name, run in runs.items() if name != "split-iteration"]
+    if exact:
+        record["constraint_residual"] = max(exact)
+    if "split-iteration" in runs:
+        record["split_constraint_residual"] = runs["split-iteration"].constraint_residual
+    record["assembly_seconds"] = assembly_seconds
+    record |= {f"{SHORT[name]}_seconds": run.seconds for name, run in runs.items()}
+    return record
 
 
 def _checked(method, p):
@@ -71,20 +81,6 @@ def static_case(boom: Boom, n_nodes: int, angle_deg: float, method: str = "newto
     t0 = time.perf_counter()
     model = assemble(boom, n_nodes, element)
     return case_record(model, angle_deg, method, p, time.perf_counter() - t0)
-
-
-def static_table(boom: Boom, node_counts, angles_deg, tip_masses, method: str = "newton",
-                 p: float = 0.0, element: str = DEFAULT_ELEMENT) -> list[dict]:
-    """Every case, one assembly per (N, tip mass); its time is shared out over the angles."""
-    method, p, element = *_checked(method, p), check_element(element)
-    rows = []
-    for m in tip_masses:
-        for n in node_counts:
-            t0 = time.perf_counter()
-            model = assemble(boom.with_(tip_mass=m), n, element)
-            t_asm = (time.perf_counter() - t0) / len(angles_deg)
-            rows += [case_record(model, a, method, p, t_asm) for a in angles_deg]
-    return rows
 
 
 # --- Dynamics --------------------------------------------------------------------------------------

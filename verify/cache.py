@@ -21,7 +21,6 @@ import contextlib
 import fcntl
 import functools
 import hashlib
-import importlib.metadata
 import json
 from pathlib import Path
 
@@ -38,6 +37,7 @@ LIBRARIES = (("numpy", "numpy"), ("scipy", "scipy"), ("fenics-dolfinx", "dolfinx
 @functools.lru_cache(maxsize=1)
 def library_versions() -> dict:
     """name -> version of LIBRARIES and gmsh, read without importing dolfinx ("not installed" if absent)."""
+    import importlib.metadata
     out = {}
     for dist, name in LIBRARIES:
         try:
