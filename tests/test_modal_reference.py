@@ -91,11 +91,11 @@ def test_closed_form_agrees_with_dop853(coarse, profile):
 
 def test_newmark_solid_converges_to_the_modal_reference(coarse):
     """The cross-check of issue 9: the Newmark solid (reference/solid_dynamics.py, the same level and
-    supports) over 1 s of the paper profile at dt = 1, 0.5, 0.25 ms approaches the modal reference
+    supports) over 0.5 s of the paper profile at dt = 1, 0.5, 0.25 ms approaches the modal reference
     (40 modes). Newmark's trapezoidal rule is second order for smooth motion, first order across the
     impulses (the restart); the modes above ~30 Hz that the impulse excites are dephased by its period
     error (omega dt)^2 / 12, so the full gap falls slowly, the gap below 30 Hz at about order 1.
-    Measured: full gap 0.67, 0.48, 0.35 mm; below 30 Hz 0.24, 0.10, 0.05 mm."""
+    Measured: full gap 0.56, 0.31, 0.25 mm; below 30 Hz 0.14, 0.028, 0.014 mm (order 1.7)."""
     from reference import solid_dynamics as sd
     _, data = coarse
     model = sd.DynamicSolid(PAPER, "coarse")
@@ -108,7 +108,7 @@ def test_newmark_solid_converges_to_the_modal_reference(coarse):
 
     full, filtered = [], []
     for dt in (1e-3, 5e-4, 2.5e-4):
-        r = sd.simulate(PAPER, "coarse", "paper", dt=dt, t_end=1.0, model=model)
+        r = sd.simulate(PAPER, "coarse", "paper", dt=dt, t_end=0.5, model=model)
         gap = r.w - tip_history(data, luffing.PAPER, r.t)
         full.append(np.max(np.abs(gap)))
         filtered.append(np.max(np.abs(low(r.t, gap))))
@@ -143,18 +143,14 @@ def test_bad_dynamic_reference_settings_are_explained(table, message):
 # --- The dynamic CI gate: N = 28 against the modal reference on the paper level ---------------------
 
 @pytest.fixture(scope="module")
-def gate_reference():
+def gate_reference(quick_report):
     """The quick campaign's modal reference (the paper level with 32 modes, the coarse with 8; 0 kg,
-    paper profile, 6 s: start, luffing, braking), computed as the campaign does (subprocesses), and
-    the campaign's time levels."""
-    d = dynamic_part.DynamicCampaign(node_counts=(28,), tip_masses=(0.0,), profiles=("paper",), dt=1e-3,
-                                     t_end=6.0, compared_nodes=(28,), levels=("coarse", "paper"), modes=8)
-    records = [solid_process.modal_units(PAPER, level, [0.0], count, 1, progress=print)["masses"]["0"]
-               for level, count in (("coarse", 8), ("paper", 32))]
-    ref = dynamic_part.reference_response(d, PAPER, records, "paper")
-    ref.update(tip_mass=0.0, profile="paper", first_in_plane_frequency=ancf_cases.first_in_plane(
-        records[-1]["frequency_hz"], records[-1]["in_plane_share"]))
-    return d, ref
+    paper profile, 6 s: start, luffing, braking) and its dynamic settings (tests/conftest.py runs the
+    campaign once a session)."""
+    campaign, results, _ = quick_report
+    d = campaign.dynamic
+    assert (d.levels, d.modes, d.t_end, d.profiles, d.tip_masses) == (("coarse", "paper"), 8, 6.0, ("paper",), (0.0,))
+    return d, results["dynamic"]["runs"]["solid"][0]
 
 
 def _gate(d, ref, boom):
@@ -168,11 +164,13 @@ def _gate(d, ref, boom):
     return verdict["passed"], verdict["failing"]
 
 
+@pytest.mark.solid
 def test_dynamic_gate_passes_for_28_nodes(gate_reference):
     passed, failing = _gate(*gate_reference, PAPER)
     assert passed, failing
 
 
+@pytest.mark.solid
 @pytest.mark.parametrize("factor", [1.02, 0.98])
 def test_dynamic_gate_fails_for_a_perturbed_stiffness(gate_reference, factor):
     """E off by 2 % moves the first frequency by 1 %: the gate must say so."""

@@ -230,9 +230,10 @@ def test_campaign_settings_of_the_second_order_part(tmp_path):
 # --- with the nonlinear solid (dolfinx) ---------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def coarse_nonlinear():
-    """The nonlinear solid of the coarse level, 0 and 60 deg with 50 kg, with the step/tolerance check."""
-    return second_order.solid_level(PAPER, "coarse", [0.0, 60.0], [50.0], 1, True, lambda s: None)
+def coarse_nonlinear(quick_report):
+    """The nonlinear solid of the coarse level, every case of the quick campaign, with the step/tolerance
+    check (the quick campaign's first nonlinear level; tests/conftest.py computes it once a session)."""
+    return quick_report[1]["second_order"]["levels"]["coarse"]
 
 
 def _results(levels: dict, ancf_boom):
@@ -254,9 +255,9 @@ def test_the_nonlinear_solid_is_converged_in_load_step_and_tolerance(coarse_nonl
 
 
 @pytest.fixture(scope="module")
-def paper_nonlinear():
-    """The nonlinear solid of the paper level, 0 and 60 deg with 50 kg (the second level of the estimate)."""
-    return second_order.solid_level(PAPER, "paper", [0.0, 60.0], [50.0], 1, False, lambda s: None)
+def paper_nonlinear(quick_report):
+    """The nonlinear solid of the paper level (the second level of the estimate), the quick campaign's."""
+    return quick_report[1]["second_order"]["levels"]["paper"]
 
 
 @pytest.mark.solid
