@@ -11,6 +11,7 @@ in the floating frame and is turned into the fixed frame by K_g(phi) = P K P^T, 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
@@ -152,13 +153,26 @@ def line_matrices(boom: Boom, x: np.ndarray, formulation: str = DEFAULT_ELEMENT)
     return m, K, q
 
 
+@lru_cache(maxsize=32)
+def _boom_line(boom: Boom, n_nodes: int, element: str, stiffness):
+    """line_matrices of the boom without its tip mass (the table's and the campaign's cases share them
+    across tip masses), keyed by the formulation's function too (ELEMENTS[element]); read-only, shared
+    by every model made from them."""
+    x, a2 = node_positions(boom, n_nodes)
+    m, K, q = line_matrices(boom, x, element)
+    for a in (x, m.data, K.data, q):
+        a.setflags(write=False)
+    return x, a2, m, K, q
+
+
 def assemble(boom: Boom, n_nodes: int, element: str = DEFAULT_ELEMENT) -> BoomModel:
     """Assemble M, K and Q_g for the boom of N nodes, the lumped tip mass included; K of the element
     formulation (ELEMENTS)."""
     element = check_element(element)
-    x, a2 = node_positions(check_solvable(boom), n_nodes)
-    m, K, q = line_matrices(boom, x, element)
+    check_solvable(boom)
+    x, a2, m, K, q = _boom_line(boom.with_(tip_mass=0.0), check_nodes(n_nodes), element, ELEMENTS[element])
     tip_r = 4 * (n_nodes - 1)                # the tip's r in the scalar (4 per node) numbering
+    q = q.copy()
     m = m.tolil()
     m[tip_r, tip_r] += boom.tip_mass
     q[tip_r] += boom.tip_mass

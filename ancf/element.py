@@ -51,12 +51,18 @@ def read_only(a):
     return a
 
 
+@lru_cache(maxsize=None)
+def _legendre(n):
+    """numpy's Gauss-Legendre points and weights on [-1, 1], computed once per n (read-only)."""
+    return tuple(read_only(a) for a in np.polynomial.legendre.leggauss(n))
+
+
 def gauss_box(n_x, n_yz, l, h, w):
     """The tensor Gauss-Legendre rule on an element's volume [0, l] x [-h/2, h/2] x [-w/2, w/2]: n_x
     points along x (exact to degree 2 n_x - 1) times n_yz in y and in z. Returns the points as
     (xi = x / l, y, z) and their weights (summing to l h w), each flattened to n_x n_yz^2 entries."""
-    gx, wx = np.polynomial.legendre.leggauss(n_x)
-    gy, wy = np.polynomial.legendre.leggauss(n_yz)
+    gx, wx = _legendre(n_x)
+    gy, wy = _legendre(n_yz)
     xi, y, z = np.meshgrid((gx + 1) / 2, gy * h / 2, gy * w / 2, indexing="ij")
     weight = np.einsum("i,j,k->ijk", wx * l / 2, wy * h / 2, wy * w / 2)
     return xi.ravel(), y.ravel(), z.ravel(), weight.ravel()

@@ -26,6 +26,7 @@ import math
 import time
 
 from ancf import statics
+from ancf import assembly
 from ancf.assembly import assemble
 from ancf.element import scalar_mass, scalar_weight, stiffness_matrix
 from problem.boom import PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES
@@ -44,7 +45,7 @@ def _best(fn, repeat):
 
 def _cold():
     """Forget every cached element matrix and factorization: a run as a fresh process sees it."""
-    for f in (stiffness_matrix, scalar_mass, scalar_weight):
+    for f in (stiffness_matrix, scalar_mass, scalar_weight, assembly._boom_line):
         f.cache_clear()
     statics._CONDENSATIONS.clear()
 
