@@ -29,7 +29,7 @@ from pathlib import Path
 from problem.boom import ProblemError
 
 SOURCES = tuple(Path(__file__).with_name(name) for name in ("constraints.c", "newmark_loop.c"))
-FLAGS = ("-O3", "-shared", "-fPIC")          # no -ffast-math: IEEE arithmetic, as numpy's
+FLAGS = ("-O3", "-shared", "-fPIC")   # generic x86-64, no -ffast-math: the same bits on every machine
 
 
 class CompilerError(ProblemError):

@@ -432,9 +432,8 @@ def write_csv(result: DynamicResult, path) -> None:
     lines = [f"# ANCF-FFR, N = {result.n_nodes}, element {result.element}, profile {result.profile}, "
              f"dt = {result.dt:g} s, {result.method}",
              "t,phi,w,constraint_residual,iterations"]
-    lines += [f"{row[0]:.9g},{row[1]:.12g},{row[2]:.12e},{row[3]:.3e},{row[4]:d}"
-              for row in zip(result.t, result.phi, result.tip_deflection, result.constraint_residual,
-                             result.iterations)]
+    columns = (result.t, result.phi, result.tip_deflection, result.constraint_residual, result.iterations)
+    lines += ["%.9g,%.12g,%.12e,%.3e,%d" % row for row in zip(*(c.tolist() for c in columns))]
     write_text_atomic(path, "\n".join(lines) + "\n")
 
 
