@@ -14,10 +14,16 @@ reference/modal_response.py integrates the modal equations and knows nothing of 
 
 Modes: K phi_i = omega_i^2 M phi_i on the admissible space (of the symmetric half model for the
 luffing: every load is symmetric about z = 0, so only the symmetric, in-plane modes are excited and
-only they are computed), the first `count` by SLEPc (Krylov-Schur
-on the shift-invert operator T = K_s^{-1} M about 0, K_s^{-1} the supported solve), then a
-Rayleigh-Ritz step on the converged vectors (of T in the M inner product, scipy eigh), so that Phi is
-M-orthonormal to round-off and omega_i are Ritz values. Modal data, all small dense arrays:
+only they are computed), the first `count` by Lanczos on the shift-invert operator T = K_s^{-1} M
+about 0 (K_s^{-1} the supported solve, one MUMPS factorization), which is self-adjoint in the M inner
+product: an M-orthonormal Krylov basis Q with full reorthogonalization, T Q and M Q kept, and the
+Rayleigh-Ritz step on the whole basis (Q^T M T Q s = mu Q^T M Q s, scipy eigh) after every
+application, until the first `count` Ritz pairs have ||T phi - mu phi||_M <= 1e-12 mu by the Lanczos
+relation (ModalModel.lanczos; one solve per basis vector and none after it), so that Phi is
+M-orthonormal to round-off and omega_i = mu_i^(-1/2) are Ritz values. SLEPc's Krylov-Schur with a
+Ritz step on its converged vectors (ModalModel.modes(method="slepc")) is kept as the cross-check.
+M = M_0 + m M_tip is assembled once per part; a tip mass changes only M. Modal data, all small dense
+arrays:
 
     omega (K,)           rad/s
     tip   (K,)           c . phi_i: the tip deflection w (u_y at (L, 0, 0)) of each mode
@@ -86,6 +92,16 @@ def mass_ufl(model: Model):
     return m
 
 
+def mass_parts_ufl(model):
+    """(the mass of the boom and arm, that of a unit tip mass): mass_ufl(model) = the first + m the second."""
+    boom = model.boom
+    u, v = ufl.TrialFunction(model.V), ufl.TestFunction(model.V)
+    m = boom.density * ufl.inner(u, v) * model.dx(BOOM)
+    if model.support == "stiff-arm":
+        m += boom.density * ufl.inner(u, v) * model.dx(ARM)
+    return m, 1.0 / boom.area * ufl.inner(u, v) * model.ds(TIP)
+
+
 def point_functional(model: Model, component: int = 1) -> PETSc.Vec:
     """c with c . u = u_component at the tip point (L, 0, 0) for every u of the Q2 space."""
     V = model.V
@@ -136,17 +152,27 @@ class ModalModel:
         z = self.stiffness.new_vector()
         self.stiffness.solve(self.c, z)
         self.z = z.array_r.copy()
-        self.M = None
+        self.M, self._mass_parts = None, None
         self.set_tip_mass(boom.tip_mass)
         self.setup_seconds = time.perf_counter() - start
 
     def set_tip_mass(self, tip_mass: float) -> None:
-        """M and the loads of the boom with this tip mass (K and its factorization stay)."""
+        """M and the loads of the boom with this tip mass (K and its factorization stay).
+
+        M = M_0 + m M_tip: the boom's (and arm's) mass and that of a unit tip mass on the tip face,
+        each assembled once; nothing is done again for the tip mass M already has."""
         model = self.model
+        if self.M is not None and tip_mass == self.boom.tip_mass:
+            return
         model.boom = self.boom = model.boom.with_(tip_mass=tip_mass)
         if self.M is not None:
             self.M.destroy()
-        self.M = fenicsx.assemble_matrix(fem.form(mass_ufl(model)))
+        if self._mass_parts is None:
+            self._mass_parts = [fenicsx.assemble_matrix(fem.form(form)) for form in mass_parts_ufl(model)]
+        body, tip = self._mass_parts
+        self.M = body.copy()
+        if tip_mass > 0.0:
+            self.M.axpy(tip_mass, tip, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
         unit, m = self.unit, tip_mass
         self.loads = {"gravity_x": unit["gravity_x"] + m * unit["tip_x"],
                       "gravity_y": unit["gravity_y"] + m * unit["tip_y"],
@@ -205,30 +231,127 @@ class ModalModel:
         T.destroy()
         return X
 
-    def modes(self, count: int) -> tuple[np.ndarray, np.ndarray]:
+    def mass_block(self, X: np.ndarray) -> np.ndarray:
+        """M X for a block of columns (owned rows): one sparse-dense product, M read once for all."""
+        n, k = X.shape
+        D = PETSc.Mat().createDense([(n, PETSc.DECIDE), (PETSc.DECIDE, k)], array=np.asfortranarray(X),
+                                    comm=self.comm)
+        D.assemble()
+        C = self.M.matMult(D)
+        out = np.array(C.getDenseArray(), copy=True)
+        C.destroy()
+        D.destroy()
+        return out
+
+    def _gram(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+        """A^T B over all ranks (einsum: about twice as fast as the reference BLAS of Debian's numpy)."""
+        return self.comm.allreduce(np.einsum("ij,ik->jk", A, B), op=MPI.SUM)
+
+    def _orthonormal(self, W: np.ndarray, Q: np.ndarray, MQ: np.ndarray, first: np.ndarray | None = None):
+        """(V, MV, R): W made M-orthogonal to the M-orthonormal Q (classical Gram-Schmidt twice,
+        first = MQ^T W if known) and M-orthonormal by the eigen-decomposition of its Gram matrix, so
+        that W - Q (..) = V R; directions of W numerically in span(Q) are dropped (V has fewer columns).
+        Columns of W nearly dependent among themselves (a block) get the whole step once more."""
+        R = None
+        for attempt in range(2):
+            W = W - Q @ (self._gram(MQ, W) if first is None or attempt else first)
+            W = W - Q @ self._gram(MQ, W)
+            MW = self.mass_block(W)
+            g, U = np.linalg.eigh(0.5 * (self._gram(W, MW) + self._gram(MW, W)))
+            keep = g > 1e-26 * g.max() if g.size and g.max() > 0 else np.zeros(g.size, bool)
+            spread = g[keep].min() / g.max() if keep.any() else 1.0
+            g, U = g[keep], U[:, keep]
+            scale = U / np.sqrt(g)
+            W, MW = W @ scale, MW @ scale
+            step = np.sqrt(g)[:, None] * U.T
+            R = step if R is None else step @ R
+            if spread > 1e-8:
+                break
+        return W, MW, R
+
+    def lanczos(self, count: int, block: int = 1, start: np.ndarray | None = None,
+                tolerance: float = EIGEN_TOLERANCE, max_columns: int | None = None):
+        """(mu, Phi, applications) of the `count` largest eigenvalues mu = 1 / omega^2 of T = K_s^{-1} M,
+        by block Lanczos in the M inner product with full reorthogonalization, without restarts:
+
+            T Q_j = Q_1 H_1j + .. + Q_j H_jj + Q_{j+1} R_j,   Q^T M Q = I,
+
+        each block's T Q_j by one multi-column supported solve, Rayleigh-Ritz on the whole space
+        (X^T M T X s = mu X^T M X s with X = [Q_1 .. Q_j], X^T M T X from the stored M Q and T Q), stopped
+        when the first `count` Ritz pairs have ||T phi - mu phi||_M = ||R_j s_j|| <= tolerance mu (phi
+        M-normalized, s_j its coefficients on Q_j). start: the first block (e.g. the modes of a
+        neighbouring problem), `block` random (seeded) columns by default."""
+        n = self.n_local
+        N = self.comm.allreduce(n, op=MPI.SUM)
+        max_columns = min(N, max_columns or max(12 * count, 200))
+        if start is None:
+            start = np.random.default_rng(1 + self.comm.rank).standard_normal((n, block))
+        capacity = min(max_columns, 3 * count + 2 * block + 2 * np.shape(start)[1])
+        Q, MQ, TQ = (np.empty((n, capacity), order="F") for _ in range(3))
+        A, B = np.empty((capacity, capacity)), np.empty((capacity, capacity))
+        V, MV, _ = self._orthonormal(np.asarray(start, dtype=float), Q[:, :0], MQ[:, :0])
+        m = applications = 0
+        while True:
+            k = V.shape[1]
+            if m + k > capacity:                              # grow the basis storage
+                capacity = min(max_columns, 2 * capacity + k)
+                Q, MQ, TQ = (np.asfortranarray(np.hstack([X[:, :m], np.empty((n, capacity - m))]))
+                             for X in (Q, MQ, TQ))
+                A, B = (np.pad(X[:m, :m], ((0, capacity - m), (0, capacity - m))) for X in (A, B))
+            W = self.stiffness.solve_block(MV)
+            applications += k
+            Q[:, m:m + k], MQ[:, m:m + k], TQ[:, m:m + k] = V, MV, W
+            m += k
+            first = self._gram(MQ[:, :m], W)                  # (M Q)^T T Q_j: a column block of A
+            A[:m, m - k:m] = first
+            A[m - k:m, :m - k] = first[:m - k].T
+            B[:m, m - k:m] = self._gram(Q[:, :m], MV)
+            B[m - k:m, :m - k] = B[:m - k, m - k:m].T
+            mu, S = scipy.linalg.eigh(0.5 * (A[:m, :m] + A[:m, :m].T), 0.5 * (B[:m, :m] + B[:m, :m].T))
+            mu, S = mu[::-1], S[:, ::-1]                      # the largest mu: the lowest frequencies
+            V, MV, R = self._orthonormal(W, Q[:, :m], MQ[:, :m], first)
+            if m >= count:
+                estimate = np.linalg.norm(R @ S[m - k:m, :count], axis=0) / mu[:count]
+                if np.all(estimate <= tolerance):
+                    break
+            if m + V.shape[1] > max_columns:
+                raise ProblemError(f"block Lanczos: {count} modes of level {self.level!r} not converged "
+                                   f"with {m} vectors; ask for fewer modes")
+            if V.shape[1] == 0:                                # an invariant subspace: start afresh
+                fresh = np.random.default_rng(m + self.comm.rank).standard_normal((n, block))
+                V, MV, _ = self._orthonormal(fresh, Q[:, :m], MQ[:, :m])
+        self.last_applications = applications
+        return mu[:count], Q[:, :m] @ S[:, :count], applications
+
+    def modes(self, count: int, method: str = "lanczos", start: np.ndarray | None = None):
         """(omega, Phi) of the first `count` modes, ascending, M-orthonormal (Rayleigh-Ritz).
 
-        The Ritz step is on T = K_s^{-1} M in the M inner product, X^T M T X v = mu X^T M X v,
-        omega^2 = 1 / mu: through the supported solve, not through products with K, whose round-off
-        (K of this slender boom is ill-conditioned) would move the first frequency by ~1e-10."""
+        "lanczos" (the default): the Ritz pairs of self.lanczos. "slepc": SLEPc's Krylov-Schur
+        (self.eigenvectors), then the Ritz step on its converged vectors X, X^T M T X v = mu X^T M X v,
+        omega^2 = 1 / mu. Both Ritz steps are on T = K_s^{-1} M in the M inner product: through the
+        supported solve, not through products with K, whose round-off (K of this slender boom is
+        ill-conditioned) would move the first frequency by ~1e-10."""
+        if method == "lanczos":
+            mu, Phi, _ = self.lanczos(count, start=start)
+            return 1.0 / np.sqrt(mu), Phi
+        if method != "slepc":
+            raise ProblemError(f"unknown eigen method {method!r}")
         X = self.eigenvectors(count)
-        MX = np.column_stack([self.mass_times(x) for x in X.T])
-        TX = np.column_stack([self.static_response(m) for m in MX.T])
-        Ar = self.comm.allreduce(MX.T @ TX, op=MPI.SUM)
-        Br = self.comm.allreduce(X.T @ MX, op=MPI.SUM)
+        MX = self.mass_block(X)
+        TX = self.stiffness.solve_block(MX)
+        Ar = self._gram(MX, TX)
+        Br = self._gram(X, MX)
         mu, V = scipy.linalg.eigh(0.5 * (Ar + Ar.T), 0.5 * (Br + Br.T))
-        keep = np.argsort(mu)[::-1][:count]                  # the largest mu: the lowest frequencies
+        keep = np.argsort(mu)[::-1][:count]
         return 1.0 / np.sqrt(mu[keep]), X @ V[:, keep]
 
-    def in_plane_share(self, Phi: np.ndarray) -> np.ndarray:
-        """Per mode, the share of its kinetic energy phi^T M phi in u_x and u_y."""
-        out = []
-        for phi in Phi.T:
-            Mphi = self.mass_times(phi)
-            z = phi.copy()
-            z[0::3] = z[1::3] = 0.0
-            out.append(1.0 - self.dot(z, Mphi) / self.dot(phi, Mphi))
-        return np.array(out)
+    def in_plane_share(self, Phi: np.ndarray, MPhi: np.ndarray | None = None) -> np.ndarray:
+        """Per mode, the share of its kinetic energy phi^T M phi in u_x and u_y (MPhi = M Phi if known)."""
+        MPhi = self.mass_block(Phi) if MPhi is None else MPhi
+        Z = Phi.copy()
+        Z[0::3] = Z[1::3] = 0.0
+        out_of_plane = self.comm.allreduce(np.einsum("ij,ij->j", Z, MPhi), op=MPI.SUM)
+        return 1.0 - out_of_plane / self.comm.allreduce(np.einsum("ij,ij->j", Phi, MPhi), op=MPI.SUM)
 
     def modal_data(self, count: int) -> dict:
         """The modal data of the module docstring for the first `count` modes (JSON-ready)."""
@@ -236,14 +359,15 @@ class ModalModel:
         omega, Phi = self.modes(count)
         eigen_seconds = time.perf_counter() - start
         proj = lambda F: self.comm.allreduce(Phi.T @ F, op=MPI.SUM)
-        MJPhi = np.column_stack([self.mass_times(cross_ez(phi)) for phi in Phi.T])
-        MPPhi = np.column_stack([self.mass_times(in_plane(phi)) for phi in Phi.T])
+        MPhi = self.mass_block(Phi)
+        MJPhi = self.mass_block(np.column_stack([cross_ez(phi) for phi in Phi.T]))
+        MPPhi = self.mass_block(np.column_stack([in_plane(phi) for phi in Phi.T]))
         tip = self.comm.allreduce(self.c.array_r @ Phi, op=MPI.SUM)
         data = {
             "level": self.level, "support": self.support, "dofs": self.dofs, "ranks": self.comm.size,
             "tip_mass": self.boom.tip_mass, "count": count,
             "omega": omega.tolist(), "frequency_hz": (omega / (2 * math.pi)).tolist(),
-            "in_plane_share": self.in_plane_share(Phi).tolist(),
+            "in_plane_share": self.in_plane_share(Phi, MPhi).tolist(),
             "tip": tip.tolist(),
             "load": {name: proj(F).tolist() for name, F in self.loads.items()},
             "G": proj(MJPhi).tolist(), "Pm": proj(MPPhi).tolist(),
@@ -286,7 +410,8 @@ def modal_records(boom: Boom, level: str, masses, count: int, support: str = "ri
     for m in masses:
         model.set_tip_mass(float(m))
         records[f"{float(m):g}"] = data = model.modal_data(count)
-        say(f"level {level}, tip mass {float(m):g} kg: {count} modes in {data['eigen_seconds']:.1f} s, "
+        say(f"level {level}, tip mass {float(m):g} kg: {count} modes in {data['eigen_seconds']:.1f} s "
+            f"({model.last_applications} solves), "
             f"{data['frequency_hz'][0]:.4f} .. {data['frequency_hz'][-1]:.1f} Hz")
     return {"level": level, "support": support, "dofs": model.dofs, "ranks": model.comm.size, "count": count,
             "setup_seconds": model.setup_seconds, "seconds": time.perf_counter() - start, "masses": records,

@@ -122,6 +122,7 @@ class Supported:
         self.B = fenicsx.assemble_matrix(form, self.bcs)
         self.ksp = lu(self.B, model.comm, factorization)
         self.work = self.new_vector()
+        self._fixed = None
         self.rigid_arm = model.support == "rigid-arm"
         if self.rigid_arm:
             self._superposition()
@@ -174,6 +175,48 @@ class Supported:
         unknowns = np.linalg.solve(self.matrix, rhs)
         x.maxpy(unknowns, [self.u_theta, *self.u_G])
         return unknowns
+
+    def solve_block(self, b: np.ndarray) -> np.ndarray:
+        """X = B^{-1} b column by column for the owned rows b (n_local, k): `solve` of each column, the
+        k clamped solves in one MUMPS call (MatMatSolve on the factor; several right-hand sides cost
+        less per column than one at a time)."""
+        b = np.asarray(b, dtype=PETSc.ScalarType)
+        if self._fixed is None:                          # the Dirichlet rows (all values 0): set_bc of ones
+            ones = self.new_vector()
+            ones.set(1.0)
+            fenicsx.set_bc(ones, self.bcs)
+            self._fixed = ones.array_r == 0.0
+            ones.destroy()
+        rhs = np.array(b, order="F")
+        rhs[self._fixed] = 0.0
+        x = self._mat_solve(rhs)
+        if not self.rigid_arm:
+            return x
+        comm = self.model.comm
+        ut, (Gx, Gy) = self.u_theta.array_r, (G.array_r for G in self.G)
+        rows = comm.allreduce(np.vstack([ut @ b, -(Gx @ x), -(Gy @ x)]), op=MPI.SUM)
+        unknowns = np.linalg.solve(self.matrix, rows)
+        x += np.column_stack([ut, self.u_G[0].array_r, self.u_G[1].array_r]) @ unknowns
+        return x
+
+    def _mat_solve(self, rhs: np.ndarray) -> np.ndarray:
+        """B_c^{-1} rhs (owned rows, Dirichlet rows set) for all columns at once."""
+        n, k = rhs.shape
+        comm = self.model.comm
+        N = comm.allreduce(n, op=MPI.SUM)
+        B = PETSc.Mat().createDense([(n, N), (PETSc.DECIDE, k)], array=rhs, comm=comm)
+        X = PETSc.Mat().createDense([(n, N), (PETSc.DECIDE, k)], comm=comm)
+        X.setUp()
+        B.assemble()
+        X.assemble()
+        self.ksp.getPC().getFactorMatrix().matSolve(B, X)
+        x = np.array(X.getDenseArray(), order="F", copy=True)
+        B.destroy()
+        X.destroy()
+        if not np.all(np.isfinite(x)):
+            raise ProblemError("linear solve failed (not finite); the supports may not hold the boom "
+                               "(a rigid-body motion left free)")
+        return x
 
     def destroy(self) -> None:
         """Free the factorization (PETSc memory is not returned by Python's garbage collector alone)."""
