@@ -208,3 +208,26 @@ def test_modal_reference_serial_and_two_ranks_agree():
     w1, w2 = (tip_history(records[r], luffing.PAPER, t) for r in (1, 2))
     print(f"serial against 2 ranks: max |dw| = {np.max(np.abs(w1 - w2)):.2e} m, swing {w1.max() - w1.min():.4f} m")
     assert np.max(np.abs(w1 - w2)) < 1e-7 * (w1.max() - w1.min())
+
+
+def test_lanczos_agrees_with_slepc_and_the_mass_parts_with_one_form(coarse):
+    """ModalModel.lanczos (the default) against SLEPc's Krylov-Schur with its Ritz step (the method
+    before it) for 0 and 50 kg; M = M_0 + m M_tip against mass_ufl assembled as one form."""
+    from dolfinx import fem
+
+    from reference import fenicsx
+    from reference.modal import mass_ufl
+    model = ModalModel(PAPER, "coarse")
+    for m in (0.0, 50.0):
+        model.set_tip_mass(m)
+        one = fenicsx.assemble_matrix(fem.form(mass_ufl(model.model)))
+        x = np.random.default_rng(2).standard_normal(model.n_local)
+        assert np.allclose(model.mass_times(x), model._times(one, x), rtol=0, atol=1e-13 * np.abs(model.mass_times(x)).max())
+        one.destroy()
+        w1, P1 = model.modes(24)
+        w2, P2 = model.modes(24, method="slepc")
+        assert np.max(np.abs(w1 / w2 - 1)) < 1e-10
+        sign = np.sign(np.sum(P1 * model.mass_block(P2), axis=0))
+        tip1, tip2 = model.c.array_r @ P1, sign * (model.c.array_r @ P2)
+        assert np.max(np.abs(tip1 - tip2)) < 1e-8 * np.max(np.abs(tip1))
+        assert model.last_applications < 3 * 24
