@@ -110,6 +110,15 @@ def assemble_matrix(form, bcs=(), diagonal: float = 1.0) -> PETSc.Mat:
     return A
 
 
+def reassemble_matrix(A: PETSc.Mat, form, bcs=(), diagonal: float = 1.0) -> None:
+    """A's values replaced by the bilinear form's, its sparsity kept, Dirichlet rows and columns as in
+    assemble_matrix: fem.petsc.assemble_matrix(A, form, bcs=, diagonal=) into an existing matrix, the same
+    in 0.5 and 0.9."""
+    A.zeroEntries()
+    fem_petsc.assemble_matrix(A, form, bcs=list(bcs), diagonal=diagonal)
+    A.assemble()
+
+
 def assemble_vector(form) -> PETSc.Vec:
     """A linear form's vector, the ghosts' contributions added to their owners: fem.petsc.assemble_vector
     and ghostUpdate, the same in 0.5 and 0.9."""

@@ -13,9 +13,10 @@ solution is symmetric too) with the "rigid-arm" supports of reference/supports.p
 Newton with a frozen tangent, ours: the linear solution u_1 = K^{-1} l first (K: the linear stiffness on the
 admissible space, supports.Supported, factorized once per level for every angle and tip mass), then
 u_(k+1) = u_k + T^{-1} (-R(u_k)) with T the tangent at u_1 with the linear stress (`tangent_ufl`), assembled and
-factorized once per
-case (and load step), on the same admissible space (Supported with the tangent's form: it is symmetric,
-dead loads on a hyperelastic solid). The linear K alone would not do: a slender boom's sections turn
+factorized once per case (and load step), on the same admissible space (Supported with the tangent's form: it is
+symmetric, dead loads on a hyperelastic solid). One Supported serves every case's tangent: it is re-assembled
+into the same matrices and factorized again in the same KSP (Supported.update: MUMPS's analysis is kept, one
+assembly per tangent, Cholesky with the QAMD ordering, TANGENT_ORDERING). The linear K alone would not do: a slender boom's sections turn
 by about w / L, whose square in E_xx is an axial strain that the bending-free K answers with a large
 axial force, and the iteration with K diverges (the tangent's axial-bending coupling, of relative size
 E A (w / L)^2 / (E I / L^2) here, is far from small). T at u_1 differs from the tangent at the solution
@@ -51,6 +52,7 @@ SUPPORT = "rigid-arm"
 TOLERANCE = 1e-10          # max |du| <= TOLERANCE max |u|
 CHECK_TOLERANCE = 1e-12    # the check: the tolerance tightened
 MAX_ITERATIONS = 30
+TANGENT_ORDERING = "qamd"  # MUMPS's ordering of the tangent (supports.ORDERINGS): fewer flops than PORD
 
 
 def tangent_ufl(u, u_linear, model, nu):
@@ -83,13 +85,28 @@ class NonlinearSolid:
         self.u_s = fem.Function(self.model.V)     # the linear solution at that load: its stress
         self.tangent_form = fem.form(tangent_ufl(self.u_t, self.u_s, self.model, boom.poisson_ratio))
         self.du = self.linear.supported.new_vector()
+        self._tangent = None                      # one Supported for every case's tangent (`tangent`)
 
     def residual(self) -> PETSc.Vec:
         return fenicsx.assemble_vector(self.residual_form)
 
     def tangent(self) -> "Supported":
-        """T = dR/du at the current u, factorized on the admissible space of the supports."""
-        return Supported(self.model, self.tangent_form, factorization="cholesky")   # T is symmetric
+        """T (`tangent_ufl`) at u_t with the stress of u_s, factorized on the admissible space of the
+        supports: the first call builds it (Cholesky, T is symmetric), every later one re-assembles it in
+        the same matrices and factorizes it again in the same KSP (MUMPS's analysis kept)."""
+        if self._tangent is None:
+            self._tangent = Supported(self.model, self.tangent_form, factorization="cholesky",
+                                      ordering=TANGENT_ORDERING)
+        else:
+            self._tangent.update()
+        return self._tangent
+
+    def destroy(self) -> None:
+        """Free the tangent's and K's factorizations."""
+        if self._tangent is not None:
+            self._tangent.destroy()
+            self._tangent = None
+        self.linear.supported.destroy()
 
     def iterate(self, tangent, tol: float, max_iter: int = MAX_ITERATIONS) -> int:
         """u += T^{-1} (-R(u)) from the current u until max |du| <= tol max |u|; the iterations."""
@@ -130,11 +147,7 @@ class NonlinearSolid:
             self.u.x.array[:] += du1
             self.u_t.x.array[:] = self.u.x.array
             self.u_s.x.array[:] = step * du1
-            tangent = self.tangent()
-            try:
-                iterations += self.iterate(tangent, tol)
-            finally:
-                tangent.destroy()
+            iterations += self.iterate(self.tangent(), tol)
         theta = self._arm_rotation()
         return {"w": self.model.tip_deflection(self.u), "w_linear": w_linear, "iterations": iterations,
                 "theta": theta}
@@ -159,16 +172,19 @@ def tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DEG, tip_mas
     nl = NonlinearSolid(boom, level)
     set_up = time.perf_counter() - start
     cases = []
-    for a in angles:
-        for m in masses:
-            load = solid.case_load(boom, math.radians(a), m)
-            t0 = time.perf_counter()
-            case = {"angle_deg": a, "tip_mass": m, **nl.solve(load, load_steps, tol)}
-            if check:
-                again = nl.solve(load, 2 * load_steps, min(tol, CHECK_TOLERANCE))
-                case |= {"w_check": again["w"], "check_iterations": again["iterations"]}
-            case["seconds"] = time.perf_counter() - t0
-            cases.append(case)
+    try:
+        for a in angles:
+            for m in masses:
+                load = solid.case_load(boom, math.radians(a), m)
+                t0 = time.perf_counter()
+                case = {"angle_deg": a, "tip_mass": m, **nl.solve(load, load_steps, tol)}
+                if check:
+                    again = nl.solve(load, 2 * load_steps, min(tol, CHECK_TOLERANCE))
+                    case |= {"w_check": again["w"], "check_iterations": again["iterations"]}
+                case["seconds"] = time.perf_counter() - t0
+                cases.append(case)
+    finally:
+        nl.destroy()
     return {"level": level, "support": nl.model.support, "half": nl.model.half, "dofs": nl.model.dofs,
             "ranks": MPI.COMM_WORLD.size, "mesh": nl.model.mesh_path.name, "load_steps": load_steps,
             "tol": tol, "check": check, "check_tol": min(tol, CHECK_TOLERANCE) if check else None,

@@ -24,7 +24,9 @@ The result is the exact solution of B x = b on the admissible space: the operato
 symmetric (it is Z (Z^T B Z)^{-1} Z^T for a basis Z of that space), which the modal reference uses
 to turn a functional into a load (tests/test_modal_reference.py checks it).
 
-One MUMPS LU (`lu`) per operator, set up once and reused for every solve.
+One MUMPS LU (`lu`) per operator, set up once and reused for every solve; one assembly per operator
+(B_full, and B from it). `Supported.update` factorizes an operator whose form's coefficients changed
+again in the same matrices and KSP.
 """
 from __future__ import annotations
 
@@ -83,14 +85,28 @@ def _line_dofs(model, marker, V):
     return fenicsx.locate_dofs_topological(V, 1, edges)
 
 
-def lu(A: PETSc.Mat, comm, factorization: str = "lu") -> PETSc.KSP:
+# MUMPS's fill-reducing orderings (its ICNTL(7)); this build has no METIS or SCOTCH in MUMPS, so "auto"
+# takes PORD. On the boom's tangents the approximate minimum degree orderings need about 25 % fewer
+# flops than PORD (reference/nonlinear.py measures it), for the same factor up to round-off.
+ORDERINGS = {"auto": 7, "amd": 0, "amf": 2, "scotch": 3, "pord": 4, "metis": 5, "qamd": 6}
+
+
+def lu(A: PETSc.Mat, comm, factorization: str = "lu", ordering: str | None = None) -> PETSc.KSP:
     """A direct solver for A: MUMPS LU (or "cholesky", LDL^T of a symmetric A, about 2/3 of LU's time
-    here) in a KSP that is set up (factorized) once."""
+    here) in a KSP that is set up (factorized) once; `ordering` one of ORDERINGS (None: MUMPS's choice).
+    ksp.setOperators(A) and ksp.setUp() after A's values changed (same sparsity) factorize again,
+    numerically only: the analysis (ordering, symbolic factorization) is kept."""
     ksp = PETSc.KSP().create(comm)
     ksp.setOperators(A)
     ksp.setType("preonly")
-    ksp.getPC().setType(factorization)
-    ksp.getPC().setFactorSolverType("mumps")
+    pc = ksp.getPC()
+    pc.setType(factorization)
+    pc.setFactorSolverType("mumps")
+    if ordering is not None:
+        if ordering not in ORDERINGS:
+            raise ProblemError(f"unknown MUMPS ordering {ordering!r}; valid: {', '.join(ORDERINGS)}")
+        pc.setFactorSetUpSolverType()
+        pc.getFactorMatrix().setMumpsIcntl(7, ORDERINGS[ordering])
     ksp.setUp()
     return ksp
 
@@ -113,42 +129,76 @@ def pin_functionals(model) -> list[PETSc.Vec]:
 
 
 class Supported:
-    """x = B^{-1} b on the admissible space of model.support, for the bilinear form `form` of B."""
+    """x = B^{-1} b on the admissible space of model.support, for the bilinear form `form` of B.
 
-    def __init__(self, model, form, factorization: str = "lu"):
-        """factorization: "lu", or "cholesky" for a form known to be symmetric (reference/nonlinear.py)."""
+    `update()` re-assembles B from the form's current coefficients into the same matrices and factorizes
+    it again in the same KSP (numerically only): the nonlinear solid's tangent, one per load case."""
+
+    def __init__(self, model, form, factorization: str = "lu", ordering: str | None = None):
+        """factorization: "lu", or "cholesky" for a form known to be symmetric (reference/nonlinear.py);
+        ordering: MUMPS's fill-reducing ordering (ORDERINGS; None: its own choice)."""
         self.model, self.form = model, form
         self.bcs = dirichlet(model)         # rigid-arm: u = 0 on A1 (the clamped problem)
-        self.B = fenicsx.assemble_matrix(form, self.bcs)
-        self.ksp = lu(self.B, model.comm, factorization)
-        self.work = self.new_vector()
         self.rigid_arm = model.support == "rigid-arm"
         if self.rigid_arm:
+            # One assembly: B_full (no boundary conditions, for the energy of the arm's rotation), and B
+            # from it with the constrained rows and columns zeroed and 1 on their diagonal, the matrix
+            # that assembly with the conditions gives, entry for entry.
+            self._constrained = np.unique(np.concatenate(
+                [bc.dof_indices()[0][:bc.dof_indices()[1]] for bc in self.bcs])).astype(PETSc.IntType)
+            self.B_full = fenicsx.assemble_matrix(form)
+            self.B = self.B_full.copy()
+            self.B.zeroRowsColumnsLocal(self._constrained, diag=1.0)
+        else:
+            self.B_full = None
+            self.B = fenicsx.assemble_matrix(form, self.bcs)
+        self.ksp = lu(self.B, model.comm, factorization, ordering)
+        self.work = self.new_vector()
+        if self.rigid_arm:
+            self._lift_setup()
             self._superposition()
 
     def new_vector(self) -> PETSc.Vec:
         return fenicsx.new_vector(self.model.V)
 
-    def _superposition(self):
+    def update(self) -> None:
+        """B from the form's current coefficients (same sparsity), factorized again, the superposition
+        (u_theta, u_G, the 3 x 3 system) recomputed."""
+        if self.rigid_arm:
+            fenicsx.reassemble_matrix(self.B_full, self.form)
+            self.B_full.copy(self.B, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+            self.B.zeroRowsColumnsLocal(self._constrained, diag=1.0)
+        else:
+            fenicsx.reassemble_matrix(self.B, self.form, self.bcs)
+        self.ksp.setOperators(self.B)
+        self.ksp.setUp()
+        if self.rigid_arm:
+            self._superposition()
+
+    def _lift_setup(self):
+        """g: the arm rotation theta = 1 on the A1 dofs, zero elsewhere; the conditions of the lift."""
         model = self.model
-        B_full = fenicsx.assemble_matrix(self.form)                    # no boundary conditions: the energy
         lift = arm_rotation(model)
-        bc = [fem.dirichletbc(lift, a1_dofs(model))] + symmetry(model)
-        b = self.new_vector()
-        b.set(0.0)
-        fenicsx.apply_lifting(b, self.form, bc)
-        self.u_theta = self.new_vector()
-        self._clamped_solve(b, self.u_theta)
-        Bu = self.new_vector()
-        B_full.mult(self.u_theta, Bu)
-        B_full.destroy()
+        self._lift_bcs = [fem.dirichletbc(lift, a1_dofs(model))] + symmetry(model)
+        self._g = self.new_vector()
+        self._g.set(0.0)
+        fenicsx.set_bc(self._g, self._lift_bcs[:1])
         self.G = pin_functionals(model)
-        self.u_G = []
-        for G in self.G:
-            uG = self.new_vector()
+        self.u_theta = self.new_vector()
+        self.u_G = [self.new_vector() for _ in self.G]
+        self._Bu = self.new_vector()
+
+    def _superposition(self):
+        # the lifting: b = -B_full g off the conditions' rows, their values on them
+        b = self.work
+        self.B_full.mult(self._g, b)
+        b.scale(-1.0)
+        fenicsx.set_bc(b, self._lift_bcs)
+        self._clamped_solve(b, self.u_theta)
+        self.B_full.mult(self.u_theta, self._Bu)
+        for G, uG in zip(self.G, self.u_G):
             self._clamped_solve(G, uG)
-            self.u_G.append(uG)
-        ut, (Gx, Gy), (uGx, uGy) = self.u_theta, self.G, self.u_G
+        ut, Bu, (Gx, Gy), (uGx, uGy) = self.u_theta, self._Bu, self.G, self.u_G
         self.matrix = np.array([[ut.dot(Bu), -Gx.dot(ut), -Gy.dot(ut)],
                                 [Gx.dot(ut), Gx.dot(uGx), Gx.dot(uGy)],
                                 [Gy.dot(ut), Gy.dot(uGx), Gy.dot(uGy)]])
@@ -179,3 +229,5 @@ class Supported:
         """Free the factorization (PETSc memory is not returned by Python's garbage collector alone)."""
         self.ksp.destroy()
         self.B.destroy()
+        if self.B_full is not None:
+            self.B_full.destroy()
