@@ -1,5 +1,6 @@
 """The geometrically nonlinear 3D reference: total-Lagrangian St. Venant-Kirchhoff, every case of a
-level on one factorization (BENCHMARK.md sec. 6, "geometric nonlinearity as a second reference").
+level on one factorization of K and one of its own tangent (BENCHMARK.md sec. 6, "geometric nonlinearity
+as a second reference").
 
 The residual, for u on the admissible space of the supports and every admissible v,
 
@@ -11,22 +12,36 @@ symmetric half (reference/solid.Model, half=True; every load is in the luffing p
 solution is symmetric too) with the "rigid-arm" supports of reference/supports.py.
 
 Newton with a frozen tangent, ours: the linear solution u_1 = K^{-1} l first (K: the linear stiffness on the
-admissible space, supports.Supported, factorized once per level for every angle and tip mass), then
-u_(k+1) = u_k + T^{-1} (-R(u_k)) with T the tangent at u_1 with the linear stress (`tangent_ufl`), assembled and
-factorized once per case (and load step), on the same admissible space (Supported with the tangent's form: it is
-symmetric, dead loads on a hyperelastic solid). One Supported serves every case's tangent: it is re-assembled
-into the same matrices and factorized again in the same KSP (Supported.update: MUMPS's analysis is kept, one
-assembly per tangent, Cholesky with the QAMD ordering, TANGENT_ORDERING). The linear K alone would not do: a slender boom's sections turn
-by about w / L, whose square in E_xx is an axial strain that the bending-free K answers with a large
-axial force, and the iteration with K diverges (the tangent's axial-bending coupling, of relative size
-E A (w / L)^2 / (E I / L^2) here, is far from small). T at u_1 differs from the tangent at the solution
-by a change of about the nonlinear effect itself, so the iteration contracts fast (the exact tangent at
-u_1 would not: its stress S(u_1) holds that spurious axial force). The linear w on the
-same mesh, supports and load is returned beside (w_linear: the change linear -> nonlinear is the
-solid's own). Stop when max |du| <= tol max |u|. Load steps: the load in `load_steps` equal increments
-(each from the last state plus K^{-1} times the load increment, T there with the linear stress at that
-load, iterated to the tolerance);
-an elastic problem with one equilibrium does not depend on them, and `check` shows it.
+admissible space, supports.Supported, factorized once per level for every angle and tip mass: MUMPS Cholesky,
+ordering TANGENT_ORDERING), then u_(k+1) = u_k + T^{-1} (-R(u_k)) with T the tangent at u_1 with the linear
+stress (`tangent_ufl`), assembled and factorized once per case (and load step), on the same admissible space
+(Supported with the tangent's form: it is symmetric, dead loads on a hyperelastic solid). The linear K alone
+would not do: a slender boom's sections turn by about w / L, whose square in E_xx is an axial strain that the
+bending-free K answers with a large axial force, and the iteration with K diverges (the tangent's
+axial-bending coupling, of relative size E A (w / L)^2 / (E I / L^2) here, is far from small). T at u_1
+differs from the tangent at the solution by a change of about the nonlinear effect itself, so the iteration
+contracts fast (the exact tangent at u_1 would not: its stress S(u_1) holds that spurious axial force). The
+linear w on the same mesh, supports and load is returned beside (w_linear: the change linear -> nonlinear is
+the solid's own). Stop when max |du| <= tol max |u|. Load steps: the load in `load_steps` equal increments
+(each from the last state plus K^{-1} times the load increment, T there with the linear stress at that load,
+iterated to the tolerance); an elastic problem with one equilibrium does not depend on them, and `check`
+(the step halved, the tolerance tightened to CHECK_TOLERANCE) shows it. One step is the default: started
+from the linear solution, the iteration converges on every case of the campaign (4-8 iterations to
+tol = 1e-10), and the check (two steps, tol 1e-12) moves w by 2e-11 or less (coarse level;
+tests/test_second_order.py asserts below 1e-4 of w).
+
+What a case costs, and why the tangent is not shared between cases: T depends on the case through that
+same coupling (linear in the case's w / L), which differs between the campaign's cases by up to a factor
+2.5; the frozen iteration on another case's T diverges, and Anderson-accelerated it needed about 20
+iterations instead of 4-8 (coarse level, measured). A residual and a solve cost about 0.1 s on the paper
+level, a tangent's assembly 0.7 s and its factorization 1.5-2 s, so each case keeps its own T, made cheap:
+one Supported serves every case's tangent, re-assembled into the same matrices and factorized again in
+the same KSP (Supported.update: MUMPS's analysis kept), one assembly per tangent (Supported derives the
+constrained operator from the unconstrained one), and MUMPS's QAMD ordering, about 25 % fewer flops
+than the PORD it picks by itself (this MUMPS has no METIS). The converged w is that of a fresh
+factorization to round-off (tests/test_second_order.py); w_linear, from K's Cholesky, agrees with an LU
+of K to about 1e-8 of w, the round-off of this slender boom's ill-conditioned K (one step of refinement
+against the residual moves either solution's w by about as much, paper level).
 
 The supports are those of the linear reference, and as there the arm's rotation theta is linearized
 (u = theta e_z x (X - O) on the A1 face): the finite rotation moves the A1 face by theta^2 |X - O| / 2 more;
@@ -71,11 +86,12 @@ def tangent_ufl(u, u_linear, model, nu):
 
 
 class NonlinearSolid:
-    """R(u; v) compiled once and K factorized once for one (boom, level); `solve` per load."""
+    """R(u; v) compiled once and K factorized once for one (boom, level); `solve` per load, every load's
+    tangent in the same Supported (`tangent`); `destroy` frees both factorizations."""
 
     def __init__(self, boom: Boom, level: str, support: str = SUPPORT):
         self.model = solid.Model(boom, level, support)
-        self.linear = solid.LinearSolid(self.model)
+        self.linear = solid.LinearSolid(self.model, "cholesky", TANGENT_ORDERING)
         self.u = fem.Function(self.model.V)
         v = ufl.TestFunction(self.model.V)
         P = solid.first_piola(self.u, self.model.E, boom.poisson_ratio)
@@ -164,7 +180,8 @@ class NonlinearSolid:
 
 def tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DEG, tip_masses=PAPER_TIP_MASSES,
                     load_steps: int = 1, tol: float = TOLERANCE, check: bool = False) -> dict:
-    """Every (angle, mass) case of one level on one factorization; with check, each again with the
+    """Every (angle, mass) case of one level on one factorization of K (and one of each case's tangent, in
+    the same matrices); with check, each again with the
     load step halved and the tolerance tightened (CHECK_TOLERANCE): w_check."""
     angles, masses = check_cases(angles_deg, tip_masses)
     level_cells(level)

@@ -30,6 +30,8 @@ again in the same matrices and KSP.
 """
 from __future__ import annotations
 
+import itertools
+
 import dolfinx.mesh
 import numpy as np
 import ufl
@@ -91,6 +93,9 @@ def _line_dofs(model, marker, V):
 ORDERINGS = {"auto": 7, "amd": 0, "amf": 2, "scotch": 3, "pord": 4, "metis": 5, "qamd": 6}
 
 
+_prefixes = itertools.count()
+
+
 def lu(A: PETSc.Mat, comm, factorization: str = "lu", ordering: str | None = None) -> PETSc.KSP:
     """A direct solver for A: MUMPS LU (or "cholesky", LDL^T of a symmetric A, about 2/3 of LU's time
     here) in a KSP that is set up (factorized) once; `ordering` one of ORDERINGS (None: MUMPS's choice).
@@ -102,12 +107,23 @@ def lu(A: PETSc.Mat, comm, factorization: str = "lu", ordering: str | None = Non
     pc = ksp.getPC()
     pc.setType(factorization)
     pc.setFactorSolverType("mumps")
-    if ordering is not None:
-        if ordering not in ORDERINGS:
-            raise ProblemError(f"unknown MUMPS ordering {ordering!r}; valid: {', '.join(ORDERINGS)}")
-        pc.setFactorSetUpSolverType()
-        pc.getFactorMatrix().setMumpsIcntl(7, ORDERINGS[ordering])
-    ksp.setUp()
+    if ordering is None:
+        ksp.setUp()
+        return ksp
+    if ordering not in ORDERINGS:
+        raise ProblemError(f"unknown MUMPS ordering {ordering!r}; valid: {', '.join(ORDERINGS)}")
+    # Through the options database under a prefix of this KSP's own: petsc4py 3.18's setMumpsIcntl on
+    # the factor before its analysis is overwritten by that analysis. Read at the analysis only, so
+    # the option is removed once the KSP is set up.
+    prefix = f"boomcheck_supported_{next(_prefixes)}_"
+    options = PETSc.Options(prefix)
+    options["mat_mumps_icntl_7"] = ORDERINGS[ordering]
+    try:
+        ksp.setOptionsPrefix(prefix)
+        ksp.setFromOptions()
+        ksp.setUp()
+    finally:
+        options.delValue("mat_mumps_icntl_7")
     return ksp
 
 

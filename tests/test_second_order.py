@@ -287,3 +287,35 @@ def test_two_realizations_of_the_nonlinear_solid_agree(coarse_nonlinear):
     w_lin = solid.static_tip_deflections(PAPER, "coarse", [60.0], [50.0], support="stiff-arm")[(60.0, 50.0)]
     second = (w_nl - w_lin) / abs(w_lin)
     assert abs(ours) > 0.01 and abs(ours - second) < 1e-5
+
+
+@pytest.mark.solid
+def test_one_tangent_object_for_every_case_gives_each_case_its_own_solution():
+    """The nonlinear solid keeps one Supported for every case's tangent (Supported.update: re-assembled
+    into the same matrices, factorized again in the same KSP, MUMPS's analysis and ordering kept). A case
+    solved after another gives the w and the iterations of a fresh solid that solves it alone, and the
+    operator that Supported builds from the unconstrained assembly is the one assembled with the
+    conditions, entry for entry (coarse level)."""
+    from reference import fenicsx, nonlinear, solid, supports
+    load = lambda a, m: solid.case_load(PAPER, math.radians(a), m)
+    shared = nonlinear.NonlinearSolid(PAPER, "coarse")
+    try:
+        shared.solve(load(60.0, 50.0))
+        again = shared.solve(load(0.0, 0.0))
+        factor = shared._tangent.ksp.getPC().getFactorMatrix()
+        assert factor.getMumpsInfog(7) == supports.ORDERINGS[nonlinear.TANGENT_ORDERING]
+        tangent = shared._tangent
+        direct = fenicsx.assemble_matrix(tangent.form, tangent.bcs)
+        direct.axpy(-1.0, tangent.B)
+        assert direct.norm() == 0.0
+        direct.destroy()
+    finally:
+        shared.destroy()
+    alone = nonlinear.NonlinearSolid(PAPER, "coarse")
+    try:
+        own = alone.solve(load(0.0, 0.0))
+    finally:
+        alone.destroy()
+    assert again["iterations"] == own["iterations"]
+    assert abs(again["w"] - own["w"]) < 1e-9 * abs(own["w"])
+    assert again["w_linear"] == own["w_linear"]
