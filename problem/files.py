@@ -1,4 +1,5 @@
-"""The one atomic writer of the suite: a result file is whole or absent, never half-written.
+"""The one atomic writer of the suite: a result file is whole or absent, never half-written; and where
+results go by default (`REPORTS`).
 
 A file is written to a temporary name beside its path (same directory; ending in .tmp, or in the
 path's own suffix for writers that go by it, like gmsh) and moved into place with os.replace; on an error or
@@ -13,6 +14,10 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
+
+# Where reports and the result caches go unless a command is told otherwise: $BOOMCHECK_REPORTS, else the
+# repository's reports/ (the test suite points it at a temporary folder: tests/conftest.py).
+REPORTS = Path(os.environ.get("BOOMCHECK_REPORTS") or Path(__file__).resolve().parents[1] / "reports")
 
 
 def _umask() -> int:

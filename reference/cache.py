@@ -14,9 +14,9 @@ import json
 from pathlib import Path
 
 from problem.boom import Boom
-from problem.files import write_json_atomic
+from problem.files import REPORTS, write_json_atomic
 
-CACHE = Path(__file__).resolve().parents[1] / "reports" / "cache" / "solid"
+CACHE = REPORTS / "cache" / "solid"
 # The code behind a cached result: the solid, its supports and unit cases, the meshes, the level rule.
 SOURCES = ("reference.solid", "reference.supports", "reference.load_cases", "reference.convergence",
            "reference.fenicsx", "meshes.boom_mesh", "problem.boom")

@@ -1,12 +1,17 @@
 """Shared fixtures. The suite writes only into temporary directories: its campaign results go to a
-session's temporary cache, ancf's compiled loop is built into a session's folder, and `reports/` of the
-working tree is checked unchanged at the end (generated meshes in meshes/cache may be shared)."""
+session's temporary cache, ancf's compiled loop is built into a session's folder, and the default place
+of reports and caches (problem.files.REPORTS) is a temporary folder that must stay empty, so that a
+test that forgets its --out or --cache fails, and a campaign the user runs in this checkout meanwhile
+is not mistaken for one (generated meshes in meshes/cache may be shared)."""
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
 
-REPORTS = Path(__file__).resolve().parents[1] / "reports"
+# Before any module of the project is imported: problem.files reads it once.
+REPORTS = Path(tempfile.mkdtemp(prefix="boomcheck-test-reports-"))
+os.environ["BOOMCHECK_REPORTS"] = str(REPORTS)
 
 
 def _tree(path: Path) -> dict:
@@ -30,12 +35,14 @@ def build_dir(tmp_path_factory):
 
 @pytest.fixture(scope="session", autouse=True)
 def reports_untouched():
-    """Fails the session if a test wrote into the working tree's reports/ (its cache included)."""
-    before = _tree(REPORTS)
+    """Fails the session if a test wrote where reports and caches go by default (its cache included)."""
+    import shutil
+    from problem.files import REPORTS as default
+    assert default == REPORTS, f"problem.files was imported before tests/conftest.py set BOOMCHECK_REPORTS ({default})"
     yield
-    after = _tree(REPORTS)
-    changed = sorted(k for k in set(before) | set(after) if before.get(k) != after.get(k))
-    assert not changed, f"tests wrote into {REPORTS}: {changed[:10]}"
+    written = sorted(_tree(REPORTS))
+    shutil.rmtree(REPORTS, ignore_errors=True)
+    assert not written, f"tests wrote into the default reports folder {REPORTS}: {written[:10]}"
 
 
 @pytest.fixture(scope="session")

@@ -121,3 +121,20 @@ def test_an_interrupted_write_leaves_nothing(tmp_path):
             tmp.write_text("{\"partial\"")
             raise KeyboardInterrupt
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_suite_fails_a_test_that_writes_where_reports_go_by_default(tmp_path):
+    """tests/conftest.py points problem.files.REPORTS at a temporary folder and fails the session if
+    anything lands there (a test without its --out or --cache); the tree's reports/ is not watched, so
+    a campaign running beside the suite in the same checkout is no error."""
+    import subprocess
+    import sys
+    stray = tmp_path / "test_stray.py"
+    stray.write_text("def test_writes():\n    from problem.files import REPORTS\n"
+                     "    (REPORTS / 'cache').mkdir(parents=True, exist_ok=True)\n"
+                     "    (REPORTS / 'cache' / 'stray.json').write_text('{}')\n")
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "tests.conftest",
+                          str(stray)], cwd=root, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
+    assert run.returncode != 0 and "tests wrote into the default reports folder" in run.stdout
+    assert "cache/stray.json" in run.stdout

@@ -28,9 +28,8 @@ from problem.boom import (PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_
 from ancf.split import check_p
 from ancf.statics import ConvergenceError, check_method
 
-from problem.files import write_text_atomic
+from problem.files import REPORTS, write_text_atomic
 
-from .cache import ROOT     # light; the campaign and the report are imported by the commands that use them
 
 
 def _p_value(text) -> float:
@@ -55,7 +54,7 @@ def _print_verdict(verdict: dict) -> None:
 def cmd_campaign(args) -> int:
     from .cache import CACHE_DIR, ResultCache
     from .campaign import DEFAULT_CAMPAIGN, load_campaign, run_campaign
-    from .report import REPORTS, check_report_folder, write_report
+    from .report import check_report_folder, write_report
     from .solid_process import compiler_log
     from .verdict import evaluate
     args.file, args.cache = args.file or DEFAULT_CAMPAIGN, args.cache or CACHE_DIR
@@ -261,7 +260,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, default=None, help="report directory (default: the file's directory)")
     p.set_defaults(run=cmd_report)
     p = sub.add_parser("table", help="print the ANCF static table (mm) and write it as CSV (m, s)")
-    p.add_argument("--csv", type=Path, default=ROOT / "reports" / "ancf_static_table.csv",
+    p.add_argument("--csv", type=Path, default=REPORTS / "ancf_static_table.csv",
                    help="CSV file to write (lengths in m, times in s; default reports/ancf_static_table.csv)")
     p.add_argument("--config", type=Path, default=None,
                    help="TOML file with a [boom] variant (SI units: m, Pa, kg/m^3, kg, N m)")

@@ -24,10 +24,10 @@ import hashlib
 import json
 from pathlib import Path
 
-from problem.files import write_json_atomic
+from problem.files import REPORTS, write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
-CACHE_DIR = ROOT / "reports" / "cache"
+CACHE_DIR = REPORTS / "cache"
 # The libraries whose version is part of every key: (distribution name, name shown).
 LIBRARIES = (("numpy", "numpy"), ("scipy", "scipy"), ("fenics-dolfinx", "dolfinx"), ("fenics-ffcx", "ffcx"),
              ("fenics-basix", "basix"), ("fenics-ufl", "ufl"), ("petsc4py", "petsc4py"),

@@ -12,13 +12,10 @@ import json
 import math
 from pathlib import Path
 
-from problem.files import atomic_directory, write_json_atomic, write_text_atomic
+from problem.files import REPORTS, atomic_directory, write_json_atomic, write_text_atomic
 
 from . import stored
-from .cache import ROOT
 from .page import STYLE, toc_html, with_anchors
-
-REPORTS = ROOT / "reports"
 
 
 # --- The report ----------------------------------------------------------------------------------
