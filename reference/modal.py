@@ -244,7 +244,7 @@ class ModalModel:
         return out
 
     def _gram(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        """A^T B over all ranks (einsum: about twice as fast as the reference BLAS of Debian's numpy)."""
+        """A^T B over all ranks (einsum: faster than the reference BLAS of Debian's numpy here)."""
         return self.comm.allreduce(np.einsum("ij,ik->jk", A, B), op=MPI.SUM)
 
     def _orthonormal(self, W: np.ndarray, Q: np.ndarray, MQ: np.ndarray, first: np.ndarray | None = None):

@@ -25,23 +25,21 @@ linear w on the same mesh, supports and load is returned beside (w_linear: the c
 the solid's own). Stop when max |du| <= tol max |u|. Load steps: the load in `load_steps` equal increments
 (each from the last state plus K^{-1} times the load increment, T there with the linear stress at that load,
 iterated to the tolerance); an elastic problem with one equilibrium does not depend on them, and `check`
-(the step halved, the tolerance tightened to CHECK_TOLERANCE) shows it. One step is the default: started
-from the linear solution, the iteration converges on every case of the campaign (4-8 iterations to
-tol = 1e-10), and the check (two steps, tol 1e-12) moves w by 2e-11 or less (coarse level;
-tests/test_second_order.py asserts below 1e-4 of w).
+(the step halved, the tolerance tightened to CHECK_TOLERANCE) shows it. One step is the default:
+started from the linear solution, the iteration converges on every case of the campaign, and the
+check moves w far below the reference's own error (tests/test_second_order.py holds it below 1e-4 of w;
+the report shows it).
 
 What a case costs, and why the tangent is not shared between cases: T depends on the case through that
-same coupling (linear in the case's w / L), which differs between the campaign's cases by up to a factor
-2.5; the frozen iteration on another case's T diverges, and Anderson-accelerated it needed about 20
-iterations instead of 4-8 (coarse level, measured). A residual and a solve cost about 0.1 s on the paper
-level, a tangent's assembly 0.7 s and its factorization 1.5-2 s, so each case keeps its own T, made cheap:
-one Supported serves every case's tangent, re-assembled into the same matrices and factorized again in
-the same KSP (Supported.update: MUMPS's analysis kept), one assembly per tangent (Supported derives the
-constrained operator from the unconstrained one), and MUMPS's QAMD ordering, about 25 % fewer flops
-than the PORD it picks by itself (this MUMPS has no METIS). The converged w is that of a fresh
-factorization to round-off (tests/test_second_order.py); w_linear, from K's Cholesky, agrees with an LU
-of K to about 1e-8 of w, the round-off of this slender boom's ill-conditioned K (one step of refinement
-against the residual moves either solution's w by about as much, paper level).
+same coupling (linear in the case's w / L), which differs much between the campaign's cases; the frozen
+iteration on another case's T diverges, and Anderson-accelerated it needs several times the iterations
+(README, section Speed). A tangent's assembly and factorization cost many residuals and solves, so
+each case keeps its own T, made cheap: one Supported serves every case's tangent, re-assembled into
+the same matrices and factorized again in the same KSP (Supported.update: MUMPS's analysis kept), one
+assembly per tangent (Supported derives the constrained operator from the unconstrained one), and
+MUMPS's QAMD ordering, fewer flops than the PORD it picks by itself (this MUMPS has no METIS). The
+converged w is that of a fresh factorization to round-off (tests/test_second_order.py); w_linear comes
+from K's Cholesky and agrees with an LU of K to the round-off of this slender boom's ill-conditioned K.
 
 The supports are those of the linear reference, and as there the arm's rotation theta is linearized
 (u = theta e_z x (X - O) on the A1 face): the finite rotation moves the A1 face by theta^2 |X - O| / 2 more;

@@ -11,10 +11,10 @@ Elements (--element):
   EA, GA_y = GA_z = k G A (Cowper's k, G = E / 2: nu = 0 as our element's mu = 0, eq. 18), GJ, EI_y, EI_z,
   rho A, rho I. Its statics agree with ours; its dynamics do not run here: its mass matrix is singular
   (cross-section deformation rates carry no mass) and with Newmark beta = 1/4, gamma = 1/2 (and with
-  generalized-alpha at spectral radius 1) Newton needs 10-15 iterations a step and diverges at t = 0.98 s of
-  the paper's profile; only a damped generalized-alpha (spectral radius 0.9) ran (2 s in 9 s). Gravity is
-  put on its nodes (half an element's weight on each): Exudyn 1.13.6's MarkerBodyMass load on ObjectANCFBeam
-  converges as 1/n only (+62 % on a 2-element cantilever).
+  generalized-alpha at spectral radius 1) Newton needs many iterations a step and diverges within the first
+  second of the paper's profile; only a damped generalized-alpha ran, slowly. Gravity is put on its nodes
+  (half an element's weight on each): Exudyn 1.13.6's MarkerBodyMass load on ObjectANCFBeam is wrong on
+  coarse meshes and converges as 1/n only.
 Nodes as ancf.assembly.node_positions, so A2 is a node. Loads: gravity (eq. 25), M_B as a torque on A2's
 node (eq. 64), the tip mass (statics only) as its weight at the tip.
 
@@ -29,10 +29,8 @@ from the static equilibrium at phi = 0. At each velocity jump of phi(t) (t = 0 a
 solved as ancf.dynamics does (BENCHMARK.md section 4) with Exudyn's own M and C_q; Exudyn then restarts
 from its own initial accelerations. Exudyn is imported inside functions only.
 
-Measured against ours (N = 28; Exudyn's beams are geometrically nonlinear, ours linear unless second order):
-static w within +0.39 ... +2.16 % of our table (+0.45 ... +0.48 % of our second-order w; beam3d +0.09 ...
-+0.11 %); w(t) of the paper's run: first-mode frequency 0.4 % lower, amplitude while luffing within 0.1 %,
-the near-cancelled vibration after braking (its size depends on the phase at t = 5 s) ~20 % smaller.
+How close its w comes to ours (Exudyn's beams are geometrically nonlinear, ours linear unless second
+order) is in the README, section Speed; `dynamics --against OURS.csv` prints it per stage.
 """
 from __future__ import annotations
 
