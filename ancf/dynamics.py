@@ -37,7 +37,7 @@ import scipy.sparse.linalg as spla
 
 from . import constraints as cons
 from problem import luffing
-from . import compiled, geometric, split
+from . import compiled, geometric, split, stopping
 from problem.files import write_text_atomic
 from .assembly import DEFAULT_ELEMENT, ELEMENTS, BoomModel, assemble, node_dofs, rotate, unrotate
 from problem.boom import Boom, frame
@@ -134,6 +134,7 @@ class _Loop:
             keep.append(array)
             return array.ctypes.data
         zero = compiled.Csr(None, None, None)
+        stagnation = stopping.NEWTON if exact else stopping.LINEAR          # ancf.stopping.Stagnation's rules
         self.problem = compiled.Problem(
             n_vec=4 * model.n_nodes, kd=nm.kd, chol=ptr(nm.cholesky.T), mass=_csr(model.mass_scalar, keep),
             weight=ptr(model.weight_scalar), Z=ptr(nm.Z), W=ptr(nm.W), local=ptr(nm.local, np.int64),
@@ -142,7 +143,7 @@ class _Loop:
             k_pin=_csr(sigma.k_pin, keep) if sigma is not None else zero,
             gravity=model.boom.gravity, hinge_offset=model.boom.hinge_offset, moment=model.boom.bending_moment,
             length=model.boom.length, h=nm.dt, tol=tol, max_iter=max_iter, exact=int(exact),
-            tip=12 * model.tip_node)
+            tip=12 * model.tip_node, stuck=stopping.STUCK, **stagnation)
         self.keep, self.nm, self.exact = keep, nm, exact
         self.work = np.empty(5 * model.n_dof)
         self.fail = np.zeros(3)

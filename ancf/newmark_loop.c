@@ -22,8 +22,6 @@
 
 void constraint_terms(const double *x, const double *lam, double H, double moment, double px, double py,
                       double *C, double *J, double *g, double *G);       /* ancf/constraints.c */
-#define EPS 2.220446049250313e-16
-#define STUCK 1.4901161193847656e-08           /* sqrt(EPS), ancf.stopping.STUCK */
 
 typedef struct {                /* a scalar matrix k (of k (x) I_3) in CSR, n_vec rows */
     const long *ptr;
@@ -52,6 +50,9 @@ typedef struct {
     long max_iter;
     long exact;                 /* 1: exact tangent (newton), 0: frozen tangent */
     long tip;                   /* index of the tip's r1 */
+    long window;                /* ancf/stopping.py, the iteration's Stagnation(window, factor), and STUCK */
+    double factor;
+    double stuck;
 } Problem;
 
 typedef struct {                /* the per-level inputs of one interval, level 0 its start */
@@ -157,8 +158,8 @@ static int iterate(const Problem *p, const double *x0, const double *y_loc, doub
     double tol_u = p->tol * p->length, tol_c = 1e-14 * p->length;
     double C[N_CONS], J[N_CONS][N_LOCAL], G[N_LOCAL][N_LOCAL], F[N_LOCAL], x[N_LOCAL];   /* row-major */
     double A[N_EQ][N_EQ], rhs[N_EQ];
-    int window = p->exact ? 1 : 8;
-    double factor = p->exact ? 0.25 : 1.0;   /* ancf.stopping.Stagnation */
+    long window = p->window;                                             /* ancf.stopping.Stagnation */
+    double factor = p->factor;
     double best = -1.0;
     int since = 0;
     for (int it = 0; it <= p->max_iter; it++) {
@@ -175,7 +176,7 @@ static int iterate(const Problem *p, const double *x0, const double *y_loc, doub
         double measure = (f_res > c_res ? f_res : c_res) / p->length;
         if (best < 0.0 || measure < factor * best) { if (best < 0.0 || measure < best) best = measure; since = 0; }
         else since++;
-        if (since >= window && measure <= STUCK) return it;
+        if (since >= window && measure <= p->stuck) return it;
         if (it == p->max_iter) break;
         for (int i = 0; i < N_EQ; i++)                                   /* d(F, C) / d(u_E, lambda) */
             for (int j = 0; j < N_EQ; j++) A[i][j] = (i == j && i < N_LOCAL) ? 1.0 : 0.0;

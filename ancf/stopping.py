@@ -44,6 +44,7 @@ class Stagnation:
 
 
 NEWTON = {"window": 1, "factor": 0.25}   # Stagnation(**NEWTON) for the iterations with an exact tangent
+LINEAR = {"window": WINDOW, "factor": 1.0}   # Stagnation()'s own, named for the compiled loop (ancf/newmark_loop.c)
 
 
 def newton_converged(size: float, previous: float) -> bool:
