@@ -47,6 +47,7 @@ from .statics import second_order_newton
 
 BETA, GAMMA = 0.25, 0.5       # eqs. 59, 60 (and after eq. 61): the trapezoidal rule, no numerical damping
 N_LOCAL = cons.N_LOCAL        # A1 r, A1 r_y, A2 r, A2 r_y
+CONSTRAINT_TOL = 1e-14        # a step's |C| <= CONSTRAINT_TOL L (and |F| <= tol L)
 _I_LOCAL = np.eye(N_LOCAL)
 
 
@@ -142,8 +143,8 @@ class _Loop:
             k_load=_csr(sigma.k_load, keep) if sigma is not None else zero,
             k_pin=_csr(sigma.k_pin, keep) if sigma is not None else zero,
             gravity=model.boom.gravity, hinge_offset=model.boom.hinge_offset, moment=model.boom.bending_moment,
-            length=model.boom.length, h=nm.dt, tol=tol, max_iter=max_iter, exact=int(exact),
-            tip=12 * model.tip_node, stuck=stopping.STUCK, **stagnation)
+            length=model.boom.length, h=nm.dt, tol=tol, constraint_tol=CONSTRAINT_TOL, max_iter=max_iter,
+            exact=int(exact), tip=12 * model.tip_node, stuck=stopping.STUCK, **stagnation)
         self.keep, self.nm, self.exact = keep, nm, exact
         self.work = np.empty(5 * model.n_dof)
         self.fail = np.zeros(3)
@@ -151,7 +152,18 @@ class _Loop:
 
     def run(self, t, phi, e, v, a, lam, w, residual, iterations, multipliers, sigma_u=None) -> None:
         """Steps from level 0 of t, phi (s, rad) to the last: e, v, a, lam (contiguous, float) updated in
-        place; w, residual, iterations (int64), multipliers filled at rows 1 .. len(t) - 1."""
+        place; w, residual, iterations (int64), multipliers filled at rows 1 .. len(t) - 1. The C writes
+        through these arrays' addresses, so each is checked for its type, layout and size first."""
+        n, k = self.nm.model.n_dof, t.size
+        arrays = (("t", t, float, k), ("phi", phi, float, k), ("e", e, float, n), ("v", v, float, n),
+                  ("a", a, float, n), ("lam", lam, float, cons.N_CONSTRAINTS), ("w", w, float, k),
+                  ("residual", residual, float, k), ("iterations", iterations, np.int64, k),
+                  ("multipliers", multipliers, float, k * cons.N_CONSTRAINTS), ("sigma_u", sigma_u, float, n))
+        for name, x, dtype, size in arrays:
+            if x is not None and not (isinstance(x, np.ndarray) and x.dtype == dtype and x.flags.c_contiguous
+                                      and x.size == size):
+                raise ValueError(f"the compiled loop's {name} must be a contiguous {np.dtype(dtype).name} array "
+                                 f"of {size} values")
         levels = [np.cos(phi), np.sin(phi), *self.nm.constraints.pin(phi)]
         lv = compiled.Levels(*(x.ctypes.data for x in levels))
         failed = self.lib.newmark_steps(
@@ -168,7 +180,7 @@ class _Loop:
             raise ConvergenceError(
                 f"{'newton' if self.exact else 'frozen-tangent'} step did not converge at {at} after "
                 f"{self.problem.max_iter} iterations: residual {f_res:.3e} m (tolerance "
-                f"{self.problem.tol * L:.1e} m), constraint residual {c_res:.3e} (tolerance {1e-14 * L:.1e})")
+                f"{self.problem.tol * L:.1e} m), constraint residual {c_res:.3e} (tolerance {CONSTRAINT_TOL * L:.1e})")
 
 
 METHODS = ("newton", "frozen-tangent", "split-iteration")

@@ -47,6 +47,7 @@ typedef struct {
     double length;              /* L, for the tolerances */
     double h;                   /* the step */
     double tol;                 /* |F| <= tol L */
+    double constraint_tol;      /* |C| <= constraint_tol L */
     long max_iter;
     long exact;                 /* 1: exact tangent (newton), 0: frozen tangent */
     long tip;                   /* index of the tip's r1 */
@@ -155,7 +156,7 @@ static int dense_solve(double A[N_EQ][N_EQ], double *b)
 static int iterate(const Problem *p, const double *x0, const double *y_loc, double W_g[N_LOCAL][N_LOCAL],
                    double px, double py, double *u, double *lam, double *g, double *res)
 {
-    double tol_u = p->tol * p->length, tol_c = 1e-14 * p->length;
+    double tol_u = p->tol * p->length, tol_c = p->constraint_tol * p->length;
     double C[N_CONS], J[N_CONS][N_LOCAL], G[N_LOCAL][N_LOCAL], F[N_LOCAL], x[N_LOCAL];   /* row-major */
     double A[N_EQ][N_EQ], rhs[N_EQ];
     long window = p->window;                                             /* ancf.stopping.Stagnation */

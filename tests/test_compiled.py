@@ -83,3 +83,25 @@ def test_one_newmark_step_is_one_step_of_the_loop():
     state, iterations, residual = dynamics.newmark_step(dynamics.newmark(model, 1e-3), start, luffing.PAPER)
     assert iterations == run.iterations[1] and residual == run.constraint_residual[1]
     assert dynamics.tip_deflection(model, state.e, run.phi[1]) == pytest.approx(run.tip_deflection[1], rel=1e-13)
+
+
+def test_the_loop_refuses_arrays_it_would_write_past():
+    """The C writes through the arrays' addresses: a wrong size, type or layout is a ValueError first,
+    not a crash or a silent overwrite."""
+    model = assemble(PAPER, 4)
+    nm = dynamics.newmark(model, 1e-3)
+    loop = dynamics._Loop(nm, True, 1e-14, 50, None)
+    start = dynamics.restart(model, dynamics.initial_state(model, luffing.PAPER), luffing.PAPER)
+    t = np.array([0.0, 1e-3, 2e-3])
+    phi = np.array([luffing.PAPER(x)[0] for x in t])
+
+    def arrays(**changed):
+        out = {"e": start.e.copy(), "v": start.v.copy(), "a": start.a.copy(), "lam": start.multipliers.copy(),
+               "w": np.zeros(3), "residual": np.zeros(3), "iterations": np.zeros(3, dtype=np.int64),
+               "multipliers": np.zeros((3, 7))}
+        return {**out, **changed}
+    loop.run(t, phi, **arrays())                                            # the right ones run
+    for bad in ({"w": np.zeros(2)}, {"iterations": np.zeros(3)}, {"e": np.zeros(2 * model.n_dof)[::2]},
+                {"multipliers": np.zeros((2, 7))}):
+        with pytest.raises(ValueError, match="the compiled loop's"):
+            loop.run(t, phi, **arrays(**bad))
