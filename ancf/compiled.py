@@ -113,8 +113,8 @@ class Problem(ctypes.Structure):
 
     _fields_ = [("n_vec", _L), ("kd", _L), ("chol", _P), ("mass", Csr), ("weight", _P), ("Z", _P), ("W", _P),
                 ("local", _P), ("e0_bar", _P), ("second_order", _L), ("k_load", Csr), ("k_pin", Csr),
-                ("gravity", _D), ("hinge_offset", _D), ("moment", _D), ("length", _D), ("h", _D), ("tol", _D),
-                ("constraint_tol", _D),
+                ("gravity", _D), ("hinge_offset", _D), ("moment", _D), ("length", _D), ("h", _D),
+                ("beta", _D), ("gamma", _D), ("tol", _D), ("constraint_tol", _D),
                 ("max_iter", _L), ("exact", _L), ("tip", _L), ("window", _L), ("factor", _D), ("stuck", _D)]
 
 

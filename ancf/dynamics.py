@@ -48,7 +48,6 @@ from .statics import second_order_newton
 BETA, GAMMA = 0.25, 0.5       # eqs. 59, 60 (and after eq. 61): the trapezoidal rule, no numerical damping
 N_LOCAL = cons.N_LOCAL        # A1 r, A1 r_y, A2 r, A2 r_y
 CONSTRAINT_TOL = 1e-14        # a step's |C| <= CONSTRAINT_TOL L (and |F| <= tol L)
-_I_LOCAL = np.eye(N_LOCAL)
 
 
 @dataclass(frozen=True)
@@ -101,7 +100,6 @@ class Newmark:
         self.Z = sla.cho_solve_banded((self.cholesky, True), E)       # A^{-1} E, 12N x 12
         self.W = 0.5 * (self.Z[self.local] + self.Z[self.local].T)     # E^T A^{-1} E, 12 x 12
         self.e0_bar = model.reference_coordinates(0.0)    # e0(phi) = P e0_bar
-        self.gravity = np.array([0.0, -model.boom.gravity, 0.0])
         self.constraints = cons.Constraints.of(model.boom)
 
     @functools.cached_property
@@ -143,8 +141,8 @@ class _Loop:
             k_load=_csr(sigma.k_load, keep) if sigma is not None else zero,
             k_pin=_csr(sigma.k_pin, keep) if sigma is not None else zero,
             gravity=model.boom.gravity, hinge_offset=model.boom.hinge_offset, moment=model.boom.bending_moment,
-            length=model.boom.length, h=nm.dt, tol=tol, constraint_tol=CONSTRAINT_TOL, max_iter=max_iter,
-            exact=int(exact), tip=12 * model.tip_node, stuck=stopping.STUCK, **stagnation)
+            length=model.boom.length, h=nm.dt, beta=BETA, gamma=GAMMA, tol=tol, constraint_tol=CONSTRAINT_TOL,
+            max_iter=max_iter, exact=int(exact), tip=12 * model.tip_node, stuck=stopping.STUCK, **stagnation)
         self.keep, self.nm, self.exact = keep, nm, exact
         self.work = np.empty(5 * model.n_dof)
         self.fail = np.zeros(3)
@@ -207,12 +205,13 @@ def _paper_step(nm: Newmark, t: float, phi: float, R, x0, b_bar, p):
     return u, lam, iterations, float(np.abs(C).max())
 
 
-def _split_step(nm: Newmark, state: State, profile: luffing.Profile, p: float, sigma=None):
+def _split_step(loop: "_Loop", state: State, profile: luffing.Profile, p: float):
     """One step of the paper's method: eqs. 59, 60 in the compiled loop's newmark_predict and
-    newmark_update, eq. 62 by the split iteration (`_paper_step`). The new State, iterations, max |C|."""
+    newmark_update (loop: its Problem, with or without K_sigma), eq. 62 by the split iteration
+    (`_paper_step`). The new State, iterations, max |C|."""
+    nm = loop.nm
     t = state.t + nm.dt
     phi, phi_n = profile(t)[0], profile(state.t)[0]
-    loop = _Loop(nm, True, 1e-14, 50, sigma)
     e, v, a, lam = (np.array(x, dtype=float) for x in (state.e, state.v, state.a, state.multipliers))
     e0, d, b, work = (np.empty(nm.model.n_dof) for _ in range(4))
     loop.lib.newmark_predict(ctypes.byref(loop.problem), math.cos(phi), math.sin(phi), math.cos(phi_n),
@@ -233,7 +232,7 @@ def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: st
     right side), or None for the paper's linear model; sigma_displacement: the floating-frame u that
     K_sigma acts on instead of the last step's (newton and frozen-tangent)."""
     if method == "split-iteration":
-        return _split_step(nm, state, profile, p, sigma)
+        return _split_step(_Loop(nm, True, tol, max_iter, sigma), state, profile, p)
     t = np.array([state.t, state.t + nm.dt])
     phi = np.array([profile(t[0])[0], profile(t[1])[0]])
     e, v, a, lam = (np.array(x, dtype=float) for x in (state.e, state.v, state.a, state.multipliers))
@@ -368,16 +367,16 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
             res[0] = np.max(np.abs(nm.constraints.value(state.e[nm.local], phi[0])))
             if observe:
                 observe(0, state)
-        if method == "split-iteration":
+        loop = loops.get(h) or loops.setdefault(h, _Loop(nm, _EXACT.get(method, True), tol, max_iter, sigma))
+        if method == "split-iteration":                  # the loop's predictor and update only
             for i in range(count):
-                state, its[k + 1], res[k + 1] = _split_step(nm, state, profile, p, sigma)
+                state, its[k + 1], res[k + 1] = _split_step(loop, state, profile, p)
                 k += 1
                 state = State(t=t[k], e=state.e, v=state.v, a=state.a, multipliers=state.multipliers)
                 w[k], lam[k] = tip_deflection(model, state.e, phi[k]), state.multipliers
                 if observe and k % observe_every == 0:
                     observe(k, state)
             continue
-        loop = loops.get(h) or loops.setdefault(h, _Loop(nm, _EXACT[method], tol, max_iter, sigma))
         e, v, acc, mult = (np.array(x, dtype=float) for x in (state.e, state.v, state.a, state.multipliers))
         end = k + count
         while k < end:

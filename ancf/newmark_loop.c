@@ -1,7 +1,7 @@
 /* The Newmark time loop of ancf/dynamics.py (eqs. 58-62) for the methods "newton" and "frozen-tangent",
  * compiled (ancf/compiled.py builds it with the system's C compiler and loads it with ctypes).
  *
- * One step t_n -> t_{n+1} of size h, beta = 1/4, gamma = 1/2 (eqs. 59, 60), fixed-frame coordinates e,
+ * One step t_n -> t_{n+1} of size h, Newmark's beta and gamma (eqs. 59, 60; ancf.dynamics BETA, GAMMA), fixed-frame coordinates e,
  * the prescribed angle phi(t) (eqs. 34-35), R = R(phi_{n+1}), P = I (x) R:
  *
  *   d   = e_n + h v_n + (1/2 - beta) h^2 a_n - e0(phi_{n+1})            predictor (eq. 60)
@@ -46,6 +46,7 @@ typedef struct {
     double moment;              /* M_B (eq. 29) */
     double length;              /* L, for the tolerances */
     double h;                   /* the step */
+    double beta, gamma;         /* Newmark's (ancf.dynamics BETA, GAMMA: 1/4, 1/2) */
     double tol;                 /* |F| <= tol L */
     double constraint_tol;      /* |C| <= constraint_tol L */
     long max_iter;
@@ -218,10 +219,10 @@ void newmark_predict(const Problem *p, double c, double s, double c_n, double s_
                      double *d, double *b, double *work)
 {
     long n = 3 * p->n_vec;
-    double h = p->h, c0 = 1.0 / (0.25 * h * h);
+    double h = p->h, c0 = 1.0 / (p->beta * h * h);
     turn(e0, p->e0_bar, p->n_vec, c, s, 1);                              /* e0(phi_{n+1}) */
     for (long i = 0; i < n; i++)                                         /* eq. 60's predictor */
-        d[i] = e[i] + h * v[i] + (0.5 - 0.25) * h * h * a[i] - e0[i];
+        d[i] = e[i] + h * v[i] + (0.5 - p->beta) * h * h * a[i] - e0[i];
     turn(work, d, p->n_vec, c, s, 0);                                    /* P^T d */
     double gb0 = -p->gravity * s, gb1 = -p->gravity * c;                /* R^T (0, -g, 0) */
     for (long i = 0; i < p->n_vec; i++) {
@@ -247,10 +248,10 @@ void newmark_predict(const Problem *p, double c, double s, double c_n, double s_
 void newmark_update(const Problem *p, const double *u, const double *d, const double *e0, double *e, double *v,
                     double *a)
 {
-    double h = p->h, c0 = 1.0 / (0.25 * h * h);
+    double h = p->h, c0 = 1.0 / (p->beta * h * h);
     for (long i = 0; i < 3 * p->n_vec; i++) {
         double a_new = c0 * (u[i] - d[i]);
-        v[i] += h * (0.5 * a[i] + 0.5 * a_new);
+        v[i] += h * ((1.0 - p->gamma) * a[i] + p->gamma * a_new);
         a[i] = a_new;
         e[i] = e0[i] + u[i];
     }
@@ -298,7 +299,7 @@ long newmark_steps(const Problem *p, const Levels *lv, long count, double *e, do
                 }
             }
         for (int i = 0; i < N_LOCAL; i++)                                /* the guess: a_{n+1} = a_n */
-            u_loc[i] = d[p->local[i]] + 0.25 * h * h * a[p->local[i]];
+            u_loc[i] = d[p->local[i]] + p->beta * h * h * a[p->local[i]];
         double res[2] = {0.0, 0.0};
         int its = iterate(p, x0, y_loc, W_g, lv->pin_x[k], lv->pin_y[k], u_loc, lam, g, res);
         if (its < 0) {
