@@ -26,8 +26,8 @@ N_NODE = element.N_NODE
 # the same for all. "paper" is eq. 21 as printed (ancf/element.py); "assumed-shear" does not lock
 # (ancf/assumed_shear.py; not the paper's).
 ELEMENTS = {
-    "paper": lambda l, b: element.stiffness_matrix(l, b.height, b.width, b.youngs_modulus),
-    assumed_shear.NAME: lambda l, b: assumed_shear.stiffness_matrix(l, b.height, b.width, b.youngs_modulus,
+    "paper": lambda l, b: element.stiffness_matrix(l, b.cross_section, b.youngs_modulus),
+    assumed_shear.NAME: lambda l, b: assumed_shear.stiffness_matrix(l, b.cross_section, b.youngs_modulus,
                                                                     b.poisson_ratio),
 }
 DEFAULT_ELEMENT = "paper"
@@ -146,10 +146,10 @@ def line_matrices(boom: Boom, x: np.ndarray, formulation: str = DEFAULT_ELEMENT)
     b = boom
     stiffness = ELEMENTS[check_element(formulation)]
     K = _assemble([stiffness(l, b) for l in lengths], x.size, N_NODE)
-    m = _assemble([element.scalar_mass(l, b.height, b.width, b.density) for l in lengths], x.size, 4)
+    m = _assemble([element.scalar_mass(l, b.cross_section, b.density) for l in lengths], x.size, 4)
     q = np.zeros(4 * x.size)
     for k, l in enumerate(lengths):
-        q[4 * k:4 * k + 8] += element.scalar_weight(l, b.height, b.width, b.density)
+        q[4 * k:4 * k + 8] += element.scalar_weight(l, b.cross_section, b.density)
     return m, K, q
 
 

@@ -9,7 +9,8 @@ x-z alike), with a the displacement of r_y and u0 the centre line's:
     gamma~(x) = (1 - xi) (a_x + u0_y')_A + xi (a_x + u0_y')_B       (shear tied at the nodes, MITC-like)
     kappa = u0_y'' - gamma~',   eps_xx = u0_x' - y kappa_z - z kappa_y   (the section rotation's curvature)
 
-with the shear energy int kGA gamma~^2 (G = E / (2 (1 + nu)), k Cowper's); everything else keeps
+with the shear energy int kGA gamma~^2 (G = E / (2 (1 + nu)), k Cowper's of the section,
+problem/section.py); everything else keeps
 eq. 18 with mu = 0. 3 x 2 x 2 Gauss points integrate B^T Q B exactly. It tends to Timoshenko's beam
 (reference/beam_theory.py), at first order in the element length because of the force jump at A2.
 
@@ -21,8 +22,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .element import N_ELEM, gauss_box, read_only, shape_functions
-from problem.boom import cowper_shear_coefficient
+from .element import N_ELEM, gauss_element, read_only, shape_functions
+from problem.section import Section
 
 NAME = "assumed-shear"
 SECTION_TERMS = (2, 3, 6, 7)      # s_x's terms in y and z (of r_y, r_z); the others are the centre line's
@@ -61,16 +62,16 @@ def strain_matrix(xi, y, z, l):
     return B.reshape(n, 8, N_ELEM)
 
 
-def elasticity_matrix(E: float, nu: float) -> np.ndarray:
-    """eq. 18 with mu = 0 on the first six rows of strain_matrix, k G on the assumed shear."""
-    kG = cowper_shear_coefficient(nu) * E / (2.0 * (1.0 + nu))
+def elasticity_matrix(E: float, nu: float, section: Section) -> np.ndarray:
+    """eq. 18 with mu = 0 on the first six rows of strain_matrix, k G on the assumed shear (k of the section)."""
+    kG = section.shear_coefficient(nu) * E / (2.0 * (1.0 + nu))
     return np.diag([E, E, E, E / 2, E / 2, E / 2, kG, kG])
 
 
 @lru_cache(maxsize=64)
-def stiffness_matrix(l, h, w, E, nu):
+def stiffness_matrix(l, section: Section, E, nu):
     """Element stiffness matrix, 24 x 24, in the floating frame (in eq. 21's place: int B^T Q B dV)."""
-    xi, y, z, weight = gauss_box(3, 2, l, h, w)
+    xi, y, z, weight = gauss_element(3, 2, l, section)
     B = strain_matrix(xi, y, z, l)
-    K = np.einsum("q,qai,ab,qbj->ij", weight, B, elasticity_matrix(E, nu), B)
+    K = np.einsum("q,qai,ab,qbj->ij", weight, B, elasticity_matrix(E, nu, section), B)
     return read_only(0.5 * (K + K.T))

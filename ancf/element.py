@@ -7,13 +7,17 @@ the section, is r = S e (eq. 10) with S = [s_1 I, ..., s_8 I] (eqs. 3-9): cubic 
 linear in y and z.
 
 All matrices are computed in the floating (rigid boom) frame, where the reference configuration is
-straight, from Gauss rules that are exact for their polynomial integrands (see each function).
+straight, from Gauss rules that are exact for their polynomial integrands (see each function). The
+section is a problem.section.Section: the paper's solid rectangle h x w, or a hollow box, integrated
+rectangle by rectangle over its walls (not in the paper, which has the rectangle only).
 """
 from __future__ import annotations
 
 from functools import lru_cache
 
 import numpy as np
+
+from problem.section import Section
 
 N_NODE = 12      # coordinates per node
 N_ELEM = 24      # coordinates per element
@@ -57,41 +61,46 @@ def _legendre(n):
     return tuple(read_only(a) for a in np.polynomial.legendre.leggauss(n))
 
 
-def gauss_box(n_x, n_yz, l, h, w):
-    """The tensor Gauss-Legendre rule on an element's volume [0, l] x [-h/2, h/2] x [-w/2, w/2]: n_x
-    points along x (exact to degree 2 n_x - 1) times n_yz in y and in z. Returns the points as
-    (xi = x / l, y, z) and their weights (summing to l h w), each flattened to n_x n_yz^2 entries."""
+def gauss_element(n_x, n_yz, l, section: Section):
+    """The Gauss-Legendre rule on an element's volume [0, l] x section: n_x points along x (exact to
+    degree 2 n_x - 1) times, on each rectangle of section.rectangles(), n_yz in y and in z (exact to
+    degree 2 n_yz - 1 in each). Returns the points as (xi = x / l, y, z) and their weights (summing to
+    l A), each flattened to n_x * (n_yz^2 per rectangle) entries, ordered by x first."""
     gx, wx = _legendre(n_x)
     gy, wy = _legendre(n_yz)
-    xi, y, z = np.meshgrid((gx + 1) / 2, gy * h / 2, gy * w / 2, indexing="ij")
-    weight = np.einsum("i,j,k->ijk", wx * l / 2, wy * h / 2, wy * w / 2)
-    return xi.ravel(), y.ravel(), z.ravel(), weight.ravel()
+    parts = []
+    for y0, y1, z0, z1 in section.rectangles():
+        xi, y, z = np.meshgrid((gx + 1) / 2, (y0 + y1) / 2 + gy * (y1 - y0) / 2, (z0 + z1) / 2 + gy * (z1 - z0) / 2,
+                               indexing="ij")
+        weight = np.einsum("i,j,k->ijk", wx * l / 2, wy * (y1 - y0) / 2, wy * (z1 - z0) / 2)
+        parts.append([a.reshape(n_x, -1) for a in (xi, y, z, weight)])
+    return tuple(np.concatenate(a, axis=1).ravel() for a in zip(*parts))
 
 
 @lru_cache(maxsize=64)
-def scalar_mass(l, h, w, rho):
+def scalar_mass(l, section: Section, rho):
     """The 8 x 8 matrix m with M_e = m (x) I_3 (eq. 12: M = int rho S^T S dV).
 
     s_i s_j is of degree 6 in x and 2 in y, z: 4 Gauss points along x (exact to degree 7) and 2 in
     y and z (exact to degree 3) integrate it exactly.
     """
-    xi, y, z, weight = gauss_box(4, 2, l, h, w)
+    xi, y, z, weight = gauss_element(4, 2, l, section)
     s = shape_functions(xi, y, z, l)[0]
     return read_only(rho * np.einsum("q,qi,qj->ij", weight, s, s))
 
 
-def mass_matrix(l, h, w, rho):
+def mass_matrix(l, section: Section, rho):
     """Element mass matrix, 24 x 24 (eq. 12), constant and the same in every frame."""
-    return np.kron(scalar_mass(l, h, w, rho), np.eye(3))
+    return np.kron(scalar_mass(l, section, rho), np.eye(3))
 
 
 @lru_cache(maxsize=64)
-def scalar_weight(l, h, w, rho):
+def scalar_weight(l, section: Section, rho):
     """The 8-vector q with the gravity force Q_g = q (x) g (eq. 25: Q_g = int rho S^T g dV).
 
     s_i is cubic in x and linear in y, z: the mass rule (4 x 2 x 2) is exact.
     """
-    xi, y, z, weight = gauss_box(4, 2, l, h, w)
+    xi, y, z, weight = gauss_element(4, 2, l, section)
     s = shape_functions(xi, y, z, l)[0]
     return read_only(rho * weight @ s)
 
@@ -120,13 +129,13 @@ def elasticity_matrix(E):
 
 
 @lru_cache(maxsize=64)
-def stiffness_matrix(l, h, w, E):
+def stiffness_matrix(l, section: Section, E):
     """Element stiffness matrix, 24 x 24, in the floating frame (eq. 21: K = int B^T Q B dV).
 
     Entries of B are at most quadratic in x and linear in y, z, so B^T Q B is of degree 4 in x and 2
     in y, z: 3 Gauss points along x (exact to degree 5) and 2 in y and z integrate it exactly.
     """
-    xi, y, z, weight = gauss_box(3, 2, l, h, w)
+    xi, y, z, weight = gauss_element(3, 2, l, section)
     B = strain_matrix(xi, y, z, l)
     K = np.einsum("q,qai,ab,qbj->ij", weight, B, elasticity_matrix(E), B)
     return read_only(0.5 * (K + K.T))

@@ -28,18 +28,19 @@ import scipy.sparse as sp
 from . import compiled, element
 from .assembly import BoomModel
 from problem.boom import frame
+from problem.section import Section
 
 PIN_FORCE = slice(4, 7)     # lambda of eqs. 34-36: minus the pin force on A2's r
 
 
 @lru_cache(maxsize=64)
-def _section_products(l: float, h: float, w: float):
+def _section_products(l: float, section: Section):
     """Gauss points xi_q along x (3), G_q = w_q int_A s_,x s_,x^T dA / A (3 x 8 x 8), so that
     k_sigma = sum_q N(x_q) G_q (exact for N linear in x, module doc), and s_,x on the axis (3 x 8)."""
-    xi, y, z, weight = element.gauss_box(3, 2, l, h, w)
-    s_x = element.shape_functions(xi, y, z, l)[1]                   # (12, 8)
-    G = np.einsum("q,qi,qj->qij", weight / (h * w), s_x, s_x).reshape(3, 4, 8, 8).sum(axis=1)
-    xi_x = xi.reshape(3, 4)[:, 0]
+    xi, y, z, weight = element.gauss_element(3, 2, l, section)
+    s_x = element.shape_functions(xi, y, z, l)[1]                   # (3 x section points, 8)
+    G = np.einsum("q,qi,qj->qij", weight / section.area, s_x, s_x).reshape(3, -1, 8, 8).sum(axis=1)
+    xi_x = xi.reshape(3, -1)[:, 0]
     axis = element.shape_functions(xi_x, 0.0, 0.0, l)[1]
     return xi_x, G, axis
 
@@ -63,7 +64,7 @@ def _rule(model: BoomModel) -> _Rule:
         if len(_RULES) >= 64:
             _RULES.pop(next(iter(_RULES)))
         lengths = np.round(np.diff(model.x), 12)
-        parts = [_section_products(l, b.height, b.width) for l in lengths]
+        parts = [_section_products(l, b.cross_section) for l in lengths]
         _RULES[key] = _Rule(x=model.x[:-1, None] + np.array([p[0] for p in parts]) * lengths[:, None],
                             G=np.array([p[1] for p in parts]), axis=np.array([p[2] for p in parts]),
                             nodes=4 * np.arange(lengths.size)[:, None] + np.arange(8))

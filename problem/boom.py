@@ -9,6 +9,9 @@ A variant is read from a TOML file with `load_boom(path)`:
     [boom]
     length = 7.791          # m, neutral axis A1 to tip
     tip_mass = 50.0         # kg
+    section = "box"         # a welded hollow box (problem/section.py); "rectangle", the paper's, by default
+    web_thickness = 0.006   # m, the two walls parallel to the bending plane
+    flange_thickness = 0.01 # m, the two walls normal to the height
 
 Every value is checked; a bad one raises `ProblemError` naming the field and what is allowed.
 """
@@ -21,6 +24,8 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
+
+from problem.section import SHAPES, Section
 
 
 class ProblemError(ValueError):
@@ -36,6 +41,7 @@ MAGNITUDES = {                       # field: (smallest, largest, unit); zero is
     "hinge_offset": (1e-6, 1e6, "m"), "pin_distance": (1e-6, 1e6, "m"),
     "youngs_modulus": (1e3, 1e15, "Pa"), "density": (1e-3, 1e6, "kg/m^3"),
     "gravity": (0.0, 1e4, "m/s^2"), "tip_mass": (0.0, 1e12, "kg"), "bending_moment": (0.0, 1e15, "N m"),
+    "web_thickness": (1e-6, 1e6, "m"), "flange_thickness": (1e-6, 1e6, "m"),
 }
 # Ratios: K's condition. The section's bending stiffness against the through-thickness stiffness of
 # the gradient coordinates r_y, r_z falls as (h / L)^4 (eqs. 13-21): at L/h = 1000 it is 1e-12 and
@@ -65,9 +71,16 @@ class Boom:
     pin_distance: float = 1.791       # |A1 A2|, m: hinge to luffing-cylinder pin (paper's Fig. 3)
     bending_moment: float = 1000.0    # M_B at the section of A2, N m, counter-clockwise about +r3 (eq. 64)
     tip_mass: float = 0.0             # m, kg, lumped at the neutral-axis endpoint
+    section: str = "rectangle"        # the cross-section's shape, SHAPES: the solid h x w, or a hollow box
+    web_thickness: float = 0.0        # t_w, m, box only: the two walls parallel to the bending plane
+    flange_thickness: float = 0.0     # t_f, m, box only: the two walls normal to y
 
     def __post_init__(self):
+        if self.section not in SHAPES:
+            raise ProblemError(f"section must be one of {', '.join(repr(s) for s in SHAPES)}, got {self.section!r}")
         for f in fields(self):
+            if f.name == "section":
+                continue
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ProblemError(f"{f.name} must be a number, got {value!r}")
@@ -88,16 +101,38 @@ class Boom:
             raise ProblemError(
                 f"pin_distance ({self.pin_distance} m) must be shorter than length ({self.length} m): "
                 "A2 lies between the hinge end A1 and the tip")
+        self._check_walls()
 
-    # Section properties (rectangle h x w).
+    def _check_walls(self):
+        walls = ("web_thickness", "flange_thickness")
+        if self.section == "rectangle":
+            given = [name for name in walls if getattr(self, name) != 0.0]
+            if given:
+                raise ProblemError(f"{given[0]} applies to section = \"box\" only; set section = \"box\" "
+                                   "or leave the wall thicknesses out")
+            return
+        for name in walls:
+            if getattr(self, name) <= 0.0:
+                raise ProblemError(f"{name} must be positive for section = \"box\", got {getattr(self, name)!r}")
+        for name, across, size in (("flange_thickness", "height", self.height), ("web_thickness", "width", self.width)):
+            if 2.0 * getattr(self, name) >= size:
+                raise ProblemError(f"the box's walls meet: 2 x {name} ({2.0 * getattr(self, name):g} m) is not less "
+                                   f"than the {across} ({size:g} m); give thinner walls, or section = \"rectangle\"")
+
+    # Section properties (problem/section.py).
+    @property
+    def cross_section(self) -> Section:
+        """The section as one value: the rectangle h x w, or the box with its walls."""
+        return Section(self.height, self.width, self.web_thickness, self.flange_thickness)
+
     @property
     def area(self) -> float:
-        return self.height * self.width
+        return self.cross_section.area
 
     @property
     def second_moment(self) -> float:
-        """I_z = w h^3 / 12, bending in the luffing plane (about local z), m^4."""
-        return self.width * self.height ** 3 / 12.0
+        """I_z = int y^2 dA, bending in the luffing plane (about local z), m^4 (w h^3 / 12 for the rectangle)."""
+        return self.cross_section.second_moment
 
     @property
     def overhang(self) -> float:
@@ -109,11 +144,15 @@ class Boom:
 
 
 
-def cowper_shear_coefficient(nu: float) -> float:
-    """Cowper's shear coefficient of a rectangular section, 10 (1 + nu)/(12 + 11 nu) (G. R. Cowper, "The
-    shear coefficient in Timoshenko's beam theory", J. Appl. Mech. 33 (1966) 335-340, Table 1); 5/6 at
-    nu = 0."""
-    return 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu)
+def boom_record(boom: Boom) -> dict:
+    """The boom's fields as a plain mapping (stored results, cache keys, boom_from_dict reads it back):
+    the wall fields only for a box, so that every record of a rectangular boom is what it was before
+    boxes existed, key for key."""
+    record = dataclasses.asdict(boom)
+    if boom.section == "rectangle":
+        for name in ("section", "web_thickness", "flange_thickness"):
+            del record[name]
+    return record
 
 
 def check_solvable(boom: Boom) -> Boom:

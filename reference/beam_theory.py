@@ -1,6 +1,7 @@
 """Closed-form beam theory for the luffing boom: the third, independent static reference.
 
-Euler-Bernoulli and Timoshenko beams (Cowper's shear coefficient), small deformations, statics at a
+Euler-Bernoulli and Timoshenko beams (Cowper's shear coefficient of the section, the rectangle's or the
+thin-walled box's: problem/section.py), small deformations, statics at a
 fixed boom angle phi in the boom frame (BENCHMARK.md sections 1, 2, 5, 6): the hinge arm A1-O, the pin
 at A2, self-weight, the tip mass and the couple M_B, solved in closed form by the force method (one
 redundant, the hinge's axial force). The derivation: docs/beam_theory.md.
@@ -14,8 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from problem.boom import (PAPER, PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, check_angle,
-                          cowper_shear_coefficient)
+from problem.boom import PAPER, PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError, check_angle
 
 THEORIES = ("euler-bernoulli", "timoshenko")
 
@@ -63,7 +63,7 @@ def section_stiffness(boom: Boom, theory: str, nu: float | None = None,
     nu = boom.poisson_ratio if nu is None else float(nu)
     if not -1.0 < nu < 0.5:
         raise ProblemError(f"nu must lie in (-1, 0.5), got {nu!r}")
-    k = cowper_shear_coefficient(nu) if shear_coefficient is None else float(shear_coefficient)
+    k = boom.cross_section.shear_coefficient(nu) if shear_coefficient is None else float(shear_coefficient)
     if not (k > 0.0 and math.isfinite(k)):
         raise ProblemError(f"shear_coefficient must be a positive number, got {shear_coefficient!r}")
     G = boom.youngs_modulus / (2.0 * (1.0 + nu))

@@ -7,13 +7,12 @@ The campaign keeps its own cache (verify/cache.py) and never reads this one.
 """
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import importlib
 import json
 from pathlib import Path
 
-from problem.boom import Boom
+from problem.boom import Boom, boom_record
 from problem.files import REPORTS, write_json_atomic
 
 CACHE = REPORTS / "cache" / "solid"
@@ -41,7 +40,7 @@ def cached(kind: str, boom: Boom, args: dict, compute, directory: Path = CACHE):
     from mpi4py import MPI
     comm = MPI.COMM_WORLD
     source = b"".join(Path(importlib.import_module(m).__file__).read_bytes() for m in SOURCES)
-    key = hashlib.sha1(json.dumps([kind, dataclasses.asdict(boom), args], sort_keys=True).encode()
+    key = hashlib.sha1(json.dumps([kind, boom_record(boom), args], sort_keys=True).encode()
                        + source).hexdigest()[:16]
     path = Path(directory) / f"{kind}-{args.get('level', '')}-{key}.json"
     data = None

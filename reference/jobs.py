@@ -13,14 +13,13 @@ importing dolfinx; `run` runs a checked job and returns its result, plain JSON-r
 """
 from __future__ import annotations
 
-import dataclasses
 import difflib
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 from problem import luffing
-from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, ProblemError, boom_from_dict, check_angle_deg
+from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, ProblemError, boom_from_dict, boom_record, check_angle_deg
 from meshes.boom_mesh import LEVELS, level_cells
 from reference import SUPPORTS
 
@@ -263,7 +262,7 @@ def _convergence(job, say):
                       "error": {lv: None if math.isnan(e) else e for lv, e in zip(levels, error)},
                       **({"nonlinear": nonlinear[case], "linear_same_level": linear_stiff[case]}
                          if nonlinear else {})})
-    return {"boom": dataclasses.asdict(boom), "campaign_level": job["level"], "levels": levels,
+    return {"boom": boom_record(boom), "campaign_level": job["level"], "levels": levels,
             "support": job["support"], "cases": cases, "runs": [to_json(r) for r in runs],
             "versions": imported_versions(), "nonlinear": to_json(nonlinear) if nonlinear else None}
 
@@ -283,7 +282,7 @@ def _nonlinear(job, say):
     from reference import nonlinear
     out = nonlinear.tip_deflections(job["boom"], job["level"], job["angles_deg"], job["tip_masses"],
                                     job["load_steps"], job["tol"], job["check"])
-    return {"boom": dataclasses.asdict(job["boom"]), **out}
+    return {"boom": boom_record(job["boom"]), **out}
 
 
 def _dynamics(job, say):

@@ -7,7 +7,8 @@ import pytest
 
 from ancf import assumed_shear, dynamics, element, statics
 from ancf.assembly import ELEMENTS, assemble, check_element
-from problem.boom import PAPER, ProblemError, cowper_shear_coefficient
+from problem.boom import PAPER, ProblemError
+from problem.section import Section
 from reference import beam_theory
 from tests.test_element import _rigid_modes
 
@@ -16,7 +17,7 @@ NEW = assumed_shear.NAME
 
 
 def _stiffness(l, h, w):
-    return assumed_shear.stiffness_matrix(l, h, w, E, NU)
+    return assumed_shear.stiffness_matrix(l, Section(h, w), E, NU)
 
 
 @pytest.mark.parametrize("slenderness", [2, 10, 60, 300])
@@ -55,7 +56,7 @@ def _patch(field):
     return np.concatenate(out)
 
 
-@pytest.mark.parametrize("stiffness", [lambda l, h, w: element.stiffness_matrix(l, h, w, E), _stiffness],
+@pytest.mark.parametrize("stiffness", [lambda l, h, w: element.stiffness_matrix(l, Section(h, w), E), _stiffness],
                          ids=["paper", NEW])
 def test_patch_tests_pure_tension_and_pure_bending_are_exact(stiffness):
     h, w = 0.1, 0.08
@@ -97,7 +98,7 @@ def test_it_is_the_cubic_hermite_euler_bernoulli_element_when_shear_is_stiff():
 def _timoshenko(boom, phi):
     """The closed-form Timoshenko beam (reference/beam_theory.py) with this element's k and G."""
     return beam_theory.tip_deflection(boom, phi, "timoshenko", nu=boom.poisson_ratio,
-                                      shear_coefficient=cowper_shear_coefficient(boom.poisson_ratio))
+                                      shear_coefficient=boom.cross_section.shear_coefficient(boom.poisson_ratio))
 
 
 def _discretization_errors(name, boom, phi, node_counts, limit):

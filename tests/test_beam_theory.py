@@ -19,8 +19,7 @@ import numpy as np
 import pytest
 
 from problem.boom import PAPER, ProblemError
-from reference.beam_theory import (cowper_shear_coefficient, deflection_curve, reactions,
-                                   tip_deflection)
+from reference.beam_theory import deflection_curve, reactions, tip_deflection
 
 ANGLES = [math.radians(d) for d in (0.0, 15.0, 30.0, 45.0, 60.0)]
 EI = PAPER.youngs_modulus * PAPER.second_moment
@@ -178,8 +177,9 @@ def test_timoshenko_tends_to_euler_bernoulli_as_shear_stiffness_grows():
 
 
 def test_shear_coefficient_default_and_override():
-    assert cowper_shear_coefficient(0.0) == pytest.approx(5 / 6, rel=1e-15)
-    assert cowper_shear_coefficient(0.3) == pytest.approx(0.850, abs=5e-4)
+    # Cowper 1966, Table 1, rectangle: 10 (1 + nu) / (12 + 11 nu)
+    assert PAPER.cross_section.shear_coefficient(0.0) == pytest.approx(5 / 6, rel=1e-15)
+    assert PAPER.cross_section.shear_coefficient(0.3) == pytest.approx(0.850, abs=5e-4)
     boom = PAPER.with_(tip_mass=50.0)
     assert tip_deflection(boom, 0.3, "timoshenko") == tip_deflection(boom, 0.3, "timoshenko", nu=0.3)
     assert tip_deflection(boom, 0.3, "timoshenko", nu=0.0) == tip_deflection(

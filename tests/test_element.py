@@ -5,8 +5,10 @@ import pytest
 from ancf import element
 from ancf.assembly import line_matrices
 from problem.boom import Boom
+from problem.section import Section
 
 L_E, H, W, RHO, E = 0.7, 0.1, 0.08, 7850.0, 2.1e11
+SECTION = Section(H, W)
 
 # Scalar coordinate vectors (per node: r, r_x, r_y, r_z) of simple fields f(x, y, z):
 ONE = np.array([1, 0, 0, 0, 1, 0, 0, 0.0])             # f = 1
@@ -26,16 +28,16 @@ def test_shape_functions_reproduce_their_fields():
 
 def test_mass_and_first_and_second_moments():
     # Exact integrals of rho over the box [0, l] x [-h/2, h/2] x [-w/2, w/2].
-    m = element.scalar_mass(L_E, H, W, RHO)
+    m = element.scalar_mass(L_E, SECTION, RHO)
     A = H * W
     assert ONE @ m @ ONE == pytest.approx(RHO * A * L_E, rel=1e-13)           # total mass
     assert ONE @ m @ X == pytest.approx(RHO * A * L_E**2 / 2, rel=1e-13)      # centroid at l/2
     assert abs(ONE @ m @ Y) < 1e-12 and abs(ONE @ m @ Z) < 1e-12              # centroid on the axis
     assert X @ m @ X == pytest.approx(RHO * A * L_E**3 / 3, rel=1e-13)
     assert Y @ m @ Y == pytest.approx(RHO * L_E * W * H**3 / 12, rel=1e-13)   # rho l I_z
-    q = element.scalar_weight(L_E, H, W, RHO)
+    q = element.scalar_weight(L_E, SECTION, RHO)
     assert q @ ONE == pytest.approx(RHO * A * L_E, rel=1e-13)
-    M = element.mass_matrix(L_E, H, W, RHO)
+    M = element.mass_matrix(L_E, SECTION, RHO)
     assert np.allclose(M, M.T) and np.linalg.eigvalsh(M).min() > 0
 
 
@@ -56,14 +58,14 @@ def _rigid_modes():
 
 
 def test_rigid_body_motions_give_no_elastic_force():
-    K = element.stiffness_matrix(L_E, H, W, E)
+    K = element.stiffness_matrix(L_E, SECTION, E)
     modes = _rigid_modes()
     assert np.linalg.matrix_rank(modes) == 6
     assert np.abs(K @ modes).max() < 1e-12 * np.abs(K).max()
 
 
 def test_stiffness_symmetric_semidefinite_with_six_zero_eigenvalues():
-    K = element.stiffness_matrix(L_E, H, W, E)
+    K = element.stiffness_matrix(L_E, SECTION, E)
     assert np.array_equal(K, K.T)
     ev = np.linalg.eigvalsh(K) / np.abs(K).max()
     assert ev.min() > -1e-12

@@ -13,7 +13,6 @@ back with `shape_of`). The dynamic campaign and the ANCF convergence study share
 from __future__ import annotations
 
 import base64
-import dataclasses
 import math
 import time
 
@@ -23,7 +22,7 @@ from ancf import dynamics
 
 from problem import luffing
 from ancf.assembly import DEFAULT_ELEMENT, assemble, node_dofs
-from problem.boom import Boom
+from problem.boom import Boom, boom_record
 from ancf.split import check_p
 from ancf.statics import check_method, partitioned_newton, small_deformation_warning, split_iteration, static_newton
 
@@ -166,7 +165,7 @@ def shape_of(run: dict, boom: Boom) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 def dynamic_unit(runner, boom: Boom, n_nodes: int, profile: str, dt: float, t_end: float,
                  keep_shape: bool = False, label: str = "", element: str = DEFAULT_ELEMENT) -> dict:
     """dynamic_run through the campaign's Runner (boom carries the tip mass), labelled."""
-    inputs = {"boom": dataclasses.asdict(boom), "n_nodes": n_nodes, "profile": profile, "dt": dt,
+    inputs = {"boom": boom_record(boom), "n_nodes": n_nodes, "profile": profile, "dt": dt,
               "t_end": t_end, "every": RECORD_EVERY, "shape_every": SHAPE_EVERY if keep_shape else None,
               "element": element}
     label = label or (f"ANCF dynamics N={n_nodes:3d} dt={dt:g} s m={boom.tip_mass:g} kg {profile}"

@@ -9,11 +9,12 @@ and `force` recomputes everything.
 from __future__ import annotations
 
 import concurrent.futures
-import dataclasses
 import time
 from pathlib import Path
 
 from . import solid_process
+from problem.boom import boom_record
+
 from .cache import ResultCache
 from .config import merge_keys, read_campaign_file
 from .provenance import provenance
@@ -94,7 +95,7 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
     finally:
         solid_process.STOPPING.clear()          # every thread has ended: a later campaign may run
     results = {"campaign": {k: v for k, v in c.as_dict().items() if k not in ("boom", "dynamic")}
-               | {"boom": dataclasses.asdict(c.boom)}, **parts,
+               | {"boom": boom_record(c.boom)}, **parts,
                "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
                        "reused": runner.reused, "peak_memory_bytes": _peak_memory(),
                        "slowest_steps": runner.slowest(10)}}

@@ -45,8 +45,8 @@ import numpy as np
 from ancf.assembly import node_positions
 from ancf.constraints import Constraints
 from problem import luffing
-from problem.boom import (PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES, Boom,
-                          cowper_shear_coefficient, frame)
+from problem.boom import (PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES, Boom, ProblemError,
+                          frame)
 
 VERSION = "1.13.6"
 INSTALL = f"pip install exudyn=={VERSION} (or: make benchmark-exudyn)"
@@ -69,12 +69,14 @@ def require_exudyn():
 
 def beam_section(exu, boom: Boom):
     """exu.BeamSection of the h x w rectangle: [EA, GA_y, GA_z, GJ, EI_y, EI_z], rho A, rho J."""
+    if boom.section != "rectangle":
+        raise ProblemError(f"the Exudyn models take a rectangular section only, got section = {boom.section!r}")
     E, G, A = boom.youngs_modulus, boom.youngs_modulus / 2.0, boom.area
     h, w = boom.height, boom.width
     I_y, I_z = h * w ** 3 / 12.0, boom.second_moment          # about local y; about local z (in-plane)
     a, b = max(h, w), min(h, w)
     J = a * b ** 3 * (1 / 3 - 0.21 * b / a * (1 - b ** 4 / (12 * a ** 4)))   # torsion constant of a rectangle
-    k = cowper_shear_coefficient(0.0)
+    k = boom.cross_section.shear_coefficient(0.0)
     s = exu.BeamSection()
     s.stiffnessMatrix = np.diag([E * A, k * G * A, k * G * A, G * J, E * I_y, E * I_z])
     s.massPerLength = boom.density * A

@@ -13,7 +13,6 @@ JIT) is left out unless VERBOSE (the command line's --verbose).
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import json
 import logging
 import os
@@ -23,6 +22,8 @@ import sys
 import tempfile
 import threading
 from pathlib import Path
+
+from problem.boom import boom_record
 
 from .cache import ROOT
 
@@ -155,7 +156,7 @@ def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> d
 def static_units(boom, level: str, support: str, ranks: int) -> dict:
     """The record of one level's five unit load cases (reference/solid.py), from a subprocess."""
     from meshes.boom_mesh import level_cells
-    job = {"kind": "static", "boom": dataclasses.asdict(boom), "level": level, "support": support}
+    job = {"kind": "static", "boom": boom_record(boom), "level": level, "support": support}
     out = run_job(job, ranks, lambda s: None, f"the solid of level {level!r}")
     return {"level": level, "support": support, "unit": out["unit"], "dofs": out["dofs"], "ranks": out["ranks"],
             "seconds": out["wall_time"], "cells": list(level_cells(level, boom)), "mesh": out["mesh"],
@@ -164,7 +165,7 @@ def static_units(boom, level: str, support: str, ranks: int) -> dict:
 
 def modal_units(boom, level: str, masses, count: int, ranks: int, progress) -> dict:
     """The modal data of one level for every tip mass (reference/modal.py), from a subprocess."""
-    job = {"kind": "modal", "boom": dataclasses.asdict(boom), "level": level,
+    job = {"kind": "modal", "boom": boom_record(boom), "level": level,
            "tip_masses": [float(m) for m in masses], "modes": count}
     return run_job(job, ranks, progress, f"the modal solid of level {level!r}")
 
@@ -172,13 +173,13 @@ def modal_units(boom, level: str, masses, count: int, ranks: int, progress) -> d
 def fields_units(boom, level: str, support: str, cases, directory: Path, ranks: int) -> dict:
     """The solid's fields of each (angle_deg, tip_mass) written into `directory` (reference/fields.py),
     and the summary of what was written, from a subprocess."""
-    job = {"kind": "fields", "boom": dataclasses.asdict(boom), "level": level, "support": support,
+    job = {"kind": "fields", "boom": boom_record(boom), "level": level, "support": support,
            "cases": [[float(a), float(m)] for a, m in cases], "directory": str(directory)}
     return run_job(job, ranks, lambda s: None, f"the solid's ParaView fields on level {level!r}")
 
 
 def nonlinear_units(boom, level: str, angles, masses, check: bool, ranks: int) -> dict:
     """The nonlinear solid of one level, every case (reference/nonlinear.py), from a subprocess."""
-    job = {"kind": "nonlinear", "boom": dataclasses.asdict(boom), "level": level,
+    job = {"kind": "nonlinear", "boom": boom_record(boom), "level": level,
            "angles_deg": [float(a) for a in angles], "tip_masses": [float(m) for m in masses], "check": check}
     return run_job(job, ranks, lambda s: None, f"the nonlinear solid of level {level!r}")

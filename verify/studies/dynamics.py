@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from problem import luffing
-from problem.boom import Boom, check_nodes
+from problem.boom import Boom, boom_record, check_nodes
 
 from .. import ancf_cases, dynamic_metrics, metrics, solid_process
 from ..page import Figure, Section, figures_html, md_section_html, papers_figure
@@ -227,7 +227,7 @@ def reference_response(d: DynamicCampaign, boom: Boom, records: list[dict], prof
 
 
 def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
-    boom_inputs = dataclasses.asdict(boom)
+    boom_inputs = boom_record(boom)
     runs = {"ancf": [], "solid": []}
     modal = {}
     K = d.modes

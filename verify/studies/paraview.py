@@ -20,7 +20,6 @@ the cached solid files, numpy and meshio only, and returns what it wrote for the
 """
 from __future__ import annotations
 
-import dataclasses
 import html
 import math
 import re
@@ -30,7 +29,7 @@ import numpy as np
 
 from problem import luffing
 from ancf.assembly import assemble, centre_line
-from problem.boom import Boom, boom_from_dict, frame
+from problem.boom import Boom, boom_from_dict, boom_record, frame
 from ancf.statics import static_newton
 
 from problem.files import atomic_directory
@@ -126,7 +125,7 @@ def collect(c, runner) -> dict | None:
     """The ParaView part of a campaign's results (None without a solid level)."""
     if not c.solid_levels:
         return None
-    boom_inputs = dataclasses.asdict(c.boom)
+    boom_inputs = boom_record(c.boom)
     level = c.solid_levels[-1]                      # the finest: the one the extrapolation leans on
     cases = [[float(a), float(m)] for a, m in c.cases()]
     inputs = {"boom": boom_inputs, "level": level, "support": c.support, "cases": cases}

@@ -7,7 +7,6 @@ same factor about the rigid boom at angle phi and drawn in the fixed frame (hing
 from __future__ import annotations
 
 import base64
-import dataclasses
 import math
 import os
 import subprocess
@@ -18,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ancf.assembly import assemble, centre_line
-from problem.boom import Boom, frame
+from problem.boom import Boom, boom_record, frame
 from ancf.statics import static_newton
 
 from ..cache import code_digest
@@ -52,7 +51,7 @@ def run(c, runner) -> dict:
     a failed drawing is a note, not the campaign's end."""
     if not c.solid_levels:
         return {"render": None}
-    boom_inputs = dataclasses.asdict(c.boom)
+    boom_inputs = boom_record(c.boom)
     case = (max(c.angles_deg) / 2, max(c.tip_masses))
     inputs = {"boom": boom_inputs, "level": c.solid_levels[0], "case": case, "n": c.gated_nodes}
     try:

@@ -18,9 +18,9 @@ No dolfinx import here: the solid runs in subprocesses.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 
+from problem.boom import boom_record
 from reference.convergence import estimate
 
 from .. import metrics, solid_process
@@ -96,7 +96,7 @@ def run(c, runner) -> dict:
 
 def units(c, runner) -> dict:
     """Every unit of the second-order part of campaign c (verify.campaign.Campaign)."""
-    boom_inputs = dataclasses.asdict(c.boom)
+    boom_inputs = boom_record(c.boom)
     ancf_code = code_digest(*ANCF_CODE)
     ancf = []
     for m in c.tip_masses:

@@ -14,7 +14,6 @@ Times are of the run that computed the record (the campaign caches it): figures,
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 
@@ -24,7 +23,7 @@ from ancf import dynamics
 
 from problem import luffing
 from ancf.assembly import assemble
-from problem.boom import check_nodes
+from problem.boom import boom_record, check_nodes
 from ancf.split import check_p
 from ancf.statics import split_iteration, static_newton
 
@@ -158,7 +157,7 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
 def run(c, runner) -> dict:
     if not c.split_study:
         return {"split_study": None}
-    return {"split_study": run_study(c.split_study, c, runner, dataclasses.asdict(c.boom),
+    return {"split_study": run_study(c.split_study, c, runner, boom_record(c.boom),
                                      code_digest("verify.studies.split_iteration"))}
 
 

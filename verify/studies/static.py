@@ -10,13 +10,12 @@ angle and mass, the reference and its own error by reference/convergence.py (ver
 """
 from __future__ import annotations
 
-import dataclasses
 import io
 import csv
 import math
 from pathlib import Path
 
-from problem.boom import ProblemError, boom_from_dict, check_angle_deg, check_nodes
+from problem.boom import ProblemError, boom_from_dict, boom_record, check_angle_deg, check_nodes
 from problem.files import write_text_atomic
 from ancf.split import check_p
 from ancf.statics import check_method
@@ -123,7 +122,7 @@ def _ranks(ref: dict, src: str) -> int:
 
 def run(c, runner) -> dict:
     """Every ANCF case (each element), the solid levels, the second support realization, beam theory."""
-    boom_inputs = dataclasses.asdict(c.boom)
+    boom_inputs = boom_record(c.boom)
     ancf_code, solid_code = code_digest(*ancf_cases.CODE), code_digest(*solid_process.STATIC_CODE)
     ancf = []
     for element in c.elements:
