@@ -8,6 +8,13 @@ parts in proportion to their lengths.
 With `arm=True` the mesh also holds the stiff arm of the "stiff-arm" support (reference/solid.py): a
 block x in [-h, 0], y in [-H, h/2] welded to the A1 end face, whose edge x = 0, y = -H is the hinge O.
 
+A hollow box section (problem/section.py) is meshed as its ring of walls: the section is cut at the
+walls' inner faces into 3 x 3 blocks (2 x 3 in the half model) of which the middle one, the hollow, is
+left out. Each wall has WALL_CELLS cells through its thickness; the webs have an even number of cells
+across their height, so that y = 0 (the neutral axis, the stiff-arm support's pin through the webs) is
+a mesh plane. The stiff arm's block covers the whole end, hollow included: it closes the box like a thick
+end plate.
+
 Physical groups: volumes BOOM and ARM; facets A1 (end face), A2 (interior cross-section), TIP.
 Meshes are cached under meshes/cache/ (or the folder named by the environment variable
 BOOMCHECK_MESH_CACHE), keyed by a hash of everything that shapes them. The key does not hold gmsh's
@@ -26,7 +33,8 @@ from pathlib import Path
 from problem.files import atomic_path
 from problem.boom import PAPER, Boom, ProblemError
 
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 1       # of the rectangle's meshes; a box's parameters carry their own version
+BOX_GENERATOR_VERSION = 1
 CACHE = Path(os.environ.get("BOOMCHECK_MESH_CACHE") or Path(__file__).resolve().parent / "cache")
 
 # A level is a refinement step k of one family of cells defined relative to the boom, so that a level
@@ -39,6 +47,15 @@ CACHE = Path(os.environ.get("BOOMCHECK_MESH_CACHE") or Path(__file__).resolve().
 LEVELS = {"coarse": 1, "paper": 2, "fine": 3}      # level name -> refinement step k
 CELLS_PER_HEIGHT = 2                               # cells across the section height at k = 1
 CELL_ASPECT = 1.19                                 # cell length along the axis / cell height
+# A box at level k: the same family in the plane of each wall (2 k cells across the webs' inner height h -
+# 2 t_f, 2 k times the whole number nearest to (w - 2 t_w) / h across the flanges' inner width, the
+# rectangle's count along the axis) and WALL_CELLS cells through every wall at every level. Through a
+# wall, the Q2 displacement of two cells already holds the walls' membrane and plate-bending states
+# exactly, and a thin wall meshed with 2 k cells through it would cost k^5: at k = 3 the fine level of a
+# crane's box would not fit a 2-core machine. The error of that choice is measured, not assumed: the
+# campaign's wall check ([reference] check_walls) solves one level again with twice the cells through
+# each wall (`wall_cells`).
+WALL_CELLS = 2
 
 # Physical group tags.
 BOOM, ARM = 1, 2
@@ -46,15 +63,29 @@ A1, A2, TIP = 1, 2, 3
 
 
 def level_cells(level: str, boom: Boom | None = None) -> tuple[int, int, int]:
-    """Cell counts (nx, ny, nz) of a named level for `boom` (the paper's boom by default)."""
+    """Cell counts (nx, ny, nz) of a named level for `boom` (the paper's boom by default): along the axis,
+    across the height and across the width (a box: its walls' cells included, `section_cells`)."""
     if level not in LEVELS:
         raise ProblemError(f"unknown mesh level {level!r}; valid levels are {', '.join(LEVELS)}")
     if boom is None:
         boom = PAPER
     k = LEVELS[level]
     nx = max(2, round(CELLS_PER_HEIGHT * boom.length / (CELL_ASPECT * boom.height)))
+    if boom.section == "box":
+        ys, zs = section_cells(level, boom)
+        return k * nx, sum(ys), sum(zs)
     nz = CELLS_PER_HEIGHT * max(1, round(boom.width / boom.height))
     return k * nx, k * CELLS_PER_HEIGHT, k * nz
+
+
+def section_cells(level: str, boom: Boom, wall_cells: int = WALL_CELLS) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """A box's cells across the height (bottom flange, webs, top flange) and across the width (web,
+    flanges between the webs, web) at `level` (the family above)."""
+    k = LEVELS[level]
+    inner_h, inner_w = boom.height - 2 * boom.flange_thickness, boom.width - 2 * boom.web_thickness
+    webs = CELLS_PER_HEIGHT * k * max(1, round(inner_h / boom.height))
+    flanges = CELLS_PER_HEIGHT * k * max(1, round(inner_w / boom.height))
+    return (wall_cells, webs, wall_cells), (wall_cells, flanges, wall_cells)
 
 
 def split_cells(nx: int, boom: Boom) -> tuple[int, int]:
@@ -69,9 +100,18 @@ def arm_cells(ny: int, boom: Boom) -> tuple[int, int]:
     return ny, max(1, math.ceil((boom.hinge_offset - boom.height / 2) / cell))
 
 
-def mesh_parameters(level: str, boom: Boom, arm: bool, half: bool = False) -> dict:
-    """Everything that shapes the mesh file; its hash names the cache entry."""
+def mesh_parameters(level: str, boom: Boom, arm: bool, half: bool = False, wall_cells: int = WALL_CELLS) -> dict:
+    """Everything that shapes the mesh file; its hash names the cache entry. wall_cells: a box's cells
+    through each wall (the wall check's second mesh; a rectangle has none)."""
     nx, ny, nz = level_cells(level, boom)
+    box = boom.section == "box"
+    if not box and wall_cells != WALL_CELLS:
+        raise ProblemError("wall_cells applies to a box section only")
+    if isinstance(wall_cells, bool) or not isinstance(wall_cells, int) or wall_cells < 1:
+        raise ProblemError(f"wall_cells must be a whole number of cells, at least 1, got {wall_cells!r}")
+    if box:
+        ys, zs = section_cells(level, boom, wall_cells)
+        ny, nz = sum(ys), sum(zs)
     if half:
         if arm:
             raise ProblemError("the symmetric half mesh (z >= 0) has no meshed arm")
@@ -83,28 +123,34 @@ def mesh_parameters(level: str, boom: Boom, arm: bool, half: bool = False) -> di
         raise ProblemError(
             f"hinge_offset ({boom.hinge_offset} m) must exceed half the height ({boom.height / 2} m) "
             "for a meshed arm: the hinge O lies below the section")
-    return {"version": GENERATOR_VERSION, "level": level, "cells": [nx, ny, nz],
-            "length": boom.length, "height": boom.height, "width": boom.width,
-            "pin_distance": boom.pin_distance, "hinge_offset": boom.hinge_offset if arm else None,
-            "arm": arm} | ({"half": True} if half else {})
+    params = {"version": GENERATOR_VERSION, "level": level, "cells": [nx, ny, nz],
+              "length": boom.length, "height": boom.height, "width": boom.width,
+              "pin_distance": boom.pin_distance, "hinge_offset": boom.hinge_offset if arm else None,
+              "arm": arm} | ({"half": True} if half else {})
+    if box:
+        params |= {"version": BOX_GENERATOR_VERSION, "section": "box", "web_thickness": boom.web_thickness,
+                   "flange_thickness": boom.flange_thickness, "section_cells": [list(ys), list(zs)]}
+    return params
 
 
-def mesh_file(level: str, boom: Boom, arm: bool = False, half: bool = False) -> Path:
+def mesh_file(level: str, boom: Boom, arm: bool = False, half: bool = False, wall_cells: int = WALL_CELLS) -> Path:
     """Path of the .msh file of `level` for `boom`, generated on rank 0 if it is not cached.
 
     half: only z >= 0 (the level's cells across the width halved), for the symmetric half model of
-    reference/solid.py (every load and support of the rigid-arm boom is symmetric about z = 0)."""
+    reference/solid.py (every load and support of the rigid-arm boom is symmetric about z = 0).
+    wall_cells: a box's cells through each wall (WALL_CELLS; more for the wall check)."""
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD
-    params = mesh_parameters(level, boom, arm, half)
+    params = mesh_parameters(level, boom, arm, half, wall_cells)
     key = hashlib.sha1(json.dumps(params, sort_keys=True).encode()).hexdigest()[:12]
     nx, ny, nz = params["cells"]
-    path = CACHE / f"boom-{level}-{nx}x{ny}x{nz}{'-arm' if arm else ''}{'-half' if half else ''}-{key}.msh"
+    box = "-box" if boom.section == "box" else ""
+    path = CACHE / f"boom-{level}-{nx}x{ny}x{nz}{box}{'-arm' if arm else ''}{'-half' if half else ''}-{key}.msh"
     error = None
     if comm.rank == 0 and not path.exists():
         try:
-            _generate(path, boom, (nx, ny, nz), arm, half)
+            _generate(path, boom, params, arm, half)
         except Exception as err:  # reported on every rank below
             error = f"mesh generation for level {level!r} failed: {err}"
     error = comm.bcast(error, root=0)
@@ -134,34 +180,65 @@ def gmsh_session():
         gmsh.finalize()
 
 
-def _generate(path: Path, boom: Boom, cells: tuple[int, int, int], arm: bool, half: bool = False) -> None:
-    """Build the boxes, fragment them into one conforming model, mesh transfinitely, write atomically."""
-    nx, ny, nz = cells
+def _intervals(breaks, counts):
+    """[(lo, hi, cells), ...] of consecutive breaks."""
+    return [(lo, hi, n) for lo, hi, n in zip(breaks[:-1], breaks[1:], counts)]
+
+
+def _grid(boom: Boom, params: dict, arm: bool, half: bool):
+    """The blocks of the mesh on one grid: the intervals along x, y and z with their cell counts, and the
+    (i, j, k) of the blocks that are material, in the order they are built (the boom's, then the arm's)."""
     L, h, w, x2, H = boom.length, boom.height, boom.width, boom.pin_distance, boom.hinge_offset
+    nx, ny, nz = params["cells"]
     n1, n2 = split_cells(nx, boom)
-    na, nh = arm_cells(ny, boom)
+    xs = _intervals([0.0, x2, L], [n1, n2])
+    if boom.section == "box":
+        (yf, yw, _), (zw, zf, _) = params["section_cells"]
+        tf, tw = boom.flange_thickness, boom.web_thickness
+        ys = _intervals([-h / 2, -h / 2 + tf, h / 2 - tf, h / 2], [yf, yw, yf])
+        zs = (_intervals([0.0, w / 2 - tw, w / 2], [zf // 2, zw]) if half
+              else _intervals([-w / 2, -w / 2 + tw, w / 2 - tw, w / 2], [zw, zf, zw]))
+        hollow = (1, 0 if half else 1)                      # the (y, z) block of the hollow
+    else:
+        ys = _intervals([-h / 2, h / 2], [ny])
+        zs = _intervals([0.0, w / 2] if half else [-w / 2, w / 2], [nz])
+        hollow = None
+    blocks = [(i, j, k) for i in range(len(xs)) for j in range(len(ys)) for k in range(len(zs))
+              if (j, k) != hollow]
+    if arm:                                                  # x in [-h, 0]: over the whole end, then below it
+        na, nh = arm_cells(ny, boom)
+        xs = [(-h, 0.0, na)] + xs
+        blocks = [(i + 1, j, k) for i, j, k in blocks] + [(0, j, k) for j in range(len(ys)) for k in range(len(zs))]
+        ys = ys + [(-H, -h / 2, nh)]
+        blocks += [(0, len(ys) - 1, k) for k in range(len(zs))]
+    return xs, ys, zs, blocks
+
+
+def _generate(path: Path, boom: Boom, params: dict, arm: bool, half: bool = False) -> None:
+    """Build the blocks, fragment them into one conforming model, mesh transfinitely, write atomically."""
+    L, h = boom.length, boom.height
+    xs, ys, zs, blocks = _grid(boom, params, arm, half)
+    box = boom.section == "box"
     with gmsh_session() as gmsh:
         gmsh.model.add("boom")
         occ = gmsh.model.occ
-        z0, wz = (0.0, w / 2) if half else (-w / 2, w)          # the width spanned: z0 .. z0 + wz
-        boxes = [occ.addBox(0, -h / 2, z0, x2, h, wz), occ.addBox(x2, -h / 2, z0, L - x2, h, wz)]
-        if arm:
-            boxes += [occ.addBox(-h, -h / 2, -w / 2, h, h, w), occ.addBox(-h, -H, -w / 2, h, H - h / 2, w)]
-        occ.fragment([(3, boxes[0])], [(3, b) for b in boxes[1:]])
+        tags = [occ.addBox(xs[i][0], ys[j][0], zs[k][0], xs[i][1] - xs[i][0], ys[j][1] - ys[j][0],
+                           zs[k][1] - zs[k][0]) for i, j, k in blocks]
+        occ.fragment([(3, tags[0])], [(3, t) for t in tags[1:]])
         occ.synchronize()
         model = gmsh.model
+        eps = 1e-6 * L
+
+        def cells_in(intervals, centre):
+            return next(n for lo, hi, n in intervals if lo - eps <= centre <= hi + eps)
 
         def cells_along(curve):
-            """Transfinite count of a straight curve, classified by its largest extent and position."""
+            """Transfinite count of a straight curve: the cells of the grid interval it spans."""
             x0, y0, z0, x1, y1, z1 = model.getBoundingBox(1, curve)
             extent = [x1 - x0, y1 - y0, z1 - z0]
             axis = extent.index(max(extent))
-            if axis == 0:
-                xm = 0.5 * (x0 + x1)
-                return na if xm < 0 else (n1 if xm < x2 else n2)
-            if axis == 1:
-                return nh if 0.5 * (y0 + y1) < -h / 2 else ny
-            return nz
+            centre = 0.5 * ([x0, y0, z0][axis] + [x1, y1, z1][axis])
+            return cells_in((xs, ys, zs)[axis], centre)
 
         for _, curve in model.getEntities(1):
             model.mesh.setTransfiniteCurve(curve, cells_along(curve) + 1)
@@ -171,21 +248,31 @@ def _generate(path: Path, boom: Boom, cells: tuple[int, int, int], arm: bool, ha
         for _, volume in model.getEntities(3):
             model.mesh.setTransfiniteVolume(volume)
 
+        y_low, y_high = min(lo for lo, _, _ in ys), max(hi for _, hi, _ in ys)
+        z_low, z_high = zs[0][0], zs[-1][1]
+
         def volumes_in(xmin, xmax):
-            eps = 1e-6 * L
             return [t for _, t in model.getEntitiesInBoundingBox(
-                xmin - eps, -H - eps, z0 - eps, xmax + eps, h / 2 + eps, z0 + wz + eps, 3)]
+                xmin - eps, y_low - eps, z_low - eps, xmax + eps, y_high + eps, z_high + eps, 3)]
+
+        def in_walls(surface):
+            """A face of the section x = const lies in the walls, not across the hollow (the arm's end plate
+            closes the hollow at x = 0)."""
+            if not box:
+                return True
+            _, y0, z0, _, y1, z1 = model.getBoundingBox(2, surface)
+            yc, zc = 0.5 * (y0 + y1), 0.5 * (z0 + z1)
+            return not (abs(yc) < h / 2 - boom.flange_thickness and abs(zc) < boom.width / 2 - boom.web_thickness)
 
         def section_at(x):
             """Facets of the boom section x = const (the arm's face below it is not included)."""
-            eps = 1e-6 * L
             return [t for _, t in model.getEntitiesInBoundingBox(
-                x - eps, -h / 2 - eps, z0 - eps, x + eps, h / 2 + eps, z0 + wz + eps, 2)]
+                x - eps, -h / 2 - eps, z_low - eps, x + eps, h / 2 + eps, z_high + eps, 2) if in_walls(t)]
 
         model.addPhysicalGroup(3, volumes_in(0, L), BOOM)
         if arm:
             model.addPhysicalGroup(3, volumes_in(-h, 0), ARM)
-        for tag, x in ((A1, 0.0), (A2, x2), (TIP, L)):
+        for tag, x in ((A1, 0.0), (A2, boom.pin_distance), (TIP, L)):
             model.addPhysicalGroup(2, section_at(x), tag)
 
         gmsh.option.setNumber("Mesh.ElementOrder", 2)

@@ -102,24 +102,6 @@ def mass_parts_ufl(model):
     return m, 1.0 / boom.area * ufl.inner(u, v) * model.ds(TIP)
 
 
-def point_functional(model: Model, component: int = 1) -> PETSc.Vec:
-    """c with c . u = u_component at the tip point (L, 0, 0) for every u of the Q2 space."""
-    V = model.V
-    c = fenicsx.new_vector(V)
-    c.set(0.0)
-    f = fem.Function(V)                               # collective: on every rank
-    if model.tip_cell:
-        cell = model.tip_cell[0]
-        with c.localForm() as local:
-            for node in V.dofmap.cell_dofs(cell):
-                dof = 3 * node + component
-                f.x.array[:] = 0.0
-                f.x.array[dof] = 1.0
-                local.array[dof] = f.eval(model.tip_point, [cell]).reshape(-1)[component]
-    c.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-    return c
-
-
 class _ShiftInvert:
     """PETSc shell: y = K_s^{-1} M x."""
 
@@ -148,7 +130,7 @@ class ModalModel:
         self.n_local = self._x.getLocalSize()
         self.r = hinge_vector(model)
         self.unit = {name: load_vector(model, load).array_r.copy() for name, load in unit_loads(boom).items()}
-        self.c = point_functional(model)
+        self.c = model.tip_functional()
         z = self.stiffness.new_vector()
         self.stiffness.solve(self.c, z)
         self.z = z.array_r.copy()

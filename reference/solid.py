@@ -19,7 +19,16 @@ The problem is linear in the loads, so w(phi, m) is a combination of five unit c
 
     w = sin(phi) w_gx + cos(phi) w_gy + m (sin(phi) w_tx + cos(phi) w_ty) + w_M,
 
-with w the tip deflection: u_y at the neutral-axis endpoint (L, 0, 0) (BENCHMARK.md sec. 5).
+with w the tip deflection: u_y at the neutral-axis endpoint (L, 0, 0) (BENCHMARK.md sec. 5). A hollow
+box has no material there: its w is the mean u_y over the tip section (the displacement of the
+section's centroid that a beam's w stands for; not in the paper, whose section is solid).
+
+A box (problem/section.py) is its ring of walls (meshes/boom_mesh.py), and every support acts on that
+ring: "rigid-arm" makes the A1 end move as one rigid section with the arm (a rigid end plate welded to
+the box) and pins A2 by the mean displacement of its ring section (the pin force spread over the walls
+in proportion to their area); "stiff-arm" welds its meshed arm over the whole A1 end (a thick end plate)
+and pins A2 on the line x = |A1A2|, y = 0 of the two webs (a pin through the webs). The campaign's
+support check measures how much the two differ.
 
 The admissible space is that of the supports (the ANCF constraints of BENCHMARK.md sec. 2), all of
 them realized in reference/supports.py: "rigid-arm" (the default: the A1 face moves with a rigid arm
@@ -178,13 +187,18 @@ class Model:
         self.l_form = fem.form(self.l_ufl)
         self.check_sections()
 
-        # The tip point (L, 0, 0): the cell that holds it, on the rank that owns that cell.
-        point = np.array([[boom.length, 0.0, 0.0]])
-        cells = fenicsx.colliding_cells(msh, point)
-        owned = [c for c in cells.links(0) if c < msh.topology.index_map(3).size_local]
-        self.tip_point, self.tip_cell = point, owned[:1]
-        if self.comm.allreduce(len(self.tip_cell), op=MPI.SUM) == 0:
-            raise ProblemError(f"the tip point {point[0]} is not in the mesh of level {level!r}")
+        # The tip: the point (L, 0, 0) and the cell that holds it, on the rank that owns that cell; a box's
+        # w is the mean u_y over the tip section instead (module doc).
+        self.tip_mean = boom.section == "box"
+        self.tip_share = 0.5 if half else 1.0
+        self.tip_point, self.tip_cell = None, []
+        if not self.tip_mean:
+            point = np.array([[boom.length, 0.0, 0.0]])
+            cells = fenicsx.colliding_cells(msh, point)
+            owned = [c for c in cells.links(0) if c < msh.topology.index_map(3).size_local]
+            self.tip_point, self.tip_cell = point, owned[:1]
+            if self.comm.allreduce(len(self.tip_cell), op=MPI.SUM) == 0:
+                raise ProblemError(f"the tip point {point[0]} is not in the mesh of level {level!r}")
 
     def scalar(self, expr) -> float:
         """A scalar form, summed over the ranks."""
@@ -210,11 +224,34 @@ class Model:
         self.tip.value[:] = load.tip
         self.moment.value = load.moment
 
-    def tip_deflection(self, u) -> float:
-        """w = u_y at (L, 0, 0), from the rank that owns the tip cell."""
-        value = u.eval(self.tip_point, self.tip_cell).reshape(-1)[1] if self.tip_cell else 0.0
+    def tip_deflection(self, u, component: int = 1) -> float:
+        """w = u_y (or another component) at (L, 0, 0), from the rank that owns the tip cell; a box's: the
+        mean over the tip section."""
+        if self.tip_mean:
+            return self.scalar(u[component] / (self.tip_share * self.boom.area) * self.ds(TIP))
+        value = u.eval(self.tip_point, self.tip_cell).reshape(-1)[component] if self.tip_cell else 0.0
         found = self.comm.allgather(bool(self.tip_cell))
         return self.comm.bcast(value, root=found.index(True))
+
+    def tip_functional(self, component: int = 1) -> PETSc.Vec:
+        """c with c . u = tip_deflection(u, component) for every u of the Q2 space."""
+        V = self.V
+        if self.tip_mean:
+            v = ufl.TestFunction(V)
+            return fenicsx.assemble_vector(fem.form(v[component] / (self.tip_share * self.boom.area) * self.ds(TIP)))
+        c = fenicsx.new_vector(V)
+        c.set(0.0)
+        f = fem.Function(V)                               # collective: on every rank
+        if self.tip_cell:
+            cell = self.tip_cell[0]
+            with c.localForm() as local:
+                for node in V.dofmap.cell_dofs(cell):
+                    dof = 3 * node + component
+                    f.x.array[:] = 0.0
+                    f.x.array[dof] = 1.0
+                    local.array[dof] = f.eval(self.tip_point, [cell]).reshape(-1)[component]
+        c.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        return c
 
 
 # --- The forms -------------------------------------------------------------------------------------

@@ -154,14 +154,10 @@ class DynamicSolid:
                 - 2.0 * phi_dot * self.cross_ez(v))
 
     def tip_deflection(self, u: np.ndarray, component: int = 1) -> float:
-        """u_y (or another component) at the neutral-axis tip point (L, 0, 0)."""
+        """u_y (or another component) at the neutral-axis tip point (L, 0, 0) (a box: over its tip section)."""
         fenicsx.petsc_vector(self.u_fun).array[:] = u
         self.u_fun.x.scatter_forward()
-        model = self.model
-        value = (self.u_fun.eval(model.tip_point, model.tip_cell).reshape(-1)[component]
-                                 if model.tip_cell else 0.0)
-        found = self.comm.allgather(bool(model.tip_cell))
-        return self.comm.bcast(value, root=found.index(True))
+        return self.model.tip_deflection(self.u_fun, component)
 
     def point_values(self, u: np.ndarray, points: np.ndarray) -> np.ndarray:
         """u at points (n x 3, boom frame), each from the rank that owns its cell (for checks)."""

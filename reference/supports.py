@@ -7,7 +7,8 @@ place where those supports become linear algebra.
 
 "rigid-arm" (the default, reference/solid.py): the A1 face moves with a rigid, massless arm hinged at
 O = (0, -H, 0), u = theta e_z x (X - O) = (-theta (y + H), 0, 0) on x = 0 with theta free; the A2
-section is pinned by its mean displacement, G_x . u = G_y . u = 0 (G_i . u: the mean of u_i over A2).
+section is pinned by its mean displacement, G_x . u = G_y . u = 0 (G_i . u: the mean of u_i over A2;
+a box's G_y over its webs, `pin_functionals`).
 Realized exactly by superposition on the problem clamped at A1 (B_c: B with u = 0 on A1):
 
     u = u_c + theta u_theta + F_x u_Gx + F_y u_Gy,     B_c u_c = b,
@@ -136,12 +137,19 @@ def arm_rotation(model) -> fem.Function:
 
 
 def pin_functionals(model) -> list[PETSc.Vec]:
-    """G_x, G_y: G_i . u is the mean of u_i over the A2 section (1 N spread uniformly over it)."""
+    """G_x, G_y: G_x . u is the mean of u_x over the A2 section (1 N spread uniformly over it), G_y . u
+    the mean of u_y over the part of it that carries the section's shear: the whole rectangle, or a
+    box's two webs over their full height, |z| >= w/2 - t_w (a pin through the webs: the vertical pin
+    force enters the box where its shear flows, not as a transverse load on its flanges)."""
+    boom = model.boom
     v = ufl.TestFunction(model.V)
-    out = []
-    for i in (0, 1):
-        out.append(fenicsx.assemble_vector(fem.form(v("+")[i] / model.boom.area * model.dS(A2))))
-    return out
+    mean = [v("+")[i] / boom.area for i in (0, 1)]
+    if boom.section == "box":
+        z = ufl.SpatialCoordinate(model.mesh)[2]
+        inner = boom.width / 2 - boom.web_thickness - 1e-9 * boom.width       # the webs' inner faces
+        webs = ufl.conditional(ufl.ge(abs(z("+")), inner), 1.0, 0.0)
+        mean[1] = webs * v("+")[1] / (2 * boom.web_thickness * boom.height)
+    return [fenicsx.assemble_vector(fem.form(m * model.dS(A2))) for m in mean]
 
 
 class Supported:
