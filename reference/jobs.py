@@ -20,7 +20,7 @@ from pathlib import Path
 
 from problem import luffing
 from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, ProblemError, boom_from_dict, boom_record, check_angle_deg
-from meshes.boom_mesh import LEVELS, level_cells
+from meshes.boom_mesh import LEVELS, WALL_CELLS, level_cells
 from reference import SUPPORTS
 
 COMMON = ("kind", "boom", "output")
@@ -138,7 +138,8 @@ KINDS = {
     "static": Kind("w of the five unit load cases of one level and of the static cases combined from them "
                    "(reference/solid.py); the campaign's static unit",
                    {"level": ("paper", _level), "support": ("rigid-arm", _support),
-                    "angles_deg": (PAPER_ANGLES, _angles), "tip_masses": (PAPER_MASSES, _masses)}),
+                    "angles_deg": (PAPER_ANGLES, _angles), "tip_masses": (PAPER_MASSES, _masses),
+                    "wall_cells": (WALL_CELLS, _whole(1))}),     # a box's cells through each wall
     "convergence": Kind("the static cases on several levels, their Richardson value and each level's error "
                         "(reference/convergence.py), and the stiff-arm nonlinear solid on one level beside its "
                         "linear one; results kept in reports/cache/solid (reference/cache.py)",
@@ -224,7 +225,8 @@ def _static(job, say):
     from reference import solid
     from reference.cache import to_json
     from reference.versions import imported_versions
-    r = solid.static_tip_deflections(job["boom"], job["level"], job["angles_deg"], job["tip_masses"], job["support"])
+    r = solid.static_tip_deflections(job["boom"], job["level"], job["angles_deg"], job["tip_masses"], job["support"],
+                                     job["wall_cells"])
     return {**to_json(r), "versions": imported_versions()}
 
 

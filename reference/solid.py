@@ -55,7 +55,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError
-from meshes.boom_mesh import A2, ARM, BOOM, TIP, level_cells, mesh_file
+from meshes.boom_mesh import A2, ARM, BOOM, TIP, WALL_CELLS, level_cells, mesh_file
 from reference import HALF_SUPPORTS, SUPPORTS, fenicsx, supports
 from reference.load_cases import check_cases, combine
 from reference.supports import Supported
@@ -143,9 +143,10 @@ class Model:
     traction of M_B carries M_B / 2 (check_sections); the response is the full model's. Its modes are
     the symmetric (in-plane) ones only: the antisymmetric ones are not excited by symmetric loads."""
 
-    def __init__(self, boom: Boom, level: str, support: str, half: bool | None = None):
+    def __init__(self, boom: Boom, level: str, support: str, half: bool | None = None,
+                 wall_cells: int = WALL_CELLS):
         """half: None (the default) for the half model exactly where the support is symmetric
-        (HALF_SUPPORTS); False meshes the whole section."""
+        (HALF_SUPPORTS); False meshes the whole section. wall_cells: a box's cells through each wall."""
         if support not in SUPPORTS:
             raise ProblemError(f"unknown support {support!r}; valid supports are {', '.join(SUPPORTS)}")
         half = support in HALF_SUPPORTS if half is None else half
@@ -154,7 +155,7 @@ class Model:
         self.boom, self.level, self.support, self.half = boom, level, support, half
 
         # The mesh
-        self.mesh_path = mesh_file(level, boom, arm=support == "stiff-arm", half=half)
+        self.mesh_path = mesh_file(level, boom, arm=support == "stiff-arm", half=half, wall_cells=wall_cells)
         self.mesh, cell_tags, facet_tags = read_mesh(self.mesh_path)
         msh = self.mesh
         self.comm = msh.comm
@@ -293,8 +294,9 @@ class LinearSolid:
 class StaticSolver:
     """Tip deflection of any load, with the supports of the model applied (`half` as for Model)."""
 
-    def __init__(self, boom: Boom, level: str, support: str, half: bool | None = None):
-        self.model = Model(boom, level, support, half=half)
+    def __init__(self, boom: Boom, level: str, support: str, half: bool | None = None,
+                 wall_cells: int = WALL_CELLS):
+        self.model = Model(boom, level, support, half=half, wall_cells=wall_cells)
         self.solid = LinearSolid(self.model)
 
     def response(self, load: Load) -> float:
@@ -319,21 +321,24 @@ class TipDeflections:
         return self.deflections[case]
 
 
-def unit_tip_deflections(boom: Boom, level: str, support: str = "rigid-arm") -> TipDeflections:
-    """w of the five unit cases (UNIT_CASES) of one level and support; `deflections` is empty."""
+def unit_tip_deflections(boom: Boom, level: str, support: str = "rigid-arm",
+                         wall_cells: int = WALL_CELLS) -> TipDeflections:
+    """w of the five unit cases (UNIT_CASES) of one level and support; `deflections` is empty.
+    wall_cells: a box's cells through each wall (more than WALL_CELLS: the campaign's wall check)."""
     level_cells(level)
     start = time.perf_counter()
-    solver = StaticSolver(boom, level, support)
+    solver = StaticSolver(boom, level, support, wall_cells=wall_cells)
     unit = {name: solver.response(load) for name, load in unit_loads(boom).items()}
     return TipDeflections(level, support, {}, solver.model.dofs, MPI.COMM_WORLD.size,
                           time.perf_counter() - start, unit, solver.model.mesh_path.name)
 
 
 def static_tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DEG,
-                           tip_masses=PAPER_TIP_MASSES, support: str = "rigid-arm") -> TipDeflections:
+                           tip_masses=PAPER_TIP_MASSES, support: str = "rigid-arm",
+                           wall_cells: int = WALL_CELLS) -> TipDeflections:
     """Linear tip deflection w (m) for every angle (degrees) and tip mass (kg), one factorization."""
     angles, masses = check_cases(angles_deg, tip_masses)
-    units = unit_tip_deflections(boom, level, support)
+    units = unit_tip_deflections(boom, level, support, wall_cells)
     cases = {(a, m): combine(units.unit, a, m) for a in angles for m in masses}
     return dataclasses.replace(units, deflections=cases)
 

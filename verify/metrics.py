@@ -74,9 +74,11 @@ def comparison(results: dict, element: str | None = None) -> list[dict]:
     return rows
 
 
-def support_difference(results: dict) -> dict | None:
-    """(angle, mass) -> relative difference of the two support realizations on the check level."""
-    check = results.get("support_check")
+def check_difference(results: dict, key: str) -> dict | None:
+    """(angle, mass) -> relative difference of a check's solid (results[key]: "support_check", the second
+    realization of the supports; "wall_check", a box with more cells through each wall) from the level it
+    checks."""
+    check = results.get(key)
     if not check:
         return None
     main = results["solid_levels"][check["level"]]

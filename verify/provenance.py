@@ -23,7 +23,8 @@ def _git() -> str:
 
 
 def _solid_records(results: dict) -> list[dict]:
-    records = list(results["solid_levels"].values()) + [results.get("support_check") or {}]
+    records = list(results["solid_levels"].values()) + [results.get("support_check") or {},
+                                                        results.get("wall_check") or {}]
     dyn = results.get("dynamic") or {}
     records += list(dyn.get("modal", {}).values())
     return [r for r in records if r]

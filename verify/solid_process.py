@@ -153,14 +153,16 @@ def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> d
         return json.loads(out.read_text())
 
 
-def static_units(boom, level: str, support: str, ranks: int) -> dict:
-    """The record of one level's five unit load cases (reference/solid.py), from a subprocess."""
+def static_units(boom, level: str, support: str, ranks: int, wall_cells: int | None = None) -> dict:
+    """The record of one level's five unit load cases (reference/solid.py), from a subprocess; wall_cells:
+    a box's cells through each wall, when not the level's own (the wall check)."""
     from meshes.boom_mesh import level_cells
     job = {"kind": "static", "boom": boom_record(boom), "level": level, "support": support}
+    job |= {"wall_cells": wall_cells} if wall_cells is not None else {}
     out = run_job(job, ranks, lambda s: None, f"the solid of level {level!r}")
     return {"level": level, "support": support, "unit": out["unit"], "dofs": out["dofs"], "ranks": out["ranks"],
             "seconds": out["wall_time"], "cells": list(level_cells(level, boom)), "mesh": out["mesh"],
-            "versions": out.get("versions", {})}
+            "versions": out.get("versions", {})} | ({"wall_cells": wall_cells} if wall_cells is not None else {})
 
 
 def modal_units(boom, level: str, masses, count: int, ranks: int, progress) -> dict:

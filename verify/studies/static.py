@@ -21,6 +21,7 @@ from ancf.split import check_p
 from ancf.statics import check_method
 from reference import beam_theory
 from reference.convergence import RULES
+from meshes.boom_mesh import WALL_CELLS
 
 from .. import ancf_cases, metrics, solid_process
 from ..cache import code_digest
@@ -35,9 +36,9 @@ SIDE = "solid"          # its units run one after another beside the ANCF-side s
 # The keys it reads, by table (the campaign file's schema is the union of every study's KEYS).
 KEYS = {"campaign": ("name", "title"), "boom": None,         # problem.boom.boom_from_dict knows its fields
         "static": ("angles_deg", "tip_masses", "node_counts", "elements", "method", "p", "split_p"),
-        "reference": ("solid_levels", "support", "check_support", "judged_by", "ranks"),
+        "reference": ("solid_levels", "support", "check_support", "check_walls", "judged_by", "ranks"),
         "acceptance": ("gated_nodes", "tolerance", "reference_error_target", "support_target"),
-        "quick": ("angles_deg", "tip_masses", "node_counts", "solid_levels", "check_support")}
+        "quick": ("angles_deg", "tip_masses", "node_counts", "solid_levels", "check_support", "check_walls")}
 
 # The paper's figures (Han et al. 2018) that the static figures reproduce: tip mass (kg) -> its figure.
 PAPER_STATIC_FIGURES = {0.0: 4, 50.0: 5}
@@ -47,14 +48,14 @@ PAPER_STATIC_FIGURES = {0.0: 4, 50.0: 5}
 
 def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     """The campaign's core fields from [campaign], [boom], [static], [reference] and [acceptance]; with
-    quick, [quick]'s angles_deg, tip_masses, node_counts, solid_levels and check_support over them."""
+    quick, [quick]'s angles_deg, tip_masses, node_counts, solid_levels, check_support and check_walls over them."""
     head, static = data.get("campaign", {}), dict(data.get("static", {}))
     ref, acc = dict(data.get("reference", {})), data.get("acceptance", {})
     if quick:
         overrides = data.get("quick", {})
         for key in ("angles_deg", "tip_masses", "node_counts"):
             static.update({key: overrides[key]} if key in overrides else {})
-        for key in ("solid_levels", "check_support"):
+        for key in ("solid_levels", "check_support", "check_walls"):
             ref.update({key: overrides[key]} if key in overrides else {})
     try:
         boom = boom_from_dict(data.get("boom", {}), source=src)
@@ -97,12 +98,18 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
         if not isinstance(value, str) or value not in allowed:
             raise CampaignError(f"{src}: [reference] {key} must be one of {', '.join(repr(a) for a in allowed)}, "
                                 f"got {value!r}")
+    check_walls = ref.get("check_walls", False)
+    if not isinstance(check_walls, bool):
+        raise CampaignError(f"{src}: [reference] check_walls must be true or false, got {check_walls!r}")
+    if check_walls and boom.section != "box":
+        raise CampaignError(f"{src}: [reference] check_walls = true needs [boom] section = \"box\" (it solves a level "
+                            "again with more cells through each wall; a solid rectangle has no walls)")
     name = slug(head.get("name", Path(src).stem), src)
     return {"name": name + ("-quick" if quick else ""), "title": text(head.get("title", Path(src).stem), src,
                                                                       "[campaign] title"),
             "source": src, "boom": boom, "angles_deg": angles, "tip_masses": masses, "node_counts": node_counts,
             "method": method, "p": p, "solid_levels": solid_levels, "support": support,
-            "check_support": check_support, "judged_by": judged_by, "gated_nodes": gated,
+            "check_support": check_support, "check_walls": check_walls, "judged_by": judged_by, "gated_nodes": gated,
             "tolerance": fraction(acc, "tolerance", src, 0.01, "[acceptance]"),
             "reference_error_target": fraction(acc, "reference_error_target", src, 0.001, "[acceptance]"),
             "support_target": fraction(acc, "support_target", src, 0.001, "[acceptance]"),
@@ -140,19 +147,26 @@ def run(c, runner) -> dict:
         inputs = {"boom": boom_inputs, "level": level, "support": c.support}
         solid_levels[level] = runner(f"solid {level} ({c.support})", "solid-units", inputs, solid_code,
                                      lambda: solid_process.static_units(c.boom, level, c.support, c.ranks))
-    support_check = None
-    if c.check_support and c.solid_levels:
-        level = "paper" if "paper" in c.solid_levels else c.solid_levels[-1]
-        inputs = {"boom": boom_inputs, "level": level, "support": c.check_support}
-        support_check = runner(f"solid {level} ({c.check_support})", "solid-units", inputs, solid_code,
-                               lambda: solid_process.static_units(c.boom, level, c.check_support, c.ranks))
+    support_check = wall_check = None
+    check_level = "paper" if "paper" in c.solid_levels else (c.solid_levels or [None])[-1]
+    if c.check_support and check_level:
+        inputs = {"boom": boom_inputs, "level": check_level, "support": c.check_support}
+        support_check = runner(f"solid {check_level} ({c.check_support})", "solid-units", inputs, solid_code,
+                               lambda: solid_process.static_units(c.boom, check_level, c.check_support, c.ranks))
+    if c.check_walls and check_level:
+        walls = 2 * WALL_CELLS
+        inputs = {"boom": boom_inputs, "level": check_level, "support": c.support, "wall_cells": walls}
+        wall_check = runner(f"solid {check_level} ({c.support}, {walls} cells through each wall)", "solid-units",
+                            inputs, solid_code,
+                            lambda: solid_process.static_units(c.boom, check_level, c.support, c.ranks, walls))
     beam = [{"angle_deg": a, "tip_mass": m,
              "euler_bernoulli": beam_theory.tip_deflection(c.boom.with_(tip_mass=m), math.radians(a)),
              "timoshenko": beam_theory.tip_deflection(c.boom.with_(tip_mass=m), math.radians(a), "timoshenko"),
              "timoshenko_ancf": beam_theory.tip_deflection(c.boom.with_(tip_mass=m), math.radians(a),
                                                            "timoshenko", nu=0.0, shear_coefficient=1.0)}
             for a, m in c.cases()]
-    return {"ancf": ancf, "solid_levels": solid_levels, "support_check": support_check, "beam_theory": beam,
+    return {"ancf": ancf, "solid_levels": solid_levels, "support_check": support_check, "wall_check": wall_check,
+            "beam_theory": beam,
             "code": {"ancf": ancf_code, "solid": solid_code}}
 
 
@@ -185,10 +199,15 @@ def judge(results: dict) -> dict:
     if not reference:
         notes.append("No solid level: the cases are compared with Timoshenko beam theory, whose own error is "
                      "not estimated, so they are not judged.")
-    supports = metrics.support_difference(results)
+    supports = metrics.check_difference(results, "support_check")
     if supports and max(supports.values()) >= c["support_target"]:
         notes.append(f"The two realizations of the supports differ by up to {pct(max(supports.values()))}, above "
                      f"their target {100 * c['support_target']:g} %.")
+    walls = metrics.check_difference(results, "wall_check")
+    if walls and max(walls.values()) >= c["reference_error_target"]:
+        notes.append(f"Twice the cells through each wall move the reference by up to {pct(max(walls.values()))}, above "
+                     f"the target of its own error {100 * c['reference_error_target']:g} %: the levels' "
+                     f"{WALL_CELLS} cells through the walls are not enough.")
     errors = [v["error"] for v in reference if not math.isnan(v["error"])]
     worst = max(errors, default=math.nan)
     if errors and worst >= c["reference_error_target"]:
@@ -210,7 +229,8 @@ def section(results: dict, verdict: dict, out: Path) -> Section:
     c, static = results["campaign"], verdict["static"]
     rows = static["rows"]
     ref = {(r["angle_deg"], r["tip_mass"]): r for r in static["reference"]}
-    supports, gaps = metrics.support_difference(results), metrics.nonlinear_gap(results)
+    supports, gaps = metrics.check_difference(results, "support_check"), metrics.nonlinear_gap(results)
+    walls = metrics.check_difference(results, "wall_check")
     figures = [Figure(f"deflection_m{m:g}.png", figure_deflection_vs_angle(rows, m), _deflection_caption(results, m))
                for m in c["tip_masses"]]
     from .elements import figure_error_vs_nodes
@@ -238,14 +258,18 @@ def section(results: dict, verdict: dict, out: Path) -> Section:
         + (f", largest difference {100 * max(supports.values()):.4f} % (target {100 * c['support_target']:g} %)."
            if supports else "."),
     ]
+    if walls:
+        facts.append(f"Walls: {WALL_CELLS} cells through each wall on every level; with {2 * WALL_CELLS} on level "
+                     f"{results['wall_check']['level']} w moves by up to {100 * max(walls.values()):.4f} % (against the "
+                     f"reference's own error target {100 * c['reference_error_target']:g} %).")
     md = [f"## Acceptance: N = {c['gated_nodes']} against the reference (tolerance {100 * c['tolerance']:g} %)", ""]
     md += gated_table(rows) + ["", "## The reference: 3D solid per mesh level, extrapolation, beam theory", ""]
-    md += reference_table(results, ref, supports, gaps)
+    md += reference_table(results, ref, supports, gaps, walls)
     md += ["", "## Every ANCF case", ""] + all_cases_table(rows)
     page = "".join([
         f"<h2>Acceptance at N = {c['gated_nodes']}</h2>", md_to_html_table(gated_table(rows)),
         "<h2>Static figures</h2>" + figures_html(figures),
-        "<h2>The reference</h2>", md_to_html_table(reference_table(results, ref, supports, gaps)),
+        "<h2>The reference</h2>", md_to_html_table(reference_table(results, ref, supports, gaps, walls)),
         "<h2>Every ANCF case</h2>", md_to_html_table(all_cases_table(rows))])
     judged = metrics.judged_element(results)
     others = [r for e in results["campaign"].get("elements", ["paper"]) if e != judged
@@ -324,11 +348,11 @@ def all_cases_table(rows):
     return lines
 
 
-def reference_table(results, ref, supports, gaps):
+def reference_table(results, ref, supports, gaps, walls=None):
     levels = list(results["campaign"]["solid_levels"])
     head = ["angle (deg)", "mass (kg)"] + [f"{lv} (mm)" for lv in levels] + [
         "extrapolated (mm)", "est. error (%)", "order", "Euler-Bernoulli (mm)", "Timoshenko nu=0.3 (mm)",
-        "support diff. (%)", "nonlinear gap (%)"]
+        "support diff. (%)"] + (["wall check (%)"] if walls else []) + ["nonlinear gap (%)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     beam = {(b["angle_deg"], b["tip_mass"]): b for b in results["beam_theory"]}
     for case, r in sorted(ref.items(), key=lambda kv: (kv[0][1], kv[0][0])):
@@ -336,7 +360,8 @@ def reference_table(results, ref, supports, gaps):
         cells = [f"{case[0]:g}", f"{case[1]:g}"] + [f"{1e3 * r['levels'][lv]:.4f}" for lv in levels] + [
             f"{1e3 * r['w']:.4f}", fmt(100 * r["error"], ".4f"), fmt(r["order"], ".2f"),
             f"{1e3 * b['euler_bernoulli']:.4f}", f"{1e3 * b['timoshenko']:.4f}",
-            fmt(100 * supports[case], ".4f") if supports else "not run",
+            fmt(100 * supports[case], ".4f") if supports else "not run"] + (
+            [fmt(100 * walls[case], ".4f")] if walls else []) + [
             fmt(100 * gaps[case]["gap"], ".4f") if gaps and case in gaps else "not run"]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
