@@ -150,6 +150,49 @@ def tip_deflection(boom: Boom, phi_rad: float, theory: str = "euler-bernoulli", 
     return float(deflection_curve(boom, phi_rad, boom.length, theory, nu, shear_coefficient))
 
 
+# --- Natural frequencies (not closed form: a converged frame model; not in the paper) -----------------
+
+def natural_frequencies(boom: Boom, theory: str = "euler-bernoulli", count: int = 3, elements: int = 160,
+                        nu: float | None = None, shear_coefficient: float | None = None) -> np.ndarray:
+    """The first `count` in-plane natural frequencies (Hz) of the beam on the boom's supports, at rest.
+
+    A frame of `elements` two-node elements (dofs u, v, theta a node): the exact Timoshenko/Hermite bending
+    stiffness (Przemieniecki, Phi = 12 EI / (kGA l^2), 0 for Euler-Bernoulli) and the bar's, with the
+    consistent masses of the Hermite beam and the bar (the section's rotary inertia left out, as in the
+    beam theory above), the tip mass on the tip's u and v. Supports as for the statics: the rigid arm
+    turns about O, u(0) + H theta(0) = 0 and v(0) = 0; the pin, u(a) = v(a) = 0. Gravity's prestress is
+    left out (as in ANCF-FFR's linear stiffness, eq. 21). The frequencies converge at order 4 in the
+    element length (tests/test_beam_theory.py measures the default's distance to twice the elements)."""
+    import scipy.linalg
+    st = section_stiffness(boom, theory, nu, shear_coefficient)
+    L, a, H = boom.length, boom.pin_distance, boom.hinge_offset
+    n_span = max(1, round(elements * a / L))
+    x = np.concatenate([np.linspace(0, a, n_span + 1), np.linspace(a, L, elements - n_span + 1)[1:]])
+    mu = boom.density * boom.area                                            # kg/m
+    n = 3 * len(x)
+    K, M = np.zeros((n, n)), np.zeros((n, n))
+    for e, l in enumerate(np.diff(x)):
+        Phi = 12 * st.EI * st.shear_flexibility / l ** 2
+        bend, axial = [3 * e + 1, 3 * e + 2, 3 * e + 4, 3 * e + 5], [3 * e, 3 * e + 3]
+        K[np.ix_(bend, bend)] += st.EI / ((1 + Phi) * l ** 3) * np.array([
+            [12, 6 * l, -12, 6 * l], [6 * l, (4 + Phi) * l ** 2, -6 * l, (2 - Phi) * l ** 2],
+            [-12, -6 * l, 12, -6 * l], [6 * l, (2 - Phi) * l ** 2, -6 * l, (4 + Phi) * l ** 2]])
+        K[np.ix_(axial, axial)] += st.EA / l * np.array([[1, -1], [-1, 1]])
+        M[np.ix_(bend, bend)] += mu * l / 420 * np.array([
+            [156, 22 * l, 54, -13 * l], [22 * l, 4 * l ** 2, 13 * l, -3 * l ** 2],
+            [54, 13 * l, 156, -22 * l], [-13 * l, -3 * l ** 2, -22 * l, 4 * l ** 2]])
+        M[np.ix_(axial, axial)] += mu * l / 6 * np.array([[2, 1], [1, 2]])
+    tip = 3 * (len(x) - 1)
+    M[tip, tip] += boom.tip_mass
+    M[tip + 1, tip + 1] += boom.tip_mass
+    C = np.zeros((4, n))
+    C[0, 0], C[0, 2], C[1, 1] = 1.0, H, 1.0
+    C[2, 3 * n_span], C[3, 3 * n_span + 1] = 1.0, 1.0
+    Z = scipy.linalg.null_space(C)
+    eig = scipy.linalg.eigh(Z.T @ K @ Z, Z.T @ M @ Z, eigvals_only=True, subset_by_index=[0, count - 1])
+    return np.sqrt(eig) / (2 * math.pi)
+
+
 def table(boom: Boom = PAPER) -> list[tuple[float, float, float, float, float]]:
     """Rows (phi deg, m kg, w EB, w Timoshenko nu = 0.3, w Timoshenko nu = 0), w in mm."""
     rows = []

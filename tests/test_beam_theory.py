@@ -210,3 +210,18 @@ def test_bad_input_is_refused():
         deflection_curve(PAPER, 0.0, [PAPER.length + 1e-3])
     with pytest.raises(ProblemError):
         tip_deflection(PAPER, 30.0)   # degrees by mistake
+
+
+def test_natural_frequencies_of_the_pinned_span_and_their_convergence():
+    """A hinge arm of 1e-6 L and the pin at the tip end leave a beam pinned at both ends: f1 = (pi / 2)
+    sqrt(EI / (rho A)) / a^2 (Euler-Bernoulli); Timoshenko is lower; the default mesh is within 1e-5 of
+    twice as many elements (order 4)."""
+    from reference.beam_theory import natural_frequencies
+    boom = PAPER.with_(hinge_offset=1e-6 * PAPER.length, pin_distance=0.999 * PAPER.length, bending_moment=0.0)
+    a = boom.pin_distance
+    exact = math.pi / 2 * math.sqrt(EI / (boom.density * boom.area)) / a ** 2
+    f_eb = natural_frequencies(boom)[0]
+    assert f_eb == pytest.approx(exact, rel=2e-3)          # the 0.1 % overhang's mass and stiffness
+    assert natural_frequencies(boom, "timoshenko")[0] < f_eb
+    fine = natural_frequencies(PAPER, "timoshenko", elements=320)[0]
+    assert abs(natural_frequencies(PAPER, "timoshenko")[0] / fine - 1) < 1e-5

@@ -45,3 +45,29 @@ def test_the_shipped_example_campaign_loads_and_its_levels_follow_its_boom():
     assert all(abs(c.boom.length / nx / (c.boom.height / ny) - boom_mesh.CELL_ASPECT) < 0.02 for nx, ny, _ in cells)
     quick = load_campaign(ROOT / "verify" / "campaigns" / "example-12m-boom.toml", quick=True)
     assert quick.solid_levels == ("coarse", "paper") and quick.dynamic.t_end == 6.0
+
+
+def test_the_box_example_campaign_loads_and_its_wall_check_needs_a_box(tmp_path):
+    from verify.campaign import load_campaign
+    from verify.cache import ROOT
+    from verify.config import CampaignError
+    path = ROOT / "verify" / "campaigns" / "example-box-boom.toml"
+    c = load_campaign(path)
+    assert c.boom.section == "box" and (c.boom.web_thickness, c.boom.flange_thickness) == (0.006, 0.010)
+    assert c.check_walls and c.angles_deg[-1] == 75.0 and c.tip_masses == (0.0, 500.0)
+    # the levels (meshes/boom_mesh.py, as the campaign file says): 2 cells through each wall, 2 k across the
+    # webs' and the flanges' inner faces, 50 k along the boom
+    assert [level_cells(lv, c.boom) for lv in c.solid_levels] == [(50, 6, 6), (100, 8, 8), (150, 10, 10)]
+    text = path.read_text()
+    for change, message in ((('section = "box"', 'section = "rectangle"'), "applies to section"),
+                            (("check_walls = true", "check_walls = 1"), "check_walls must be true or false"),
+                            (("web_thickness = 0.006", "web_thickness = 0.16"), "walls meet")):
+        bad = tmp_path / "bad.toml"
+        bad.write_text(text.replace(*change, 1))
+        with pytest.raises(CampaignError, match=message):
+            load_campaign(bad)
+    rect = tmp_path / "rect.toml"
+    rect.write_text(text.replace('section = "box"', 'section = "rectangle"').replace("web_thickness = 0.006", "")
+                    .replace("flange_thickness = 0.010", ""))
+    with pytest.raises(CampaignError, match="check_walls = true needs"):
+        load_campaign(rect)

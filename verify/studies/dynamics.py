@@ -275,6 +275,11 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                                       "frequencies": [[f, "in-plane" if s > 0.5 else "out-of-plane"] for f, s in
                                                       zip(judged["frequency_hz"][:6], judged["in_plane_share"][:6])],
                                       **rec})
+    from reference import beam_theory
+    runs["beam"] = [{"theory": theory, "tip_mass": m, "frequencies": list(f),
+                     "first_in_plane_frequency": float(f[0])}
+                    for m in d.tip_masses for theory in beam_theory.THEORIES
+                    for f in [beam_theory.natural_frequencies(boom.with_(tip_mass=m), theory)]]
     return {"campaign": dataclasses.asdict(d) | {"judged_by": d.judged_by}, "runs": runs, "decomposition": study,
             "modal": {level: {k: v for k, v in rec.items() if k != "masses"} for level, rec in modal.items()}}
 

@@ -19,6 +19,7 @@ from . import dynamics as dynamic_part
 from .. import metrics
 from ..config import CampaignError
 from ..page import Section, md_section_html, percent
+from ..rule import bounded
 from ..rule import checks
 
 KEY = "element"         # its part of the verdict: the element row
@@ -214,16 +215,34 @@ def _order(x):
     return "n/a" if x is None else f"{x:.2f}"
 
 
+def smallest_passing_nodes(results: dict) -> dict:
+    """element -> the smallest N of the campaign from which every larger N passes every static case by the
+    gate's rule (verify/rule.py: error + the reference's own error < tolerance), or None."""
+    tol = results["campaign"]["tolerance"]
+    out = {}
+    for element, rows in static_rows(results).items():
+        nodes = sorted({r["n_nodes"] for r in rows})
+        passing = {n: all(bounded(r["rel_error"], r["ref_error"], tol)[0] for r in rows if r["n_nodes"] == n)
+                   for n in nodes}
+        out[element] = next((n for i, n in enumerate(nodes) if all(passing[m] for m in nodes[i:])), None)
+    return out
+
+
 def static_lines(results: dict) -> list[str]:
     conv = convergence(results)
     nodes = sorted({p["n_nodes"] for c in conv for p in c["rows"]})
-    head = "| element | " + " | ".join(f"N = {n}" for n in nodes) + " | fitted order |"
-    lines = ["Largest static error against the reference over every angle and tip mass (%):", "",
-             head, "|---|" + "---|" * (len(nodes) + 1)]
+    head = "| element | " + " | ".join(f"N = {n}" for n in nodes) + " | fitted order | smallest N within the tolerance |"
+    tol = results["campaign"]["tolerance"]
+    smallest = smallest_passing_nodes(results)
+    lines = ["Largest static error against the reference over every angle and tip mass (%), and the smallest N "
+             f"from which every case is within {100 * tol:g} % with the reference's own error added (the gate's "
+             "rule):", "", head, "|---|" + "---|" * (len(nodes) + 2)]
     for c in conv:
         by = {p["n_nodes"]: p for p in c["rows"]}
+        first = smallest[c["element"]]
         lines.append(f"| {c['element']} | " + " | ".join(percent(by[n]["error_max"]) if n in by else "–" for n in nodes)
-                     + f" | {_order(c['order_against_reference'])} |")
+                     + f" | {_order(c['order_against_reference'])} | "
+                     + (f"N = {first}" if first else f"none up to N = {max(nodes)}") + " |")
     lines += ["", "Largest discretization error against the closed-form beam each element tends to "
               "(reference/beam_theory.py; %), and its fitted order over N. Against the reference an element's "
               "error falls to that beam's own distance from it (in parentheses) and stops there:", "",
@@ -272,6 +291,12 @@ def dynamic_lines(results: dict, verdict: dict) -> list[str]:
             cells = [f"{first[(e, n)]:.4f} ({100 * (first[(e, n)] / f_ref - 1):+.3f})" if first.get((e, n)) else "–"
                      for n in sorted({n for _, n in freq})]
             lines.append(f"| {e} | " + " | ".join(cells) + " |")
+        beams = [b for b in dyn["runs"].get("beam", []) if b["tip_mass"] == 0.0]
+        if beams:
+            lines += ["", "The closed-form beams' first in-plane frequency on the same supports (reference/beam_theory.py "
+                      "natural_frequencies), against the 3D solid's: " + "; ".join(
+                          f"{b['theory']} {b['first_in_plane_frequency']:.4f} Hz "
+                          f"({100 * (b['first_in_plane_frequency'] / f_ref - 1):+.3f} %)" for b in beams) + "."]
     return lines
 
 

@@ -258,6 +258,7 @@ def section(results: dict, verdict: dict, out: Path) -> Section:
         + (f", largest difference {100 * max(supports.values()):.4f} % (target {100 * c['support_target']:g} %)."
            if supports else "."),
     ]
+    facts += beam_theory_facts(results, rows, supports)
     if walls:
         facts.append(f"Walls: {WALL_CELLS} cells through each wall on every level; with {2 * WALL_CELLS} on level "
                      f"{results['wall_check']['level']} w moves by up to {100 * max(walls.values()):.4f} % (against the "
@@ -276,6 +277,25 @@ def section(results: dict, verdict: dict, out: Path) -> Section:
               for r in metrics.comparison(results, e)]
     write_cases_csv(out / "cases.csv", rows + others)
     return Section(markdown=md, html=page, figures=figures, facts=facts)
+
+
+def beam_theory_facts(results: dict, rows: list, supports: dict | None) -> list[str]:
+    """How far Euler-Bernoulli and Timoshenko are from the reference, and what separates them from it."""
+    cases = {(r["angle_deg"], r["tip_mass"]): r for r in rows if r["reference"] == "solid"}
+    if not cases:
+        return []
+    worst = lambda f: max(abs(f(r)) for r in cases.values())
+    eb = worst(lambda r: r["w_euler_bernoulli"] / r["w_ref"] - 1)
+    timoshenko = worst(lambda r: r["w_timoshenko"] / r["w_ref"] - 1)
+    shear = worst(lambda r: (r["w_timoshenko"] - r["w_euler_bernoulli"]) / r["w_ref"])
+    boom = results["campaign"]["boom"]
+    section = "box" if boom.get("section") == "box" else "rectangle"
+    return [f"Beam theory against the reference: Euler-Bernoulli up to {100 * eb:.3f} % from it, Timoshenko (nu and "
+            f"Cowper's k of the {section}) up to {100 * timoshenko:.3f} %. Shear is what separates the two (Timoshenko's "
+            f"shear term is up to {100 * shear:.3f} % of w); what Timoshenko still misses is the solid's own: the "
+            "section's deformation and the local flexibility where the supports and M_B act on it"
+            + (f" (how much the supports' realization alone moves w: up to {100 * max(supports.values()):.3f} %, "
+               "the support check)." if supports else ".")]
 
 
 def _deflection_caption(results: dict, m: float) -> str:
