@@ -153,12 +153,14 @@ def run(c, runner) -> dict:
         inputs = {"boom": boom_inputs, "level": check_level, "support": c.check_support}
         support_check = runner(f"solid {check_level} ({c.check_support})", "solid-units", inputs, solid_code,
                                lambda: solid_process.static_units(c.boom, check_level, c.check_support, c.ranks))
-    if c.check_walls and check_level:
-        walls = 2 * WALL_CELLS
-        inputs = {"boom": boom_inputs, "level": check_level, "support": c.support, "wall_cells": walls}
-        wall_check = runner(f"solid {check_level} ({c.support}, {walls} cells through each wall)", "solid-units",
+    if c.check_walls and c.solid_levels:
+        # on the coarsest level: what it checks, the walls' resolution, does not depend on the cells in
+        # the walls' plane, and four cells through each wall cost k^2 more on every level
+        walls, wall_level = 2 * WALL_CELLS, c.solid_levels[0]
+        inputs = {"boom": boom_inputs, "level": wall_level, "support": c.support, "wall_cells": walls}
+        wall_check = runner(f"solid {wall_level} ({c.support}, {walls} cells through each wall)", "solid-units",
                             inputs, solid_code,
-                            lambda: solid_process.static_units(c.boom, check_level, c.support, c.ranks, walls))
+                            lambda: solid_process.static_units(c.boom, wall_level, c.support, c.ranks, walls))
     beam = [{"angle_deg": a, "tip_mass": m,
              "euler_bernoulli": beam_theory.tip_deflection(c.boom.with_(tip_mass=m), math.radians(a)),
              "timoshenko": beam_theory.tip_deflection(c.boom.with_(tip_mass=m), math.radians(a), "timoshenko"),
