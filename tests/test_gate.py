@@ -13,7 +13,7 @@ import math
 import pytest
 
 from problem.boom import PAPER
-from verify import baseline
+from verify import baseline, metrics
 from verify.ancf_cases import static_case
 from verify.verdict import evaluate
 
@@ -173,3 +173,20 @@ def test_support_realizations_beyond_their_target_are_named(quick):
     off = copy.deepcopy(same)
     off["support_check"]["unit"] = {k: 1.002 * v for k, v in off["support_check"]["unit"].items()}
     assert any("differ by up to 0.200 %" in n for n in evaluate(off)["notes"])
+
+
+def test_a_wall_check_beyond_the_reference_error_target_is_named(quick):
+    """A wall check (a box's level solved again with more cells through each wall) that moves every unit
+    response by 0.1 % (target of the reference's own error: 0.1 %) is named in the notes and shown in the
+    reference table; one that agrees is not named."""
+    from verify.studies import static
+    campaign, results = quick
+    same = copy.deepcopy(results)
+    same["wall_check"] = copy.deepcopy(results["solid_levels"]["coarse"]) | {"wall_cells": 4}
+    assert not any("cells through each wall" in n for n in evaluate(same)["notes"])
+    off = copy.deepcopy(same)
+    off["wall_check"]["unit"] = {k: 1.0015 * v for k, v in off["wall_check"]["unit"].items()}
+    assert any("through each wall move the reference by up to 0.150 %" in n for n in evaluate(off)["notes"])
+    ref = {(r["angle_deg"], r["tip_mass"]): r for r in evaluate(off)["static"]["reference"]}
+    table = static.reference_table(off, ref, None, None, metrics.check_difference(off, "wall_check"))
+    assert "wall check (%)" in table[0] and all("| 0.1500 |" in line for line in table[2:])
