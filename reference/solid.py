@@ -186,12 +186,12 @@ class Model:
                       + ufl.inner(self.tip, v) / boom.area * self.ds(TIP)
                       - self.moment * y("+") / boom.second_moment * v("+")[0] * self.dS(A2))
         self.l_form = fem.form(self.l_ufl)
+        self.share = 0.5 if half else 1.0                  # the half model carries half of each section
         self.check_sections()
 
         # The tip: the point (L, 0, 0) and the cell that holds it, on the rank that owns that cell; a box's
         # w is the mean u_y over the tip section instead (module doc).
         self.tip_mean = boom.section == "box"
-        self.tip_share = 0.5 if half else 1.0
         self.tip_point, self.tip_cell = None, []
         if not self.tip_mean:
             point = np.array([[boom.length, 0.0, 0.0]])
@@ -208,7 +208,7 @@ class Model:
     def check_sections(self):
         """The tagged faces are where they should be: area h w, and M_B's traction has resultant M_B."""
         boom = self.boom
-        share = 0.5 if self.half else 1.0                  # the half model carries half of each section
+        share = self.share
         y = ufl.SpatialCoordinate(self.mesh)[1]
         one = ufl.as_ufl(1.0)
         checks = {"A2 area": (self.scalar(one * self.dS(A2)), share * boom.area),
@@ -229,7 +229,7 @@ class Model:
         """w = u_y (or another component) at (L, 0, 0), from the rank that owns the tip cell; a box's: the
         mean over the tip section."""
         if self.tip_mean:
-            return self.scalar(u[component] / (self.tip_share * self.boom.area) * self.ds(TIP))
+            return self.scalar(u[component] / (self.share * self.boom.area) * self.ds(TIP))
         value = u.eval(self.tip_point, self.tip_cell).reshape(-1)[component] if self.tip_cell else 0.0
         found = self.comm.allgather(bool(self.tip_cell))
         return self.comm.bcast(value, root=found.index(True))
@@ -239,7 +239,7 @@ class Model:
         V = self.V
         if self.tip_mean:
             v = ufl.TestFunction(V)
-            return fenicsx.assemble_vector(fem.form(v[component] / (self.tip_share * self.boom.area) * self.ds(TIP)))
+            return fenicsx.assemble_vector(fem.form(v[component] / (self.share * self.boom.area) * self.ds(TIP)))
         c = fenicsx.new_vector(V)
         c.set(0.0)
         f = fem.Function(V)                               # collective: on every rank
