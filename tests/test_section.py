@@ -82,7 +82,8 @@ def test_box_pure_tension_and_pure_bending_are_exact(stiffness):
 def test_geometric_stiffness_of_a_box_is_the_section_mean():
     # G_q sums to int_0^l s_,x s_,x^T dx averaged over the section: for r's terms (s_1, s_2, s_5, s_6) it
     # does not depend on the section at all (no y, z in them)
-    G_box, G_rect = geometric._section_products(L_E, BOX)[1].sum(0), geometric._section_products(L_E, Section(H, W))[1].sum(0)
+    G_box = geometric._section_products(L_E, BOX)[1].sum(0)
+    G_rect = geometric._section_products(L_E, Section(H, W))[1].sum(0)
     axial = [0, 1, 4, 5]
     np.testing.assert_allclose(G_box[np.ix_(axial, axial)], G_rect[np.ix_(axial, axial)], rtol=1e-13, atol=1e-13)
     # and for r_y's (y s_x of the linear terms): the mean of y^2, I_z / A, times int (1/l)^2 dx

@@ -231,7 +231,8 @@ def smallest_passing_nodes(results: dict) -> dict:
 def static_lines(results: dict) -> list[str]:
     conv = convergence(results)
     nodes = sorted({p["n_nodes"] for c in conv for p in c["rows"]})
-    head = "| element | " + " | ".join(f"N = {n}" for n in nodes) + " | fitted order | smallest N within the tolerance |"
+    head = ("| element | " + " | ".join(f"N = {n}" for n in nodes)
+            + " | fitted order | smallest N within the tolerance |")
     tol = results["campaign"]["tolerance"]
     smallest = smallest_passing_nodes(results)
     lines = ["Largest static error against the reference over every angle and tip mass (%), and the smallest N "
@@ -293,8 +294,8 @@ def dynamic_lines(results: dict, verdict: dict) -> list[str]:
             lines.append(f"| {e} | " + " | ".join(cells) + " |")
         beams = [b for b in dyn["runs"].get("beam", []) if b["tip_mass"] == 0.0]
         if beams:
-            lines += ["", "The closed-form beams' first in-plane frequency on the same supports (reference/beam_theory.py "
-                      "natural_frequencies), against the 3D solid's: " + "; ".join(
+            lines += ["", "The closed-form beams' first in-plane frequency on the same supports "
+                      "(reference/beam_theory.py natural_frequencies), against the 3D solid's: " + "; ".join(
                           f"{b['theory']} {b['first_in_plane_frequency']:.4f} Hz "
                           f"({100 * (b['first_in_plane_frequency'] / f_ref - 1):+.3f} %)" for b in beams) + "."]
     return lines

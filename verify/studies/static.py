@@ -263,8 +263,8 @@ def section(results: dict, verdict: dict, out: Path) -> Section:
     facts += beam_theory_facts(results, rows, supports)
     if walls:
         facts.append(f"Walls: {WALL_CELLS} cells through each wall on every level; with {2 * WALL_CELLS} on level "
-                     f"{results['wall_check']['level']} w moves by up to {100 * max(walls.values()):.4f} % (against the "
-                     f"reference's own error target {100 * c['reference_error_target']:g} %).")
+                     f"{results['wall_check']['level']} w moves by up to {100 * max(walls.values()):.4f} % (against "
+                     f"the reference's own error target {100 * c['reference_error_target']:g} %).")
     md = [f"## Acceptance: N = {c['gated_nodes']} against the reference (tolerance {100 * c['tolerance']:g} %)", ""]
     md += gated_table(rows) + ["", "## The reference: 3D solid per mesh level, extrapolation, beam theory", ""]
     md += reference_table(results, ref, supports, gaps, walls)
@@ -293,9 +293,9 @@ def beam_theory_facts(results: dict, rows: list, supports: dict | None) -> list[
     boom = results["campaign"]["boom"]
     section = "box" if boom.get("section") == "box" else "rectangle"
     return [f"Beam theory against the reference: Euler-Bernoulli up to {100 * eb:.3f} % from it, Timoshenko (nu and "
-            f"Cowper's k of the {section}) up to {100 * timoshenko:.3f} %. Shear is what separates the two (Timoshenko's "
-            f"shear term is up to {100 * shear:.3f} % of w); what Timoshenko still misses is the solid's own: the "
-            "section's deformation and the local flexibility where the supports and M_B act on it"
+            f"Cowper's k of the {section}) up to {100 * timoshenko:.3f} %. Shear is what separates the two "
+            f"(Timoshenko's shear term is up to {100 * shear:.3f} % of w); what Timoshenko still misses is the "
+            "solid's own: the section's deformation and the local flexibility where the supports and M_B act on it"
             + (f" (how much the supports' realization alone moves w: up to {100 * max(supports.values()):.3f} %, "
                "the support check)." if supports else ".")]
 
