@@ -31,6 +31,11 @@ class Section:
     web_thickness: float = 0.0      # t_w: the two walls parallel to the bending plane (normal z)
     flange_thickness: float = 0.0   # t_f: the two walls normal to y
 
+    def __post_init__(self):
+        walls = (self.web_thickness, self.flange_thickness)
+        if not (walls == (0.0, 0.0) or min(walls) > 0.0):
+            raise ValueError(f"a section's walls are both 0 (the rectangle) or both positive (a box), got {walls}")
+
     @property
     def shape(self) -> str:
         return "box" if self.web_thickness > 0.0 else "rectangle"

@@ -42,6 +42,12 @@ def test_box_shear_coefficient_is_cowpers_and_tends_to_the_rectangles_without_fl
     assert Section(H, W, H / 2, W / 2).shear_coefficient(NU) == rect     # walls that meet: the rectangle
 
 
+def test_a_section_has_both_walls_or_none():
+    for walls in ((0.0, 0.01), (0.006, 0.0), (-0.006, 0.01)):
+        with pytest.raises(ValueError, match="both 0"):
+            Section(H, W, *walls)
+
+
 def _matrices(section):
     l = L_E
     return [element.scalar_mass(l, section, RHO), element.scalar_weight(l, section, RHO),
