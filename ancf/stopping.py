@@ -20,6 +20,8 @@ EPS = float(np.finfo(float).eps)
 ROUND_OFF_STEP = 16 * EPS       # a Newton step this small relative to its unknowns changes nothing
 STUCK = math.sqrt(EPS)          # a measure that stops falling above this is stuck, not at round-off
 WINDOW = 8                      # iterations without a new minimum that make a measure stagnant
+LINEAR = {"window": WINDOW, "factor": 1.0}   # a linear iteration's rule (Stagnation's default; ancf/newmark_loop.c)
+NEWTON = {"window": 1, "factor": 0.25}       # Stagnation(**NEWTON) for the iterations with an exact tangent
 
 
 class Stagnation:
@@ -30,7 +32,7 @@ class Stagnation:
     sets a new minimum every iteration (window WINDOW, factor 1). Newton's step falls quadratically,
     so for it one step that does not fall to a quarter of the best is stagnation (window 1, factor 1/4)."""
 
-    def __init__(self, window: int = WINDOW, factor: float = 1.0):
+    def __init__(self, window: int = LINEAR["window"], factor: float = LINEAR["factor"]):
         self.window, self.factor = window, factor
         self.best, self.since = math.inf, 0
 
@@ -42,9 +44,6 @@ class Stagnation:
             self.since += 1
         return self.since >= self.window
 
-
-NEWTON = {"window": 1, "factor": 0.25}   # Stagnation(**NEWTON) for the iterations with an exact tangent
-LINEAR = {"window": WINDOW, "factor": 1.0}   # Stagnation()'s own, named for the compiled loop (ancf/newmark_loop.c)
 
 
 def newton_converged(size: float, previous: float) -> bool:
