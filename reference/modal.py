@@ -81,15 +81,9 @@ def hinge_vector(model: Model) -> np.ndarray:
 
 
 def mass_ufl(model: Model):
-    """rho in the boom (and in the stiff arm, which has inertia there), m / (h w) on the tip face."""
-    boom = model.boom
-    u, v = ufl.TrialFunction(model.V), ufl.TestFunction(model.V)
-    m = boom.density * ufl.inner(u, v) * model.dx(BOOM)
-    if model.support == "stiff-arm":
-        m += boom.density * ufl.inner(u, v) * model.dx(ARM)
-    if boom.tip_mass > 0.0:
-        m += boom.tip_mass / boom.area * ufl.inner(u, v) * model.ds(TIP)
-    return m
+    """rho in the boom (and in the stiff arm, which has inertia there), m / A on the tip face."""
+    body, tip = mass_parts_ufl(model)
+    return body + model.boom.tip_mass * tip if model.boom.tip_mass > 0.0 else body
 
 
 def mass_parts_ufl(model):
