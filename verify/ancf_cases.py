@@ -70,13 +70,9 @@ def case_record(model, angle_deg: float, method: str = "newton", p: float = 0.0,
     return record
 
 
-def _checked(method, p):
-    return check_method(method), check_p(p)
-
-
 def static_case(boom: Boom, n_nodes: int, angle_deg: float, method: str = "newton", p: float = 0.0,
                 element: str = DEFAULT_ELEMENT) -> dict:
-    method, p = _checked(method, p)
+    method, p = check_method(method), check_p(p)
     t0 = time.perf_counter()
     model = assemble(boom, n_nodes, element)
     return case_record(model, angle_deg, method, p, time.perf_counter() - t0)
