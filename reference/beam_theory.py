@@ -152,45 +152,79 @@ def tip_deflection(boom: Boom, phi_rad: float, theory: str = "euler-bernoulli", 
 
 # --- Natural frequencies (not closed form: a converged frame model; not in the paper) -----------------
 
-def natural_frequencies(boom: Boom, theory: str = "euler-bernoulli", count: int = 3, elements: int = 160,
-                        nu: float | None = None, shear_coefficient: float | None = None) -> np.ndarray:
-    """The first `count` in-plane natural frequencies (Hz) of the beam on the boom's supports, at rest.
-
-    A frame of `elements` two-node elements (dofs u, v, theta a node): the exact Timoshenko/Hermite bending
-    stiffness (Przemieniecki, Phi = 12 EI / (kGA l^2), 0 for Euler-Bernoulli) and the bar's, with the
-    consistent masses of the Hermite beam and the bar (the section's rotary inertia left out, as in the
-    beam theory above), the tip mass on the tip's u and v. Supports as for the statics: the rigid arm
-    turns about O, u(0) + H theta(0) = 0 and v(0) = 0; the pin, u(a) = v(a) = 0. Gravity's prestress is
-    left out (as in ANCF-FFR's linear stiffness, eq. 21). The frequencies converge at order 4 in the
-    element length (tests/test_beam_theory.py measures the default's distance to twice the elements)."""
-    import scipy.linalg
-    st = section_stiffness(boom, theory, nu, shear_coefficient)
-    L, a, H = boom.length, boom.pin_distance, boom.hinge_offset
-    n_span = max(1, round(elements * a / L))
-    x = np.concatenate([np.linspace(0, a, n_span + 1), np.linspace(a, L, elements - n_span + 1)[1:]])
-    mu = boom.density * boom.area                                            # kg/m
+def frame_model(boom: Boom, st: Stiffness, x: np.ndarray):
+    """The frame on the nodes x (0 = A1 .. L, |A1A2| among them), dofs (u, v, theta) a node: K of the bar
+    and the exact two-node Timoshenko/Hermite bending element (Przemieniecki, Phi = 12 EI / (kGA l^2), 0 for
+    Euler-Bernoulli), M of the bar's and the Hermite beam's consistent masses (the section's rotary inertia
+    left out, as in the beam theory above) with the tip mass on the tip's u and v, and the supports' rows C
+    (C d = 0): the rigid arm turns about O, u(0) + H theta(0) = 0 and v(0) = 0; the pin, u(a) = v(a) = 0.
+    K, M as scipy.sparse CSR, C dense (4 x 3 n)."""
+    import scipy.sparse
     n = 3 * len(x)
-    K, M = np.zeros((n, n)), np.zeros((n, n))
+    mu = boom.density * boom.area                                            # kg/m
+    rows, cols, k_vals, m_vals = [], [], [], []
     for e, l in enumerate(np.diff(x)):
         Phi = 12 * st.EI * st.shear_flexibility / l ** 2
         bend, axial = [3 * e + 1, 3 * e + 2, 3 * e + 4, 3 * e + 5], [3 * e, 3 * e + 3]
-        K[np.ix_(bend, bend)] += st.EI / ((1 + Phi) * l ** 3) * np.array([
-            [12, 6 * l, -12, 6 * l], [6 * l, (4 + Phi) * l ** 2, -6 * l, (2 - Phi) * l ** 2],
-            [-12, -6 * l, 12, -6 * l], [6 * l, (2 - Phi) * l ** 2, -6 * l, (4 + Phi) * l ** 2]])
-        K[np.ix_(axial, axial)] += st.EA / l * np.array([[1, -1], [-1, 1]])
-        M[np.ix_(bend, bend)] += mu * l / 420 * np.array([
-            [156, 22 * l, 54, -13 * l], [22 * l, 4 * l ** 2, 13 * l, -3 * l ** 2],
-            [54, 13 * l, 156, -22 * l], [-13 * l, -3 * l ** 2, -22 * l, 4 * l ** 2]])
-        M[np.ix_(axial, axial)] += mu * l / 6 * np.array([[2, 1], [1, 2]])
+        blocks = [(bend, st.EI / ((1 + Phi) * l ** 3) * np.array([
+                      [12, 6 * l, -12, 6 * l], [6 * l, (4 + Phi) * l ** 2, -6 * l, (2 - Phi) * l ** 2],
+                      [-12, -6 * l, 12, -6 * l], [6 * l, (2 - Phi) * l ** 2, -6 * l, (4 + Phi) * l ** 2]]),
+                   mu * l / 420 * np.array([
+                       [156, 22 * l, 54, -13 * l], [22 * l, 4 * l ** 2, 13 * l, -3 * l ** 2],
+                       [54, 13 * l, 156, -22 * l], [-13 * l, -3 * l ** 2, -22 * l, 4 * l ** 2]])),
+                  (axial, st.EA / l * np.array([[1, -1], [-1, 1]]), mu * l / 6 * np.array([[2, 1], [1, 2]]))]
+        for dofs, k, m in blocks:
+            rows += np.repeat(dofs, len(dofs)).tolist()
+            cols += np.tile(dofs, len(dofs)).tolist()
+            k_vals += k.ravel().tolist()
+            m_vals += m.ravel().tolist()
     tip = 3 * (len(x) - 1)
-    M[tip, tip] += boom.tip_mass
-    M[tip + 1, tip + 1] += boom.tip_mass
+    rows, cols, m_vals = rows + [tip, tip + 1], cols + [tip, tip + 1], m_vals + [boom.tip_mass] * 2
+    K = scipy.sparse.csr_matrix((k_vals, (rows[:len(k_vals)], cols[:len(k_vals)])), shape=(n, n))
+    M = scipy.sparse.csr_matrix((m_vals, (rows, cols)), shape=(n, n))
+    pin = 3 * int(np.argmin(np.abs(x - boom.pin_distance)))
     C = np.zeros((4, n))
-    C[0, 0], C[0, 2], C[1, 1] = 1.0, H, 1.0
-    C[2, 3 * n_span], C[3, 3 * n_span + 1] = 1.0, 1.0
-    Z = scipy.linalg.null_space(C)
-    eig = scipy.linalg.eigh(Z.T @ K @ Z, Z.T @ M @ Z, eigvals_only=True, subset_by_index=[0, count - 1])
-    return np.sqrt(eig) / (2 * math.pi)
+    C[0, 0], C[0, 2], C[1, 1] = 1.0, boom.hinge_offset, 1.0
+    C[2, pin], C[3, pin + 1] = 1.0, 1.0
+    return K, M, C
+
+
+def _eliminated(C: np.ndarray):
+    """T (sparse, n x (n - rows)) with C T = 0 spanning its null space, for rows that each solve for their
+    first nonzero dof, no such dof in another row (frame_model's supports): d = T d_free."""
+    import scipy.sparse
+    n = C.shape[1]
+    solved = [int(np.flatnonzero(row)[0]) for row in C]
+    free = [j for j in range(n) if j not in set(solved)]
+    column = {j: i for i, j in enumerate(free)}
+    rows, cols, vals = [], [], []
+    for j in free:
+        rows.append(j), cols.append(column[j]), vals.append(1.0)
+    for row, s in zip(C, solved):
+        for j in np.flatnonzero(row):
+            if j != s:
+                rows.append(s), cols.append(column[int(j)]), vals.append(-row[j] / row[s])
+    return scipy.sparse.csr_matrix((vals, (rows, cols)), shape=(n, len(free)))
+
+
+def natural_frequencies(boom: Boom, theory: str = "euler-bernoulli", count: int = 3, elements: int = 160,
+                        nu: float | None = None, shear_coefficient: float | None = None) -> np.ndarray:
+    """The first `count` in-plane natural frequencies (Hz) of the beam on the boom's supports, at rest
+    (not closed form: `frame_model` on `elements` elements; not in the paper). Gravity's prestress is left
+    out (as in ANCF-FFR's linear stiffness, eq. 21). The frequencies converge at order 4 in the element
+    length (tests/test_beam_theory.py measures the default's distance to twice the elements)."""
+    import scipy.linalg
+    st = section_stiffness(boom, theory, nu, shear_coefficient)
+    L, a = boom.length, boom.pin_distance
+    n_span = max(1, round(elements * a / L))
+    x = np.concatenate([np.linspace(0, a, n_span + 1), np.linspace(a, L, elements - n_span + 1)[1:]])
+    K, M, C = frame_model(boom, st, x)
+    T = _eliminated(C)
+    # the largest mu = 1 / omega^2 of M v = mu K v: the lowest frequencies to round-off of mu_max, where the
+    # smallest omega^2 of K v = omega^2 M v would carry the round-off of the bar's axial ones
+    K_r, M_r = (T.T @ K @ T).toarray(), (T.T @ M @ T).toarray()
+    mu = scipy.linalg.eigh(M_r, K_r, eigvals_only=True, subset_by_index=[K_r.shape[0] - count, K_r.shape[0] - 1])
+    return 1.0 / np.sqrt(mu[::-1]) / (2 * math.pi)
 
 
 def table(boom: Boom = PAPER) -> list[tuple[float, float, float, float, float]]:

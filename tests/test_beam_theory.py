@@ -34,34 +34,28 @@ def kGA(boom, nu, k=None):
 # --- an independent finite-element solution of the same supported structure ------------------------
 def fe_solution(boom, phi, shear_stiffness=math.inf, n_span=4, n_overhang=12):
     """Frame elements (axial bar + exact two-node Timoshenko/Hermite beam, Przemieniecki's stiffness
-    with Phi = 12 EI/(kGA l^2)), dofs (u, v, theta) a node, supports by Lagrange multipliers.
-    With exact element stiffness and the exact fixed-end loads (q l/2, q l^2/12 for Timoshenko too),
-    nodal values are exact. Returns nodes x, nodal v, reactions (O_x, O_y, A2_x, A2_y)."""
-    E, A, I, L, a, H = (boom.youngs_modulus, boom.area, boom.second_moment, boom.length,
-                        boom.pin_distance, boom.hinge_offset)
+    with Phi = 12 EI/(kGA l^2): reference.beam_theory.frame_model, its K and supports' rows C), dofs
+    (u, v, theta) a node, supports by Lagrange multipliers. With exact element stiffness and the exact
+    fixed-end loads (q l/2, q l^2/12 for Timoshenko too), nodal values are exact: an independent check of
+    the closed form. Returns nodes x, nodal v, reactions (O_x, O_y, A2_x, A2_y)."""
+    from reference.beam_theory import Stiffness, frame_model
+    E, A, I, L, a = boom.youngs_modulus, boom.area, boom.second_moment, boom.length, boom.pin_distance
     x = np.concatenate([np.linspace(0, a, n_span + 1), np.linspace(a, L, n_overhang + 1)[1:]])
+    K, _, C = frame_model(boom, Stiffness(E * A, E * I, 1.0 / shear_stiffness), x)
+    K = K.toarray()
     weight = boom.density * A * boom.gravity
     q_x, q_y = -weight * math.sin(phi), -weight * math.cos(phi)
     n = 3 * len(x)
-    K, f = np.zeros((n, n)), np.zeros(n)
+    f = np.zeros(n)
     for e in range(len(x) - 1):
         l = x[e + 1] - x[e]
-        Phi = 12 * E * I / (shear_stiffness * l ** 2)
-        kb = E * I / ((1 + Phi) * l ** 3) * np.array([
-            [12, 6 * l, -12, 6 * l], [6 * l, (4 + Phi) * l ** 2, -6 * l, (2 - Phi) * l ** 2],
-            [-12, -6 * l, 12, -6 * l], [6 * l, (2 - Phi) * l ** 2, -6 * l, (4 + Phi) * l ** 2]])
         bend, axial = [3 * e + 1, 3 * e + 2, 3 * e + 4, 3 * e + 5], [3 * e, 3 * e + 3]
-        K[np.ix_(bend, bend)] += kb
-        K[np.ix_(axial, axial)] += E * A / l * np.array([[1, -1], [-1, 1]])
         f[bend] += q_y * np.array([l / 2, l ** 2 / 12, l / 2, -l ** 2 / 12])
         f[axial] += q_x * l / 2
     tip, pin = 3 * (len(x) - 1), 3 * n_span
     f[tip:tip + 2] += -boom.tip_mass * boom.gravity * np.array([math.sin(phi), math.cos(phi)])
     f[pin + 2] += boom.bending_moment
-    C = np.zeros((4, n))
-    C[0, 0], C[0, 2] = 1.0, H          # u(0) + H theta(0) = 0: O cannot move along x
-    C[1, 1] = 1.0                      # v(0) = 0
-    C[2, pin], C[3, pin + 1] = 1.0, 1.0  # u(a) = v(a) = 0
+    # C rows: u(0) + H theta(0) = 0 (O cannot move along x), v(0) = 0, u(a) = v(a) = 0
     sol = np.linalg.solve(np.block([[K, C.T], [C, np.zeros((4, 4))]]), np.concatenate([f, np.zeros(4)]))
     # K d + C^T lambda = f: the supports' generalized forces are -C^T lambda; row 0 is a force along x at O
     return x, sol[1:n:3], -sol[n:]
