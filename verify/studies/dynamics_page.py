@@ -245,7 +245,7 @@ def frequency_table(dyn):
     models = [(f"ANCF N = {r['n_nodes']}" + ("" if r.get("element", "paper") == "paper" else f" {r['element']}"), r,
                [(f, "in" if share > 0.5 else "out") for f, share in zip(r["frequencies"], r["in_plane_fraction"])])
               for r in dyn["runs"]["ancf"]]
-    models += [(f"{r['theory'].capitalize()} beam (reference/beam_theory.py)", r,
+    models += [("-".join(word.capitalize() for word in r["theory"].split("-")) + " beam (reference/beam_theory.py)", r,
                 [(f, "in") for f in r["frequencies"]]) for r in dyn["runs"].get("beam", [])]
     models += [(f"3D solid {r['level']}", r, [(f, kind.split("-")[0]) for f, kind in r["frequencies"]])
                for r in dyn["runs"]["solid"]]
