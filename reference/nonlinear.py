@@ -12,8 +12,8 @@ symmetric half (reference/solid.Model, half=True; every load is in the luffing p
 solution is symmetric too) with the "rigid-arm" supports of reference/supports.py.
 
 Newton with a frozen tangent, ours: the linear solution u_1 = K^{-1} l first (K: the linear stiffness on the
-admissible space, supports.Supported, factorized once per level for every angle and tip mass: MUMPS Cholesky,
-ordering TANGENT_ORDERING), then u_(k+1) = u_k + T^{-1} (-R(u_k)) with T the tangent at u_1 with the linear
+admissible space, supports.Supported, factorized once per level for every angle and tip mass: the supported
+solves' MUMPS Cholesky with QAMD), then u_(k+1) = u_k + T^{-1} (-R(u_k)) with T the tangent at u_1 with the linear
 stress (`tangent_ufl`), assembled and factorized once per case (and load step), on the same admissible space
 (Supported with the tangent's form: it is symmetric, dead loads on a hyperelastic solid). The linear K alone
 would not do: a slender boom's sections turn by about w / L, whose square in E_xx is an axial strain that the
@@ -37,9 +37,9 @@ iteration on another case's T diverges, and Anderson-accelerated it needs severa
 each case keeps its own T, made cheap: one Supported serves every case's tangent, re-assembled into
 the same matrices and factorized again in the same KSP (Supported.update: MUMPS's analysis kept), one
 assembly per tangent (Supported derives the constrained operator from the unconstrained one), and
-MUMPS's QAMD ordering, fewer flops than the PORD it picks by itself (this MUMPS has no METIS). The
-converged w is that of a fresh factorization to round-off (tests/test_second_order.py); w_linear comes
-from K's Cholesky and agrees with an LU of K to the round-off of this slender boom's ill-conditioned K.
+the supported solves' Cholesky with MUMPS's QAMD ordering (supports.FACTORIZATION). The converged w is
+that of a fresh factorization to round-off (tests/test_second_order.py); w_linear agrees with an LU of
+K to the round-off of this slender boom's ill-conditioned K.
 
 The supports are those of the linear reference, and as there the arm's rotation theta is linearized
 (u = theta e_z x (X - O) on the A1 face): the finite rotation moves the A1 face by theta^2 |X - O| / 2 more;
@@ -65,7 +65,6 @@ SUPPORT = "rigid-arm"
 TOLERANCE = 1e-10          # max |du| <= TOLERANCE max |u|
 CHECK_TOLERANCE = 1e-12    # the check: the tolerance tightened
 MAX_ITERATIONS = 30
-TANGENT_ORDERING = "qamd"  # MUMPS's ordering of the tangent (supports.ORDERINGS): fewer flops than PORD
 
 
 def tangent_ufl(u, u_linear, model, nu):
@@ -89,7 +88,7 @@ class NonlinearSolid:
 
     def __init__(self, boom: Boom, level: str, support: str = SUPPORT):
         self.model = solid.Model(boom, level, support)
-        self.linear = solid.LinearSolid(self.model, "cholesky", TANGENT_ORDERING)
+        self.linear = solid.LinearSolid(self.model)
         self.u = fem.Function(self.model.V)
         v = ufl.TestFunction(self.model.V)
         P = solid.first_piola(self.u, self.model.E, boom.poisson_ratio)
@@ -109,8 +108,7 @@ class NonlinearSolid:
         supports: the first call builds it (Cholesky, T is symmetric), every later one re-assembles it in
         the same matrices and factorizes it again in the same KSP (MUMPS's analysis kept)."""
         if self._tangent is None:
-            self._tangent = Supported(self.model, self.tangent_form, factorization="cholesky",
-                                      ordering=TANGENT_ORDERING)
+            self._tangent = Supported(self.model, self.tangent_form)
         else:
             self._tangent.update()
         return self._tangent

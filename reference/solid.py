@@ -274,11 +274,10 @@ def load_vector(model: Model, load: Load) -> PETSc.Vec:
 class LinearSolid:
     """K assembled and factorized once with the supports (reference/supports.py); a solve per load."""
 
-    def __init__(self, model: Model, factorization: str = "lu", ordering: str | None = None):
-        """factorization, ordering: of K's MUMPS factorization (supports.lu; K is symmetric)."""
+    def __init__(self, model: Model):
         self.model = model
         self.a_form = fem.form(stiffness_ufl(model))
-        self.supported = Supported(model, self.a_form, factorization, ordering)
+        self.supported = Supported(model, self.a_form)
 
     def load_vector(self, load: Load):
         return load_vector(self.model, load)

@@ -25,9 +25,10 @@ The result is the exact solution of B x = b on the admissible space: the operato
 symmetric (it is Z (Z^T B Z)^{-1} Z^T for a basis Z of that space), which the modal reference uses
 to turn a functional into a load (tests/test_modal_reference.py checks it).
 
-One MUMPS LU (`lu`) per operator, set up once and reused for every solve; one assembly per operator
-(B_full, and B from it). `Supported.update` factorizes an operator whose form's coefficients changed
-again in the same matrices and KSP.
+One MUMPS factorization (`lu`) per operator, set up once and reused for every solve: Cholesky (LDL^T)
+with the QAMD ordering (FACTORIZATION, ORDERING) by default, since every B here is symmetric; one
+assembly per operator (B_full, and B from it). `Supported.update` factorizes an operator whose form's
+coefficients changed again in the same matrices and KSP.
 """
 from __future__ import annotations
 
@@ -92,12 +93,16 @@ def _line_dofs(model, marker, V):
 # takes PORD. On the boom's tangents the approximate minimum degree orderings need fewer flops than PORD
 # (README, section Speed), for the same factor up to round-off.
 ORDERINGS = {"auto": 7, "amd": 0, "amf": 2, "scotch": 3, "pord": 4, "metis": 5, "qamd": 6}
+# The one default of every supported solve (K, M, K + c M, the nonlinear solid's tangent: all symmetric):
+# MUMPS Cholesky with QAMD, fewer flops than LU with PORD (README, section Speed). Two factorizations of
+# the boom's ill-conditioned K differ in w by its round-off (about 1e-7 of w on the fine level).
+FACTORIZATION, ORDERING = "cholesky", "qamd"
 
 
 _prefixes = itertools.count()
 
 
-def lu(A: PETSc.Mat, comm, factorization: str = "lu", ordering: str | None = None) -> PETSc.KSP:
+def lu(A: PETSc.Mat, comm, factorization: str = FACTORIZATION, ordering: str | None = ORDERING) -> PETSc.KSP:
     """A direct solver for A: MUMPS LU (or "cholesky", LDL^T of a symmetric A, about 2/3 of LU's time
     here) in a KSP that is set up (factorized) once; `ordering` one of ORDERINGS (None: MUMPS's choice).
     ksp.setOperators(A) and ksp.setUp() after A's values changed (same sparsity) factorize again,
@@ -158,9 +163,9 @@ class Supported:
     `update()` re-assembles B from the form's current coefficients into the same matrices and factorizes
     it again in the same KSP (numerically only): the nonlinear solid's tangent, one per load case."""
 
-    def __init__(self, model, form, factorization: str = "lu", ordering: str | None = None):
-        """factorization: "lu", or "cholesky" for a form known to be symmetric (reference/nonlinear.py);
-        ordering: MUMPS's fill-reducing ordering (ORDERINGS; None: its own choice)."""
+    def __init__(self, model, form, factorization: str = FACTORIZATION, ordering: str | None = ORDERING):
+        """factorization: "cholesky" (B symmetric, as every form here is) or "lu"; ordering: MUMPS's
+        fill-reducing ordering (ORDERINGS; None: its own choice)."""
         self.model, self.form = model, form
         self.bcs = dirichlet(model)         # rigid-arm: u = 0 on A1 (the clamped problem)
         self.rigid_arm = model.support == "rigid-arm"

@@ -304,7 +304,7 @@ def test_one_tangent_object_for_every_case_gives_each_case_its_own_solution():
         shared.solve(load(60.0, 50.0))
         again = shared.solve(load(0.0, 0.0))
         factor = shared._tangent.ksp.getPC().getFactorMatrix()
-        assert factor.getMumpsInfog(7) == supports.ORDERINGS[nonlinear.TANGENT_ORDERING]
+        assert factor.getMumpsInfog(7) == supports.ORDERINGS[supports.ORDERING]
         tangent = shared._tangent
         direct = fenicsx.assemble_matrix(tangent.form, tangent.bcs)
         direct.axpy(-1.0, tangent.B)
