@@ -220,8 +220,8 @@ class ModalModel:
         return out
 
     def _gram(self, A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        """A^T B over all ranks (einsum: faster than the reference BLAS of Debian's numpy here)."""
-        return self.comm.allreduce(np.einsum("ij,ik->jk", A, B), op=MPI.SUM)
+        """A^T B over all ranks."""
+        return self.comm.allreduce(A.T @ B, op=MPI.SUM)
 
     def _orthonormal(self, W: np.ndarray, Q: np.ndarray, MQ: np.ndarray, first: np.ndarray | None = None):
         """(V, MV, R): W made M-orthogonal to the M-orthonormal Q (classical Gram-Schmidt twice,
