@@ -18,13 +18,17 @@ campaign: $(STAMP)
 quick: $(STAMP)
 	$(PY) -m verify campaign $(CAMPAIGN) --quick $(ARGS)
 
+# The suite on TEST_WORKERS pytest-xdist workers, each test module (and the tests that share a campaign
+# fixture) on one of them (tests/conftest.py); TEST_WORKERS=0 runs it in this process.
+TEST_WORKERS ?= 2
+XDIST := -n $(TEST_WORKERS) --dist loadgroup
 test: $(STAMP)
-	$(PY) -m pytest $(ARGS)
+	$(PY) -m pytest $(XDIST) $(ARGS)
 
 # The same suite on Debian 13 (dolfinx 0.9, numpy 2, Python 3.13) in a chroot that .ci/debian13 builds
 # once outside the repository (/var/cache/boomcheck/debian13), with its own venv; as root.
 test-debian13:
-	bash .ci/debian13 $(ARGS)
+	bash .ci/debian13 $(XDIST) $(ARGS)
 
 benchmark: $(STAMP)
 	$(PY) -m verify benchmark $(ARGS)

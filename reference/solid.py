@@ -357,7 +357,7 @@ def nonlinear_tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DE
     realization of the nonlinear solid, which cross-checks the campaign's (reference/nonlinear.py:
     rigid-arm supports, a frozen tangent; tests/test_second_order.py).
 
-    Newton (MUMPS LU each iteration) from the undeformed state, the load applied in `load_steps` steps.
+    Newton (a MUMPS factorization each iteration) from the undeformed state, the load applied in `load_steps` steps.
     """
     angles, masses = check_cases(angles_deg, tip_masses)
     start = time.perf_counter()
@@ -371,7 +371,7 @@ def nonlinear_tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DE
     newton.error_on_nonconvergence = False  # reported below as a ProblemError
     ksp = newton.krylov_solver
     ksp.setType("preonly")
-    ksp.getPC().setType("lu")
+    ksp.getPC().setType(supports.FACTORIZATION)   # the Jacobian of a hyperelastic solid under dead loads is symmetric
     ksp.getPC().setFactorSolverType("mumps")
     cases = {}
     for a in angles:

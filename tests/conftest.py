@@ -14,6 +14,19 @@ REPORTS = Path(tempfile.mkdtemp(prefix="boomcheck-test-reports-"))
 os.environ["BOOMCHECK_REPORTS"] = str(REPORTS)
 
 
+# The session fixtures that run a campaign: the tests that use them run on one pytest-xdist worker, so
+# that each is built once (`make test` runs the suite on two workers, --dist loadgroup).
+CAMPAIGN_FIXTURES = {"quick", "quick_report"}
+
+
+def pytest_collection_modifyitems(items):
+    """Each test's xdist group: "campaign" for those that use a campaign fixture, else its module (its
+    module-scoped fixtures are then built once too)."""
+    for item in items:
+        group = "campaign" if CAMPAIGN_FIXTURES & set(item.fixturenames) else item.module.__name__
+        item.add_marker(pytest.mark.xdist_group(group))
+
+
 def _tree(path: Path) -> dict:
     if not path.is_dir():
         return {}

@@ -265,9 +265,11 @@ def test_two_campaigns_at_once_on_one_cache_lose_nothing(tmp_path):
 
 def _start_and_interrupt(tmp_path, to_group: bool):
     """A campaign whose solid child is running, then SIGINT to the campaign alone or to its whole group;
-    (exit code, seconds from the signal to the exit, stderr)."""
+    (exit code, seconds from the signal to the exit, stderr). The campaign and every process it starts
+    carry TAG=tmp_path in their environment (`_children_left`)."""
     proc = subprocess.Popen([sys.executable, "-m", "verify", "campaign", str(_write(tmp_path, SOLID)), "--out",
-                             str(tmp_path / "report"), "--cache", str(tmp_path / "cache")], cwd=ROOT, env=CLI_ENV,
+                             str(tmp_path / "report"), "--cache", str(tmp_path / "cache")], cwd=ROOT,
+                            env={**CLI_ENV, TAG: str(tmp_path)},
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
                             start_new_session=True)
     started = threading.Event()
@@ -289,10 +291,21 @@ def _start_and_interrupt(tmp_path, to_group: bool):
     return code, seconds, "".join(err)
 
 
-def _children_left(cache):
-    """Solid (or picture) processes still running: the campaign's children are these modules."""
-    out = subprocess.run(["pgrep", "-f", r"-m (reference\.[a-z_]+|verify\.render) "], capture_output=True, text=True)
-    return out.stdout.split()
+TAG = "BOOMCHECK_TEST_CAMPAIGN"
+
+
+def _children_left(tmp_path) -> list[str]:
+    """The processes still running that the campaign of `_start_and_interrupt(tmp_path)` started (their
+    environment holds its TAG): only that campaign's, not those of a test running beside it."""
+    tag = f"{TAG}={tmp_path}".encode()
+    left = []
+    for proc in Path("/proc").iterdir():
+        try:
+            if proc.name.isdigit() and tag in (proc / "environ").read_bytes().split(b"\0"):
+                left.append(proc.name)
+        except OSError:                      # ended meanwhile, or not ours to read
+            continue
+    return left
 
 
 @pytest.mark.solid
@@ -302,7 +315,7 @@ def test_ctrl_c_ends_every_thread_and_child_within_two_seconds(tmp_path, to_grou
     assert code == 130 and seconds < 2.0, (code, seconds, stderr)
     lines = [ln for ln in stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("interrupted:") and "Traceback" not in stderr, stderr
-    assert not _children_left(tmp_path / "cache")
+    assert not _children_left(tmp_path)
     assert not list((tmp_path / "cache").rglob("*.partial"))
     assert not (tmp_path / "report").exists()
 
