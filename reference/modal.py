@@ -56,6 +56,9 @@ from reference.supports import Supported
 from reference.versions import imported_versions
 
 EIGEN_TOLERANCE = 1e-12
+# Block Lanczos's block: 4 columns per supported solve (one multi-column MUMPS solve) need more solves in
+# all than 1 but less time (README, section Speed).
+LANCZOS_BLOCK = 4
 
 
 def cross_ez(w: np.ndarray) -> np.ndarray:
@@ -245,7 +248,7 @@ class ModalModel:
                 break
         return W, MW, R
 
-    def lanczos(self, count: int, block: int = 1, start: np.ndarray | None = None,
+    def lanczos(self, count: int, block: int = LANCZOS_BLOCK, start: np.ndarray | None = None,
                 tolerance: float = EIGEN_TOLERANCE, max_columns: int | None = None):
         """(mu, Phi, applications) of the `count` largest eigenvalues mu = 1 / omega^2 of T = K_s^{-1} M,
         by block Lanczos in the M inner product with full reorthogonalization, without restarts:

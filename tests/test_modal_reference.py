@@ -229,4 +229,6 @@ def test_lanczos_agrees_with_slepc_and_the_mass_parts_with_one_form(coarse):
         sign = np.sign(np.sum(P1 * model.mass_block(P2), axis=0))
         tip1, tip2 = model.c.array_r @ P1, sign * (model.c.array_r @ P2)
         assert np.max(np.abs(tip1 - tip2)) < 1e-8 * np.max(np.abs(tip1))
-        assert model.last_applications < 3 * 24
+        # no restarts, no basis much larger than the modes: block Lanczos of modal.LANCZOS_BLOCK columns
+        # applies T about 3 times per mode (1 column: about 2; the basis's cap is 12 per mode)
+        assert model.last_applications < 4 * 24
