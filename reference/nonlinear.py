@@ -1,5 +1,5 @@
 """The geometrically nonlinear 3D reference: total-Lagrangian St. Venant-Kirchhoff, every case of a
-level on one factorization of K and one of its own tangent (BENCHMARK.md sec. 6, "geometric nonlinearity
+level on one factorization of K and one of a tangent (BENCHMARK.md sec. 6, "geometric nonlinearity
 as a second reference").
 
 The residual, for u on the admissible space of the supports and every admissible v,
@@ -14,7 +14,7 @@ solution is symmetric too) with the "rigid-arm" supports of reference/supports.p
 Newton with a frozen tangent, ours: the linear solution u_1 = K^{-1} l first (K: the linear stiffness on the
 admissible space, supports.Supported, factorized once per level for every angle and tip mass: the supported
 solves' MUMPS Cholesky with QAMD), then u_(k+1) = u_k + T^{-1} (-R(u_k)) with T the tangent at u_1 with the linear
-stress (`tangent_ufl`), assembled and factorized once per case (and load step), on the same admissible space
+stress (`tangent_ufl`), assembled and factorized once for every case (below), on the same admissible space
 (Supported with the tangent's form: it is symmetric, dead loads on a hyperelastic solid). The linear K alone
 would not do: a slender boom's sections turn by about w / L, whose square in E_xx is an axial strain that the
 bending-free K answers with a large axial force, and the iteration with K diverges (the tangent's
@@ -30,16 +30,20 @@ started from the linear solution, the iteration converges on every case of the c
 check moves w far below the reference's own error (tests/test_second_order.py holds it below 1e-4 of w;
 the report shows it).
 
-What a case costs, and why the tangent is not shared between cases: T depends on the case through that
-same coupling (linear in the case's w / L), which differs much between the campaign's cases; the frozen
-iteration on another case's T diverges, and Anderson-accelerated it needs several times the iterations
-(README, section Speed). A tangent's assembly and factorization cost many residuals and solves, so
-each case keeps its own T, made cheap: one Supported serves every case's tangent, re-assembled into
-the same matrices and factorized again in the same KSP (Supported.update: MUMPS's analysis kept), one
-assembly per tangent (Supported derives the constrained operator from the unconstrained one), and
-the supported solves' Cholesky with MUMPS's QAMD ordering (supports.FACTORIZATION). The converged w is
-that of a fresh factorization to round-off (tests/test_second_order.py); w_linear agrees with an LU of
-K to the round-off of this slender boom's ill-conditioned K.
+What a case costs, and why one tangent serves every case: a tangent's assembly and factorization cost
+many residuals and solves (on the fine level about 20 of them), so the first case's T (at its first load
+step) is factorized once and kept for every later case and load step (SHARED_MAX_ITERATIONS). T depends
+on the case through that same coupling (linear in the case's w / L), which differs much between the
+campaign's cases: the plain frozen iteration on another case's T diverges, but Anderson-accelerated
+(`anderson_step`, depth ANDERSON_DEPTH, on every iteration) it converges in about 15-25 iterations
+against 4-8 on the case's own T, at a fraction of a factorization's cost. A load step that does not reach
+the tolerance in SHARED_MAX_ITERATIONS on the shared T starts again from its start on a T of its own,
+re-assembled into the same matrices and factorized again in the same KSP (Supported.update: MUMPS's
+analysis kept), which is then kept for the cases after it. Either way the fixed point is R(u) = 0 itself:
+the tangent changes how fast the iteration gets there, not where (tests/test_second_order.py holds a case
+solved on another case's T to the w of a fresh solid that solves it on its own). w_linear comes from K's
+Cholesky (supports.FACTORIZATION) and agrees with an LU of K to the round-off of this slender boom's
+ill-conditioned K.
 
 The supports are those of the linear reference, and as there the arm's rotation theta is linearized
 (u = theta e_z x (X - O) on the A1 face): the finite rotation moves the A1 face by theta^2 |X - O| / 2 more;
@@ -50,6 +54,7 @@ from __future__ import annotations
 import math
 import time
 
+import numpy as np
 import ufl
 from dolfinx import fem
 from mpi4py import MPI
@@ -64,7 +69,9 @@ from reference.supports import Supported
 SUPPORT = "rigid-arm"
 TOLERANCE = 1e-10          # max |du| <= TOLERANCE max |u|
 CHECK_TOLERANCE = 1e-12    # the check: the tolerance tightened
-MAX_ITERATIONS = 30
+MAX_ITERATIONS = 30        # on a load step's own tangent
+SHARED_MAX_ITERATIONS = 40  # on the shared tangent, before a load step gets its own
+ANDERSON_DEPTH = 5          # the increments Anderson's step combines
 
 
 def tangent_ufl(u, u_linear, model, nu):
@@ -80,6 +87,22 @@ def tangent_ufl(u, u_linear, model, nu):
     dE = ufl.sym(F.T * ufl.grad(du))
     hooke = lambda e: lam * ufl.tr(e) * ufl.Identity(3) + 2 * mu * e
     return ufl.inner(ufl.grad(du) * hooke(solid.epsilon(u_linear)) + F * hooke(dE), ufl.grad(v)) * model.dx
+
+
+def anderson_step(x, f, history: list, comm, depth: int = ANDERSON_DEPTH):
+    """The next iterate of the fixed point x = x + f(x) by Anderson's mixing (type II; not in the paper):
+    with dX, dF the differences of the last depth + 1 iterates and of their increments (`history`, the
+    (x, f) pairs so far, updated in place), x + f - (dX + dF) gamma, gamma the least-squares solution of
+    dF gamma = f by its normal equations, summed over the ranks (owned values)."""
+    history.append((x, f))
+    del history[:-depth - 1]
+    if len(history) == 1:
+        return x + f
+    dX = np.column_stack([b[0] - a[0] for a, b in zip(history, history[1:])])
+    dF = np.column_stack([b[1] - a[1] for a, b in zip(history, history[1:])])
+    gram = comm.allreduce(dF.T @ dF, op=MPI.SUM)
+    gamma = np.linalg.lstsq(gram, comm.allreduce(dF.T @ f, op=MPI.SUM), rcond=1e-14)[0]
+    return x + f - (dX + dF) @ gamma
 
 
 class NonlinearSolid:
@@ -120,28 +143,35 @@ class NonlinearSolid:
             self._tangent = None
         self.linear.supported.destroy()
 
-    def iterate(self, tangent, tol: float, max_iter: int = MAX_ITERATIONS) -> int:
-        """u += T^{-1} (-R(u)) from the current u until max |du| <= tol max |u|; the iterations."""
+    def iterate(self, tangent, tol: float, max_iter: int) -> tuple[int, bool]:
+        """u from the current u to R(u) = 0 by u <- u + T^{-1} (-R(u)), Anderson-accelerated
+        (`anderson_step`), until max |du| <= tol max |u| (du the last increment T^{-1} (-R), added);
+        (the iterations, whether it got there within max_iter without blowing up)."""
         u = self.u
+        owned = self.du.getLocalSize()
+        comm = self.model.comm
+        x = u.x.array[:owned].copy()
+        history = []
         for it in range(1, max_iter + 1):
             R = self.residual()
             R.scale(-1.0)
             tangent.solve(R, self.du)
             R.destroy()
-            u_vec = fenicsx.petsc_vector(u)
-            u_vec.axpy(1.0, self.du)
-            u.x.scatter_forward()
-            ratio = self.du.norm(PETSc.NormType.NORM_INFINITY) / u_vec.norm(PETSc.NormType.NORM_INFINITY)
+            f = self.du.array_r.copy()
+            ratio = comm.allreduce(float(np.abs(f).max(initial=0.0)), op=MPI.MAX) / comm.allreduce(
+                float(np.abs(x).max(initial=0.0)), op=MPI.MAX)
             if not math.isfinite(ratio):
-                break
+                return it, False
+            x = x + f if ratio <= tol else anderson_step(x, f, history, comm)
+            u.x.array[:owned] = x
+            u.x.scatter_forward()
             if ratio <= tol:
-                return it
-        raise ProblemError(f"the nonlinear solid did not converge in {it} Newton iterations (frozen tangent) "
-                           f"on level {self.model.level!r} (last relative increment {ratio:.1e}); "
-                           "the loads may be near a buckling load: try more load_steps")
+                return it, True
+        return max_iter, False
 
     def solve(self, load: solid.Load, load_steps: int = 1, tol: float = TOLERANCE) -> dict:
-        """w of the nonlinear and the linear solid for one load; iterations, arm rotation theta."""
+        """w of the nonlinear and the linear solid for one load; iterations, arm rotation theta, and
+        own_tangent: the load steps that needed a tangent of their own (module doc)."""
         if isinstance(load_steps, bool) or not isinstance(load_steps, int) or load_steps < 1:
             raise ProblemError(f"load_steps must be a whole number >= 1, got {load_steps!r}")
         if not 0.0 < tol < 1e-3:
@@ -152,17 +182,29 @@ class NonlinearSolid:
         F.destroy()
         du1 = u1.x.array / load_steps               # K^{-1} of one load increment (the solve is linear)
         self.u.x.array[:] = 0.0
-        iterations = 0
+        iterations = own_tangent = 0
         for step in range(1, load_steps + 1):
             s = step / load_steps
             self.model.set_load(load.scaled(s))
             self.u.x.array[:] += du1
-            self.u_t.x.array[:] = self.u.x.array
-            self.u_s.x.array[:] = step * du1
-            iterations += self.iterate(self.tangent(), tol)
+            start = self.u.x.array.copy()
+            shared = self._tangent is not None
+            it, converged = self.iterate(self._tangent, tol, SHARED_MAX_ITERATIONS) if shared else (0, False)
+            iterations += it
+            if not converged:                        # this step's own tangent, kept for the steps after it
+                self.u.x.array[:] = start
+                self.u_t.x.array[:] = start
+                self.u_s.x.array[:] = step * du1
+                own_tangent += shared
+                it, converged = self.iterate(self.tangent(), tol, MAX_ITERATIONS)
+                iterations += it
+                if not converged:
+                    raise ProblemError(f"the nonlinear solid did not converge in {MAX_ITERATIONS} iterations on "
+                                       f"its own tangent on level {self.model.level!r}; the loads may be near a "
+                                       "buckling load: try more load_steps")
         theta = self._arm_rotation()
         return {"w": self.model.tip_deflection(self.u), "w_linear": w_linear, "iterations": iterations,
-                "theta": theta}
+                "own_tangent": own_tangent, "theta": theta}
 
     def _arm_rotation(self) -> float:
         """theta of the arm: the A1 face's mean u_x over its mean -(y + H) (u = theta (-(y + H), x, 0))."""

@@ -291,18 +291,30 @@ def test_two_realizations_of_the_nonlinear_solid_agree(coarse_nonlinear):
 
 
 @pytest.mark.solid
-def test_one_tangent_object_for_every_case_gives_each_case_its_own_solution():
-    """The nonlinear solid keeps one Supported for every case's tangent (Supported.update: re-assembled
-    into the same matrices, factorized again in the same KSP, MUMPS's analysis and ordering kept). A case
-    solved after another gives the w and the iterations of a fresh solid that solves it alone, and the
-    operator that Supported builds from the unconstrained assembly is the one assembled with the
-    conditions, entry for entry (coarse level)."""
+def test_a_case_on_another_cases_tangent_converges_to_its_own_solution(monkeypatch):
+    """The nonlinear solid factorizes one tangent, the first case's, for every case (reference/nonlinear.py):
+    a case solved on another case's tangent (Anderson-accelerated) gives the w of a fresh solid that solves
+    it on its own tangent, to the tolerance, and w_linear bit for bit; a load step that does not converge
+    on the shared tangent within SHARED_MAX_ITERATIONS starts again on a tangent of its own, re-assembled
+    in the same matrices and factorized again in the same KSP (MUMPS's ordering kept), whose operator
+    built from the unconstrained assembly is the one assembled with the conditions, entry for entry
+    (coarse level)."""
     from reference import fenicsx, nonlinear, solid, supports
     load = lambda a, m: solid.case_load(PAPER, math.radians(a), m)
+
+    def alone(a, m):
+        fresh = nonlinear.NonlinearSolid(PAPER, "coarse")
+        try:
+            return fresh.solve(load(a, m))
+        finally:
+            fresh.destroy()
+
     shared = nonlinear.NonlinearSolid(PAPER, "coarse")
     try:
         shared.solve(load(60.0, 50.0))
         again = shared.solve(load(0.0, 0.0))
+        monkeypatch.setattr(nonlinear, "SHARED_MAX_ITERATIONS", 2)
+        forced = shared.solve(load(30.0, 0.0))
         factor = shared._tangent.ksp.getPC().getFactorMatrix()
         assert factor.getMumpsInfog(7) == supports.ORDERINGS[supports.ORDERING]
         tangent = shared._tangent
@@ -312,11 +324,9 @@ def test_one_tangent_object_for_every_case_gives_each_case_its_own_solution():
         direct.destroy()
     finally:
         shared.destroy()
-    alone = nonlinear.NonlinearSolid(PAPER, "coarse")
-    try:
-        own = alone.solve(load(0.0, 0.0))
-    finally:
-        alone.destroy()
-    assert again["iterations"] == own["iterations"]
+    own, own_30 = alone(0.0, 0.0), alone(30.0, 0.0)
+    assert again["own_tangent"] == 0 and again["iterations"] > own["iterations"]
     assert abs(again["w"] - own["w"]) < 1e-9 * abs(own["w"])
     assert again["w_linear"] == own["w_linear"]
+    assert forced["own_tangent"] == 1 and forced["iterations"] == 2 + own_30["iterations"]
+    assert abs(forced["w"] - own_30["w"]) < 1e-9 * abs(own_30["w"])

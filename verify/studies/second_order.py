@@ -275,13 +275,16 @@ def report_lines(results: dict, judged: dict | None) -> list[str]:
                      f"({check['tol']:g} -> {check['check_tol']:g}) moves w by at most {check['largest']:.1e} "
                      f"(target {check['target']:g}): {'converged' if check['passed'] else 'NOT converged'}.")
     if part["levels"]:
-        lines += ["", "| level | dofs | ranks | wall time (s) | set-up (s) | Newton iterations per case |",
-                  "|---|---|---|---|---|---|"]
+        lines += ["", "Iterations: on the first case's tangent for every case, Anderson-accelerated; a case that "
+                  "does not converge on it gets its own (reference/nonlinear.py).", "",
+                  "| level | dofs | ranks | wall time (s) | set-up (s) | iterations per case | cases on their own "
+                  "tangent |", "|---|---|---|---|---|---|---|"]
         for name in part["nonlinear_levels"]:
             lv = part["levels"][name]
             its = [c["iterations"] for c in lv["cases"]]
+            own = sum(c.get("own_tangent", 0) > 0 for c in lv["cases"])
             lines.append(f"| {name} | {lv['dofs']} | {lv['ranks']} | {lv['wall_time']:.1f} | "
-                         f"{lv['set_up_seconds']:.1f} | {min(its)}-{max(its)} |")
+                         f"{lv['set_up_seconds']:.1f} | {min(its)}-{max(its)} | {own} of {len(its)} |")
     t2 = sum(r["second_order_seconds"] for r in part["ancf"])
     t1 = sum(r["linear_seconds"] for r in part["ancf"])
     lines += ["", f"ANCF-FFR, {len(part['ancf'])} cases in process: second order {t2:.3f} s, linear (Newton) "
