@@ -21,6 +21,7 @@ The derivation, the blocks and the index sets in full: docs/split_iteration.md.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -248,18 +249,30 @@ def _stack(*ps):
                      np.concatenate([p.H for p in ps]))
 
 
-def _moment(q: Condensed, Xc, Xg, XH):
+def _packed(p: "Quadratic") -> np.ndarray:
+    """The coefficients of m polynomials as one (m, 1 + 14 + 14^2) array: c, g, then H row by row."""
+    return np.concatenate([p.c[:, None], p.g, p.H.reshape(p.c.size, -1)], axis=1)
+
+
+def _unpacked(X: np.ndarray) -> "Quadratic":
+    return Quadratic(X[:, 0], X[:, 1:1 + N_DELTA], X[:, 1 + N_DELTA:].reshape(-1, N_DELTA, N_DELTA))
+
+
+def _moment(q: Condensed, X):
     """The moment of eq. 29 on A2's r_y1, r_y2 to second order in delta, from X = Xc + Xg delta +
-    delta^T XH delta / 2. As a complex number Q_1 + i Q_2 = i M_B / w with w = r_y1 - i r_y2 at A2
-    (our way of writing eq. 29), and 1 / (w0 + d) = 1 / w0 - d / w0^2 + d^2 / w0^3 + O(d^3).
-    Returns the (c, g, H) arrays of the two components."""
-    w0 = (q.x0[9] + Xc[2]) - 1j * (q.x0[10] + Xc[3])
-    wg, wH = Xg[2] - 1j * Xg[3], XH[2] - 1j * XH[3]
+    delta^T XH delta / 2 (packed, `_packed`). As a complex number Q_1 + i Q_2 = i M_B / w with
+    w = r_y1 - i r_y2 at A2 (our way of writing eq. 29), and 1 / (w0 + d) = 1 / w0 - d / w0^2 + d^2 / w0^3
+    + O(d^3). Returns the two components' coefficients, packed."""
+    w = X[2] - 1j * X[3]                                 # c, g, H of w - (x0_9 - i x0_10)
+    w0 = (q.x0[9] - 1j * q.x0[10]) + w[0]
     k = 1j * q.constraints.moment
-    c = k / w0
-    g = -k * wg / w0**2
-    H = -k * wH / w0**2 + (2 * k / w0**3) * np.outer(wg, wg)
-    return (np.array([c.real, c.imag]), np.array([g.real, g.imag]), np.array([H.real, H.imag]))
+    m = (-k / w0**2) * w                                 # g = -k wg / w0^2, H = -k wH / w0^2 + ..
+    m[0] = k / w0
+    wg = w[1:1 + N_DELTA]
+    m[1 + N_DELTA:] += ((2 * k / w0**3) * (wg[:, None] * wg)).ravel()  # .. + 2 k / w0^3 wg wg^T
+    out = np.empty((2, m.size))
+    out[0], out[1] = m.real, m.imag
+    return out
 
 
 def _arm_force(q: Condensed, u_D: Quadratic, lam: Quadratic) -> Quadratic:
@@ -271,11 +284,13 @@ def _arm_force(q: Condensed, u_D: Quadratic, lam: Quadratic) -> Quadratic:
 
 def _relative_change(change, value) -> float:
     """The largest change of a coefficient of the series relative to the coefficient's size (the
-    largest over the 4 components of X), 0 where both vanish."""
+    largest over the 4 components of X), 0 where the change vanishes (inf where only the size does)."""
     a, b = np.abs(change).max(axis=0), np.abs(value).max(axis=0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(a == 0.0, 0.0, a / b)
-    return float(ratio.max())
+    moved = a != 0.0
+    if not moved.any():
+        return 0.0
+    a, b = a[moved], b[moved]
+    return math.inf if (b == 0.0).any() else float((a / b).max())
 
 
 def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
@@ -288,23 +303,20 @@ def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
     lam = Quadratic.variables(N_DEPENDENT, cons.N_CONSTRAINTS)
     fixed = Quadratic.constant(q.y0_X) + u_D.map(q.Y_X)                  # y0_X + Y_X u_D
     arm = _arm_force(q, u_D, lam)                                          # independent of e_R
-    Xc, Xg, XH = np.zeros(4), np.zeros((4, N_DELTA)), np.zeros((4, N_DELTA, N_DELTA))  # e_R^(0) = e_Rr
+    Xp = np.zeros((4, 1 + N_DELTA + N_DELTA**2))         # e_R^(0) = e_Rr; X's coefficients packed (`_packed`)
     Zc, Zm = q.Z_X[:, :2], q.Z_X[:, 2:]
-    base_c, base_g = fixed.c + Zc @ arm.c, fixed.g + Zc @ arm.g           # the part without the moment
-    base_H = np.einsum("km,mij->kij", Zc, arm.H)
+    base = _packed(fixed) + Zc @ _packed(arm)            # the part without the moment
     stagnant, settled = stopping.Stagnation(), False
     for it in range(1, max_iter + 1):
-        mc, mg, mH = _moment(q, Xc, Xg, XH)
-        update = (base_c + Zm @ mc - Xc, base_g + Zm @ mg - Xg,           # eq. 56 with p = 0, minus X
-                  base_H + np.einsum("km,mij->kij", Zm, mH) - XH)
-        Xc, Xg, XH = (Xc + (1.0 - p) * update[0], Xg + (1.0 - p) * update[1],   # eq. 56
-                      XH + (1.0 - p) * update[2])
-        change = max(_relative_change(a, b) for a, b in zip(update, (Xc, Xg, XH)))   # term by term
+        update = base + Zm @ _moment(q, Xp) - Xp        # eq. 56 with p = 0, minus X
+        Xp = Xp + (1.0 - p) * update                     # eq. 56
+        change = _relative_change(update, Xp)            # every coefficient, term by term
         if change <= tol or (stagnant(change) and change <= stopping.STUCK):           # stationary
             settled = True
             break
-    X = Quadratic(Xc, Xg, XH)
-    f_R = _stack(arm, Quadratic(*_moment(q, Xc, Xg, XH)))
+    f_R = _stack(arm, _unpacked(_moment(q, Xp)))
+    X = _unpacked(Xp)
+    Xc, Xg = X.c, X.g
     # the e_D row of eq. 51 and eqs. 30-36, with eq. 57 put in, to first order at delta = 0: there
     # lambda = 0, so f_D = -C_e^T lambda on e_D is C_e(x(0))_D^T (-lambda), and C = C(x(0)) + C_e dx
     x_0 = _local(q, np.zeros(N_DEPENDENT), Xc)
