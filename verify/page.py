@@ -11,11 +11,6 @@ import math
 import re
 from dataclasses import dataclass, field
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import matplotlib.ticker  # noqa: E402,F401 (matplotlib.ticker.NullFormatter)
 
 
 @dataclass
@@ -46,13 +41,25 @@ DPI = 100
 MIN_FONT_PT = 8.5
 CONTENT_WIDTH = 1300                 # px, the report's column (body max-width)
 HALF_WIDTH, FULL_WIDTH = 6.2, 12.6   # inches
-plt.rcParams.update({"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "legend.fontsize": 9.5,
-                     "xtick.labelsize": 10, "ytick.labelsize": 10, "figure.titlesize": 13})
+FONTS = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "legend.fontsize": 9.5,
+         "xtick.labelsize": 10, "ytick.labelsize": 10, "figure.titlesize": 13}
+
+
+def pyplot():
+    """matplotlib.pyplot (Agg) with the report's fonts, imported on first use: a command that draws no
+    figure (a table, a refused campaign file) does not wait for matplotlib."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker  # noqa: F401 (matplotlib.ticker.NullFormatter)
+    plt.rcParams.update(FONTS)
+    return plt
 
 
 def smallest_font_px(fig) -> float:
     """The smallest visible text of a figure, in pixels of the saved image."""
-    sizes = [t.get_fontsize() for t in fig.findobj(matplotlib.text.Text) if t.get_visible() and t.get_text()]
+    from matplotlib.text import Text
+    sizes = [t.get_fontsize() for t in fig.findobj(Text) if t.get_visible() and t.get_text()]
     return min(sizes, default=MIN_FONT_PT) * DPI / 72
 
 
@@ -61,7 +68,7 @@ def png(fig) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI, bbox_inches="tight",
                 metadata={"min_font_px": f"{smallest_font_px(fig):.2f}"})
-    plt.close(fig)
+    pyplot().close(fig)
     return buf.getvalue()
 
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..ancf_cases import shape_of
 from ..dynamic_metrics import INGREDIENTS, STAGES
-from ..page import DPI, FULL_WIDTH, MIN_FONT_PT, fmt, plt, png, smallest_font_px
+from ..page import DPI, FULL_WIDTH, MIN_FONT_PT, fmt, png, pyplot, smallest_font_px
 
 
 DYNAMIC_TEXT = (
@@ -52,7 +52,7 @@ def figure_dynamic_history(dyn, profile, mass, window=None):
     windows = [(f"0-{dyn['campaign']['t_end']:g} s", 0.0, dyn["campaign"]["t_end"])] if window is None else [
         (f"{name} {a:g}-{b:g} s" + (f" (paper's Fig. {figs['stages'][k]})" if figs else ""), a, b)
         for k, (name, a, b) in enumerate(STAGES)]
-    fig, axes = plt.subplots(1 if window is None else 2, 1 if window is None else 2,
+    fig, axes = pyplot().subplots(1 if window is None else 2, 1 if window is None else 2,
                              figsize=(FULL_WIDTH, 4.6) if window is None else (FULL_WIDTH, 8.4), squeeze=False)
     for ax, (title, a, b) in zip(axes.ravel(), windows):
         for r in ancf:
@@ -130,7 +130,8 @@ def figure_animation(dyn, boom, n_nodes):
 
     w_all = np.asarray(run["w"])
     mag = magnification_for(boom, np.max(np.abs(w_all)))
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10.6, 4.0), dpi=ANIMATION_DPI, gridspec_kw={"width_ratios": [1.35, 1]})
+    fig, (ax, bx) = pyplot().subplots(1, 2, figsize=(10.6, 4.0), dpi=ANIMATION_DPI,
+                                      gridspec_kw={"width_ratios": [1.35, 1]})
     ax.set(xlabel="r1 (m)", ylabel="r2 (m)", aspect="equal",
            title=f"deflection from the rigid boom magnified {mag:g}x")
     def shown_at(k):
@@ -176,7 +177,7 @@ def figure_animation(dyn, boom, n_nodes):
     gif = _gif(fig, draw, frames,
                duration_ms=1000 * step * float(np.diff(t_shape).mean()) if len(t_shape) > 1 else 1000)
     font_px = smallest_font_px(fig) * ANIMATION_DPI / DPI
-    plt.close(fig)
+    pyplot().close(fig)
     caption = (f"The luffing motion, {run['profile']} profile, m = {run['tip_mass']:g} kg, {t_shape[0]:g}-"
                f"{t_shape[-1]:g} s at real speed: the ANCF-FFR centre line (N = {run['n_nodes']}, through its nodes)"
                + (f" and the 3D solid's tip ({solid['level']} level, modal)" if solid else "")

@@ -26,7 +26,7 @@ from reference.convergence import estimate
 from .. import metrics, solid_process
 from ..cache import code_digest
 from ..config import CampaignError, levels
-from ..page import HALF_WIDTH, Figure, Section, figures_html, md_section_html, percent, plt, png
+from ..page import HALF_WIDTH, Figure, Section, figures_html, md_section_html, percent, png, pyplot
 from ..rule import bounded, failure
 
 # The code behind this module's records (verify.cache.code_digest): this module and the model it runs.
@@ -335,7 +335,7 @@ def section(results: dict, verdict: dict, out) -> Section | None:
 
 
 def figure_nonlinear_gap(gaps):
-    fig, ax = plt.subplots(figsize=(HALF_WIDTH, 4.2))
+    fig, ax = pyplot().subplots(figsize=(HALF_WIDTH, 4.2))
     for mass in sorted({m for _, m in gaps}):
         pts = sorted((a, 100 * g["gap"]) for (a, m), g in gaps.items() if m == mass)
         ax.plot(*zip(*pts), marker="o", label=f"m = {mass:g} kg")

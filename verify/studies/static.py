@@ -27,7 +27,7 @@ from .. import ancf_cases, metrics, solid_process
 from ..cache import code_digest
 from ..config import CampaignError, element_names, fraction, levels, numbers, slug, text
 from ..page import (FULL_WIDTH, HALF_WIDTH, MIN_FONT_PT, Figure, Section, figures_html, fmt, md_to_html_table,
-                    papers_figure, plt, png)
+                    papers_figure, png, pyplot)
 from ..rule import bounded, failure, pct
 
 KEY = "static"          # its part of the verdict
@@ -236,7 +236,7 @@ def section(results: dict, verdict: dict, out: Path) -> Section:
     figures = [Figure(f"deflection_m{m:g}.png", figure_deflection_vs_angle(rows, m), _deflection_caption(results, m))
                for m in c["tip_masses"]]
     from .elements import figure_error_vs_nodes
-    by_n = figure_error_vs_nodes(results, c["tolerance"], png, plt, MIN_FONT_PT, FULL_WIDTH)
+    by_n = figure_error_vs_nodes(results, c["tolerance"], png, pyplot(), MIN_FONT_PT, FULL_WIDTH)
     if by_n:
         figures.append(Figure("error_vs_nodes.png", by_n, "Relative error of ANCF-FFR against the 3D reference, by "
                               "N (no paper figure: the error behind the paper's Figs. 4 and 5)"))
@@ -309,7 +309,7 @@ def _deflection_caption(results: dict, m: float) -> str:
 
 def figure_deflection_vs_angle(rows, mass):
     """The paper's Figs. 4 and 5: w against the boom angle, a line per N, reference and beam theory."""
-    fig, ax = plt.subplots(figsize=(HALF_WIDTH, 4.2))
+    fig, ax = pyplot().subplots(figsize=(HALF_WIDTH, 4.2))
     sel = [r for r in rows if r["tip_mass"] == mass]
     for n in sorted({r["n_nodes"] for r in sel}):
         pts = sorted((r["angle_deg"], 1e3 * r["w_newton"]) for r in sel if r["n_nodes"] == n)
@@ -332,7 +332,7 @@ def figure_mesh_convergence(results, ref):
     if len(levels) < 2:
         return None
     nx = [results["solid_levels"][lv]["cells"][0] for lv in levels]
-    fig, ax = plt.subplots(figsize=(HALF_WIDTH, 4.2))
+    fig, ax = pyplot().subplots(figsize=(HALF_WIDTH, 4.2))
     for case, r in sorted(ref.items()):
         d = [abs(r["levels"][lv] - r["w"]) / abs(r["w"]) for lv in levels]
         if all(x > 0 for x in d[:-1]):
