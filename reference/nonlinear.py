@@ -23,20 +23,20 @@ differs from the tangent at the solution by a change of about the nonlinear effe
 contracts fast (the exact tangent at u_1 would not: its stress S(u_1) holds that spurious axial force). The
 linear w on the same mesh, supports and load is returned beside (w_linear: the change linear -> nonlinear is
 the solid's own). Stop when max |du| <= tol max |u|. Load steps: the load in `load_steps` equal increments
-(each from the last state plus K^{-1} times the load increment, T there with the linear stress at that load,
-iterated to the tolerance); an elastic problem with one equilibrium does not depend on them, and `check`
-(the step halved, the tolerance tightened to CHECK_TOLERANCE) shows it. One step is the default:
+(each from the last state plus K^{-1} times the load increment, iterated to the tolerance); an elastic
+problem with one equilibrium does not depend on them, and `check` (the step halved, the tolerance tightened
+to CHECK_TOLERANCE) shows it. One step is the default:
 started from the linear solution, the iteration converges on every case of the campaign, and the
 check moves w far below the reference's own error (tests/test_second_order.py holds it below 1e-4 of w;
 the report shows it).
 
 What a case costs, and why one tangent serves every case: a tangent's assembly and factorization cost
-many residuals and solves (on the fine level about 20 of them), so the first case's T (at its first load
-step) is factorized once and kept for every later case and load step (SHARED_MAX_ITERATIONS). T depends
-on the case through that same coupling (linear in the case's w / L), which differs much between the
-campaign's cases: the plain frozen iteration on another case's T diverges, but Anderson-accelerated
-(`anderson_step`, depth ANDERSON_DEPTH, on every iteration) it converges in about 15-25 iterations
-against 4-8 on the case's own T, at a fraction of a factorization's cost. A load step that does not reach
+many residuals and solves, so the first case's T (at its first load step) is factorized once and kept
+for every later case and load step. T depends on the case through that same coupling (linear in the
+case's w / L), which differs much between the campaign's cases: the plain frozen iteration on another
+case's T diverges, but Anderson-accelerated (`anderson_step`, depth ANDERSON_DEPTH, on every iteration)
+it converges, in several times the iterations that the case's own T needs and in less time than that
+T's assembly and factorization (README, section Speed). A load step that does not reach
 the tolerance in SHARED_MAX_ITERATIONS on the shared T starts again from its start on a T of its own,
 re-assembled into the same matrices and factorized again in the same KSP (Supported.update: MUMPS's
 analysis kept), which is then kept for the cases after it. Either way the fixed point is R(u) = 0 itself:
@@ -106,8 +106,8 @@ def anderson_step(x, f, history: list, comm, depth: int = ANDERSON_DEPTH):
 
 
 class NonlinearSolid:
-    """R(u; v) compiled once and K factorized once for one (boom, level); `solve` per load, every load's
-    tangent in the same Supported (`tangent`); `destroy` frees both factorizations."""
+    """R(u; v) compiled once and K factorized once for one (boom, level); `solve` per load, one tangent
+    for every load (`tangent`; module doc); `destroy` frees both factorizations."""
 
     def __init__(self, boom: Boom, level: str, support: str = SUPPORT):
         self.model = solid.Model(boom, level, support)
