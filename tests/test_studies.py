@@ -12,7 +12,7 @@ VERIFY = Path(__file__).resolve().parents[1] / "verify"
 def test_every_study_has_the_interface():
     for study in STUDIES:
         name = study.__name__
-        assert isinstance(study.SIDE, str) and study.SIDE, name     # the thread it runs in (verify/campaign.py)
+        assert study.SIDE in ("solid", "ancf"), name
         assert isinstance(study.KEYS, dict), name            # its tables and keys: the file's schema
         for function, params in (("load", ["data", "src", "quick", "fields"]), ("run", ["c", "runner"]),
                                  ("section", ["results", "verdict", "out"])):

@@ -75,7 +75,7 @@ def cmd_campaign(args) -> int:
           f"{results['run']['steps']} steps from the cache")
     slowest = results["run"]["slowest_steps"]
     if slowest:
-        print("The slowest computed steps (s; share of the computed steps' total, several threads at once):")
+        print("The slowest computed steps (s; share of the computed steps' total, two threads at once):")
         for s in slowest:
             print(f"  [{s['step']:3d}] {s['seconds']:7.1f} s {100 * s['share']:5.1f} %  {s['label']}")
     _print_verdict(verdict)

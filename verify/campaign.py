@@ -83,22 +83,15 @@ def _run_studies(studies, c: Campaign, runner) -> dict:
 def run_campaign(c: Campaign, force: bool = False, progress=print, cache: ResultCache | None = None) -> dict:
     """All results of a campaign as plain data (JSON-ready); see verify/report.py for their use.
 
-    The studies run by their SIDE (verify/studies/__init__.py): those of side "ancf" (the ANCF runs, the
-    3D picture, the dynamics with its own modal solid) in this thread, those of every other side one
-    after another in a thread of that side's own, beside them (the solid's subprocesses)."""
+    The studies whose units are the static solid's subprocesses (SIDE "solid") run one after another in
+    a thread beside the others (the ANCF runs, the 3D picture, the dynamics with its own modal solid)."""
     runner = Runner(cache or ResultCache(), force, progress)
     started = time.time()
-    sides: dict = {}
-    for study in STUDIES:
-        sides.setdefault(study.SIDE, []).append(study)
-    beside = [studies for side, studies in sides.items() if side != "ancf"]
     try:
-        with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, len(beside))) as pool, \
-                solid_process.stop_all_on_error():
-            threads = [pool.submit(_run_studies, studies, c, runner) for studies in beside]
-            parts = _run_studies(sides.get("ancf", []), c, runner)
-            for thread in threads:
-                parts |= thread.result()
+        with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool, solid_process.stop_all_on_error():
+            solid_side = pool.submit(_run_studies, [s for s in STUDIES if s.SIDE == "solid"], c, runner)
+            parts = _run_studies([s for s in STUDIES if s.SIDE == "ancf"], c, runner)
+            parts |= solid_side.result()
     finally:
         solid_process.STOPPING.clear()          # every thread has ended: a later campaign may run
     results = {"campaign": {k: v for k, v in c.as_dict().items() if k not in ("boom", "dynamic")}

@@ -10,9 +10,7 @@
     headline(part) -> str                       its words in the verdict's one line
     section(results, verdict, out) -> Section   its part of the report (verify/page.py), files into out
 
-and SIDE, the thread its units run in: "ancf" (the campaign's own), or the name of a thread of the
-solid's subprocesses beside it ("solid": the linear solid's levels and ParaView fields; "nonlinear":
-the second-order study's nonlinear solid), whose studies run one after another.
+and SIDE: "solid" (its units run one after another in the solid's thread) or "ancf" (beside it).
 STUDIES is the one list: the order in which they are read, judged and written up. The element
 formulations are a dimension of the static and dynamics studies (each runs every element);
 `elements` compares them and judges the element row.

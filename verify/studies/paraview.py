@@ -63,7 +63,7 @@ def ancf_static_lines(boom: Boom, cases, n_nodes: int, element: str = "paper") -
     return lines
 
 
-SIDE = "solid"          # its solid unit runs in the linear solid's thread, after the static study's
+SIDE = "solid"          # its solid unit runs in the solid's thread
 
 
 KEYS = {"campaign": ("paraview",), "quick": ("paraview",)}

@@ -36,7 +36,7 @@ def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float
     return topology, cell_types, points, u.x.array.reshape(-1, 3), solver.model.tip_deflection(u)
 
 
-SIDE = "ancf"           # beside the solid's threads (its own solid solve is one small level)
+SIDE = "ancf"           # beside the solid's thread (its own solid solve is one small level)
 
 
 KEYS: dict = {}          # no settings of its own

@@ -66,7 +66,7 @@ def solid_level(boom, level: str, angles, masses, ranks: int, check: bool, progr
 
 
 KEY = "second_order"    # its part of the verdict: the second gate row
-SIDE = "nonlinear"      # its units run in a thread of their own (the nonlinear solid is most of it)
+SIDE = "solid"          # its units run in the solid's thread (the nonlinear solid is most of it)
 
 
 KEYS = {"static": ("second_order",), "reference": ("nonlinear_levels", "nonlinear_level"),

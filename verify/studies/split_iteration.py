@@ -135,7 +135,7 @@ def dynamic_run(boom, n_nodes, profile, tip_mass, dt, t_end, p=0.0) -> dict:
             "newton_seconds": a.seconds, "split_seconds": b.seconds}
 
 
-SIDE = "ancf"           # its units run beside the solid's threads
+SIDE = "ancf"           # its units run beside the solid's thread
 
 
 SPLIT_STUDY_KEYS = ("p_values", "node_counts", "dynamic_nodes", "dynamic_t_end", "dynamic_dt", "dynamic_profiles",

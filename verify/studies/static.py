@@ -31,7 +31,7 @@ from ..page import (FULL_WIDTH, HALF_WIDTH, MIN_FONT_PT, Figure, Section, figure
 from ..rule import bounded, failure, pct
 
 KEY = "static"          # its part of the verdict
-SIDE = "solid"          # its units run one after another beside the ANCF-side studies and the nonlinear solid
+SIDE = "solid"          # its units run one after another beside the ANCF-side studies
 
 # The keys it reads, by table (the campaign file's schema is the union of every study's KEYS).
 KEYS = {"campaign": ("name", "title"), "boom": None,         # problem.boom.boom_from_dict knows its fields
