@@ -27,6 +27,7 @@ the only nonlinearities are the constraints and the moment of eq. 29.
 """
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass
 
@@ -129,29 +130,32 @@ class _Statics:
 
 
 _CONDENSATIONS: dict = {}
+_CONDENSATIONS_LOCK = threading.Lock()    # the campaign's threads share the cache
 
 
 def _key(model: BoomModel):
     return (model.boom.with_(tip_mass=0.0), model.n_nodes, model.element)
 
 
+def _cached(key, make):
+    """_CONDENSATIONS[key], made by make() the first time (64 kept, the oldest dropped), under the lock."""
+    with _CONDENSATIONS_LOCK:
+        if key not in _CONDENSATIONS:
+            if len(_CONDENSATIONS) >= 64:
+                _CONDENSATIONS.pop(next(iter(_CONDENSATIONS)))
+            _CONDENSATIONS[key] = make()
+        return _CONDENSATIONS[key]
+
+
 def _abs_stiffness(model: BoomModel):
     """|K| elementwise (floating frame), for the residual's scale; once per geometry and N."""
-    key = ("abs",) + _key(model)
-    if key not in _CONDENSATIONS:
-        _CONDENSATIONS[key] = abs(model.stiffness)
-    return _CONDENSATIONS[key]
+    return _cached(("abs",) + _key(model), lambda: abs(model.stiffness))
 
 
 def stiffness_condensation(model: BoomModel) -> split.Condensation:
     """K (floating frame) split by eq. 40 with K_R^R factorized: once per boom geometry and N, for
     every angle and tip mass (the tip mass changes M and Q_g, not K)."""
-    key = _key(model)
-    if key not in _CONDENSATIONS:
-        if len(_CONDENSATIONS) >= 64:
-            _CONDENSATIONS.pop(next(iter(_CONDENSATIONS)))
-        _CONDENSATIONS[key] = split.condense(model.stiffness, model)
-    return _CONDENSATIONS[key]
+    return _cached(_key(model), lambda: split.condense(model.stiffness, model))
 
 
 def _full_displacement(st: _Statics, c, q, u_D, X, f_X):
