@@ -5,12 +5,12 @@ figures, the contents list, the style sheet, and `Section`, what a study gives t
 from __future__ import annotations
 
 import base64
+import functools
 import html
 import io
 import math
 import re
 from dataclasses import dataclass, field
-
 
 
 @dataclass
@@ -45,9 +45,10 @@ FONTS = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "legend.fo
          "xtick.labelsize": 10, "ytick.labelsize": 10, "figure.titlesize": 13}
 
 
+@functools.cache
 def pyplot():
-    """matplotlib.pyplot (Agg) with the report's fonts, imported on first use: a command that draws no
-    figure (a table, a refused campaign file) does not wait for matplotlib."""
+    """matplotlib.pyplot (Agg) with the report's fonts, imported and set up on first use: a command that
+    draws no figure (a table, a refused campaign file) does not wait for matplotlib."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
