@@ -25,7 +25,7 @@ The result is the exact solution of B x = b on the admissible space: the operato
 symmetric (it is Z (Z^T B Z)^{-1} Z^T for a basis Z of that space), which the modal reference uses
 to turn a functional into a load (tests/test_modal_reference.py checks it).
 
-One MUMPS factorization (`lu`) per operator, set up once and reused for every solve: Cholesky (LDL^T)
+One MUMPS factorization (`direct_solver`) per operator, set up once and reused for every solve: Cholesky (LDL^T)
 with the QAMD ordering (FACTORIZATION, ORDERING) by default, since every B here is symmetric; one
 assembly per operator (B_full, and B from it). `Supported.update` factorizes an operator whose form's
 coefficients changed again in the same matrices and KSP.
@@ -94,17 +94,18 @@ def _line_dofs(model, marker, V):
 # (README, section Speed), for the same factor up to round-off.
 ORDERINGS = {"auto": 7, "amd": 0, "amf": 2, "scotch": 3, "pord": 4, "metis": 5, "qamd": 6}
 # The one default of every supported solve (K, M, K + c M, the nonlinear solid's tangent: all symmetric):
-# MUMPS Cholesky with QAMD, fewer flops than LU with PORD (README, section Speed). Two factorizations of
-# the boom's ill-conditioned K differ in w by its round-off (about 1e-7 of w on the fine level).
+# MUMPS Cholesky with QAMD, fewer flops than LU with PORD. Two factorizations of the boom's ill-conditioned
+# K differ in w by its round-off (README, section Speed).
 FACTORIZATION, ORDERING = "cholesky", "qamd"
 
 
 _prefixes = itertools.count()
 
 
-def lu(A: PETSc.Mat, comm, factorization: str = FACTORIZATION, ordering: str | None = ORDERING) -> PETSc.KSP:
-    """A direct solver for A: MUMPS LU (or "cholesky", LDL^T of a symmetric A, about 2/3 of LU's time
-    here) in a KSP that is set up (factorized) once; `ordering` one of ORDERINGS (None: MUMPS's choice).
+def direct_solver(A: PETSc.Mat, comm, factorization: str = FACTORIZATION,
+                  ordering: str | None = ORDERING) -> PETSc.KSP:
+    """A direct solver for A: MUMPS's `factorization` ("cholesky", LDL^T of a symmetric A, or "lu") in a
+    KSP that is set up (factorized) once; `ordering` one of ORDERINGS (None: MUMPS's choice).
     ksp.setOperators(A) and ksp.setUp() after A's values changed (same sparsity) factorize again,
     numerically only: the analysis (ordering, symbolic factorization) is kept."""
     ksp = PETSc.KSP().create(comm)
@@ -161,7 +162,8 @@ class Supported:
     """x = B^{-1} b on the admissible space of model.support, for the bilinear form `form` of B.
 
     `update()` re-assembles B from the form's current coefficients into the same matrices and factorizes
-    it again in the same KSP (numerically only): the nonlinear solid's tangent, one per load case."""
+    it again in the same KSP (numerically only): the nonlinear solid's tangent, when a load step needs its
+    own (reference/nonlinear.py)."""
 
     def __init__(self, model, form, factorization: str = FACTORIZATION, ordering: str | None = ORDERING):
         """factorization: "cholesky" (B symmetric, as every form here is) or "lu"; ordering: MUMPS's
@@ -181,7 +183,7 @@ class Supported:
         else:
             self.B_full = None
             self.B = fenicsx.assemble_matrix(form, self.bcs)
-        self.ksp = lu(self.B, model.comm, factorization, ordering)
+        self.ksp = direct_solver(self.B, model.comm, factorization, ordering)
         self.work = self.new_vector()
         self._fixed = None                                # the Dirichlet rows' mask (solve_block)
         if self.rigid_arm:
