@@ -19,8 +19,7 @@ from . import dynamics as dynamic_part
 from .. import metrics
 from ..config import CampaignError
 from ..page import Section, md_section_html, percent
-from ..rule import bounded
-from ..rule import checks
+from ..rule import bounded, checks
 
 KEY = "element"         # its part of the verdict: the element row
 SIDE = "ancf"           # nothing of its own to run (the static and dynamics studies run every element)
