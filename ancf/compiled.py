@@ -111,7 +111,8 @@ class Csr(ctypes.Structure):
 class Problem(ctypes.Structure):
     """newmark_loop.c's Problem, field for field."""
 
-    _fields_ = [("n_vec", _L), ("kd", _L), ("chol", _P), ("mass", Csr), ("weight", _P), ("Z", _P), ("W", _P),
+    _fields_ = [("n_vec", _L), ("chol", Csr), ("mass", Csr),
+                ("weight", _P), ("Z", Csr), ("W", _P),
                 ("local", _P), ("e0_bar", _P), ("second_order", _L), ("k_load", Csr), ("k_pin", Csr),
                 ("gravity", _D), ("hinge_offset", _D), ("moment", _D), ("length", _D), ("h", _D),
                 ("beta", _D), ("gamma", _D), ("tol", _D), ("constraint_tol", _D),

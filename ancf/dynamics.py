@@ -82,18 +82,22 @@ class DynamicResult:
 
 class Newmark:
     """What every step of size dt shares: A = M / (beta dt^2) + K (K_bar of eq. 62) factorized (banded
-    Cholesky, A is SPD), Z = A^{-1} E, W = E^T Z, and, for the paper's method only, A split by eq. 40."""
+    Cholesky, A is SPD; L also as a sparse matrix of its nonzeros, which the compiled loop sweeps),
+    Z = A^{-1} E, W = E^T Z, and, for the paper's method only, A split by eq. 40."""
 
     def __init__(self, model: BoomModel, dt: float):
         if not dt > 0.0:
             raise ValueError(f"time step must be positive, got {dt!r}")
         self.model, self.dt = model, float(dt)
-        self.A = (model.mass_matrix / (BETA * dt * dt) + model.stiffness).tocsc()
+        self.A = A = (model.mass_matrix / (BETA * dt * dt) + model.stiffness).tocsc()
         self.kd = int(np.max(np.abs(self.A.tocoo().row - self.A.tocoo().col)))
         band = np.zeros((self.kd + 1, model.n_dof))       # LAPACK's lower band storage
         for d in range(self.kd + 1):
             band[d, :model.n_dof - d] = self.A.diagonal(-d)
         self.cholesky = sla.cholesky_banded(band, lower=True)
+        rows = np.add.outer(np.arange(self.kd + 1), np.arange(model.n_dof))      # cholesky[d, j] = L[j + d, j]
+        kept = (rows < model.n_dof) & (self.cholesky != 0.0)
+        self.L = sp.csr_matrix((self.cholesky[kept], (rows[kept], np.nonzero(kept)[1])), shape=A.shape)
         self.local = cons.local_dofs(model)
         E = np.zeros((model.n_dof, N_LOCAL))
         E[self.local, np.arange(N_LOCAL)] = 1.0
@@ -121,6 +125,14 @@ def _csr(matrix, keep: list) -> compiled.Csr:
     return compiled.Csr(*(a.ctypes.data for a in arrays))
 
 
+def _sorted(matrix) -> sp.csr_matrix:
+    """matrix's nonzeros by rows, each row's in ascending columns (a triangle's diagonal first or last)."""
+    m = sp.csr_matrix(matrix)
+    m.eliminate_zeros()
+    m.sort_indices()
+    return m
+
+
 class _Loop:
     """The compiled loop (ancf/newmark_loop.c) set up for one Newmark, method and model order: the
     Problem it reads and the arrays behind its pointers (kept alive here)."""
@@ -135,8 +147,8 @@ class _Loop:
         zero = compiled.Csr(None, None, None)
         stagnation = stopping.NEWTON if exact else stopping.LINEAR          # ancf.stopping.Stagnation's rules
         self.problem = compiled.Problem(
-            n_vec=4 * model.n_nodes, kd=nm.kd, chol=ptr(nm.cholesky.T), mass=_csr(model.mass_scalar, keep),
-            weight=ptr(model.weight_scalar), Z=ptr(nm.Z), W=ptr(nm.W), local=ptr(nm.local, np.int64),
+            n_vec=4 * model.n_nodes, chol=_csr(_sorted(nm.L.T), keep), mass=_csr(model.mass_scalar, keep),
+            weight=ptr(model.weight_scalar), Z=_csr(_sorted(nm.Z), keep), W=ptr(nm.W), local=ptr(nm.local, np.int64),
             e0_bar=ptr(nm.e0_bar), second_order=int(sigma is not None),
             k_load=_csr(sigma.k_load, keep) if sigma is not None else zero,
             k_pin=_csr(sigma.k_pin, keep) if sigma is not None else zero,

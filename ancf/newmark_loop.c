@@ -23,7 +23,8 @@
 void constraint_terms(const double *x, const double *lam, double H, double moment, double px, double py,
                       double *C, double *J, double *g, double *G);       /* ancf/constraints.c */
 
-typedef struct {                /* a scalar matrix k (of k (x) I_3) in CSR, n_vec rows */
+typedef struct {                /* a sparse matrix by rows (or by columns): row i's entries val[ptr[i] .. ptr[i + 1]) in
+                                   the columns idx[...]; for csr_add a scalar matrix k (of k (x) I_3), n_vec rows */
     const long *ptr;
     const long *idx;
     const double *val;
@@ -31,11 +32,10 @@ typedef struct {                /* a scalar matrix k (of k (x) I_3) in CSR, n_ve
 
 typedef struct {
     long n_vec;                 /* 4 N nodal 3-vectors; n_dof = 3 n_vec */
-    long kd;                    /* the band of A's Cholesky factor */
-    const double *chol;         /* L of A = L L^T, LAPACK's lower band storage, column-major (cholesky_solve) */
+    Csr chol;                   /* L of A = L L^T by columns, its nonzeros only, the diagonal first (cholesky_solve) */
     Csr mass;                   /* m, M = m (x) I_3 */
     const double *weight;       /* q, Q_g = q (x) g */
-    const double *Z;            /* A^{-1} E, n_dof x 12 row-major */
+    Csr Z;                      /* A^{-1} E, n_dof x 12, by rows, nonzeros only */
     const double *W;            /* E^T A^{-1} E, 12 x 12 */
     const long *local;          /* E as 12 indices */
     const double *e0_bar;       /* e0(0), the rigid boom in the floating frame */
@@ -103,24 +103,23 @@ static void csr_add(double *y, double alpha, const Csr *k, const double *x, long
     }
 }
 
-/* x = A^{-1} x with A = L L^T banded (LAPACK dpbtrs on the lower factor, in its column-major band
- * storage: L[i][j] = chol[j (kd + 1) + i - j], so that each column's band is contiguous) */
+/* x = A^{-1} x with A = L L^T: LAPACK dpbtrs's two sweeps over L's columns, on its nonzeros only. A falls
+ * apart into independent sets of coordinates, so most of its band is zero in L too; skipping an exact
+ * zero changes no bit of the result. */
 static void cholesky_solve(const Problem *p, double *x)
 {
-    long n = 3 * p->n_vec, kd = p->kd;
-    for (long j = 0; j < n; j++) {
-        const double *col = p->chol + j * (kd + 1);
-        long m = j + kd < n - 1 ? kd : n - 1 - j;
-        double z = x[j] / col[0];
+    long n = 3 * p->n_vec;
+    const long *ptr = p->chol.ptr, *idx = p->chol.idx;
+    const double *val = p->chol.val;
+    for (long j = 0; j < n; j++) {                                      /* L z = x */
+        double z = x[j] / val[ptr[j]];
         x[j] = z;
-        for (long i = 1; i <= m; i++) x[j + i] -= col[i] * z;
+        for (long k = ptr[j] + 1; k < ptr[j + 1]; k++) x[idx[k]] -= val[k] * z;
     }
-    for (long j = n - 1; j >= 0; j--) {
-        const double *col = p->chol + j * (kd + 1);
-        long m = j + kd < n - 1 ? kd : n - 1 - j;
+    for (long j = n - 1; j >= 0; j--) {                                 /* L^T x = z */
         double z = x[j];
-        for (long i = 1; i <= m; i++) z -= col[i] * x[j + i];
-        x[j] = z / col[0];
+        for (long k = ptr[j] + 1; k < ptr[j + 1]; k++) z -= val[k] * x[idx[k]];
+        x[j] = z / val[ptr[j]];
     }
 }
 
@@ -313,8 +312,7 @@ long newmark_steps(const Problem *p, const Levels *lv, long count, double *e, do
         }
         for (long i = 0; i < n; i++) {                                   /* y + Z R_b^T g */
             double sum = 0.0;
-            const double *z = p->Z + i * N_LOCAL;
-            for (int j = 0; j < N_LOCAL; j++) sum += z[j] * gb[j];
+            for (long k = p->Z.ptr[i]; k < p->Z.ptr[i + 1]; k++) sum += p->Z.val[k] * gb[p->Z.idx[k]];
             y[i] += sum;
         }
         double *u = b;                                                   /* b is no longer needed */
