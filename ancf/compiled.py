@@ -22,8 +22,6 @@ import hashlib
 import os
 import shlex
 import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 
 from problem.boom import ProblemError
@@ -53,6 +51,8 @@ def _compiler() -> list[str]:
 
 
 def _build(target: Path, command: list[str]) -> None:
+    import subprocess                    # here, not at the top: most processes find the library built
+    import tempfile
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, partial = tempfile.mkstemp(prefix=target.name + ".", suffix=".partial", dir=target.parent)
     os.close(fd)

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -256,6 +255,7 @@ def boom_from_dict(data: dict, source: str = "configuration") -> Boom:
 
 def read_toml(path, what: str = "configuration file") -> dict:
     """The tables of a TOML file; a missing or broken file is a ProblemError that says which."""
+    import tomllib                       # here, not at the top: a solver run reads no file
     path = Path(path)
     if not path.is_file():
         raise ProblemError(f"{what} {path} does not exist")
