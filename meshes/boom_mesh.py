@@ -33,8 +33,8 @@ from pathlib import Path
 from problem.files import atomic_path
 from problem.boom import PAPER, Boom, ProblemError
 
-GENERATOR_VERSION = 1       # of the rectangle's meshes; a box's parameters carry their own version
-BOX_GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2       # of the rectangle's meshes; a box's parameters carry their own version
+BOX_GENERATOR_VERSION = 2   # 2: the graded zone at A1 (A1_ZONE)
 CACHE = Path(os.environ.get("BOOMCHECK_MESH_CACHE") or Path(__file__).resolve().parent / "cache")
 
 # A level is a refinement step k of one family of cells defined relative to the boom, so that a level
@@ -42,11 +42,20 @@ CACHE = Path(os.environ.get("BOOMCHECK_MESH_CACHE") or Path(__file__).resolve().
 # about CELL_ASPECT times as long as they are high, and across the width w 2 k times the whole number
 # nearest to w / h (at least 1; even, for the symmetric half). Every count is k times that of level 1,
 # so the cell size is proportional to 1 / k, which is what the Richardson extrapolation of
-# reference/solid.py assumes. For the paper's boom (L = 7.791 m, h = w = 0.1 m) the levels are
-# 131 x 2 x 2, 262 x 4 x 4 (4192 cells, the paper's ABAQUS count) and 393 x 6 x 6.
+# reference/solid.py assumes. Along the axis the cells are uniform on A1-A2 and on A2-tip, except in
+# a zone at A1 (below). For the paper's boom (L = 7.791 m, h = w = 0.1 m) the levels are 136 x 2 x 2,
+# 272 x 4 x 4 and 408 x 6 x 6: the uniform 131 x 2 x 2 ... of the paper's ABAQUS count (4192 cells at
+# k = 2) with the zone's cells in place of its first one.
 LEVELS = {"coarse": 1, "paper": 2, "fine": 3}      # level name -> refinement step k
 CELLS_PER_HEIGHT = 2                               # cells across the section height at k = 1
 CELL_ASPECT = 1.19                                 # cell length along the axis / cell height
+# The zone at A1: the rigid-arm support holds the whole A1 end face (reference/supports.py), so the
+# solid's stresses are singular along that face's edges, and with uniform cells that corner, not the
+# boom's bending, sets the mesh error of the tip deflection and of the first frequency (the report's
+# mesh convergence shows it). The first A1_ZONE section heights from A1 get A1_ZONE_CELLS k cells along
+# the axis, in place of the uniform cells they would hold.
+A1_ZONE = 0.5                                      # its length along the axis, in section heights h
+A1_ZONE_CELLS = 6                                  # its cells along the axis at k = 1
 # A box at level k: the same family in the plane of each wall (2 k cells across the webs' inner height h -
 # 2 t_f, 2 k times the whole number nearest to (w - 2 t_w) / h across the flanges' inner width, the
 # rectangle's count along the axis) and WALL_CELLS cells through every wall at every level. Through a
@@ -70,12 +79,24 @@ def level_cells(level: str, boom: Boom | None = None) -> tuple[int, int, int]:
     if boom is None:
         boom = PAPER
     k = LEVELS[level]
-    nx = max(2, round(CELLS_PER_HEIGHT * boom.length / (CELL_ASPECT * boom.height)))
+    nx = sum(n for _, _, n in axial_cells(level, boom))
     if boom.section == "box":
         ys, zs = section_cells(level, boom)
-        return k * nx, sum(ys), sum(zs)
+        return nx, sum(ys), sum(zs)
     nz = CELLS_PER_HEIGHT * max(1, round(boom.width / boom.height))
-    return k * nx, k * CELLS_PER_HEIGHT, k * nz
+    return nx, k * CELLS_PER_HEIGHT, k * nz
+
+
+def axial_cells(level: str, boom: Boom) -> list[tuple[float, float, int]]:
+    """The intervals along the axis, [(x_from, x_to, cells)]: the zone at A1, the rest of A1-A2, A2-tip,
+    each with k times its count at level 1 (the family above)."""
+    k = LEVELS[level]
+    nx = max(2, round(CELLS_PER_HEIGHT * boom.length / (CELL_ASPECT * boom.height)))
+    n1, n2 = split_cells(nx, boom)
+    zone = min(A1_ZONE * boom.height, boom.pin_distance / 2)
+    rest = max(1, n1 - round(zone / (boom.pin_distance / n1)))
+    return [(0.0, zone, k * A1_ZONE_CELLS), (zone, boom.pin_distance, k * rest),
+            (boom.pin_distance, boom.length, k * n2)]
 
 
 def section_cells(level: str, boom: Boom, wall_cells: int = WALL_CELLS) -> tuple[tuple[int, ...], tuple[int, ...]]:
@@ -124,6 +145,7 @@ def mesh_parameters(level: str, boom: Boom, arm: bool, half: bool = False, wall_
             f"hinge_offset ({boom.hinge_offset} m) must exceed half the height ({boom.height / 2} m) "
             "for a meshed arm: the hinge O lies below the section")
     params = {"version": GENERATOR_VERSION, "level": level, "cells": [nx, ny, nz],
+              "axial": [list(interval) for interval in axial_cells(level, boom)],
               "length": boom.length, "height": boom.height, "width": boom.width,
               "pin_distance": boom.pin_distance, "hinge_offset": boom.hinge_offset if arm else None,
               "arm": arm} | ({"half": True} if half else {})
@@ -188,10 +210,9 @@ def _intervals(breaks, counts):
 def _grid(boom: Boom, params: dict, arm: bool, half: bool):
     """The blocks of the mesh on one grid: the intervals along x, y and z with their cell counts, and the
     (i, j, k) of the blocks that are material, in the order they are built (the boom's, then the arm's)."""
-    L, h, w, x2, H = boom.length, boom.height, boom.width, boom.pin_distance, boom.hinge_offset
-    nx, ny, nz = params["cells"]
-    n1, n2 = split_cells(nx, boom)
-    xs = _intervals([0.0, x2, L], [n1, n2])
+    h, w, H = boom.height, boom.width, boom.hinge_offset
+    _, ny, nz = params["cells"]
+    xs = [tuple(interval) for interval in params["axial"]]
     if boom.section == "box":
         (yf, yw, _), (zw, zf, _) = params["section_cells"]
         tf, tw = boom.flange_thickness, boom.web_thickness

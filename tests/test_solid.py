@@ -18,7 +18,8 @@ PAPER = Boom()
 
 
 def test_mesh_is_27_node_hexahedra_with_a2_plane():
-    """Coarse mesh: only gmsh type 12, 131 x 2 x 2 cells, the A2 group is 2 x 2 quads at x = |A1A2|."""
+    """Coarse mesh: only gmsh type 12, 136 x 2 x 2 cells (meshes/boom_mesh.py), the A2 group is 2 x 2 quads
+    at x = |A1A2|, and the zone at A1 (6 cells in its first 0.05 m) is in the mesh."""
     import gmsh
     path = boom_mesh.mesh_file("coarse", PAPER)
     gmsh.initialize(["-noenv"], readConfigFiles=False)
@@ -26,7 +27,10 @@ def test_mesh_is_27_node_hexahedra_with_a2_plane():
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.merge(str(path))
         types, tags, _ = gmsh.model.mesh.getElements(3)
-        assert list(types) == [12] and len(tags[0]) == 131 * 2 * 2
+        assert list(types) == [12] and len(tags[0]) == 136 * 2 * 2
+        _, coords, _ = gmsh.model.mesh.getNodes(-1, -1)
+        xs = sorted({round(x, 9) for x in coords[0::3]})          # the grid's x planes and mid-planes
+        assert [x for x in xs if x <= 0.05 + 1e-9] == [round(i * 0.05 / 12, 9) for i in range(13)]
         a2 = gmsh.model.getEntitiesForPhysicalGroup(2, boom_mesh.A2)
         for surface in a2:
             x0, _, _, x1, _, _ = gmsh.model.getBoundingBox(2, surface)
@@ -35,7 +39,7 @@ def test_mesh_is_27_node_hexahedra_with_a2_plane():
         assert quads == 2 * 2
     finally:
         gmsh.finalize()
-    assert boom_mesh.level_cells("paper", PAPER) == (262, 4, 4) and math.prod(boom_mesh.level_cells("paper")) == 4192
+    assert boom_mesh.level_cells("paper", PAPER) == (272, 4, 4)
 
 
 def test_mesh_cache_follows_parameters():
