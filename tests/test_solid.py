@@ -111,7 +111,9 @@ def test_rigid_arm_constraints_hold():
     K = fenicsx.assemble_matrix(solver.solid.a_form)
     reaction = K * fenicsx.petsc_vector(u) - external  # nonzero on the A1 face only (equilibrium elsewhere)
     rotation = arm.u_theta              # e_z x (X - O) on the A1 face
-    assert abs(reaction.dot(rotation)) < 1e-8 * abs(F.dot(rotation))
+    # exact in exact arithmetic; K u - F cancels to the round-off of K u, whose entries on the short cells
+    # of the zone at A1 (meshes/boom_mesh.py) are the largest: a wrong arm (a moment at O) is O(1) here
+    assert abs(reaction.dot(rotation)) < 1e-7 * abs(F.dot(rotation))
     for G in arm.G:  # G . u = mean displacement over A2 (G: 1 N spread uniformly)
         assert abs(G.dot(fenicsx.petsc_vector(u))) < 1e-8 * abs(solver.model.tip_deflection(u))
 
