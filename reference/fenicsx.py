@@ -58,6 +58,15 @@ def cell_dofs(V) -> np.ndarray:
     return dofs.array.reshape(dofs.num_nodes, -1)
 
 
+def geometry_nodes(mesh) -> np.ndarray:
+    """The mesh's geometry nodes per cell, an array (cells, nodes per cell): geometry.dofmap is that
+    array since 0.7, an AdjacencyList in 0.5."""
+    nodes = mesh.geometry.dofmap
+    if VERSION >= (0, 7):
+        return np.asarray(nodes).reshape(nodes.shape[0], -1)
+    return nodes.array.reshape(nodes.num_nodes, -1)
+
+
 def locate_dofs_topological(V, dim: int, entities):
     """fem.locate_dofs_topological: from 0.8 on it needs the connectivities entity -> cell and cell ->
     entity computed beforehand (0.5 computed them itself); computing them twice costs nothing."""
@@ -180,22 +189,6 @@ def colliding_cells(mesh, points: np.ndarray):
 
 
 # --- Output ----------------------------------------------------------------------------------------
-
-def write_xdmf(comm, path, mesh, functions, t: float = 0.0) -> None:
-    """The mesh and each Function at time t in one XDMF file (+ .h5): io.XDMFFile, the same in 0.5 and 0.9.
-
-    It needs Lagrange functions of the mesh's geometry degree (Q2 here, as the displacement and the von
-    Mises stress are). 0.9 offers a better way for other degrees, io.VTXWriter (ADIOS2 .bp, any
-    Lagrange degree, no interpolation onto the geometry's), but Debian 12's 0.5.2 is built without
-    ADIOS2 (it has no VTXWriter) and the report reads these files back as XDMF (verify/studies/paraview.py), so
-    both versions take XDMF."""
-    from dolfinx import io
-
-    with io.XDMFFile(comm, str(path), "w") as f:
-        f.write_mesh(mesh)
-        for u in functions:
-            f.write_function(u, t)
-
 
 def vtk_mesh(V):
     """(topology, cell types, points) of V's dofs for pyvista: plot.vtk_mesh since 0.7,

@@ -4,14 +4,16 @@ A "fields" job of `python -m reference JOB.json` (reference/jobs.py): {"kind": "
 "cases": [[0, 0], [30, 50]], "directory": DIR, "boom": {...}, "output": FILE}.
 
 One factorization (reference/solid.py, the rigid-arm supports of the campaign), one solve per case
-(angle in degrees : tip mass in kg), each case written by dolfinx's XDMF writer to
-DIR/solid_<level>_phi<angle>_m<mass>.xdmf (+ .h5): the Q2 displacement u (m, boom frame: x along the
-neutral axis from A1, y along the height, z across) and the von Mises stress sqrt(3/2 s:s) of the
-deviatoric stress s (Pa), interpolated into the same Q2 space. Symmetric supports are solved on the
-half model z >= 0 (reference/solid.py Model): ParaView's Reflect filter (plane Z) shows the whole
-section. The displacement is written last, so that readers that take one field per file (meshio's
-XDMF time-series reader) get u. The JSON lists the files with each case's tip deflection w
-(u_y at the neutral-axis end) and largest von Mises stress.
+(angle in degrees : tip mass in kg): the Q2 displacement u (m, boom frame: x along the neutral axis
+from A1, y along the height, z across) and the von Mises stress sqrt(3/2 s:s) of the deviatoric stress
+s (Pa), interpolated into the same Q2 space. Each case is kept at the cells' vertices, which is what
+the report's ParaView files hold (verify/studies/paraview.py writes them as XDMF): numpy's
+DIR/solid_<level>_phi<angle>_m<mass>.npz with the vertices (m), the hexahedra (8 vertices each, VTK's
+order) and both fields there, gathered on rank 0. (dolfinx's own XDMF writer would keep all 27 nodes
+of a cell, at about a second a field on the fine level, for a file the report thins out again.)
+Symmetric supports are solved on the half model z >= 0 (reference/solid.py Model): ParaView's Reflect
+filter (plane Z) shows the whole section. The JSON lists the files with each case's tip deflection w
+(u_y at the neutral-axis end) and largest von Mises stress over all the nodes.
 """
 from __future__ import annotations
 
@@ -38,7 +40,36 @@ def von_mises(u, model):
 
 
 def case_name(level: str, angle_deg: float, tip_mass: float) -> str:
-    return f"solid_{level}_phi{angle_deg:g}_m{tip_mass:g}.xdmf"
+    return f"solid_{level}_phi{angle_deg:g}_m{tip_mass:g}.npz"
+
+
+VTK_HEXAHEDRON = [0, 1, 3, 2, 4, 5, 7, 6]   # a hexahedron's vertices, dolfinx's (lexicographic) in VTK's order
+
+
+def vertex_fields(mesh, functions: dict):
+    """(points, hexahedra, {name: values}) at the vertices of the cells, gathered on rank 0 (None on the
+    others): each function is Lagrange of the mesh's geometry degree, so that the first 8 of a cell's
+    dofs sit on its first 8 geometry nodes, its vertices. A vertex shared by cells (and by ranks) is one
+    point: the same coordinates bit for bit."""
+    cells = mesh.topology.index_map(mesh.topology.dim).size_local
+    corners = fenicsx.geometry_nodes(mesh)[:cells, :8]
+    local = {"x": mesh.geometry.x[corners].reshape(-1, 3)}
+    for name, f in functions.items():
+        bs = f.function_space.dofmap.index_map_bs
+        dofs = fenicsx.cell_dofs(f.function_space)[:cells, :8]
+        local[name] = f.x.array.reshape(-1, bs)[dofs].reshape(-1, bs)
+    gathered = mesh.comm.gather(local, root=0)
+    if mesh.comm.rank != 0:
+        return None
+    x = np.concatenate([g["x"] for g in gathered])
+    points, index = np.unique(x, axis=0, return_inverse=True)
+    hexahedra = index.reshape(-1, 8)[:, VTK_HEXAHEDRON]
+    values = {}
+    for name in functions:
+        v = np.empty((points.shape[0], gathered[0][name].shape[1]))
+        v[index.ravel()] = np.concatenate([g[name] for g in gathered])
+        values[name] = v[:, 0] if v.shape[1] == 1 else v
+    return points, hexahedra, values
 
 
 def write_fields(boom: Boom, level: str, cases, out: Path, support: str = "rigid-arm") -> dict:
@@ -58,7 +89,10 @@ def write_fields(boom: Boom, level: str, cases, out: Path, support: str = "rigid
         vm_max = model.comm.allreduce(float(np.max(vm.x.array[:vm.function_space.dofmap.index_map.size_local],
                                                    initial=0.0)), op=MPI.MAX)
         name = case_name(level, a, m)
-        fenicsx.write_xdmf(model.comm, out / name, model.mesh, [vm, u])   # u last (module doc)
+        at_vertices = vertex_fields(model.mesh, {"displacement": u, "von_mises_stress": vm})
+        if at_vertices is not None:
+            points, hexahedra, values = at_vertices
+            np.savez(out / name, points=points, hexahedra=hexahedra, **values)
         files.append({"angle_deg": a, "tip_mass": m, "file": name, "w": model.tip_deflection(u),
                       "von_mises_max": vm_max})
     return {"level": level, "support": support, "half": model.half, "dofs": model.dofs,

@@ -233,7 +233,7 @@ SOLID = ANCF_ONLY.replace("solid_levels = []", 'solid_levels = ["coarse"]').repl
 
 @pytest.mark.solid
 def test_two_campaigns_at_once_on_one_cache_lose_nothing(tmp_path):
-    """Two processes, one cache, the solid's level and its ParaView fields (HDF5) in both; then every
+    """Two processes, one cache, the solid's level and its ParaView fields (.npz) in both; then every
     record of the cache is checked: each a whole record of its key, every ParaView file complete."""
     from verify.studies.paraview import _complete
     campaign = _write(tmp_path, SOLID)

@@ -3,11 +3,13 @@ ParaView reads them (VTK's XDMF reader; meshio for the .vtu): the solid's tip di
 report's number for its level, the ANCF centre line's is the report's w at N = 28, the dynamic series
 ends at the run's w(t_end), the files are small, and the report lists them all."""
 import math
+from pathlib import Path
 
 import meshio
 import numpy as np
 import pytest
 
+from meshes.boom_mesh import level_cells
 from problem.boom import boom_from_dict, frame
 from problem import luffing
 from verify import metrics, xdmf
@@ -18,6 +20,21 @@ pytestmark = pytest.mark.solid
 @pytest.fixture(scope="module")
 def report(quick_report):
     return quick_report
+
+
+def _cell_volumes(path):
+    """Each cell's volume as VTK computes it from the file (vtkCellSizeFilter), m^3."""
+    import vtk
+    from vtk.util.numpy_support import vtk_to_numpy
+    reader = vtk.vtkXdmfReader()
+    reader.SetFileName(str(path))
+    sizes = vtk.vtkCellSizeFilter()
+    sizes.SetInputConnection(reader.GetOutputPort())
+    sizes.Update()
+    grid = sizes.GetOutputDataObject(0)
+    if grid.IsA("vtkMultiBlockDataSet"):
+        grid = grid.GetBlock(0)
+    return vtk_to_numpy(grid.GetCellData().GetArray("Volume"))
 
 
 def _tip(points, boom):
@@ -33,12 +50,17 @@ def test_the_solid_fields_hold_the_reports_tip_deflection(report):
     ref = metrics.reference_values(results)
     summary = (out / "summary.md").read_text()
     assert len(solid["files"]) == len(campaign.cases()) == 10
-    cells = {"coarse": 131 * 2 * 1, "paper": 262 * 4 * 2}[level]          # the half model z >= 0
+    nx, ny, nz = level_cells(level, boom)
+    cells = nx * ny * nz // 2                                                # the half model z >= 0
     for f in solid["files"]:
-        path = out / "paraview" / f["file"]
+        path = out / "paraview" / Path(f["file"]).with_suffix(".xdmf")
         (grid,) = xdmf.read(path)
         assert {"displacement", "von_mises_stress"} <= set(grid)              # both fields in the file
         assert grid["cells"] == cells                                         # one hexahedron per cell
+        # each hexahedron's vertices in VTK's order: every cell's volume positive, and together the half boom
+        volumes = _cell_volumes(path)
+        half_boom = boom.length * boom.height * boom.width / 2
+        assert volumes.min() > 0 and volumes.sum() == pytest.approx(half_boom, rel=1e-6)
         tip = _tip(grid["points"], boom)
         assert np.linalg.norm(grid["points"][tip] - [boom.length, 0, 0]) < 1e-6   # a vertex on the tip point
         w_file = grid["displacement"][tip, 1]

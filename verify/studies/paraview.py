@@ -1,10 +1,9 @@
 """ParaView files of a campaign, under reports/<name>/paraview/ beside the report.
 
 - The 3D solid, per static case on the finest of the campaign's solid levels: displacement (m) and
-  von Mises stress (Pa), written by dolfinx's XDMF writer (reference/fields.py, in a subprocess like
-  every solid unit: verify/solid_process.py), cached as a unit whose files live in
-  <cache>/paraview/<key>/, and copied into the report on the cells' vertices, float32 and compressed
-  (`slim_solid`).
+  von Mises stress (Pa) at the cells' vertices (reference/fields.py, in a subprocess like every solid
+  unit: verify/solid_process.py), cached as a unit whose files live in <cache>/paraview/<key>/, and
+  written into the report as XDMF, float32 and compressed (`slim_solid`).
 - ANCF-FFR, the same cases at N = gated_nodes: the centre line (eq. 10, 8 points per element) as a
   VTK polyline (.vtu, meshio) in the solid's boom frame (x along the neutral axis from A1, y along
   the height), with its displacement from the rigid boom as point data, so that both open in one view
@@ -139,8 +138,8 @@ def collect(c, runner) -> dict | None:
         with atomic_directory(folder) as tmp:
             out = solid_process.fields_units(c.boom, level, c.support, cases, tmp, c.ranks)
             for f in out["files"]:
-                f["contents"] = {p.name: {"bytes": p.stat().st_size, "sha256": file_digest(p)}
-                                 for p in (tmp / f["file"], (tmp / f["file"]).with_suffix(".h5"))}
+                p = tmp / f["file"]
+                f["contents"] = {p.name: {"bytes": p.stat().st_size, "sha256": file_digest(p)}}
         return {**out, "directory": str(folder)}
 
     label = f"solid {level} fields for ParaView ({len(cases)} cases)"
@@ -152,19 +151,14 @@ def collect(c, runner) -> dict | None:
 
 
 def slim_solid(source: Path, target: Path) -> float:
-    """The solid's fields as ParaView opens them fast and small: dolfinx's XDMF of a Q2 field on 27-node
-    hexahedra (reference/fields.py) rewritten on the 8 vertices of each cell, float32, compressed
-    (verify/xdmf.py): what the eye sees of a 393 x 6 x 6 mesh, and the tip point (a vertex) exact to
-    float32. Returns the largest von Mises stress at the vertices (the file's; the solid's own largest,
-    over all 27 nodes of a cell, is at least that)."""
-    import h5py
-    with h5py.File(source.with_suffix(".h5"), "r") as h5:
-        points = h5["Mesh/mesh/geometry"][:]
-        corners = h5["Mesh/mesh/topology"][:, :8]           # Hexahedron_27: the 8 vertices first, VTK order
-        fields = {name: h5[f"Function/{name}/0"][:] for name in h5["Function"]}
-    used, cells = np.unique(corners, return_inverse=True)
-    data = {name: (v[used, 0] if v.shape[1] == 1 else v[used]) for name, v in fields.items()}
-    xdmf.write(target, "hexahedron", cells.reshape(corners.shape), points[used], data)
+    """The solid's fields at the cells' vertices (reference/fields.py's .npz) as ParaView opens them fast
+    and small: XDMF on 8-node hexahedra, float32, compressed (verify/xdmf.py): what the eye sees of the
+    fine mesh, and the tip point (a vertex) exact to float32. Returns the largest von Mises stress at the
+    vertices (the file's; the solid's own largest, over all 27 nodes of a cell, is at least that)."""
+    with np.load(source, allow_pickle=False) as f:
+        points, cells = f["points"], f["hexahedra"]
+        data = {name: f[name] for name in ("displacement", "von_mises_stress")}
+    xdmf.write(target, "hexahedron", cells, points, data)
     return float(data["von_mises_stress"].max())
 
 
@@ -177,8 +171,7 @@ def _complete(record: dict) -> bool:
         return False
     for f in files:
         contents = f.get("contents") if isinstance(f, dict) else None
-        if not isinstance(contents, dict) or set(contents) != {_plain_name(f["file"]),
-                                                               Path(f["file"]).with_suffix(".h5").name}:
+        if not isinstance(contents, dict) or set(contents) != {_plain_name(f["file"])}:
             return False
         for name, want in contents.items():
             path = folder / _plain_name(name)
@@ -221,8 +214,9 @@ def write(results: dict, out: Path) -> tuple[list[dict], list[str]]:
     else:
         for f in solid["files"]:
             name = _plain_name(f["file"])
-            vertex_max = slim_solid(Path(solid["directory"]) / name, out / name)
-            listing.append({"file": f["file"], "model": f"3D solid, {solid['level']} level"
+            report_name = Path(name).with_suffix(".xdmf").name
+            vertex_max = slim_solid(Path(solid["directory"]) / name, out / report_name)
+            listing.append({"file": report_name, "model": f"3D solid, {solid['level']} level"
                             + (" (symmetric half z >= 0)" if solid.get("half") else ""),
                             "angle_deg": f["angle_deg"], "tip_mass": f["tip_mass"], "w": f["w"],
                             "what": "displacement u (m), von Mises stress (Pa); boom frame",
