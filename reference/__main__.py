@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -22,12 +23,19 @@ from reference import jobs
 USAGE = "usage: python -m reference JOB.json  (kinds: " + ", ".join(jobs.KINDS) + "; reference/jobs.py)"
 
 
+def launched_rank() -> int:
+    """This process's rank as mpirun announces it in the environment (Open MPI's, MPICH's), 0 alone:
+    known before MPI starts, which is the slowest import of a job, so that a bad job is refused first."""
+    for name in ("OMPI_COMM_WORLD_RANK", "PMI_RANK"):
+        if os.environ.get(name, "").isdigit():
+            return int(os.environ[name])
+    return 0
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    rank = 0
+    rank = launched_rank()
     try:
-        from mpi4py import MPI
-        rank = MPI.COMM_WORLD.rank
         if len(argv) != 1 or argv[0].startswith("-"):
             return _fail(rank, USAGE, 2)
         path = Path(argv[0])
@@ -43,6 +51,8 @@ def main(argv=None) -> int:
             job = jobs.check(data, str(path))
             if job["output"] is not None and job["output"].is_dir():
                 raise OSError(f"output {job['output']} is a folder")
+            from mpi4py import MPI
+            rank = MPI.COMM_WORLD.rank
             stream = sys.stdout if job["output"] is not None else sys.stderr
             say = (lambda line: print(line, file=stream, flush=True)) if rank == 0 else (lambda line: None)
             result = jobs.run(job, say)

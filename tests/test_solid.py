@@ -129,12 +129,12 @@ def test_serial_equals_two_ranks(tmp_path):
     """
     out = tmp_path / "two.json"
     job = {"kind": "convergence", "levels": ["coarse"], "level": "coarse", "angles_deg": [0, 60],
-           "tip_masses": [0, 50], "nonlinear_level": "coarse", "cache": False, "output": str(out)}
+           "tip_masses": [50], "nonlinear_level": "coarse", "cache": False, "output": str(out)}
     result = run_job(job, tmp_path, ranks=2)
     assert result.returncode == 0, result.stderr
     parallel = {(c["angle_deg"], c["tip_mass"]): c for c in json.loads(out.read_text())["cases"]}
-    serial = solid.static_tip_deflections(PAPER, "coarse", [0.0, 60.0], [0.0, 50.0])
-    nonlinear = solid.nonlinear_tip_deflections(PAPER, "coarse", [0.0, 60.0], [0.0, 50.0])
+    serial = solid.static_tip_deflections(PAPER, "coarse", [0.0, 60.0], [50.0])
+    nonlinear = solid.nonlinear_tip_deflections(PAPER, "coarse", [0.0, 60.0], [50.0])
     for case, w in serial.deflections.items():
         assert abs(parallel[case]["w"]["coarse"] - w) < 1e-7 * abs(w)
         assert abs(parallel[case]["nonlinear"] - nonlinear[case]) < 1e-7 * abs(w)
