@@ -44,15 +44,15 @@ CACHE = Path(os.environ.get("BOOMCHECK_MESH_CACHE") or Path(__file__).resolve().
 # so the cell size is proportional to 1 / k, which is what the Richardson extrapolation of
 # reference/solid.py assumes. Along the axis the cells are uniform on A1-A2 and on A2-tip, except in
 # a zone at A1 (below). For the paper's boom (L = 7.791 m, h = w = 0.1 m) the levels are 136 x 2 x 2,
-# 272 x 4 x 4 and 408 x 6 x 6: the uniform 131 x 2 x 2 ... of the paper's ABAQUS count (4192 cells at
-# k = 2) with the zone's cells in place of its first one.
+# 272 x 4 x 4 and 408 x 6 x 6: the uniform family's 131 x 2 x 2, 262 x 4 x 4 (the paper's ABAQUS count,
+# 4192 cells) and 393 x 6 x 6 with the zone's 6 k cells in place of the k uniform ones it covers.
 LEVELS = {"coarse": 1, "paper": 2, "fine": 3}      # level name -> refinement step k
 CELLS_PER_HEIGHT = 2                               # cells across the section height at k = 1
 CELL_ASPECT = 1.19                                 # cell length along the axis / cell height
 # The zone at A1: the rigid-arm support holds the whole A1 end face (reference/supports.py), so the
 # solid's stresses are singular along that face's edges, and with uniform cells that corner, not the
-# boom's bending, sets the mesh error of the tip deflection and of the first frequency (the report's
-# mesh convergence shows it). The first A1_ZONE section heights from A1 get A1_ZONE_CELLS k cells along
+# boom's bending, sets the mesh error of the tip deflection and of the first frequency (README, section
+# Speed, has the measurement). The first A1_ZONE section heights from A1 get A1_ZONE_CELLS k cells along
 # the axis, in place of the uniform cells they would hold.
 A1_ZONE = 0.5                                      # its length along the axis, in section heights h
 A1_ZONE_CELLS = 6                                  # its cells along the axis at k = 1

@@ -205,6 +205,25 @@ def test_report_never_writes_outside_its_folder(stored, tmp_path):
     assert not list(tmp_path.rglob("escaped*")) and not (tmp_path / "out").exists()
 
 
+def test_a_solid_field_file_that_matches_its_digest_but_not_its_contents_is_a_note(tmp_path):
+    """The cached .npz of a ParaView unit holds what its record's digest says but not the arrays the
+    report needs (a stranger's file): one note saying to rerun, no traceback, the other files written."""
+    import numpy as np
+    from verify.cache import file_digest
+    from verify.studies import paraview
+    folder = tmp_path / "paraview" / "paraview-solid-0123456789abcdef0123"
+    folder.mkdir(parents=True)
+    np.savez(folder / "solid_fine_phi0_m0.npz", points=np.zeros((8, 3)))          # no hexahedra, no fields
+    path = folder / "solid_fine_phi0_m0.npz"
+    record = {"level": "fine", "directory": str(folder), "files": [
+        {"file": path.name, "angle_deg": 0.0, "tip_mass": 0.0, "w": -0.09, "von_mises_max": 1.0,
+         "contents": {path.name: {"bytes": path.stat().st_size, "sha256": file_digest(path)}}}]}
+    results = {"paraview": {"solid": record, "ancf_static": []}, "campaign": {"boom": {}}}
+    listing, notes = paraview.write(results, tmp_path / "out")
+    assert listing == [] and len(notes) == 1
+    assert "solid_fine_phi0_m0.npz" in notes[0] and "rerun the campaign" in notes[0]
+
+
 # --- 9: a cache record that is valid JSON but not a record -----------------------------------------
 
 @pytest.mark.parametrize("content", ["{}", '{"cache_key": "x"}', "[]"])

@@ -215,7 +215,12 @@ def write(results: dict, out: Path) -> tuple[list[dict], list[str]]:
         for f in solid["files"]:
             name = _plain_name(f["file"])
             report_name = Path(name).with_suffix(".xdmf").name
-            vertex_max = slim_solid(Path(solid["directory"]) / name, out / report_name)
+            try:
+                vertex_max = slim_solid(Path(solid["directory"]) / name, out / report_name)
+            except (KeyError, ValueError, OSError) as err:      # the digest matched, the contents do not
+                notes.append(f"The solid's ParaView file {name} in {solid.get('directory')} (the results cache) "
+                             f"cannot be read ({err}): rerun the campaign to write it again.")
+                continue
             listing.append({"file": report_name, "model": f"3D solid, {solid['level']} level"
                             + (" (symmetric half z >= 0)" if solid.get("half") else ""),
                             "angle_deg": f["angle_deg"], "tip_mass": f["tip_mass"], "w": f["w"],
