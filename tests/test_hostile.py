@@ -298,15 +298,18 @@ def _start_and_interrupt(tmp_path, to_group: bool):
         for line in proc.stdout:
             if "solid coarse (rigid-arm) ..." in line:
                 started.set()
-    threading.Thread(target=read_out, daemon=True).start()
-    threading.Thread(target=lambda: err.extend(proc.stderr), daemon=True).start()
+    readers = [threading.Thread(target=read_out, daemon=True),
+               threading.Thread(target=lambda: err.extend(proc.stderr), daemon=True)]
+    for reader in readers:
+        reader.start()
     assert started.wait(300), "the solid step did not start"
     time.sleep(2.0)                                               # the child is importing dolfinx, meshing
     t0 = time.perf_counter()
     (os.killpg if to_group else os.kill)(proc.pid, signal.SIGINT)
     code = proc.wait(timeout=30)
     seconds = time.perf_counter() - t0
-    time.sleep(0.2)
+    for reader in readers:                                        # to the end of both streams
+        reader.join(timeout=10)
     return code, seconds, "".join(err)
 
 
