@@ -56,9 +56,10 @@ from reference.supports import Supported
 from reference.versions import imported_versions
 
 EIGEN_TOLERANCE = 1e-12
-# Block Lanczos's block: 4 columns per supported solve (one multi-column MUMPS solve) need more solves in
-# all than 1 but less time (README, section Speed).
-LANCZOS_BLOCK = 4
+# Block Lanczos's block: one column per supported solve. Blocks of 4 (one multi-column MUMPS solve) took
+# less time on the paper's boom but needed about half as many vectors again, and on the box example
+# (the thin walls' denser spectrum) they ran out of the basis budget (max_columns) at 500 kg.
+LANCZOS_BLOCK = 1
 
 
 def cross_ez(w: np.ndarray) -> np.ndarray:

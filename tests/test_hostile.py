@@ -342,6 +342,25 @@ def test_ctrl_c_ends_every_thread_and_child_within_two_seconds(tmp_path, to_grou
     assert not (tmp_path / "report").exists()
 
 
+def test_a_failed_solid_job_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):
+    """A solid subprocess that ends with an error (as the box's block Lanczos once did) stops the campaign
+    with one line naming the job and where the finished steps are kept, not a traceback."""
+    from verify import campaign as campaign_module
+    from verify.__main__ import main
+    from verify.solid_process import SolidFailed
+
+    def fail(*args, **kwargs):
+        raise SolidFailed("the modal solid of level 'fine' failed (exit 2): error: block Lanczos: 48 modes of "
+                          "level 'fine' not converged with 576 vectors; ask for fewer modes")
+    monkeypatch.setattr(campaign_module, "run_campaign", fail)
+    code = main(["campaign", str(_write(tmp_path, ANCF_ONLY)), "--out", str(tmp_path / "r"),
+                 "--cache", str(tmp_path / "c")])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert err.startswith("error: the modal solid of level 'fine' failed") and str(tmp_path / "c") in err
+    assert not (tmp_path / "r").exists()
+
+
 def test_an_unreadable_campaign_file_is_one_line_and_exit_3(tmp_path, monkeypatch, capsys):
     """As a user without read permission sees it (the suite runs as root, which may read anything: the
     refusal is made by hand)."""

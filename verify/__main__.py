@@ -30,6 +30,8 @@ from ancf.statics import ConvergenceError, check_method
 
 from problem.files import REPORTS, write_text_atomic
 
+from .solid_process import SolidFailed
+
 
 
 def _p_value(text) -> float:
@@ -68,6 +70,8 @@ def cmd_campaign(args) -> int:
                                cache=ResultCache(args.cache))
     except KeyboardInterrupt:
         raise KeyboardInterrupt(f"every step that finished is kept in {args.cache}; rerun to resume") from None
+    except SolidFailed as err:
+        raise SolidFailed(f"{err} (every step that finished is kept in {args.cache})") from None
     verdict = evaluate(results)
     out = write_report(results, verdict, out)
     print(f"\nReport: {out / 'index.html'} (and summary.md, cases.csv, results.json)")
@@ -311,7 +315,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.run(args)
-    except (ProblemError, ConvergenceError, ValueError) as err:
+    except (ProblemError, ConvergenceError, ValueError, SolidFailed) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     except OSError as err:

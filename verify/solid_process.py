@@ -65,6 +65,10 @@ class Stopped(KeyboardInterrupt):
     """Raised in a campaign thread once the campaign is stopping."""
 
 
+class SolidFailed(RuntimeError):
+    """A solid job refused its input or ended with an error: its message names the job and its last lines."""
+
+
 def check_not_stopping() -> None:
     if STOPPING.is_set():
         raise Stopped("the campaign is stopping")
@@ -110,7 +114,7 @@ def command(job_file: Path, ranks: int, entry: str = ENTRY) -> list[str]:
 
 
 def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> dict:
-    """The result of a job (reference/jobs.py) run as `python -m reference JOB.json`; RuntimeError naming
+    """The result of a job (reference/jobs.py) run as `python -m reference JOB.json`; SolidFailed naming
     `what` if it fails. The job's "output" is set here (a file beside the job, in a temporary folder).
     entry: the module run with `-m` (a stand-in in the tests)."""
     from problem.boom import ProblemError
@@ -119,7 +123,7 @@ def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> d
         try:
             jobs.check(job, "the job")           # a bad job is refused before any process starts
         except ProblemError as err:
-            raise RuntimeError(f"{what} failed: {err}") from None
+            raise SolidFailed(f"{what} failed: {err}") from None
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
                OMPI_MCA_rmaps_base_oversubscribe="1")
     with tempfile.TemporaryDirectory() as tmp:
@@ -149,7 +153,7 @@ def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> d
                 _CHILDREN.discard(proc)
         check_not_stopping()
         if proc.returncode != 0 or not out.is_file():
-            raise RuntimeError(f"{what} failed (exit {proc.returncode}): " + " / ".join(lines[-3:]))
+            raise SolidFailed(f"{what} failed (exit {proc.returncode}): " + " / ".join(lines[-3:]))
         return json.loads(out.read_text())
 
 
