@@ -285,12 +285,21 @@ def test_two_campaigns_at_once_on_one_cache_lose_nothing(tmp_path):
 def _start_and_interrupt(tmp_path, to_group: bool):
     """A campaign whose solid child is running, then SIGINT to the campaign alone or to its whole group;
     (exit code, seconds from the signal to the exit, stderr). The campaign and every process it starts
-    carry TAG=tmp_path in their environment (`_children_left`)."""
-    proc = subprocess.Popen([sys.executable, "-m", "verify", "campaign", str(_write(tmp_path, SOLID)), "--out",
-                             str(tmp_path / "report"), "--cache", str(tmp_path / "cache")], cwd=ROOT,
-                            env={**CLI_ENV, TAG: str(tmp_path)},
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
-                            start_new_session=True)
+    carry TAG=tmp_path in their environment (`_children_left`).
+
+    The campaign starts with SIGINT at its default, as from a terminal: a process started with SIGINT
+    ignored (a suite run in the background by a non-interactive shell, as `.ci/run &` is) passes the
+    ignoring on through exec, and Python then installs no KeyboardInterrupt handler. A Python handler
+    here becomes the default in the child."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen([sys.executable, "-m", "verify", "campaign", str(_write(tmp_path, SOLID)),
+                                 "--out", str(tmp_path / "report"), "--cache", str(tmp_path / "cache")], cwd=ROOT,
+                                env={**CLI_ENV, TAG: str(tmp_path)}, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, stdin=subprocess.DEVNULL, start_new_session=True)
+    finally:
+        if previous is not None:                 # None: set outside Python, nothing to give back
+            signal.signal(signal.SIGINT, previous)
     started = threading.Event()
     err = []
 
