@@ -91,11 +91,11 @@ def test_closed_form_agrees_with_dop853(coarse, profile):
 
 def test_newmark_solid_converges_to_the_modal_reference(coarse):
     """The cross-check of issue 9: the Newmark solid (reference/solid_dynamics.py, the same level and
-    supports) over 0.5 s of the paper profile at dt = 1, 0.5, 0.25 ms approaches the modal reference
+    supports) over 0.5 s of the paper profile at dt = 2, 1, 0.5 ms approaches the modal reference
     (40 modes). Newmark's trapezoidal rule is second order for smooth motion, first order across the
     impulses (the restart); the modes above ~30 Hz that the impulse excites are dephased by its period
-    error (omega dt)^2 / 12, so the full gap falls slowly, the gap below 30 Hz at about order 1.
-    Measured: full gap 0.56, 0.31, 0.25 mm; below 30 Hz 0.14, 0.028, 0.014 mm (order 1.7)."""
+    error (omega dt)^2 / 12, so the full gap falls slowly, the gap below 30 Hz at order 1 or better (the
+    test prints both gaps at each dt)."""
     from reference import solid_dynamics as sd
     _, data = coarse
     model = sd.DynamicSolid(PAPER, "coarse")
@@ -107,13 +107,13 @@ def test_newmark_solid_converges_to_the_modal_reference(coarse):
         return np.fft.irfft(X, x.size) + trend
 
     full, filtered = [], []
-    for dt in (1e-3, 5e-4, 2.5e-4):
+    for dt in (2e-3, 1e-3, 5e-4):
         r = sd.simulate(PAPER, "coarse", "paper", dt=dt, t_end=0.5, model=model)
         gap = r.w - tip_history(data, luffing.PAPER, r.t)
         full.append(np.max(np.abs(gap)))
         filtered.append(np.max(np.abs(low(r.t, gap))))
         print(f"dt = {dt:g} s: max gap {1e3 * full[-1]:.4f} mm, below 30 Hz {1e3 * filtered[-1]:.4f} mm")
-    order = 0.5 * np.log2(filtered[0] / filtered[2])         # observed over dt = 1 -> 0.25 ms
+    order = 0.5 * np.log2(filtered[0] / filtered[2])         # observed over dt = 2 -> 0.5 ms
     assert full[0] > full[1] > full[2]
     assert filtered[0] > filtered[1] > filtered[2]
     assert order > 0.8, order
