@@ -18,7 +18,7 @@ import numpy as np
 from . import dynamics as dynamic_part
 from .. import metrics
 from ..config import CampaignError
-from ..page import Section, md_section_html, percent
+from ..page import FULL_WIDTH, MIN_FONT_PT, Section, md_section_html, percent, png, pyplot
 from ..rule import bounded, checks
 
 KEY = "element"         # its part of the verdict: the element row
@@ -173,13 +173,14 @@ def convergence(results: dict) -> list[dict]:
     return out
 
 
-def figure_error_vs_nodes(results: dict, tolerance: float, png, plt, min_font_pt: float, width: float):
+def figure_error_vs_nodes(results: dict, tolerance: float):
     """|w - w_ref| / |w_ref| against N, a line per element formulation (the worst case over the angles)
     with the band of all angles, per tip mass; the gate's tolerance dashed."""
     rows = static_rows(results)
     beam = {(float(b["angle_deg"]), float(b["tip_mass"])): b for b in results["beam_theory"]}
     masses = sorted({r["tip_mass"] for rs in rows.values() for r in rs})
-    fig, axes = plt.subplots(1, len(masses), figsize=(width, 4.6), sharey=True, squeeze=False)
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(masses), figsize=(FULL_WIDTH, 4.6), sharey=True, squeeze=False)
     for ax, mass in zip(axes[0], masses):
         all_nodes = set()
         for k, (element, rs) in enumerate(rows.items()):
@@ -206,7 +207,7 @@ def figure_error_vs_nodes(results: dict, tolerance: float, png, plt, min_font_pt
         ax.grid(alpha=0.3, which="both")
     axes[0][0].set_ylabel("relative error of w")
     handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, fontsize=min_font_pt + 0.5, loc="upper center", ncol=2, bbox_to_anchor=(0.5, 0.0))
+    fig.legend(handles, labels, fontsize=MIN_FONT_PT + 0.5, loc="upper center", ncol=2, bbox_to_anchor=(0.5, 0.0))
     return png(fig)
 
 

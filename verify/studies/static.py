@@ -26,7 +26,7 @@ from meshes.boom_mesh import WALL_CELLS
 from .. import ancf_cases, metrics, solid_process
 from ..cache import code_digest
 from ..config import CampaignError, element_names, fraction, levels, numbers, slug, text
-from ..page import (FULL_WIDTH, HALF_WIDTH, MIN_FONT_PT, Figure, Section, figures_html, fmt, md_to_html_table,
+from ..page import (HALF_WIDTH, MIN_FONT_PT, Figure, Section, figures_html, fmt, md_to_html_table,
                     papers_figure, png, pyplot)
 from ..rule import bounded, failure, pct
 
@@ -236,7 +236,7 @@ def section(results: dict, verdict: dict, out: Path) -> Section:
     figures = [Figure(f"deflection_m{m:g}.png", figure_deflection_vs_angle(rows, m), _deflection_caption(results, m))
                for m in c["tip_masses"]]
     from .elements import figure_error_vs_nodes
-    by_n = figure_error_vs_nodes(results, c["tolerance"], png, pyplot(), MIN_FONT_PT, FULL_WIDTH)
+    by_n = figure_error_vs_nodes(results, c["tolerance"])
     if by_n:
         figures.append(Figure("error_vs_nodes.png", by_n, "Relative error of ANCF-FFR against the 3D reference, by "
                               "N (no paper figure: the error behind the paper's Figs. 4 and 5)"))
