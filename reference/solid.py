@@ -369,10 +369,7 @@ def nonlinear_tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DE
     newton.convergence_criterion = "incremental"
     newton.rtol, newton.atol, newton.max_it = 1e-10, 1e-14, 25
     newton.error_on_nonconvergence = False  # reported below as a ProblemError
-    ksp = newton.krylov_solver
-    ksp.setType("preonly")
-    ksp.getPC().setType(supports.FACTORIZATION)   # the Jacobian of a hyperelastic solid under dead loads is symmetric
-    ksp.getPC().setFactorSolverType("mumps")
+    supports.direct(newton.krylov_solver)   # Cholesky: a hyperelastic solid under dead loads has a symmetric Jacobian
     cases = {}
     for a in angles:
         for m in masses:

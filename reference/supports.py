@@ -102,6 +102,15 @@ FACTORIZATION, ORDERING = "cholesky", "qamd"
 _prefixes = itertools.count()
 
 
+def direct(ksp: PETSc.KSP, factorization: str = FACTORIZATION) -> None:
+    """ksp made a direct solve by MUMPS's `factorization` ("cholesky" or "lu"): no Krylov iteration. A KSP
+    that another solver sets up (dolfinx's Newton) takes MUMPS's own ordering (direct_solver chooses one)."""
+    ksp.setType("preonly")
+    pc = ksp.getPC()
+    pc.setType(factorization)
+    pc.setFactorSolverType("mumps")
+
+
 def direct_solver(A: PETSc.Mat, comm, factorization: str = FACTORIZATION,
                   ordering: str | None = ORDERING) -> PETSc.KSP:
     """A direct solver for A: MUMPS's `factorization` ("cholesky", LDL^T of a symmetric A, or "lu") in a
@@ -110,10 +119,7 @@ def direct_solver(A: PETSc.Mat, comm, factorization: str = FACTORIZATION,
     numerically only: the analysis (ordering, symbolic factorization) is kept."""
     ksp = PETSc.KSP().create(comm)
     ksp.setOperators(A)
-    ksp.setType("preonly")
-    pc = ksp.getPC()
-    pc.setType(factorization)
-    pc.setFactorSolverType("mumps")
+    direct(ksp, factorization)
     if ordering is None:
         ksp.setUp()
         return ksp
