@@ -44,7 +44,7 @@ setup: $(STAMP)
 
 # Debian's FEniCSx stack for Debian's /usr/bin/python3, then a venv that sees it
 # (--system-site-packages) and pip packages with Debian's numpy pinned (dolfinx is built against it).
-$(STAMP): pyproject.toml .ci/setup
+$(STAMP): pyproject.toml .ci/setup .ci/boomcheck-blas-threads.pth
 	bash .ci/setup $(VENV)
 	touch $@
 
