@@ -21,7 +21,6 @@ import functools
 import hashlib
 import os
 import shlex
-import shutil
 from pathlib import Path
 
 from problem.boom import ProblemError
@@ -41,18 +40,14 @@ def build_dir() -> Path:
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "boomcheck"
 
 
-def _compiler() -> list[str]:
-    command = shlex.split(os.environ.get("CC") or "cc")
+def _build(target: Path, command: list[str]) -> None:
+    import shutil                        # these three here, not at the top: most processes find the library built
+    import subprocess
+    import tempfile
     if not command or shutil.which(command[0]) is None:
         name = command[0] if command else "$CC"
         raise CompilerError(f"ancf's constraints and Newmark loop are C and need a C compiler: {name!r} was not "
                             "found (Debian: apt-get install gcc, or set CC to one)")
-    return command
-
-
-def _build(target: Path, command: list[str]) -> None:
-    import subprocess                    # here, not at the top: most processes find the library built
-    import tempfile
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, partial = tempfile.mkstemp(prefix=target.name + ".", suffix=".partial", dir=target.parent)
     os.close(fd)
@@ -71,7 +66,7 @@ def _build(target: Path, command: list[str]) -> None:
 @functools.lru_cache(maxsize=None)
 def library() -> ctypes.CDLL:
     """The loaded loop, built first if this source and compiler have no library yet."""
-    command = _compiler()
+    command = shlex.split(os.environ.get("CC") or "cc")
     text = b"".join(source.read_bytes() for source in SOURCES) + " ".join([*command, *FLAGS]).encode()
     target = build_dir() / f"ancf-{hashlib.sha256(text).hexdigest()[:16]}.so"
     if not target.exists():
@@ -111,7 +106,7 @@ class Csr(ctypes.Structure):
 class Problem(ctypes.Structure):
     """newmark_loop.c's Problem, field for field."""
 
-    _fields_ = [("n_vec", _L), ("chol", Csr), ("mass", Csr),
+    _fields_ = [("n_vec", _L), ("lower", Csr), ("upper", Csr), ("inv_diag", _P), ("mass", Csr),
                 ("weight", _P), ("Z", Csr), ("W", _P),
                 ("local", _P), ("e0_bar", _P), ("second_order", _L), ("k_load", Csr), ("k_pin", Csr),
                 ("gravity", _D), ("hinge_offset", _D), ("moment", _D), ("length", _D), ("h", _D),

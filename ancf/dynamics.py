@@ -126,7 +126,8 @@ def _csr(matrix, keep: list) -> compiled.Csr:
 
 
 def _sorted(matrix) -> sp.csr_matrix:
-    """matrix's nonzeros by rows, each row's in ascending columns (a triangle's diagonal first or last)."""
+    """matrix's nonzeros by rows, each row's in ascending columns. The zeros are dropped: those the element
+    blocks bring (most of the scalar mass's: r_y and r_z do not couple with r and r_x) and L's band's."""
     m = sp.csr_matrix(matrix)
     m.eliminate_zeros()
     m.sort_indices()
@@ -147,11 +148,13 @@ class _Loop:
         zero = compiled.Csr(None, None, None)
         stagnation = stopping.NEWTON if exact else stopping.LINEAR          # ancf.stopping.Stagnation's rules
         self.problem = compiled.Problem(
-            n_vec=4 * model.n_nodes, chol=_csr(_sorted(nm.L.T), keep), mass=_csr(model.mass_scalar, keep),
+            n_vec=4 * model.n_nodes, lower=_csr(_sorted(sp.tril(nm.L, -1)), keep),
+            upper=_csr(_sorted(sp.triu(nm.L.T, 1)), keep), inv_diag=ptr(1.0 / nm.L.diagonal()),
+            mass=_csr(_sorted(model.mass_scalar), keep),
             weight=ptr(model.weight_scalar), Z=_csr(_sorted(nm.Z), keep), W=ptr(nm.W), local=ptr(nm.local, np.int64),
             e0_bar=ptr(nm.e0_bar), second_order=int(sigma is not None),
-            k_load=_csr(sigma.k_load, keep) if sigma is not None else zero,
-            k_pin=_csr(sigma.k_pin, keep) if sigma is not None else zero,
+            k_load=_csr(_sorted(sigma.k_load), keep) if sigma is not None else zero,
+            k_pin=_csr(_sorted(sigma.k_pin), keep) if sigma is not None else zero,
             gravity=model.boom.gravity, hinge_offset=model.boom.hinge_offset, moment=model.boom.bending_moment,
             length=model.boom.length, h=nm.dt, beta=BETA, gamma=GAMMA, tol=tol, constraint_tol=CONSTRAINT_TOL,
             max_iter=max_iter, exact=int(exact), tip=12 * model.tip_node, stuck=stopping.STUCK, **stagnation)
@@ -365,7 +368,7 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
         t[k + 1:k + count + 1] = a + (np.arange(count) + 1) * ((b - a) / count)
         t[k + count] = b
         k += count
-    phi[:] = [profile(tk)[0] for tk in t]
+    phi[:] = [profile(tk)[0] for tk in t.tolist()]    # Python floats: the profile's tests run 3x faster
     w, res, its = np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64)
     lam = np.zeros((n, cons.N_CONSTRAINTS))
     integrators, loops = {}, {}

@@ -32,7 +32,9 @@ typedef struct {                /* a sparse matrix by rows (or by columns): row 
 
 typedef struct {
     long n_vec;                 /* 4 N nodal 3-vectors; n_dof = 3 n_vec */
-    Csr chol;                   /* L of A = L L^T by columns, its nonzeros only, the diagonal first (cholesky_solve) */
+    Csr lower;                  /* A = L L^T (cholesky_solve): L's nonzeros below the diagonal by rows, */
+    Csr upper;                  /* ... and by columns (L^T's above it by rows), each in ascending columns, */
+    const double *inv_diag;     /* ... and 1 / L_jj */
     Csr mass;                   /* m, M = m (x) I_3 */
     const double *weight;       /* q, Q_g = q (x) g */
     Csr Z;                      /* A^{-1} E, n_dof x 12, by rows, nonzeros only */
@@ -103,23 +105,22 @@ static void csr_add(double *y, double alpha, const Csr *k, const double *x, long
     }
 }
 
-/* x = A^{-1} x with A = L L^T: LAPACK dpbtrs's two sweeps over L's columns, on its nonzeros only. A falls
- * apart into independent sets of coordinates, so most of its band is zero in L too; skipping an exact
- * zero changes no bit of the result. */
+/* x = A^{-1} x with A = L L^T: LAPACK dpbtrs's two sweeps, on L's nonzeros only, each row's sum gathered (no
+ * stores that the next row waits for) and the diagonal's reciprocal multiplied. A falls apart into independent
+ * sets of coordinates, so most of its band is zero in L too. */
 static void cholesky_solve(const Problem *p, double *x)
 {
     long n = 3 * p->n_vec;
-    const long *ptr = p->chol.ptr, *idx = p->chol.idx;
-    const double *val = p->chol.val;
+    const double *inv = p->inv_diag;
     for (long j = 0; j < n; j++) {                                      /* L z = x */
-        double z = x[j] / val[ptr[j]];
-        x[j] = z;
-        for (long k = ptr[j] + 1; k < ptr[j + 1]; k++) x[idx[k]] -= val[k] * z;
+        double z = x[j];
+        for (long k = p->lower.ptr[j]; k < p->lower.ptr[j + 1]; k++) z -= p->lower.val[k] * x[p->lower.idx[k]];
+        x[j] = z * inv[j];
     }
     for (long j = n - 1; j >= 0; j--) {                                 /* L^T x = z */
         double z = x[j];
-        for (long k = ptr[j] + 1; k < ptr[j + 1]; k++) z -= val[k] * x[idx[k]];
-        x[j] = z / val[ptr[j]];
+        for (long k = p->upper.ptr[j]; k < p->upper.ptr[j + 1]; k++) z -= p->upper.val[k] * x[p->upper.idx[k]];
+        x[j] = z * inv[j];
     }
 }
 
