@@ -110,6 +110,8 @@ def _static(r):
              "unit cases (mm): " + ", ".join(f"{name} {1e3 * w:.6f}" for name, w in r["unit"].items()),
              f"{'phi':>5} {'m':>5} {'w':>11}"]
     lines += [f"{c['angle_deg']:5.0f} {c['tip_mass']:5.0f} {1e3 * c['w']:11.5f}" for c in r["deflections"]]
+    lines += [f"{f['file']}: w = {1e3 * f['w']:.4f} mm, largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa"
+              for f in r.get("fields", {}).get("files", [])]
     return lines
 
 
@@ -145,11 +147,6 @@ def _modal(r):
     return []                       # its progress lines gave each tip mass's frequencies
 
 
-def _fields(r):
-    return [f"{f['file']}: w = {1e3 * f['w']:.4f} mm, largest von Mises stress {f['von_mises_max'] / 1e6:.2f} MPa"
-            for f in r["files"]]
-
-
 def _nonlinear(r):
     lines = [f"nonlinear solid, level {r['level']} ({r['dofs']} dofs, {r['support']}, half={r['half']}): "
              f"{r['wall_time']:.1f} s, set-up {r['set_up_seconds']:.1f} s"]
@@ -170,7 +167,7 @@ def _dynamics(r):
             f"({1e3 * r['step_time']:.2f} ms/step, {mean:.3f} solves/step), total {r['wall_time']:.1f} s"]
 
 
-SUMMARIES = {"static": _static, "convergence": _convergence, "modal": _modal, "fields": _fields,
+SUMMARIES = {"static": _static, "convergence": _convergence, "modal": _modal,
              "nonlinear": _nonlinear, "dynamics": _dynamics}
 assert set(SUMMARIES) == set(jobs.KINDS)
 

@@ -1,18 +1,18 @@
 """The 3D solid's fields for ParaView: displacement and von Mises stress of static load cases.
 
-A "fields" job of `python -m reference JOB.json` (reference/jobs.py): {"kind": "fields", "level": "paper",
-"cases": [[0, 0], [30, 50]], "directory": DIR, "boom": {...}, "output": FILE}.
-
-One factorization (reference/solid.py, the rigid-arm supports of the campaign), one solve per case
-(angle in degrees : tip mass in kg): the Q2 displacement u (m, boom frame: x along the neutral axis
-from A1, y along the height, z across) and the von Mises stress sqrt(3/2 s:s) of the deviatoric stress
-s (Pa), interpolated into the same Q2 space. Each case is kept at the cells' vertices, which is what
-the report's ParaView files hold (verify/studies/paraview.py writes them as XDMF): numpy's
+Written by a "static" job of `python -m reference JOB.json` (reference/jobs.py) that lists them:
+{"kind": "static", "level": "fine", "field_cases": [[0, 0], [30, 50]], "directory": DIR, ...}, from the
+five unit solutions that job solves anyway (reference/solid.py unit_solutions): no factorization and no
+solve of their own. Per case (angle in degrees : tip mass in kg) the Q2 displacement u is the unit
+solutions' combination (reference/load_cases.py coefficients; m, boom frame: x along the neutral axis
+from A1, y along the height, z across), and the von Mises stress sqrt(3/2 s:s) of the deviatoric stress
+s (Pa) of that u is interpolated into the same Q2 space. Each case is kept at the cells' vertices, which
+is what the report's ParaView files hold (verify/studies/paraview.py writes them as XDMF): numpy's
 DIR/solid_<level>_phi<angle>_m<mass>.npz with the vertices (m), the hexahedra (8 vertices each, VTK's
 order) and both fields there, gathered on rank 0. (dolfinx's own XDMF writer would keep all 27 nodes
 of a cell, at about a second a field on the fine level, for a file the report thins out again.)
 Symmetric supports are solved on the half model z >= 0 (reference/solid.py Model): ParaView's Reflect
-filter (plane Z) shows the whole section. The JSON lists the files with each case's tip deflection w
+filter (plane Z) shows the whole section. The summary lists the files with each case's tip deflection w
 (u_y at the neutral-axis end) and largest von Mises stress over all the nodes.
 """
 from __future__ import annotations
@@ -25,10 +25,11 @@ import numpy as np
 import ufl
 from mpi4py import MPI
 
-from problem.boom import Boom
+from dolfinx import fem
+
 from reference import fenicsx
-from reference.load_cases import check_cases
-from reference.solid import StaticSolver, case_load, sigma
+from reference.load_cases import UNIT_CASES, check_cases, coefficients
+from reference.solid import UnitSolutions, sigma
 
 
 def von_mises(u, model):
@@ -72,29 +73,35 @@ def vertex_fields(mesh, functions: dict):
     return points, hexahedra, values
 
 
-def write_fields(boom: Boom, level: str, cases, out: Path, support: str = "rigid-arm") -> dict:
-    """Solve every (angle_deg, tip_mass) and write its fields to out; a summary of what was written."""
+def case_displacement(units: UnitSolutions, angle_deg: float, tip_mass: float) -> fem.Function:
+    """u of one static case: the unit solutions combined (reference/load_cases.py), ghosts included."""
+    c = coefficients(math.radians(angle_deg), tip_mass)
+    u = fem.Function(units.solver.model.V, name="displacement")
+    u.x.array[:] = sum(c[name] * units.u[name].x.array for name in UNIT_CASES)
+    return u
+
+
+def write_fields(units: UnitSolutions, cases, out: Path) -> dict:
+    """Write the fields of every (angle_deg, tip_mass) to out, from the unit solutions; a summary of what was
+    written."""
     start = time.perf_counter()
     angles, masses = check_cases([a for a, _ in cases], [m for _, m in cases])
-    cases = list(zip(angles, masses))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    solver = StaticSolver(boom, level, support)
-    model = solver.model
+    model = units.solver.model
     files = []
-    for a, m in cases:
-        u = solver.solid.solve(solver.solid.load_vector(case_load(boom.with_(tip_mass=m), math.radians(a), m)))
-        u.name = "displacement"
+    for a, m in zip(angles, masses):
+        u = case_displacement(units, a, m)
         vm = von_mises(u, model)
         vm_max = model.comm.allreduce(float(np.max(vm.x.array[:vm.function_space.dofmap.index_map.size_local],
                                                    initial=0.0)), op=MPI.MAX)
-        name = case_name(level, a, m)
+        name = case_name(model.level, a, m)
         at_vertices = vertex_fields(model.mesh, {"displacement": u, "von_mises_stress": vm})
         if at_vertices is not None:
             points, hexahedra, values = at_vertices
             np.savez(out / name, points=points, hexahedra=hexahedra, **values)
         files.append({"angle_deg": a, "tip_mass": m, "file": name, "w": model.tip_deflection(u),
                       "von_mises_max": vm_max})
-    return {"level": level, "support": support, "half": model.half, "dofs": model.dofs,
+    return {"level": model.level, "support": model.support, "half": model.half, "dofs": model.dofs,
             "mesh": model.mesh_path.name, "ranks": model.comm.size, "files": files,
             "seconds": time.perf_counter() - start}

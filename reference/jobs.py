@@ -75,9 +75,9 @@ def _masses(value):
     return [_mass(v) for v in value]
 
 
-def _cases(value):
-    if not isinstance(value, list) or not value or any(not isinstance(c, list) or len(c) != 2 for c in value):
-        raise ProblemError(f"must be a list of [angle_deg, tip_mass] pairs, got {value!r}")
+def _optional_cases(value):
+    if not isinstance(value, list) or any(not isinstance(c, list) or len(c) != 2 for c in value):
+        raise ProblemError(f"must be a list of [angle_deg, tip_mass] pairs (empty: none), got {value!r}")
     return [(check_angle_deg(a), _mass(m)) for a, m in value]
 
 
@@ -123,12 +123,9 @@ def _profile(value):
     return value
 
 
-REQUIRED = object()
-
-
 @dataclass(frozen=True)
 class Kind:
-    """One kind of job: what it computes and its keys, each (default or REQUIRED, check)."""
+    """One kind of job: what it computes and its keys, each (default, check)."""
     what: str
     keys: dict
 
@@ -136,10 +133,13 @@ class Kind:
 PAPER_ANGLES, PAPER_MASSES = list(PAPER_ANGLES_DEG), list(PAPER_TIP_MASSES)
 KINDS = {
     "static": Kind("w of the five unit load cases of one level and of the static cases combined from them "
-                   "(reference/solid.py); the campaign's static unit",
+                   "(reference/solid.py); the campaign's static unit. With field_cases, also the displacement "
+                   "and von Mises stress of those [angle_deg, tip_mass] cases for ParaView, from the same unit "
+                   "solutions, written into directory (reference/fields.py)",
                    {"level": ("paper", _level), "support": ("rigid-arm", _support),
                     "angles_deg": (PAPER_ANGLES, _angles), "tip_masses": (PAPER_MASSES, _masses),
-                    "wall_cells": (WALL_CELLS, _whole(1))}),     # a box's cells through each wall
+                    "wall_cells": (WALL_CELLS, _whole(1)),       # a box's cells through each wall
+                    "field_cases": ([], _optional_cases), "directory": (None, _optional_path)}),
     "convergence": Kind("the static cases on several levels, their Richardson value and each level's error "
                         "(reference/convergence.py), and the stiff-arm nonlinear solid on one level beside its "
                         "linear one; results kept in reports/cache/solid (reference/cache.py)",
@@ -150,10 +150,6 @@ KINDS = {
     "modal": Kind("the modes and modal data of one level for each tip mass (reference/modal.py)",
                   {"level": ("coarse", _level), "support": ("rigid-arm", _support),
                    "tip_masses": ([0.0], _masses), "modes": (20, _whole(1))}),
-    "fields": Kind("displacement and von Mises stress of static cases as XDMF files for ParaView "
-                   "(reference/fields.py)",
-                   {"level": ("paper", _level), "support": ("rigid-arm", _support),
-                    "cases": ([[0.0, 0.0]], _cases), "directory": (REQUIRED, _path)}),
     "nonlinear": Kind("the geometrically nonlinear solid of one level, every case (reference/nonlinear.py)",
                       {"level": ("coarse", _level), "angles_deg": (PAPER_ANGLES, _angles),
                        "tip_masses": (PAPER_MASSES, _masses), "load_steps": (1, _whole(1)),
@@ -191,8 +187,6 @@ def check(job, source: str = "job") -> dict:
         raise ProblemError(f"{source}: boom must be an object of problem.boom.Boom fields, got {boom!r}")
     out = {"kind": kind, "boom": boom_from_dict(boom, source=f"{source}: boom")}
     for key, (default, check_value) in KINDS[kind].keys.items():
-        if key not in job and default is REQUIRED:
-            raise ProblemError(f"{source}: a {kind!r} job needs {key!r}")
         try:
             out[key] = check_value(job.get(key, default))
         except ProblemError as err:
@@ -201,6 +195,8 @@ def check(job, source: str = "job") -> dict:
         out["output"] = _optional_path(job.get("output"))
     except ProblemError as err:
         raise ProblemError(f"{source}: output: {err}") from None
+    if kind == "static" and out["field_cases"] and out["directory"] is None:
+        raise ProblemError(f"{source}: field_cases needs a directory to write the fields into")
     if kind == "convergence":
         h = [1.0 / level_cells(level, out["boom"])[0] for level in out["levels"]]
         if h != sorted(h, reverse=True) or len(set(h)) < len(h):
@@ -225,9 +221,15 @@ def _static(job, say):
     from reference import solid
     from reference.cache import to_json
     from reference.versions import imported_versions
+    units = solid.unit_solutions(job["boom"], job["level"], job["support"], job["wall_cells"])
     r = solid.static_tip_deflections(job["boom"], job["level"], job["angles_deg"], job["tip_masses"], job["support"],
-                                     job["wall_cells"])
-    return {**to_json(r), "versions": imported_versions()}
+                                     job["wall_cells"], units)
+    out = {**to_json(r), "versions": imported_versions()}
+    if job["field_cases"]:
+        from reference import fields
+        say(f"ParaView fields of {len(job['field_cases'])} cases from the unit solutions")
+        out["fields"] = fields.write_fields(units, job["field_cases"], job["directory"])
+    return out
 
 
 def _convergence(job, say):
@@ -275,11 +277,6 @@ def _modal(job, say):
                                progress=say)
 
 
-def _fields(job, say):
-    from reference import fields
-    return fields.write_fields(job["boom"], job["level"], job["cases"], job["directory"], job["support"])
-
-
 def _nonlinear(job, say):
     from reference import nonlinear
     out = nonlinear.tip_deflections(job["boom"], job["level"], job["angles_deg"], job["tip_masses"],
@@ -309,5 +306,5 @@ def _dynamics(job, say):
             "t": r.t.tolist(), "phi": r.phi.tolist(), "w": r.w.tolist()}
 
 
-RUNNERS = {"static": _static, "convergence": _convergence, "modal": _modal, "fields": _fields,
+RUNNERS = {"static": _static, "convergence": _convergence, "modal": _modal,
            "nonlinear": _nonlinear, "dynamics": _dynamics}

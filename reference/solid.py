@@ -320,24 +320,43 @@ class TipDeflections:
         return self.deflections[case]
 
 
-def unit_tip_deflections(boom: Boom, level: str, support: str = "rigid-arm",
-                         wall_cells: int = WALL_CELLS) -> TipDeflections:
-    """w of the five unit cases (UNIT_CASES) of one level and support; `deflections` is empty.
-    wall_cells: a box's cells through each wall (more than WALL_CELLS: the campaign's wall check)."""
+@dataclass(frozen=True)
+class UnitSolutions:
+    """The displacement of each of the five unit load cases (unit_loads) of one level and support, and the
+    solver that made them; their combination (reference/load_cases.py) is every static case's field."""
+    solver: StaticSolver
+    u: dict                    # unit case -> fem.Function
+    seconds: float             # mesh read, assembly, factorization and the five solves
+
+
+def unit_solutions(boom: Boom, level: str, support: str = "rigid-arm", wall_cells: int = WALL_CELLS) -> UnitSolutions:
+    """The five unit cases solved on one factorization. wall_cells: a box's cells through each wall (more
+    than WALL_CELLS: the campaign's wall check)."""
     level_cells(level)
     start = time.perf_counter()
     solver = StaticSolver(boom, level, support, wall_cells=wall_cells)
-    unit = {name: solver.response(load) for name, load in unit_loads(boom).items()}
-    return TipDeflections(level, support, {}, solver.model.dofs, MPI.COMM_WORLD.size,
-                          time.perf_counter() - start, unit, solver.model.mesh_path.name)
+    u = {name: solver.solid.solve(solver.solid.load_vector(load)) for name, load in unit_loads(boom).items()}
+    return UnitSolutions(solver, u, time.perf_counter() - start)
+
+
+def unit_tip_deflections(boom: Boom, level: str, support: str = "rigid-arm",
+                         wall_cells: int = WALL_CELLS, units: UnitSolutions | None = None) -> TipDeflections:
+    """w of the five unit cases (UNIT_CASES) of one level and support; `deflections` is empty.
+    units: their solutions if already solved (`unit_solutions` of the same arguments)."""
+    units = units or unit_solutions(boom, level, support, wall_cells)
+    model = units.solver.model
+    unit = {name: model.tip_deflection(u) for name, u in units.u.items()}
+    return TipDeflections(level, support, {}, model.dofs, MPI.COMM_WORLD.size, units.seconds, unit,
+                          model.mesh_path.name)
 
 
 def static_tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DEG,
                            tip_masses=PAPER_TIP_MASSES, support: str = "rigid-arm",
-                           wall_cells: int = WALL_CELLS) -> TipDeflections:
-    """Linear tip deflection w (m) for every angle (degrees) and tip mass (kg), one factorization."""
+                           wall_cells: int = WALL_CELLS, units: UnitSolutions | None = None) -> TipDeflections:
+    """Linear tip deflection w (m) for every angle (degrees) and tip mass (kg), one factorization
+    (units: the unit solutions if already solved)."""
     angles, masses = check_cases(angles_deg, tip_masses)
-    units = unit_tip_deflections(boom, level, support, wall_cells)
+    units = unit_tip_deflections(boom, level, support, wall_cells, units)
     cases = {(a, m): combine(units.unit, a, m) for a in angles for m in masses}
     return dataclasses.replace(units, deflections=cases)
 

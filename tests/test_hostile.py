@@ -196,10 +196,10 @@ def test_report_refuses_nan_and_missing_fields_in_one_line(stored, tmp_path, att
 
 def test_report_never_writes_outside_its_folder(stored, tmp_path):
     data = json.loads(json.dumps(stored))
-    data["results"]["paraview"] = {"solid": {"level": "coarse", "directory": str(tmp_path / "in"),
-                                             "files": [{"file": "../../escaped.xdmf", "angle_deg": 0.0,
-                                                        "tip_mass": 0.0, "w": -0.09, "von_mises_max": 1.0}]},
-                                   "ancf_static": []}
+    data["results"]["paraview"] = {"solid_level": "coarse", "ancf_static": []}
+    data["results"]["solid_levels"]["coarse"] = {"fields": {            # the static unit that wrote the fields
+        "level": "coarse", "directory": str(tmp_path / "in"),
+        "files": [{"file": "../../escaped.xdmf", "angle_deg": 0.0, "tip_mass": 0.0, "w": -0.09, "von_mises_max": 1.0}]}}
     out = _report_of(tmp_path, data)
     assert out.returncode == 2 and "not a plain file name" in out.stderr
     assert not list(tmp_path.rglob("escaped*")) and not (tmp_path / "out").exists()
@@ -211,14 +211,15 @@ def test_a_solid_field_file_that_matches_its_digest_but_not_its_contents_is_a_no
     import numpy as np
     from verify.cache import file_digest
     from verify.studies import paraview
-    folder = tmp_path / "paraview" / "paraview-solid-0123456789abcdef0123"
+    folder = tmp_path / "paraview" / "solid-units-0123456789abcdef0123"
     folder.mkdir(parents=True)
     np.savez(folder / "solid_fine_phi0_m0.npz", points=np.zeros((8, 3)))          # no hexahedra, no fields
     path = folder / "solid_fine_phi0_m0.npz"
     record = {"level": "fine", "directory": str(folder), "files": [
         {"file": path.name, "angle_deg": 0.0, "tip_mass": 0.0, "w": -0.09, "von_mises_max": 1.0,
          "contents": {path.name: {"bytes": path.stat().st_size, "sha256": file_digest(path)}}}]}
-    results = {"paraview": {"solid": record, "ancf_static": []}, "campaign": {"boom": {}}}
+    results = {"paraview": {"solid_level": "fine", "ancf_static": []}, "solid_levels": {"fine": {"fields": record}},
+               "campaign": {"boom": {}}}
     listing, notes = paraview.write(results, tmp_path / "out")
     assert listing == [] and len(notes) == 1
     assert "solid_fine_phi0_m0.npz" in notes[0] and "rerun the campaign" in notes[0]
@@ -267,14 +268,16 @@ def test_two_campaigns_at_once_on_one_cache_lose_nothing(tmp_path):
         assert "Traceback" not in stderr
     records = [f for f in cache.glob("*.json") if f.name != "timings.json"]     # the progress estimates
     assert len(records) >= 4
-    store = ResultCache(cache)
+    store, fields = ResultCache(cache), 0
     for f in records:
         record, state = store.load(f.stem)
         assert state == "cached", f.name
-        if f.name.startswith("paraview-solid"):
-            assert _complete(record), f.name
-            assert all((Path(record["directory"]) / name).stat().st_size > 0
-                       for item in record["files"] for name in item["contents"])
+        if "fields" in record:
+            fields += 1
+            assert _complete(record["fields"]), f.name
+            assert all((Path(record["fields"]["directory"]) / name).stat().st_size > 0
+                       for item in record["fields"]["files"] for name in item["contents"])
+    assert fields == 1                          # the one level's static unit wrote the fields, once
     reports = [json.loads((tmp_path / f"report-{k}" / "results.json").read_text()) for k in range(2)]
     assert reports[0]["results"]["solid_levels"] == reports[1]["results"]["solid_levels"]
     assert not list(cache.rglob("*.partial")) and not list(cache.rglob(".*.tmp"))
@@ -305,7 +308,7 @@ def _start_and_interrupt(tmp_path, to_group: bool):
 
     def read_out():
         for line in proc.stdout:
-            if "solid coarse (rigid-arm) ..." in line:
+            if "solid coarse (rigid-arm)" in line and line.rstrip().endswith("..."):   # the static unit started
                 started.set()
     readers = [threading.Thread(target=read_out, daemon=True),
                threading.Thread(target=lambda: err.extend(proc.stderr), daemon=True)]

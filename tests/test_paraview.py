@@ -13,6 +13,7 @@ from meshes.boom_mesh import level_cells
 from problem.boom import boom_from_dict, frame
 from problem import luffing
 from verify import metrics, xdmf
+from verify.studies import paraview
 
 pytestmark = pytest.mark.solid
 
@@ -44,7 +45,7 @@ def _tip(points, boom):
 def test_the_solid_fields_hold_the_reports_tip_deflection(report):
     campaign, results, out = report
     boom = boom_from_dict(results["campaign"]["boom"])
-    solid = results["paraview"]["solid"]
+    solid = paraview.solid_fields(results)
     level = solid["level"]
     assert level == campaign.solid_levels[-1]
     ref = metrics.reference_values(results)
@@ -65,6 +66,8 @@ def test_the_solid_fields_hold_the_reports_tip_deflection(report):
         assert np.linalg.norm(grid["points"][tip] - [boom.length, 0, 0]) < 1e-6   # a vertex on the tip point
         w_file = grid["displacement"][tip, 1]
         w_report = ref[(f["angle_deg"], f["tip_mass"])]["levels"][level]
+        # the field is the static unit's own unit solutions combined: its w is the report's to round-off
+        assert f["w"] == pytest.approx(w_report, rel=1e-11)
         assert w_file == pytest.approx(w_report, rel=1e-6), (f["file"], w_file, w_report)     # float32
         # The file keeps the vertices of the Q2 field: its largest stress is no larger than the solid's
         # over all 27 nodes of a cell, and below it by well under 1 % for a field smooth at the mesh's

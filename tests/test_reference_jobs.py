@@ -47,7 +47,7 @@ def test_a_static_job_gives_the_solids_numbers(tmp_path):
 
 @pytest.mark.parametrize("job, words", [
     ({"kind": "statics"}, "unknown kind 'statics' (did you mean 'static'?); valid kinds are static, convergence, "
-                          "modal, fields, nonlinear, dynamics"),
+                          "modal, nonlinear, dynamics"),
     ({"level": "coarse"}, "has no \"kind\"; valid kinds are static"),
     ({"kind": "static", "levle": "coarse"}, "unknown key 'levle' in a 'static' job (did you mean 'level'?); "
                                             "valid keys are kind, boom, output, level, support"),
@@ -59,7 +59,8 @@ def test_a_static_job_gives_the_solids_numbers(tmp_path):
     ({"kind": "static", "level": "nope"}, "level: unknown mesh level 'nope'; valid levels are coarse, paper, fine"),
     ({"kind": "static", "support": "glued"}, "valid supports are rigid-arm, stiff-arm, clamped"),
     ({"kind": "static", "angles_deg": [120]}, "angles_deg: boom angle 120.0 deg is not within"),
-    ({"kind": "fields"}, "a 'fields' job needs 'directory'"),
+    ({"kind": "static", "field_cases": [[0, 0]]}, "field_cases needs a directory to write the fields into"),
+    ({"kind": "static", "field_cases": [[0, -5]]}, "field_cases: a tip mass must be zero or positive"),
     ({"kind": "modal", "modes": 2.5}, "modes: must be a whole number of at least 1"),
     ({"kind": "convergence", "levels": ["paper", "coarse"]}, "levels must go from coarse to fine"),
 ])
@@ -85,10 +86,9 @@ def test_a_job_that_is_not_json_or_not_there(tmp_path):
 
 
 def test_every_kind_checks_its_defaults():
-    """Each kind's defaults pass its own checks (the job is the kind alone, plus what it requires)."""
-    for kind, spec in jobs.KINDS.items():
-        required = {k: "somewhere" for k, (default, _) in spec.keys.items() if default is jobs.REQUIRED}
-        job = jobs.check({"kind": kind, **required})
+    """Each kind's defaults pass its own checks (the job is the kind alone)."""
+    for kind in jobs.KINDS:
+        job = jobs.check({"kind": kind})
         assert set(job) == set(jobs.valid_keys(kind)) and job["boom"] == Boom()
     with pytest.raises(ProblemError, match="job: tol: must lie in"):
         jobs.check({"kind": "nonlinear", "tol": 0.5})

@@ -1,7 +1,7 @@
 """The solid's units of work in their own processes: `python -m reference JOB.json` (reference/jobs.py:
 one job schema, the boom given as its fields), under `mpirun -n ranks` when the campaign's [reference]
 ranks asks for more than one, and the records the campaign caches from them (`static_units`,
-`modal_units`, `fields_units`, `nonlinear_units`).
+`modal_units`, `nonlinear_units`).
 
 A subprocess returns its memory (PETSc's and MUMPS's are not given back to the system by a Python
 process that goes on), keeps dolfinx's MPI out of the campaign process, and lets one setting spread
@@ -157,16 +157,22 @@ def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> d
         return json.loads(out.read_text())
 
 
-def static_units(boom, level: str, support: str, ranks: int, wall_cells: int | None = None) -> dict:
+def static_units(boom, level: str, support: str, ranks: int, wall_cells: int | None = None,
+                 field_cases=(), directory: Path | None = None) -> dict:
     """The record of one level's five unit load cases (reference/solid.py), from a subprocess; wall_cells:
-    a box's cells through each wall, when not the level's own (the wall check)."""
+    a box's cells through each wall, when not the level's own (the wall check); field_cases: the
+    (angle_deg, tip_mass) whose ParaView fields the same job writes into `directory` from its unit
+    solutions (reference/fields.py), their summary in the record's "fields"."""
     from meshes.boom_mesh import level_cells
     job = {"kind": "static", "boom": boom_record(boom), "level": level, "support": support}
     job |= {"wall_cells": wall_cells} if wall_cells is not None else {}
+    if field_cases:
+        job |= {"field_cases": [[float(a), float(m)] for a, m in field_cases], "directory": str(directory)}
     out = run_job(job, ranks, lambda s: None, f"the solid of level {level!r}")
-    return {"level": level, "support": support, "unit": out["unit"], "dofs": out["dofs"], "ranks": out["ranks"],
-            "seconds": out["wall_time"], "cells": list(level_cells(level, boom)), "mesh": out["mesh"],
-            "versions": out.get("versions", {})} | ({"wall_cells": wall_cells} if wall_cells is not None else {})
+    return ({"level": level, "support": support, "unit": out["unit"], "dofs": out["dofs"], "ranks": out["ranks"],
+             "seconds": out["wall_time"], "cells": list(level_cells(level, boom)), "mesh": out["mesh"],
+             "versions": out.get("versions", {})} | ({"wall_cells": wall_cells} if wall_cells is not None else {})
+            | ({"fields": out["fields"]} if field_cases else {}))
 
 
 def modal_units(boom, level: str, masses, count: int, ranks: int, progress) -> dict:
@@ -174,14 +180,6 @@ def modal_units(boom, level: str, masses, count: int, ranks: int, progress) -> d
     job = {"kind": "modal", "boom": boom_record(boom), "level": level,
            "tip_masses": [float(m) for m in masses], "modes": count}
     return run_job(job, ranks, progress, f"the modal solid of level {level!r}")
-
-
-def fields_units(boom, level: str, support: str, cases, directory: Path, ranks: int) -> dict:
-    """The solid's fields of each (angle_deg, tip_mass) written into `directory` (reference/fields.py),
-    and the summary of what was written, from a subprocess."""
-    job = {"kind": "fields", "boom": boom_record(boom), "level": level, "support": support,
-           "cases": [[float(a), float(m)] for a, m in cases], "directory": str(directory)}
-    return run_job(job, ranks, lambda s: None, f"the solid's ParaView fields on level {level!r}")
 
 
 def nonlinear_units(boom, level: str, angles, masses, check: bool, ranks: int) -> dict:

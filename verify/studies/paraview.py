@@ -1,9 +1,10 @@
 """ParaView files of a campaign, under reports/<name>/paraview/ beside the report.
 
 - The 3D solid, per static case on the finest of the campaign's solid levels: displacement (m) and
-  von Mises stress (Pa) at the cells' vertices (reference/fields.py, in a subprocess like every solid
-  unit: verify/solid_process.py), cached as a unit whose files live in <cache>/paraview/<key>/, and
-  written into the report as XDMF, float32 and compressed (`slim_solid`).
+  von Mises stress (Pa) at the cells' vertices, written by that level's static unit (verify/studies/
+  static.py calls `solid_unit`) from the five unit solutions it solves anyway (reference/fields.py):
+  its files live in <cache>/paraview/<key>/, and they are written into the report as XDMF, float32 and
+  compressed (`slim_solid`).
 - ANCF-FFR, the same cases at N = gated_nodes: the centre line (eq. 10, 8 points per element) as a
   VTK polyline (.vtu, meshio) in the solid's boom frame (x along the neutral axis from A1, y along
   the height), with its displacement from the rigid boom as point data, so that both open in one view
@@ -28,7 +29,7 @@ import numpy as np
 
 from problem import luffing
 from ancf.assembly import assemble, centre_line
-from problem.boom import Boom, boom_from_dict, boom_record, frame
+from problem.boom import Boom, boom_from_dict, frame
 from ancf.statics import static_newton
 
 from problem.files import atomic_directory
@@ -38,8 +39,8 @@ from ..cache import case_key, code_digest, file_digest
 from ..config import CampaignError
 from ..page import Section, md_section_html
 
-# behind the solid's fields (verify.cache.code_digest)
-FIELDS_CODE = ("verify.studies.paraview", "verify.solid_process", "reference.__main__", "reference.fields")
+# behind the finest level's static unit when it writes the fields (verify.cache.code_digest)
+FIELDS_CODE = (*solid_process.STATIC_CODE, "reference.fields")
 POINTS_PER_ELEMENT = 8
 
 
@@ -120,34 +121,44 @@ def paraview_html(listing, notes=(), folder="paraview") -> str:
         "the origin.") + "</p>" + md_section_html(lines))
 
 
+def solid_unit(c, runner, level: str, inputs: dict) -> dict:
+    """The static unit of the finest solid level (verify/studies/static.py) with the ParaView fields of
+    every static case, which its job writes from its unit solutions into <cache>/paraview/<key>/: a
+    temporary folder moved into place whole under the runner's lock on the key, each file's size and
+    digest recorded in record["fields"] (`_complete`). Computed again if the record outlived its files."""
+    cases = [[float(a), float(m)] for a, m in c.cases()]
+    inputs = {**inputs, "field_cases": cases}
+    code = code_digest(*FIELDS_CODE)
+    label = f"solid {level} ({c.support}) with the ParaView fields of {len(cases)} cases"
+
+    def unit(kind, unit_inputs):
+        folder = Path(runner.cache.directory) / "paraview" / case_key(kind, unit_inputs, code)
+
+        def compute():
+            with atomic_directory(folder) as tmp:
+                record = solid_process.static_units(c.boom, level, c.support, c.ranks, field_cases=cases,
+                                                    directory=tmp)
+                for f in record["fields"]["files"]:
+                    p = tmp / f["file"]
+                    f["contents"] = {p.name: {"bytes": p.stat().st_size, "sha256": file_digest(p)}}
+            record["fields"]["directory"] = str(folder)
+            return record
+        return runner(label if kind == "solid-units" else label + ", files missing", kind, unit_inputs, code,
+                      compute)
+
+    record = unit("solid-units", inputs)
+    if not _complete(record.get("fields") or {}):
+        record = unit("solid-units-rewrite", {**inputs, "missing": case_key("solid-units", inputs, code)})
+    return record
+
+
 def collect(c, runner) -> dict | None:
-    """The ParaView part of a campaign's results (None without a solid level)."""
+    """The ParaView part of a campaign's results (None without a solid level): the level whose static unit
+    wrote the solid's fields (`solid_unit`) and the ANCF lines."""
     if not c.solid_levels:
         return None
-    boom_inputs = boom_record(c.boom)
-    level = c.solid_levels[-1]                      # the finest: the one the extrapolation leans on
-    cases = [[float(a), float(m)] for a, m in c.cases()]
-    inputs = {"boom": boom_inputs, "level": level, "support": c.support, "cases": cases}
-    code = code_digest(*FIELDS_CODE)
-    key = case_key("paraview-solid", inputs, code)
-    folder = Path(runner.cache.directory) / "paraview" / key
-
-    def compute():
-        # written into a temporary folder beside the final one and moved into place whole, under the
-        # runner's lock on this key; every file's size and digest recorded for _complete
-        with atomic_directory(folder) as tmp:
-            out = solid_process.fields_units(c.boom, level, c.support, cases, tmp, c.ranks)
-            for f in out["files"]:
-                p = tmp / f["file"]
-                f["contents"] = {p.name: {"bytes": p.stat().st_size, "sha256": file_digest(p)}}
-        return {**out, "directory": str(folder)}
-
-    label = f"solid {level} fields for ParaView ({len(cases)} cases)"
-    solid = runner(label, "paraview-solid", inputs, code, compute)
-    if not _complete(solid):                        # the record outlived its files: write them again
-        solid = runner(label + ", files missing", "paraview-solid-rewrite", {**inputs, "missing": key}, code,
-                       compute)
-    return {"solid": solid, "ancf_static": ancf_static_lines(c.boom, c.cases(), c.gated_nodes, c.element)}
+    return {"solid_level": c.solid_levels[-1],      # the finest: the one the extrapolation leans on
+            "ancf_static": ancf_static_lines(c.boom, c.cases(), c.gated_nodes, c.element)}
 
 
 def slim_solid(source: Path, target: Path) -> float:
@@ -162,12 +173,19 @@ def slim_solid(source: Path, target: Path) -> float:
     return float(data["von_mises_stress"].max())
 
 
+def solid_fields(results: dict) -> dict:
+    """The summary of the solid's ParaView files in the results: the "fields" of the static unit that wrote
+    them (`solid_unit`), {} if none did."""
+    level = (results.get("paraview") or {}).get("solid_level")
+    return ((results.get("solid_levels") or {}).get(level) or {}).get("fields") or {}
+
+
 def _complete(record: dict) -> bool:
     """Every file the record names is in its folder with the size and digest recorded when written."""
     folder = Path(str(record.get("directory", "")))
     files = record.get("files")
     if not isinstance(files, list) or not files or folder.parent.name != "paraview" or not re.fullmatch(
-            r"paraview-solid(-rewrite)?-[0-9a-f]{20}", folder.name):
+            r"solid-units(-rewrite)?-[0-9a-f]{20}", folder.name):
         return False
     for f in files:
         contents = f.get("contents") if isinstance(f, dict) else None
@@ -205,7 +223,7 @@ def write(results: dict, out: Path) -> tuple[list[dict], list[str]]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     listing, notes = [], []
-    solid = pv["solid"]
+    solid = solid_fields(results)
     for f in solid.get("files", []):               # a stored name is a stranger's: refused, not followed
         _plain_name(f["file"])
     if not _complete(solid):

@@ -24,6 +24,7 @@ from reference.convergence import RULES
 from meshes.boom_mesh import WALL_CELLS
 
 from .. import ancf_cases, metrics, solid_process
+from . import paraview
 from ..cache import code_digest
 from ..config import CampaignError, element_names, fraction, levels, numbers, slug, text
 from ..page import (HALF_WIDTH, MIN_FONT_PT, Figure, Section, figures_html, fmt, md_to_html_table,
@@ -145,6 +146,9 @@ def run(c, runner) -> dict:
     solid_levels = {}
     for level in c.solid_levels:
         inputs = {"boom": boom_inputs, "level": level, "support": c.support}
+        if c.paraview and level == c.solid_levels[-1]:         # the finest also writes the ParaView fields
+            solid_levels[level] = paraview.solid_unit(c, runner, level, inputs)
+            continue
         solid_levels[level] = runner(f"solid {level} ({c.support})", "solid-units", inputs, solid_code,
                                      lambda: solid_process.static_units(c.boom, level, c.support, c.ranks))
     support_check = wall_check = None
