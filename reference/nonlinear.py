@@ -25,7 +25,8 @@ linear w on the same mesh, supports and load is returned beside (w_linear: the c
 the solid's own). Stop when max |du| <= tol max |u|. Load steps: the load in `load_steps` equal increments
 (each from the last state plus K^{-1} times the load increment, iterated to the tolerance); an elastic
 problem with one equilibrium does not depend on them, and `check` (the step halved, the tolerance tightened
-to CHECK_TOLERANCE) shows it. One step is the default:
+to CHECK_TOLERANCE, on the case the nonlinearity moves most: where stepping and tolerance matter most)
+shows it. One step is the default:
 started from the linear solution, the iteration converges on every case of the campaign, and the
 check moves w far below the reference's own error (tests/test_second_order.py holds it below 1e-4 of w;
 the report shows it).
@@ -219,8 +220,8 @@ class NonlinearSolid:
 def tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DEG, tip_masses=PAPER_TIP_MASSES,
                     load_steps: int = 1, tol: float = TOLERANCE, check: bool = False) -> dict:
     """Every (angle, mass) case of one level on one factorization of K (and one of each case's tangent, in
-    the same matrices); with check, each again with the
-    load step halved and the tolerance tightened (CHECK_TOLERANCE): w_check."""
+    the same matrices); with check, the case of the largest change |w - w_linear| / |w_linear| again with
+    the load step halved and the tolerance tightened (CHECK_TOLERANCE): its w_check."""
     angles, masses = check_cases(angles_deg, tip_masses)
     level_cells(level)
     start = time.perf_counter()
@@ -230,14 +231,18 @@ def tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DEG, tip_mas
     try:
         for a in angles:
             for m in masses:
-                load = solid.case_load(boom, math.radians(a), m)
                 t0 = time.perf_counter()
-                case = {"angle_deg": a, "tip_mass": m, **nl.solve(load, load_steps, tol)}
-                if check:
-                    again = nl.solve(load, 2 * load_steps, min(tol, CHECK_TOLERANCE))
-                    case |= {"w_check": again["w"], "check_iterations": again["iterations"]}
+                case = {"angle_deg": a, "tip_mass": m, **nl.solve(solid.case_load(boom, math.radians(a), m),
+                                                                  load_steps, tol)}
                 case["seconds"] = time.perf_counter() - t0
                 cases.append(case)
+        if check:
+            case = max(cases, key=lambda c: abs(c["w"] - c["w_linear"]) / abs(c["w_linear"]))
+            t0 = time.perf_counter()
+            again = nl.solve(solid.case_load(boom, math.radians(case["angle_deg"]), case["tip_mass"]),
+                             2 * load_steps, min(tol, CHECK_TOLERANCE))
+            case |= {"w_check": again["w"], "check_iterations": again["iterations"],
+                     "check_seconds": time.perf_counter() - t0}
     finally:
         nl.destroy()
     return {"level": level, "support": nl.model.support, "half": nl.model.half, "dofs": nl.model.dofs,

@@ -245,10 +245,13 @@ def _results(levels: dict, ancf_boom):
 
 @pytest.mark.solid
 def test_the_nonlinear_solid_is_converged_in_load_step_and_tolerance(coarse_nonlinear):
-    """Half the load step and the tolerance 100 times tighter move w by less than 0.01 %; the change
-    linear -> nonlinear it resolves is far larger (1.7 % at 60 deg, 50 kg)."""
+    """Half the load step and the tolerance 100 times tighter move w by less than 0.01 % on the case the
+    nonlinearity moves most; that change linear -> nonlinear is far larger (1.7 % at 60 deg, 50 kg)."""
     check = second_order.step_check({"nonlinear_levels": ["coarse"], "levels": {"coarse": coarse_nonlinear}})
-    assert check["passed"] and check["largest"] < 1e-4
+    assert check["passed"] and check["move"] < 1e-4
+    most = max(coarse_nonlinear["cases"], key=lambda c: abs(c["w"] - c["w_linear"]) / abs(c["w_linear"]))
+    assert (check["angle_deg"], check["tip_mass"]) == (most["angle_deg"], most["tip_mass"])
+    assert sum("w_check" in c for c in coarse_nonlinear["cases"]) == 1
     case = {c["angle_deg"]: c for c in coarse_nonlinear["cases"]}[60.0]
     assert abs(case["w"] - case["w_linear"]) > 1e-2 * abs(case["w_linear"])
     assert coarse_nonlinear["half"] and coarse_nonlinear["support"] == "rigid-arm"

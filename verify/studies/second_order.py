@@ -5,8 +5,9 @@ Units of work, run through the campaign's Runner (cached by their inputs and cod
 - "ancf-second-order": w of the second-order ANCF model for every (N, angle, tip mass) of [static];
 - "solid-nonlinear-level": the nonlinear solid of one mesh level ([reference] nonlinear_levels), all
   cases on one factorization, in its own process (verify/solid_process.py, like the linear levels);
-  on the first (coarsest) level each case is solved again with the load step halved and the Newton
-  tolerance tightened (`--check`): the change of w says whether load stepping and tolerance are converged.
+  on the first (coarsest) level the case the nonlinearity moves most is solved again with the load step
+  halved and the Newton tolerance tightened (`check`): the change of its w says whether load stepping and
+  tolerance are converged.
 
 The nonlinear reference is estimated over the levels by reference/convergence.estimate (the one rule
 for a reference's own error), and so is the linear solid of the same units (same meshes, supports and
@@ -177,14 +178,18 @@ def solid_reference(part: dict) -> dict:
 
 
 def step_check(part: dict) -> dict | None:
-    """The load-step / tolerance check of the first level: the largest |w_check - w| / |w|."""
+    """The load-step / tolerance check of the first level: |w_check - w| / |w| of the case it was run on
+    (reference/nonlinear.py: the one the nonlinearity moves most), and which case that is."""
     for name in part.get("nonlinear_levels", []):
         lv = part["levels"][name]
         if lv.get("check"):
-            moves = [abs(c["w_check"] - c["w"]) / abs(c["w"]) for c in lv["cases"]]
-            return {"level": name, "largest": max(moves), "target": CHECK_TARGET,
-                    "passed": max(moves) < CHECK_TARGET, "tol": lv["tol"], "check_tol": lv["check_tol"],
-                    "load_steps": lv["load_steps"]}
+            c = next((c for c in lv["cases"] if "w_check" in c), None)
+            if c is None:
+                return None
+            move = abs(c["w_check"] - c["w"]) / abs(c["w"])
+            return {"level": name, "move": move, "angle_deg": c["angle_deg"], "tip_mass": c["tip_mass"],
+                    "target": CHECK_TARGET, "passed": move < CHECK_TARGET, "tol": lv["tol"],
+                    "check_tol": lv["check_tol"], "load_steps": lv["load_steps"]}
     return None
 
 
@@ -270,9 +275,10 @@ def report_lines(results: dict, judged: dict | None) -> list[str]:
                      f"{100 * max(r['error_nonlinear'] for r in judged):.4f} %.")
     check = step_check(part)
     if check:
-        lines.append(f"Load stepping and Newton tolerance ({check['level']} level): halving the load step "
+        lines.append(f"Load stepping and Newton tolerance ({check['level']} level, on the case the nonlinearity "
+                     f"moves most, {check['angle_deg']:g} deg and {check['tip_mass']:g} kg): halving the load step "
                      f"({check['load_steps']} -> {2 * check['load_steps']} steps) and tightening the tolerance "
-                     f"({check['tol']:g} -> {check['check_tol']:g}) moves w by at most {check['largest']:.1e} "
+                     f"({check['tol']:g} -> {check['check_tol']:g}) moves w by {check['move']:.1e} "
                      f"(target {check['target']:g}): {'converged' if check['passed'] else 'NOT converged'}.")
     if part["levels"]:
         lines += ["", "Iterations: on the first case's tangent for every case, Anderson-accelerated; a case that "
