@@ -252,6 +252,30 @@ SOLID = ANCF_ONLY.replace("solid_levels = []", 'solid_levels = ["coarse"]').repl
 
 
 @pytest.mark.solid
+def test_a_static_unit_whose_paraview_files_are_gone_writes_them_again(tmp_path):
+    """The finest level's static unit writes the ParaView fields (verify/studies/paraview.py solid_unit);
+    with its files deleted from the cache, the next run names them missing and writes them again, and the
+    report lists the solid's file again."""
+    from verify.studies import paraview
+    c = load_campaign(_write(tmp_path, SOLID))
+    cache = ResultCache(tmp_path / "cache")
+    first = run_campaign(c, cache=cache, progress=lambda s: None)
+    fields = paraview.solid_fields(first)
+    assert paraview._complete(fields) and len(fields["files"]) == len(c.cases())
+    for f in Path(fields["directory"]).iterdir():
+        f.unlink()
+    lines = []
+    again = run_campaign(c, cache=cache, progress=lines.append)
+    missing = f"with the ParaView fields of {len(c.cases())} cases, files missing ..."
+    assert any(missing in line for line in lines), lines
+    rewritten = paraview.solid_fields(again)
+    assert paraview._complete(rewritten) and rewritten["directory"] != fields["directory"]
+    assert again["solid_levels"]["coarse"]["unit"] == first["solid_levels"]["coarse"]["unit"]
+    listing, notes = paraview.write(again, tmp_path / "out")
+    assert not notes and any(f["file"] == "solid_coarse_phi0_m0.xdmf" for f in listing)
+
+
+@pytest.mark.solid
 def test_two_campaigns_at_once_on_one_cache_lose_nothing(tmp_path):
     """Two processes, one cache, the solid's level and its ParaView fields (.npz) in both; then every
     record of the cache is checked: each a whole record of its key, every ParaView file complete."""
