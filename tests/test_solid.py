@@ -120,24 +120,37 @@ def test_rigid_arm_constraints_hold():
 
 @pytest.mark.mpi
 def test_serial_equals_two_ranks(tmp_path):
-    """mpirun -n 2 gives the serial tip deflections to solver precision (ghosts filtered, point allreduced).
+    """mpirun -n 2 gives the serial tip deflections to solver precision (ghosts filtered, point allreduced):
+    the linear static cases and the stiff-arm nonlinear solid (a "convergence" job), and the campaign's
+    nonlinear solid (a "nonlinear" job: reference/nonlinear.py, whose Anderson step sums over the ranks),
+    as the campaign runs them under [reference] ranks.
 
     Solver precision: K of this slender boom (L / h = 78) is ill-conditioned, so LU in another ordering
     changes w in the 9th-10th digit (iterative refinement does not improve the forward error). The
     bound 1e-7 is far above that and far below the discretization error estimate of the paper level
     (the report's); a ghost counted twice or a lost facet would be O(1e-2).
     """
-    out = tmp_path / "two.json"
+    from reference import nonlinear
     job = {"kind": "convergence", "levels": ["coarse"], "level": "coarse", "angles_deg": [0, 60],
-           "tip_masses": [50], "nonlinear_level": "coarse", "cache": False, "output": str(out)}
+           "tip_masses": [50], "nonlinear_level": "coarse", "cache": False, "output": str(tmp_path / "two.json")}
     result = run_job(job, tmp_path, ranks=2)
     assert result.returncode == 0, result.stderr
-    parallel = {(c["angle_deg"], c["tip_mass"]): c for c in json.loads(out.read_text())["cases"]}
+    parallel = {(c["angle_deg"], c["tip_mass"]): c for c in json.loads((tmp_path / "two.json").read_text())["cases"]}
+    job = {"kind": "nonlinear", "level": "coarse", "angles_deg": [0, 60], "tip_masses": [50],
+           "output": str(tmp_path / "nonlinear.json")}
+    result = run_job(job, tmp_path, ranks=2, name="nonlinear-job.json")
+    assert result.returncode == 0, result.stderr
+    campaigns = {(c["angle_deg"], c["tip_mass"]): c["w"]
+                 for c in json.loads((tmp_path / "nonlinear.json").read_text())["cases"]}
     serial = solid.static_tip_deflections(PAPER, "coarse", [0.0, 60.0], [50.0])
-    nonlinear = solid.nonlinear_tip_deflections(PAPER, "coarse", [0.0, 60.0], [50.0])
+    stiff_arm = solid.nonlinear_tip_deflections(PAPER, "coarse", [0.0, 60.0], [50.0])
+    campaigns_serial = {(c["angle_deg"], c["tip_mass"]): c["w"]
+                        for c in nonlinear.tip_deflections(PAPER, "coarse", [0.0, 60.0], [50.0])["cases"]}
+    assert set(campaigns) == set(campaigns_serial) == set(serial.deflections)
     for case, w in serial.deflections.items():
         assert abs(parallel[case]["w"]["coarse"] - w) < 1e-7 * abs(w)
-        assert abs(parallel[case]["nonlinear"] - nonlinear[case]) < 1e-7 * abs(w)
+        assert abs(parallel[case]["nonlinear"] - stiff_arm[case]) < 1e-7 * abs(w)
+        assert abs(campaigns[case] - campaigns_serial[case]) < 1e-7 * abs(w)
 
 
 def test_nonlinear_tends_to_linear_for_small_loads():
