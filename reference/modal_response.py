@@ -55,19 +55,21 @@ class Modal:
         self.f = {j: np.asarray(data["load"][j])[s] for j in LOADS}
         self.G = np.asarray(data["G"])[s, s]
         self.Pm = np.asarray(data["Pm"])[s, s]
+        self.F = np.array([self.f[j] for j in LOADS])          # the loads' rows, in the order of LOADS
         w2 = self.omega ** 2
         self.R = {j: data["static"][j] - self.tip @ (self.f[j] / w2) for j in LOADS}
         self.r_J = np.asarray(data["static_J"])[s] - (self.tip / w2) @ self.G
         self.r_P = np.asarray(data["static_P"])[s] - (self.tip / w2) @ self.Pm
 
     def forcing(self, phi, phi_dot, phi_ddot):
-        f = self.f
-        return (math.sin(phi) * f["gravity_x"] + math.cos(phi) * f["gravity_y"] + f["moment"]
-                - phi_ddot * f["euler"] + phi_dot ** 2 * f["centrifugal"])
+        """sin(phi) f_x + cos(phi) f_y + f_M - phi'' f_E + phi'^2 f_C (module doc)."""
+        return np.array([math.sin(phi), math.cos(phi), 1.0, -phi_ddot, phi_dot ** 2]) @ self.F
 
-    def acceleration(self, q, v, phi, phi_dot, phi_ddot):
-        return (-self.omega ** 2 * q + self.forcing(phi, phi_dot, phi_ddot)
-                + (phi_dot ** 2 * self.Pm - phi_ddot * self.G) @ q - 2.0 * phi_dot * (self.G @ v))
+    def acceleration_matrix(self, phi_dot, phi_ddot) -> np.ndarray:
+        """The K x 2K matrix that gives q'' from (q, q') (module doc), the forcing aside:
+        [-Lambda + phi'^2 Pm - phi'' G,  -2 phi' G]."""
+        return np.hstack([-np.diag(self.omega ** 2) + phi_dot ** 2 * self.Pm - phi_ddot * self.G,
+                          -2.0 * phi_dot * self.G])
 
     def static_state(self, phi: float) -> np.ndarray:
         return np.concatenate([self.forcing(phi, 0.0, 0.0) / self.omega ** 2, np.zeros(self.K)])
@@ -85,8 +87,7 @@ class Modal:
         K = self.K
         A = np.zeros((2 * K, 2 * K))
         A[:K, K:] = np.eye(K)
-        A[K:, :K] = -np.diag(self.omega ** 2) + phi_dot ** 2 * self.Pm
-        A[K:, K:] = -2.0 * phi_dot * self.G
+        A[K:] = self.acceleration_matrix(phi_dot, 0.0)
         return A
 
 
@@ -138,10 +139,16 @@ def _closed_form(modal: Modal, x0, phi_a: float, rate: float, taus: np.ndarray) 
 def _integrated(modal: Modal, profile, x0, a: float, b: float, times: np.ndarray, rtol: float) -> np.ndarray:
     K = modal.K
 
+    rates = [None, None]                   # (phi', phi'') and their acceleration matrix, kept while constant
+
     def rhs(t, x):
         phi, phi_dot, phi_ddot = profile(t)
-        q, v = x[:K], x[K:]
-        return np.concatenate([v, modal.acceleration(q, v, phi, phi_dot, phi_ddot)])
+        if rates[0] != (phi_dot, phi_ddot):
+            rates[:] = [(phi_dot, phi_ddot), modal.acceleration_matrix(phi_dot, phi_ddot)]
+        out = np.empty(2 * K)
+        out[:K] = x[K:]
+        out[K:] = rates[1] @ x + modal.forcing(phi, phi_dot, phi_ddot)
+        return out
 
     scale = max(np.max(np.abs(x0[:K])), 1e-30)
     atol = np.concatenate([np.full(K, rtol * scale), rtol * scale * modal.omega])
