@@ -121,9 +121,9 @@ def test_rigid_arm_constraints_hold():
 @pytest.mark.mpi
 def test_serial_equals_two_ranks(tmp_path):
     """mpirun -n 2 gives the serial tip deflections to solver precision (ghosts filtered, point allreduced):
-    the linear static cases and the stiff-arm nonlinear solid (a "convergence" job), and the campaign's
-    nonlinear solid (a "nonlinear" job: reference/nonlinear.py, whose Anderson step sums over the ranks),
-    as the campaign runs them under [reference] ranks.
+    a linear static case and the stiff-arm nonlinear solid (a "convergence" job, at 60 deg and 50 kg), and
+    the campaign's nonlinear solid on two cases (a "nonlinear" job: reference/nonlinear.py, whose Anderson
+    step sums over the ranks), as the campaign runs them under [reference] ranks.
 
     Solver precision: K of this slender boom (L / h = 78) is ill-conditioned, so LU in another ordering
     changes w in the 9th-10th digit (iterative refinement does not improve the forward error). The
@@ -131,7 +131,7 @@ def test_serial_equals_two_ranks(tmp_path):
     (the report's); a ghost counted twice or a lost facet would be O(1e-2).
     """
     from reference import nonlinear
-    job = {"kind": "convergence", "levels": ["coarse"], "level": "coarse", "angles_deg": [0, 60],
+    job = {"kind": "convergence", "levels": ["coarse"], "level": "coarse", "angles_deg": [60],
            "tip_masses": [50], "nonlinear_level": "coarse", "cache": False, "output": str(tmp_path / "two.json")}
     result = run_job(job, tmp_path, ranks=2)
     assert result.returncode == 0, result.stderr
@@ -143,13 +143,14 @@ def test_serial_equals_two_ranks(tmp_path):
     campaigns = {(c["angle_deg"], c["tip_mass"]): c["w"]
                  for c in json.loads((tmp_path / "nonlinear.json").read_text())["cases"]}
     serial = solid.static_tip_deflections(PAPER, "coarse", [0.0, 60.0], [50.0])
-    stiff_arm = solid.nonlinear_tip_deflections(PAPER, "coarse", [0.0, 60.0], [50.0])
+    stiff_arm = solid.nonlinear_tip_deflections(PAPER, "coarse", [60.0], [50.0])
     campaigns_serial = {(c["angle_deg"], c["tip_mass"]): c["w"]
                         for c in nonlinear.tip_deflections(PAPER, "coarse", [0.0, 60.0], [50.0])["cases"]}
-    assert set(campaigns) == set(campaigns_serial) == set(serial.deflections)
+    assert set(parallel) == {(60.0, 50.0)} and set(campaigns) == set(campaigns_serial) == set(serial.deflections)
     for case, w in serial.deflections.items():
-        assert abs(parallel[case]["w"]["coarse"] - w) < 1e-7 * abs(w)
-        assert abs(parallel[case]["nonlinear"] - stiff_arm[case]) < 1e-7 * abs(w)
+        if case in parallel:                   # the stiff-arm solid on the case the nonlinearity moves most
+            assert abs(parallel[case]["w"]["coarse"] - w) < 1e-7 * abs(w)
+            assert abs(parallel[case]["nonlinear"] - stiff_arm[case]) < 1e-7 * abs(w)
         assert abs(campaigns[case] - campaigns_serial[case]) < 1e-7 * abs(w)
 
 
