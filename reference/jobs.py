@@ -227,7 +227,8 @@ def _static(job, say):
     out = {**to_json(r), "versions": imported_versions()}
     if job["field_cases"]:
         from reference import fields
-        say(f"ParaView fields of {len(job['field_cases'])} cases from the unit solutions")
+        n = len(job["field_cases"])
+        say(f"ParaView fields of {n} case{'s' if n != 1 else ''} from the unit solutions")
         out["fields"] = fields.write_fields(units, job["field_cases"], job["directory"])
     return out
 

@@ -129,7 +129,7 @@ def solid_unit(c, runner, level: str, inputs: dict) -> dict:
     cases = [[float(a), float(m)] for a, m in c.cases()]
     inputs = {**inputs, "field_cases": cases}
     code = code_digest(*FIELDS_CODE)
-    label = f"solid {level} ({c.support}) with the ParaView fields of {len(cases)} cases"
+    label = f"solid {level} ({c.support}) with the ParaView fields of {len(cases)} case{'s' if len(cases) != 1 else ''}"
 
     def unit(kind, unit_inputs):
         folder = Path(runner.cache.directory) / "paraview" / case_key(kind, unit_inputs, code)
