@@ -82,8 +82,8 @@ class DynamicResult:
 
 class Newmark:
     """What every step of size dt shares: A = M / (beta dt^2) + K (K_bar of eq. 62) factorized (banded
-    Cholesky, A is SPD; L also as a sparse matrix of its nonzeros, which the compiled loop sweeps),
-    Z = A^{-1} E, W = E^T Z, and, for the paper's method only, A split by eq. 40."""
+    Cholesky, A is SPD; L also as the compiled loop sweeps it: its nonzeros below the diagonal by rows and
+    by columns, and 1 / L_jj), Z = A^{-1} E, W = E^T Z, and, for the paper's method only, A split by eq. 40."""
 
     def __init__(self, model: BoomModel, dt: float):
         if not dt > 0.0:
@@ -97,7 +97,9 @@ class Newmark:
         self.cholesky = sla.cholesky_banded(band, lower=True)
         rows = np.add.outer(np.arange(self.kd + 1), np.arange(model.n_dof))      # cholesky[d, j] = L[j + d, j]
         kept = (rows < model.n_dof) & (self.cholesky != 0.0)
-        self.L = sp.csr_matrix((self.cholesky[kept], (rows[kept], np.nonzero(kept)[1])), shape=A.shape)
+        L = sp.csr_matrix((self.cholesky[kept], (rows[kept], np.nonzero(kept)[1])), shape=A.shape)
+        self.lower, self.upper = _sorted(sp.tril(L, -1)), _sorted(sp.triu(L.T, 1))
+        self.inv_diag = 1.0 / self.cholesky[0]            # cholesky[0] is L's diagonal
         self.local = cons.local_dofs(model)
         E = np.zeros((model.n_dof, N_LOCAL))
         E[self.local, np.arange(N_LOCAL)] = 1.0
@@ -148,8 +150,8 @@ class _Loop:
         zero = compiled.Csr(None, None, None)
         stagnation = stopping.NEWTON if exact else stopping.LINEAR          # ancf.stopping.Stagnation's rules
         self.problem = compiled.Problem(
-            n_vec=4 * model.n_nodes, lower=_csr(_sorted(sp.tril(nm.L, -1)), keep),
-            upper=_csr(_sorted(sp.triu(nm.L.T, 1)), keep), inv_diag=ptr(1.0 / nm.L.diagonal()),
+            n_vec=4 * model.n_nodes, lower=_csr(nm.lower, keep), upper=_csr(nm.upper, keep),
+            inv_diag=ptr(nm.inv_diag),
             mass=_csr(_sorted(model.mass_scalar), keep),
             weight=ptr(model.weight_scalar), Z=_csr(_sorted(nm.Z), keep), W=ptr(nm.W), local=ptr(nm.local, np.int64),
             e0_bar=ptr(nm.e0_bar), second_order=int(sigma is not None),
@@ -368,7 +370,7 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
         t[k + 1:k + count + 1] = a + (np.arange(count) + 1) * ((b - a) / count)
         t[k + count] = b
         k += count
-    phi[:] = [profile(tk)[0] for tk in t.tolist()]    # Python floats: the profile's tests run 3x faster
+    phi[:] = [profile(tk)[0] for tk in t.tolist()]    # Python floats: the profile compares them faster than numpy's
     w, res, its = np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64)
     lam = np.zeros((n, cons.N_CONSTRAINTS))
     integrators, loops = {}, {}
