@@ -121,6 +121,12 @@ def paraview_html(listing, notes=(), folder="paraview") -> str:
         "the origin.") + "</p>" + md_section_html(lines))
 
 
+def fields_level(c) -> str | None:
+    """The solid level whose static unit writes the ParaView fields: the finest, the one the extrapolation
+    leans on; None without ParaView files or without a solid level."""
+    return c.solid_levels[-1] if c.paraview and c.solid_levels else None
+
+
 def solid_unit(c, runner, level: str, inputs: dict) -> dict:
     """The static unit of the finest solid level (verify/studies/static.py) with the ParaView fields of
     every static case, which its job writes from its unit solutions into <cache>/paraview/<key>/: a
@@ -155,10 +161,10 @@ def solid_unit(c, runner, level: str, inputs: dict) -> dict:
 def collect(c, runner) -> dict | None:
     """The ParaView part of a campaign's results (None without a solid level): the level whose static unit
     wrote the solid's fields (`solid_unit`) and the ANCF lines."""
-    if not c.solid_levels:
+    if fields_level(c) is None:
         return None
-    return {"solid_level": c.solid_levels[-1],      # the finest: the one the extrapolation leans on
-            "ancf_static": ancf_static_lines(c.boom, c.cases(), c.gated_nodes, c.element)}
+    return {"solid_level": fields_level(c), "ancf_static": ancf_static_lines(c.boom, c.cases(), c.gated_nodes,
+                                                                               c.element)}
 
 
 def slim_solid(source: Path, target: Path) -> float:

@@ -146,7 +146,7 @@ def run(c, runner) -> dict:
     solid_levels = {}
     for level in c.solid_levels:
         inputs = {"boom": boom_inputs, "level": level, "support": c.support}
-        if c.paraview and level == c.solid_levels[-1]:         # the finest also writes the ParaView fields
+        if level == paraview.fields_level(c):                  # it also writes the ParaView fields
             solid_levels[level] = paraview.solid_unit(c, runner, level, inputs)
             continue
         solid_levels[level] = runner(f"solid {level} ({c.support})", "solid-units", inputs, solid_code,
