@@ -343,7 +343,8 @@ def unit_tip_deflections(boom: Boom, level: str, support: str = "rigid-arm",
                          wall_cells: int = WALL_CELLS, units: UnitSolutions | None = None) -> TipDeflections:
     """w of the five unit cases (UNIT_CASES) of one level and support; `deflections` is empty.
     units: their solutions if already solved (`unit_solutions` of the same arguments)."""
-    units = units or unit_solutions(boom, level, support, wall_cells)
+    if units is None:
+        units = unit_solutions(boom, level, support, wall_cells)
     model = units.solver.model
     unit = {name: model.tip_deflection(u) for name, u in units.u.items()}
     return TipDeflections(level, support, {}, model.dofs, MPI.COMM_WORLD.size, units.seconds, unit,
