@@ -137,7 +137,7 @@ def solid_unit(c, runner, level: str, inputs: dict) -> dict:
     code = code_digest(*FIELDS_CODE)
     label = f"solid {level} ({c.support}) with the ParaView fields of {len(cases)} case{'s' if len(cases) != 1 else ''}"
 
-    def unit(kind, unit_inputs):
+    def unit(kind, unit_inputs, what):
         folder = Path(runner.cache.directory) / "paraview" / case_key(kind, unit_inputs, code)
 
         def compute():
@@ -149,12 +149,12 @@ def solid_unit(c, runner, level: str, inputs: dict) -> dict:
                     f["contents"] = {p.name: {"bytes": p.stat().st_size, "sha256": file_digest(p)}}
             record["fields"]["directory"] = str(folder)
             return record
-        return runner(label if kind == "solid-units" else label + ", files missing", kind, unit_inputs, code,
-                      compute)
+        return runner(what, kind, unit_inputs, code, compute)
 
-    record = unit("solid-units", inputs)
+    record = unit("solid-units", inputs, label)
     if not _complete(record.get("fields") or {}):
-        record = unit("solid-units-rewrite", {**inputs, "missing": case_key("solid-units", inputs, code)})
+        record = unit("solid-units-rewrite", {**inputs, "missing": case_key("solid-units", inputs, code)},
+                      label + ", files missing")
     return record
 
 
