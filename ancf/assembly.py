@@ -7,6 +7,7 @@ equal elements on A1-A2 and N - 1 - n1 equal elements on A2-tip.
 Matrices are assembled in the floating frame (the rigid boom at angle phi). The mass matrix has the
 form m (x) I_3 on every 3-vector, so it is the same in every frame; the stiffness matrix K is constant
 in the floating frame and is turned into the fixed frame by K_g(phi) = P K P^T, P = I (x) R(phi).
+Both are banded (ancf.band); `mass_matrix`, `rotation` and `stiffness_global` give them as scipy matrices.
 """
 from __future__ import annotations
 
@@ -14,9 +15,8 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-import scipy.sparse as sp
 
-from . import assumed_shear, element
+from . import assumed_shear, band, element
 from problem.boom import Boom, ProblemError, check_nodes, check_solvable, frame
 
 N_NODE = element.N_NODE
@@ -58,19 +58,6 @@ def node_dofs(node: int, part: str = "r") -> np.ndarray:
     return 12 * node + start + np.arange(3)
 
 
-def _assemble(blocks, n_nodes, size_per_node):
-    """Sum per-element square blocks into a sparse matrix (element k joins nodes k and k + 1)."""
-    n_dof = n_nodes * size_per_node
-    rows, cols, vals = [], [], []
-    for k, block in enumerate(blocks):
-        idx = np.arange(k * size_per_node, (k + 2) * size_per_node)
-        rows.append(np.repeat(idx, idx.size))
-        cols.append(np.tile(idx, idx.size))
-        vals.append(block.ravel())
-    return sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(n_dof, n_dof))
-
-
 @dataclass(frozen=True)
 class BoomModel:
     """The constant matrices of the discretized boom (eqs. 12, 21, 25), assembled once per (boom, N)."""
@@ -79,8 +66,8 @@ class BoomModel:
     n_nodes: int
     x: np.ndarray               # node positions along the axis from A1, m
     a2_node: int                # node index of A2
-    mass_scalar: sp.csc_matrix  # m with M = m (x) I_3, size 4N, tip mass included
-    stiffness: sp.csc_matrix    # K in the floating frame, size 12N
+    mass_scalar: band.Band      # m with M = m (x) I_3, size 4N, tip mass included
+    stiffness: band.Band        # K in the floating frame, size 12N
     weight_scalar: np.ndarray   # q with Q_g = q (x) g, size 4N, tip mass included
     element: str = DEFAULT_ELEMENT   # the element formulation of K (ELEMENTS)
 
@@ -93,18 +80,24 @@ class BoomModel:
         return self.n_nodes - 1
 
     @property
-    def mass_matrix(self) -> sp.csc_matrix:
+    def mass_band(self) -> band.Band:
         """M (eq. 12) plus the lumped tip mass on the tip's r: the same in every frame."""
-        return sp.kron(self.mass_scalar, sp.eye(3), format="csc")
+        return self.mass_scalar.kron_identity(3)
 
-    def rotation(self, phi: float) -> sp.csc_matrix:
-        """P = I (x) R(phi): floating-frame coordinates to fixed-frame ones, e = P e_bar."""
+    @property
+    def mass_matrix(self):
+        """M as a scipy matrix (csc)."""
+        return self.mass_band.tocsc()
+
+    def rotation(self, phi: float):
+        """P = I (x) R(phi) as a scipy matrix (csc): floating-frame coordinates to fixed-frame ones, e = P e_bar."""
+        import scipy.sparse as sp
         return sp.kron(sp.eye(4 * self.n_nodes), frame(phi), format="csc")
 
-    def stiffness_global(self, phi: float) -> sp.csc_matrix:
-        """K_g(phi) = P K P^T: the floating-frame stiffness seen in the fixed frame (eq. 21)."""
+    def stiffness_global(self, phi: float):
+        """K_g(phi) = P K P^T as a scipy matrix (csc): the floating-frame stiffness in the fixed frame (eq. 21)."""
         P = self.rotation(phi)
-        return (P @ self.stiffness @ P.T).tocsc()
+        return (P @ self.stiffness.tocsc() @ P.T).tocsc()
 
     def reference_coordinates(self, phi: float) -> np.ndarray:
         """e0(phi): the rigid, straight boom at angle phi in fixed-frame coordinates.
@@ -145,8 +138,8 @@ def line_matrices(boom: Boom, x: np.ndarray, formulation: str = DEFAULT_ELEMENT)
     lengths = np.round(np.diff(x), 12)
     b = boom
     stiffness = ELEMENTS[check_element(formulation)]
-    K = _assemble([stiffness(l, b) for l in lengths], x.size, N_NODE)
-    m = _assemble([element.scalar_mass(l, b.cross_section, b.density) for l in lengths], x.size, 4)
+    K = band.from_blocks([stiffness(l, b) for l in lengths], x.size, N_NODE)
+    m = band.from_blocks([element.scalar_mass(l, b.cross_section, b.density) for l in lengths], x.size, 4)
     q = np.zeros(4 * x.size)
     for k, l in enumerate(lengths):
         q[4 * k:4 * k + 8] += element.scalar_weight(l, b.cross_section, b.density)
@@ -160,7 +153,7 @@ def _boom_line(boom: Boom, n_nodes: int, element: str, stiffness):
     by every model made from them."""
     x, a2 = node_positions(boom, n_nodes)
     m, K, q = line_matrices(boom, x, element)
-    for a in (x, m.data, K.data, q):
+    for a in (x, m.lower, K.lower, q):
         a.setflags(write=False)
     return x, a2, m, K, q
 
@@ -172,11 +165,10 @@ def assemble(boom: Boom, n_nodes: int, element: str = DEFAULT_ELEMENT) -> BoomMo
     check_solvable(boom)
     x, a2, m, K, q = _boom_line(boom.with_(tip_mass=0.0), check_nodes(n_nodes), element, ELEMENTS[element])
     tip_r = 4 * (n_nodes - 1)                # the tip's r in the scalar (4 per node) numbering
-    q = q.copy()
-    m = m.tolil()
-    m[tip_r, tip_r] += boom.tip_mass
+    q, m = q.copy(), m.lower.copy()
+    m[0, tip_r] += boom.tip_mass
     q[tip_r] += boom.tip_mass
-    return BoomModel(boom=boom, n_nodes=n_nodes, x=x, a2_node=a2, mass_scalar=m.tocsc(),
+    return BoomModel(boom=boom, n_nodes=n_nodes, x=x, a2_node=a2, mass_scalar=band.Band(m),
                      stiffness=K, weight_scalar=q, element=element)
 
 

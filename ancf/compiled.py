@@ -1,6 +1,6 @@
-"""ancf's C: the constraints and the moment (ancf/constraints.c, their one definition) and the Newmark loop
-(ancf/newmark_loop.c), built once per source into one library with the system's C compiler, loaded with
-ctypes.
+"""ancf's C: the constraints and the moment (ancf/constraints.c, their one definition), the Newmark loop
+(ancf/newmark_loop.c) and the banded Cholesky (ancf/band.c), built once per source into one library with
+the system's C compiler, loaded with ctypes.
 
 Why C through ctypes: a step of the luffing boom is one banded solve of 12 N unknowns and a Newton
 iteration on 19 equations, some 10 us of arithmetic, and from Python it is some 100 numpy calls. A
@@ -25,8 +25,9 @@ from pathlib import Path
 
 from problem.boom import ProblemError
 
-SOURCES = tuple(Path(__file__).with_name(name) for name in ("constraints.c", "newmark_loop.c"))
-FLAGS = ("-O3", "-shared", "-fPIC")   # generic x86-64, no -ffast-math: the same bits on every machine
+SOURCES = tuple(Path(__file__).with_name(name) for name in ("constraints.c", "newmark_loop.c", "band.c"))
+FLAGS = ("-O3", "-shared", "-fPIC", "-fno-math-errno")   # generic x86-64, no -ffast-math: the same bits on every
+# machine; sqrt sets no errno, so that it is an instruction and the library needs no libm
 
 
 class CompilerError(ProblemError):
@@ -94,6 +95,9 @@ SIGNATURES = {            # name: (result, arguments...), as in the C files; arr
     "newmark_predict": (None, _P, _D, _D, _D, _D, *[_P] * 9),
     "newmark_update": (None, *[_P] * 7),
     "newmark_steps": (_L, _P, _P, _L, *[_P] * 11),
+    "band_cholesky": (_L, _L, _L, _P),
+    "band_solve": (None, _L, _L, _P, _L, _P),
+    "band_multiply": (None, _L, _L, _P, _L, _P, _P),
 }
 
 

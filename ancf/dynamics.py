@@ -31,10 +31,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg as sla
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
+from . import band
 from . import constraints as cons
 from problem import luffing
 from . import compiled, geometric, split, stopping
@@ -82,28 +80,22 @@ class DynamicResult:
 
 class Newmark:
     """What every step of size dt shares: A = M / (beta dt^2) + K (K_bar of eq. 62) factorized (banded
-    Cholesky, A is SPD; L also as the compiled loop sweeps it: its nonzeros below the diagonal by rows and
-    by columns, and 1 / L_jj), Z = A^{-1} E, W = E^T Z, and, for the paper's method only, A split by eq. 40."""
+    Cholesky, ancf.band; A is SPD; L also as the compiled loop sweeps it: its nonzeros below the diagonal
+    by rows and by columns, and 1 / L_jj), Z = A^{-1} E, W = E^T Z, and, for the paper's method only, A
+    split by eq. 40."""
 
     def __init__(self, model: BoomModel, dt: float):
         if not dt > 0.0:
             raise ValueError(f"time step must be positive, got {dt!r}")
         self.model, self.dt = model, float(dt)
-        self.A = A = (model.mass_matrix / (BETA * dt * dt) + model.stiffness).tocsc()
-        self.kd = int(np.max(np.abs(self.A.tocoo().row - self.A.tocoo().col)))
-        band = np.zeros((self.kd + 1, model.n_dof))       # LAPACK's lower band storage
-        for d in range(self.kd + 1):
-            band[d, :model.n_dof - d] = self.A.diagonal(-d)
-        self.cholesky = sla.cholesky_banded(band, lower=True)
-        rows = np.add.outer(np.arange(self.kd + 1), np.arange(model.n_dof))      # cholesky[d, j] = L[j + d, j]
-        kept = (rows < model.n_dof) & (self.cholesky != 0.0)
-        L = sp.csr_matrix((self.cholesky[kept], (rows[kept], np.nonzero(kept)[1])), shape=A.shape)
-        self.lower, self.upper = _sorted(sp.tril(L, -1)), _sorted(sp.triu(L.T, 1))
-        self.inv_diag = 1.0 / self.cholesky[0]            # cholesky[0] is L's diagonal
+        self.A = model.mass_band / (BETA * dt * dt) + model.stiffness
+        self.cholesky = band.cholesky(self.A, "the Newmark step matrix M / (beta dt^2) + K (eq. 62)")
+        self.lower, self.upper = self.cholesky.strictly_lower(), self.cholesky.strictly_upper()
+        self.inv_diag = 1.0 / self.cholesky.factor.lower[0]          # L's diagonal
         self.local = cons.local_dofs(model)
         E = np.zeros((model.n_dof, N_LOCAL))
         E[self.local, np.arange(N_LOCAL)] = 1.0
-        self.Z = sla.cho_solve_banded((self.cholesky, True), E)       # A^{-1} E, 12N x 12
+        self.Z = self.cholesky.solve(E)                   # A^{-1} E, 12N x 12
         self.W = 0.5 * (self.Z[self.local] + self.Z[self.local].T)     # E^T A^{-1} E, 12 x 12
         self.e0_bar = model.reference_coordinates(0.0)    # e0(phi) = P e0_bar
         self.constraints = cons.Constraints.of(model.boom)
@@ -119,21 +111,11 @@ def newmark(model: BoomModel, dt: float) -> Newmark:
     return Newmark(model, dt)
 
 
-def _csr(matrix, keep: list) -> compiled.Csr:
-    m = sp.csr_matrix(matrix)
-    arrays = [np.ascontiguousarray(m.indptr, dtype=np.int64), np.ascontiguousarray(m.indices, dtype=np.int64),
-              np.ascontiguousarray(m.data, dtype=float)]
-    keep += arrays
-    return compiled.Csr(*(a.ctypes.data for a in arrays))
-
-
-def _sorted(matrix) -> sp.csr_matrix:
-    """matrix's nonzeros by rows, each row's in ascending columns. The zeros are dropped: those the element
-    blocks bring (most of the scalar mass's: r_y and r_z do not couple with r and r_x) and L's band's."""
-    m = sp.csr_matrix(matrix)
-    m.eliminate_zeros()
-    m.sort_indices()
-    return m
+def _csr(triple: tuple, keep: list) -> compiled.Csr:
+    """A Csr of band.csr's (indptr, indices, data), kept alive in keep. The zeros are dropped: those the
+    element blocks bring (most of the scalar mass's: r_y and r_z do not couple with r and r_x) and L's band's."""
+    keep += triple
+    return compiled.Csr(*(a.ctypes.data for a in triple))
 
 
 class _Loop:
@@ -152,11 +134,11 @@ class _Loop:
         self.problem = compiled.Problem(
             n_vec=4 * model.n_nodes, lower=_csr(nm.lower, keep), upper=_csr(nm.upper, keep),
             inv_diag=ptr(nm.inv_diag),
-            mass=_csr(_sorted(model.mass_scalar), keep),
-            weight=ptr(model.weight_scalar), Z=_csr(_sorted(nm.Z), keep), W=ptr(nm.W), local=ptr(nm.local, np.int64),
+            mass=_csr(band.csr(model.mass_scalar), keep),
+            weight=ptr(model.weight_scalar), Z=_csr(band.csr(nm.Z), keep), W=ptr(nm.W), local=ptr(nm.local, np.int64),
             e0_bar=ptr(nm.e0_bar), second_order=int(sigma is not None),
-            k_load=_csr(_sorted(sigma.k_load), keep) if sigma is not None else zero,
-            k_pin=_csr(_sorted(sigma.k_pin), keep) if sigma is not None else zero,
+            k_load=_csr(band.csr(sigma.k_load), keep) if sigma is not None else zero,
+            k_pin=_csr(band.csr(sigma.k_pin), keep) if sigma is not None else zero,
             gravity=model.boom.gravity, hinge_offset=model.boom.hinge_offset, moment=model.boom.bending_moment,
             length=model.boom.length, h=nm.dt, beta=BETA, gamma=GAMMA, tol=tol, constraint_tol=CONSTRAINT_TOL,
             max_iter=max_iter, exact=int(exact), tip=12 * model.tip_node, stuck=stopping.STUCK, **stagnation)
@@ -270,11 +252,11 @@ def _dense_jacobian(model: BoomModel, e):
 
 def _mass_solver(model: BoomModel):
     """x -> M^{-1} x for vectors and matrices of 12N rows (M = m (x) I_3)."""
-    lu = spla.splu(model.mass_scalar.tocsc())
+    m = band.cholesky(model.mass_scalar, "the mass matrix (eq. 12)")
 
     def solve(x):
         shape = x.shape
-        return lu.solve(x.reshape(model.n_nodes * 4, -1)).reshape(shape)
+        return m.solve(x.reshape(model.n_nodes * 4, -1)).reshape(shape)
     return solve
 
 
@@ -419,10 +401,12 @@ class Modes:
     in_plane_fraction: np.ndarray    # share of the nodes' position motion in the luffing plane
 
 
-def constraint_null_basis(model: BoomModel, phi: float = 0.0) -> sp.csc_matrix:
-    """An orthonormal basis T of the null space of C_e at e0(phi) (sparse, 12 N x (12 N - 7)): the
+def constraint_null_basis(model: BoomModel, phi: float = 0.0):
+    """An orthonormal basis T of the null space of C_e at e0(phi) (scipy csc, 12 N x (12 N - 7)): the
     identity on the coordinates the constraints do not touch, a dense null-space basis of the 7 x 12
     block on the local coordinates."""
+    import scipy.linalg as sla           # here, not at the top: a simulation needs no scipy
+    import scipy.sparse as sp
     n = model.n_dof
     cdofs = cons.local_dofs(model)
     N9 = sla.null_space(cons.Constraints.of(model.boom).jacobian(model.reference_coordinates(phi)[cdofs]))
@@ -440,6 +424,7 @@ def natural_modes(model: BoomModel, phi: float = 0.0, count: int = 3) -> Modes:
     space is the identity on all other coordinates and an orthonormal null-space basis of the 7 x 12
     block on those. The
     projected problem T^T K_g T z = omega^2 T^T M T z is solved densely (scipy.linalg.eigh)."""
+    import scipy.linalg as sla
     T = constraint_null_basis(model, phi)
     K = (T.T @ model.stiffness_global(phi) @ T).toarray()
     M = (T.T @ model.mass_matrix @ T).toarray()

@@ -23,9 +23,8 @@ import math
 from functools import lru_cache
 
 import numpy as np
-import scipy.sparse as sp
 
-from . import compiled, element
+from . import band, compiled, element
 from .assembly import BoomModel
 from problem.boom import frame
 from problem.section import Section
@@ -91,17 +90,14 @@ def element_matrices(model: BoomModel, N: np.ndarray) -> np.ndarray:
     return np.matmul(_check_N(model, N)[:, None, :], G.reshape(G.shape[0], 3, 64)).reshape(-1, 8, 8)
 
 
-def scalar_geometric_stiffness(model: BoomModel, N: np.ndarray) -> sp.csc_matrix:
-    """k_sigma (4N x 4N; K_sigma = k_sigma (x) I_3) for the axial force N at `gauss_points` (N)."""
-    k = element_matrices(model, N)
-    nodes = _rule(model).nodes
-    rows, cols = np.repeat(nodes, 8, axis=1), np.tile(nodes, (1, 8))
-    return sp.csc_matrix((k.ravel(), (rows.ravel(), cols.ravel())), shape=(4 * model.n_nodes,) * 2)
+def scalar_geometric_stiffness(model: BoomModel, N: np.ndarray) -> band.Band:
+    """k_sigma (4N x 4N, banded; K_sigma = k_sigma (x) I_3) for the axial force N at `gauss_points` (N)."""
+    return band.from_blocks(element_matrices(model, N), model.n_nodes, 4)
 
 
-def geometric_stiffness(model: BoomModel, N: np.ndarray) -> sp.csc_matrix:
-    """K_sigma = k_sigma (x) I_3 (12N x 12N), the same in every frame (module doc)."""
-    return sp.kron(scalar_geometric_stiffness(model, N), sp.eye(3), format="csc")
+def geometric_stiffness(model: BoomModel, N: np.ndarray):
+    """K_sigma = k_sigma (x) I_3 (12N x 12N) as a scipy matrix (csc), the same in every frame (module doc)."""
+    return scalar_geometric_stiffness(model, N).kron_identity(3).tocsc()
 
 
 def sigma_force(model: BoomModel, N: np.ndarray, u: np.ndarray) -> np.ndarray:

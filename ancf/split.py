@@ -25,9 +25,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
+from . import band
 from . import constraints as cons
 from . import stopping
 from .assembly import BoomModel
@@ -80,7 +79,7 @@ class Condensation:
     dependent: np.ndarray     # e_D, global indices
     rest: np.ndarray          # e_R, global indices
     solve_rest: object        # x -> A_RR^{-1} x
-    A_DR: sp.csr_matrix       # 7 x n_R
+    A_DR: np.ndarray          # 7 x n_R
     Y: np.ndarray             # -A_RR^{-1} A_RD, n_R x 7
     Z: np.ndarray             # A_RR^{-1} E_X, n_R x 4
     S: np.ndarray             # A_DD + A_DR Y (7 x 7)
@@ -88,22 +87,20 @@ class Condensation:
     forced: np.ndarray        # positions of X within e_R
 
 
-def condense(A: sp.spmatrix, model: BoomModel) -> Condensation:
-    """Factorize A_RR of a floating-frame matrix A and the small blocks of the condensed eq. 51."""
-    A = sp.csc_matrix(A)
+def condense(A: band.Band, model: BoomModel) -> Condensation:
+    """Factorize A_RR of a floating-frame matrix A (symmetric positive definite once e_D is held; banded,
+    ancf.band) and the small blocks of the condensed eq. 51."""
     D = dependent_dofs(model)
     R = np.setdiff1d(np.arange(model.n_dof), D)
     forced = np.searchsorted(R, forced_rest_dofs(model))
-    A_RR = A[R][:, R].tocsc()
-    lu = spla.splu(A_RR, permc_spec="NATURAL")        # banded in the natural order
-    A_RD = A[R][:, D].toarray()
-    A_DR = A[D][:, R].tocsr()
-    Y = -lu.solve(A_RD)
+    A_RR = band.cholesky(A.principal(R), "the stiffness with A1's and A2's pins held (A_RR of eq. 43)")
+    A_DR = A.entries(D, R)
+    Y = -A_RR.solve(A_DR.T)
     E = np.zeros((R.size, 4))
     E[forced, np.arange(4)] = 1.0
-    Z = lu.solve(E)
-    S = A[D][:, D].toarray() + A_DR @ Y
-    return Condensation(n_dof=model.n_dof, dependent=D, rest=R, solve_rest=lu.solve, A_DR=A_DR, Y=Y,
+    Z = A_RR.solve(E)
+    S = A.entries(D, D) + A_DR @ Y
+    return Condensation(n_dof=model.n_dof, dependent=D, rest=R, solve_rest=A_RR.solve, A_DR=A_DR, Y=Y,
                         Z=Z, S=0.5 * (S + S.T), T=A_DR @ Z, forced=forced)
 
 

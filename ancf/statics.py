@@ -32,8 +32,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from . import constraints as cons
 from . import geometric, split, stopping
@@ -220,6 +218,7 @@ def _partitioning(st: _Statics, e):
     rows = np.concatenate([independent, np.repeat(d, coupled.size)])
     cols = np.concatenate([np.arange(independent.size), np.tile(coupled_columns, d.size)])
     vals = np.concatenate([np.ones(independent.size), coupling.ravel()])
+    import scipy.sparse as sp           # here, not at the top: Newton and the split iteration need no scipy
     B = sp.csc_matrix((vals, (rows, cols)), shape=(n, independent.size))
     return d, independent, Cd_inv, B
 
@@ -238,6 +237,7 @@ def partitioned_newton(model: BoomModel, phi: float, relaxation: float = 1.0, to
 
     Its tolerance is looser than Newton's: lambda comes from the e_D rows, where K u cancels, so the
     force residual can stall above Newton's round-off floor."""
+    import scipy.sparse.linalg as spla
     relaxation = check_relaxation(relaxation)
     t0 = time.perf_counter()
     st = _Statics(model, phi)

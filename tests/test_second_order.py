@@ -101,7 +101,7 @@ def test_an_imperfect_column_amplifies_as_euler_says(ratio):
     u0 = np.zeros(model.n_dof)
     u0[12 * np.arange(model.n_nodes) + 1] = a * np.sin(math.pi * model.x / L)
     u0[12 * np.arange(model.n_nodes) + 4] = a * math.pi / L * np.cos(math.pi * model.x / L)
-    A = (model.stiffness + Ks).tocsc()[free][:, free]
+    A = (model.stiffness.tocsc() + Ks)[free][:, free]
     u = np.zeros(model.n_dof)
     u[free] = sp.linalg.spsolve(A, -(Ks @ u0)[free])
     mid = 12 * (model.n_nodes // 2) + 1
@@ -115,8 +115,8 @@ def test_second_order_statics_is_the_direct_solve_of_K_plus_K_sigma():
     model, phi = assemble(PAPER.with_(tip_mass=50.0), 16), math.radians(60.0)
     second = statics.static_newton(model, phi, second_order=True)
     N = geometric.axial_force(model, second.e, second.multipliers, phi, deformed=True)
-    summed = BoomModel(**{**model.__dict__,
-                          "stiffness": (model.stiffness + geometric.geometric_stiffness(model, N)).tocsc()})
+    K_sigma = geometric.scalar_geometric_stiffness(model, N).kron_identity(3)
+    summed = BoomModel(**{**model.__dict__, "stiffness": model.stiffness + K_sigma})
     st = statics._Statics(summed, phi)
     c = split.condense(summed.stiffness, summed)
     q = split.at_angle(c, st.R, st.e0[cons.local_dofs(summed)], unrotate(st.Q, st.R), phi, summed.boom)
