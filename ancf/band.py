@@ -7,7 +7,6 @@ part of its time importing scipy). `tocsc` gives the scipy matrix, imported then
 """
 from __future__ import annotations
 
-import ctypes
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,10 +17,6 @@ from problem.boom import ProblemError
 
 class NotPositiveDefinite(ProblemError):
     """A Cholesky factorization met a pivot that is not positive."""
-
-
-def _pointer(array: np.ndarray):
-    return array.ctypes.data_as(ctypes.c_void_p)
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,8 +41,8 @@ class Band:
         """A x for a vector or an n x m array."""
         x = np.ascontiguousarray(x, dtype=float)
         y = np.empty_like(x)
-        compiled.library().band_multiply(self.n, self.kd, _pointer(self.lower), 1 if x.ndim == 1 else x.shape[1],
-                                         _pointer(x), _pointer(y))
+        compiled.library().band_multiply(self.n, self.kd, self.lower.ctypes.data, 1 if x.ndim == 1 else x.shape[1],
+                                         x.ctypes.data, y.ctypes.data)
         return y
 
     def __abs__(self) -> "Band":
@@ -173,8 +168,8 @@ class Cholesky:
     def solve(self, b) -> np.ndarray:
         """A^{-1} b for a vector or an n x m array."""
         x = np.array(b, dtype=float, order="C")
-        compiled.library().band_solve(self.factor.n, self.factor.kd, _pointer(self.factor.lower),
-                                      1 if x.ndim == 1 else x.shape[1], _pointer(x))
+        compiled.library().band_solve(self.factor.n, self.factor.kd, self.factor.lower.ctypes.data,
+                                      1 if x.ndim == 1 else x.shape[1], x.ctypes.data)
         return x
 
     def strictly_lower(self) -> tuple:
@@ -204,7 +199,7 @@ def _triple(rows, cols, values, n_rows) -> tuple:
 def cholesky(A: Band, what: str = "the matrix") -> Cholesky:
     """A = L L^T (ancf/band.c); NotPositiveDefinite, naming `what`, at a pivot that is not positive."""
     lower = np.array(A.lower, dtype=float, order="C")
-    failed = compiled.library().band_cholesky(A.n, A.kd, _pointer(lower))
+    failed = compiled.library().band_cholesky(A.n, A.kd, lower.ctypes.data)
     if failed:
         raise NotPositiveDefinite(f"{what} is not positive definite: Cholesky pivot {failed - 1} of {A.n} is not "
                                   "positive (a boom that is not held, or a modulus or a density that is not positive)")
