@@ -1,6 +1,6 @@
 """ancf's C: the constraints and the moment (ancf/constraints.c, their one definition), the Newmark loop
-(ancf/newmark_loop.c) and the banded Cholesky (ancf/band.c), built once per source into one library with
-the system's C compiler, loaded with ctypes.
+(ancf/newmark_loop.c), the banded Cholesky (ancf/band.c) and the paper's split iteration (ancf/split.c),
+built once per source into one library with the system's C compiler, loaded with ctypes.
 
 Why C through ctypes: a step of the luffing boom is one banded solve of 12 N unknowns and a Newton
 iteration on 19 equations, some 10 us of arithmetic, and from Python it is some 100 numpy calls. A
@@ -25,7 +25,7 @@ from pathlib import Path
 
 from problem.boom import ProblemError
 
-SOURCES = tuple(Path(__file__).with_name(name) for name in ("constraints.c", "newmark_loop.c", "band.c"))
+SOURCES = tuple(Path(__file__).with_name(name) for name in ("constraints.c", "newmark_loop.c", "band.c", "split.c"))
 FLAGS = ("-O3", "-shared", "-fPIC", "-fno-math-errno")   # generic x86-64, no -ffast-math: the same bits on every
 # machine; sqrt sets no errno, so that it is an instruction and the library needs no libm
 
@@ -98,6 +98,7 @@ SIGNATURES = {            # name: (result, arguments...), as in the C files; arr
     "band_cholesky": (_L, _L, _L, _P),
     "band_solve": (None, _L, _L, _P, _L, _P),
     "band_multiply": (None, _L, _L, _P, _L, _P, _P),
+    "paper_split": (_L, _P, _P, _P, _P, _P, _P, _P),
 }
 
 
@@ -116,6 +117,19 @@ class Problem(ctypes.Structure):
                 ("gravity", _D), ("hinge_offset", _D), ("moment", _D), ("length", _D), ("h", _D),
                 ("beta", _D), ("gamma", _D), ("tol", _D), ("constraint_tol", _D),
                 ("max_iter", _L), ("exact", _L), ("tip", _L), ("window", _L), ("factor", _D), ("stuck", _D)]
+
+
+class Condensed(ctypes.Structure):
+    """split.c's Condensed."""
+
+    _fields_ = [("x0", _P), ("y0_X", _P), ("Y_X", _P), ("Z_X", _P), ("S", _P), ("T", _P), ("h", _P),
+                ("hinge_offset", _D), ("moment", _D), ("pin_x", _D), ("pin_y", _D)]
+
+
+class SplitRule(ctypes.Structure):
+    """split.c's SplitRule."""
+
+    _fields_ = [("p", _D), ("tol", _D), ("max_iter", _L), ("window", _L), ("factor", _D), ("stuck", _D)]
 
 
 class Levels(ctypes.Structure):

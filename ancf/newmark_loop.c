@@ -124,30 +124,31 @@ static void cholesky_solve(const Problem *p, double *x)
     }
 }
 
-/* Gaussian elimination with partial pivoting (as LAPACK dgesv): A x = b, A overwritten; 0 if singular */
-static int dense_solve(double A[N_EQ][N_EQ], double *b)
+/* Gaussian elimination with partial pivoting (as LAPACK dgesv): A x = b for an n x n A (row-major), A
+ * overwritten; 0 if singular. ancf/split.c solves with it too. */
+long dense_solve(long n, double *A, double *b)
 {
-    for (int k = 0; k < N_EQ; k++) {
-        int piv = k;
-        for (int i = k + 1; i < N_EQ; i++)
-            if (absd(A[i][k]) > absd(A[piv][k])) piv = i;
-        if (A[piv][k] == 0.0) return 0;
+    for (long k = 0; k < n; k++) {
+        long piv = k;
+        for (long i = k + 1; i < n; i++)
+            if (absd(A[i * n + k]) > absd(A[piv * n + k])) piv = i;
+        if (A[piv * n + k] == 0.0) return 0;
         if (piv != k) {
-            for (int j = 0; j < N_EQ; j++) { double t = A[k][j]; A[k][j] = A[piv][j]; A[piv][j] = t; }
+            for (long j = 0; j < n; j++) { double t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t; }
             double t = b[k]; b[k] = b[piv]; b[piv] = t;
         }
-        double inv = 1.0 / A[k][k];
-        for (int i = k + 1; i < N_EQ; i++) {
-            double f = A[i][k] * inv;
+        double inv = 1.0 / A[k * n + k];
+        for (long i = k + 1; i < n; i++) {
+            double f = A[i * n + k] * inv;
             if (f == 0.0) continue;
-            for (int j = k + 1; j < N_EQ; j++) A[i][j] -= f * A[k][j];
+            for (long j = k + 1; j < n; j++) A[i * n + j] -= f * A[k * n + j];
             b[i] -= f * b[k];
         }
     }
-    for (int k = N_EQ - 1; k >= 0; k--) {
+    for (long k = n - 1; k >= 0; k--) {
         double z = b[k];
-        for (int j = k + 1; j < N_EQ; j++) z -= A[k][j] * b[j];
-        b[k] = z / A[k][k];
+        for (long j = k + 1; j < n; j++) z -= A[k * n + j] * b[j];
+        b[k] = z / A[k * n + k];
     }
     return 1;
 }
@@ -194,7 +195,7 @@ static int iterate(const Problem *p, const double *x0, const double *y_loc, doub
                 }
         for (int i = 0; i < N_LOCAL; i++) rhs[i] = -F[i];
         for (int k = 0; k < N_CONS; k++) rhs[N_LOCAL + k] = -C[k];
-        if (!dense_solve(A, rhs)) return -2;
+        if (!dense_solve(N_EQ, &A[0][0], rhs)) return -2;
         for (int i = 0; i < N_LOCAL; i++) u[i] += rhs[i];
         for (int k = 0; k < N_CONS; k++) lam[k] += rhs[N_LOCAL + k];
     }

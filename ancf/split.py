@@ -11,28 +11,27 @@ condenses exactly onto (u_D, X, lambda) (`Condensation` once per A, `Condensed` 
 
     u_R = y0 + Y u_D + Z f_R(X, u_D, lambda),    S u_D + T f_R = h + f_D(X, u_D, lambda).
 
-`paper_split` is the paper's method: the fixed point of eq. 56 (parameter p) on second-order Taylor
-polynomials in delta = (u_D, lambda), eq. 57, then eqs. 30-36 and eq. 51's e_D row linearized and
-solved for delta: an approximation of eq. 37. `condensed_newton` is exact Newton on the same 18
-condensed unknowns, which are eq. 37 without approximation.
+`paper_split` is the paper's method (its arithmetic in ancf/split.c): the fixed point of eq. 56
+(parameter p) on second-order Taylor polynomials in delta = (u_D, lambda), eq. 57, then eqs. 30-36 and
+eq. 51's e_D row linearized and solved for delta: an approximation of eq. 37. `condensed_newton` is
+exact Newton on the same 18 condensed unknowns, which are eq. 37 without approximation.
 
 The derivation, the blocks and the index sets in full: docs/split_iteration.md.
 """
 from __future__ import annotations
 
+import ctypes
 import dataclasses
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import band
+from . import band, compiled
 from . import constraints as cons
 from . import stopping
 from .assembly import BoomModel
 
 N_DEPENDENT = 7
-N_DELTA = N_DEPENDENT + cons.N_CONSTRAINTS          # delta = (u_D, lambda)
 # positions in the 12 local coordinates [A1 r, A1 r_y, A2 r, A2 r_y] (ancf.constraints.local_dofs)
 D_LOCAL = np.array([0, 1, 2, 5, 6, 7, 8])          # N1 of eq. 40: A1 r1 r2 r3, A1 r_y3, A2 r1 r2 r3
 X_LOCAL = np.array([3, 4, 9, 10])                  # A1 r_y1 r_y2, A2 r_y1 r_y2: the forced part of N2
@@ -196,133 +195,25 @@ def condensed_newton(q: Condensed, u_D, X, lam, max_iter=25):
     return u_D, X, lam, f_R, it, converged
 
 
-# --- quadratic polynomials in delta = (u_D, lambda) ------------------------------------------------
-
-@dataclass(frozen=True)
-class Quadratic:
-    """m polynomials c + g delta + delta^T H delta / 2 in the 14 variables delta (real or complex)."""
-
-    c: np.ndarray      # (m,)
-    g: np.ndarray      # (m, 14)
-    H: np.ndarray      # (m, 14, 14), symmetric
-
-    @staticmethod
-    def constant(c):
-        c = np.atleast_1d(np.asarray(c, dtype=float))
-        return Quadratic(c, np.zeros((c.size, N_DELTA)), np.zeros((c.size, N_DELTA, N_DELTA)))
-
-    @staticmethod
-    def variables(first, count):
-        """delta[first:first+count] as polynomials."""
-        p = Quadratic.constant(np.zeros(count))
-        p.g[np.arange(count), first + np.arange(count)] = 1.0
-        return p
-
-    def __add__(self, o):
-        return Quadratic(self.c + o.c, self.g + o.g, self.H + o.H)
-
-    def scale(self, s):
-        return Quadratic(s * self.c, s * self.g, s * self.H)
-
-    def map(self, A):
-        """A @ p for a matrix A (k x m)."""
-        return Quadratic(A @ self.c, A @ self.g, np.einsum("km,mij->kij", A, self.H))
-
-    def times(self, o):
-        """The elementwise product, truncated to second order."""
-        outer = np.einsum("mi,mj->mij", self.g, o.g)
-        return Quadratic(self.c * o.c, self.c[:, None] * o.g + o.c[:, None] * self.g,
-                         self.c[:, None, None] * o.H + o.c[:, None, None] * self.H + outer + outer.transpose(0, 2, 1))
-
-    def __getitem__(self, k):
-        return Quadratic(self.c[k], self.g[k], self.H[k])
-
-    def __call__(self, d):
-        return self.c + self.g @ d + 0.5 * np.einsum("mij,i,j->m", self.H, d, d)
-
-
-def _stack(*ps):
-    return Quadratic(np.concatenate([p.c for p in ps]), np.concatenate([p.g for p in ps]),
-                     np.concatenate([p.H for p in ps]))
-
-
-def _packed(p: "Quadratic") -> np.ndarray:
-    """The coefficients of m polynomials as one (m, 1 + 14 + 14^2) array: c, g, then H row by row."""
-    return np.concatenate([p.c[:, None], p.g, p.H.reshape(p.c.size, -1)], axis=1)
-
-
-def _unpacked(X: np.ndarray) -> "Quadratic":
-    return Quadratic(X[:, 0], X[:, 1:1 + N_DELTA], X[:, 1 + N_DELTA:].reshape(-1, N_DELTA, N_DELTA))
-
-
-def _moment(q: Condensed, X):
-    """The moment of eq. 29 on A2's r_y1, r_y2 to second order in delta, from X = Xc + Xg delta +
-    delta^T XH delta / 2 (packed, `_packed`). As a complex number Q_1 + i Q_2 = i M_B / w with
-    w = r_y1 - i r_y2 at A2 (our way of writing eq. 29), and 1 / (w0 + d) = 1 / w0 - d / w0^2 + d^2 / w0^3
-    + O(d^3). Returns the two components' coefficients, packed."""
-    w = X[2] - 1j * X[3]                                 # c, g, H of w - (x0_9 - i x0_10)
-    w0 = (q.x0[9] - 1j * q.x0[10]) + w[0]
-    k = 1j * q.constraints.moment
-    m = (-k / w0**2) * w                                 # g = -k wg / w0^2, H = -k wH / w0^2 + ..
-    m[0] = k / w0
-    wg = w[1:1 + N_DELTA]
-    m[1 + N_DELTA:] += ((2 * k / w0**3) * (wg[:, None] * wg)).ravel()  # .. + 2 k / w0^3 wg wg^T
-    out = np.empty((2, m.size))
-    out[0], out[1] = m.real, m.imag
-    return out
-
-
-def _arm_force(q: Condensed, u_D: Quadratic, lam: Quadratic) -> Quadratic:
-    """-C_e^T lambda on A1's r_y1, r_y2: lambda_1 (r_2, -r_1) at A1, the columns of eq. 30 in
-    Constraints.jacobian as polynomials in delta (exact at second order: eq. 30 is bilinear)."""
-    r = u_D[0:3] + Quadratic.constant(q.x0[0:3])
-    return _stack(lam[0:1].times(r[1:2]), lam[0:1].times(r[0:1]).scale(-1.0))
-
-
-def _relative_change(change, value) -> float:
-    """The largest change of a coefficient of the series relative to the coefficient's size (the
-    largest over the 4 components of X), 0 where the change vanishes (inf where only the size does)."""
-    a, b = np.abs(change).max(axis=0), np.abs(value).max(axis=0)
-    moved = a != 0.0
-    if not moved.any():
-        return 0.0
-    a, b = a[moved], b[moved]
-    return math.inf if (b == 0.0).any() else float((a / b).max())
-
+# --- the paper's method ---------------------------------------------------------------------------
 
 def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
-    """The paper's split iteration (module doc; docs/split_iteration.md). Returns u_D, X, lambda, f_R (all at the
-    solved delta; f_R from the second-order series), the number of iterations of eq. 56 and whether
-    its fixed point settled within max_iter: every coefficient's change below tol of its size, or
-    stagnant at round-off below STUCK (ancf.stopping)."""
-    p = check_p(p)
-    u_D = Quadratic.variables(0, N_DEPENDENT)
-    lam = Quadratic.variables(N_DEPENDENT, cons.N_CONSTRAINTS)
-    fixed = Quadratic.constant(q.y0_X) + u_D.map(q.Y_X)                  # y0_X + Y_X u_D
-    arm = _arm_force(q, u_D, lam)                                          # independent of e_R
-    Xp = np.zeros((4, 1 + N_DELTA + N_DELTA**2))         # e_R^(0) = e_Rr; X's coefficients packed (`_packed`)
-    Zc, Zm = q.Z_X[:, :2], q.Z_X[:, 2:]
-    base = _packed(fixed) + Zc @ _packed(arm)            # the part without the moment
-    stagnant, settled = stopping.Stagnation(), False
-    for it in range(1, max_iter + 1):
-        update = base + Zm @ _moment(q, Xp) - Xp        # eq. 56 with p = 0, minus X
-        Xp = Xp + (1.0 - p) * update                     # eq. 56
-        change = _relative_change(update, Xp)            # every coefficient, term by term
-        if change <= tol or (stagnant(change) and change <= stopping.STUCK):           # stationary
-            settled = True
-            break
-    f_R = _stack(arm, _unpacked(_moment(q, Xp)))
-    X = _unpacked(Xp)
-    Xc, Xg = X.c, X.g
-    # the e_D row of eq. 51 and eqs. 30-36, with eq. 57 put in, to first order at delta = 0: there
-    # lambda = 0, so f_D = -C_e^T lambda on e_D is C_e(x(0))_D^T (-lambda), and C = C(x(0)) + C_e dx
-    x_0 = _local(q, np.zeros(N_DEPENDENT), Xc)
-    C0, J = q.constraints.value(x_0, q.phi), q.constraints.jacobian(x_0)
-    fD_g = np.hstack([np.zeros((N_DEPENDENT, N_DEPENDENT)), -J[:, D_LOCAL].T])
-    C_g = J[:, D_LOCAL] @ u_D.g[:, :] + J[:, X_LOCAL] @ Xg
-    rows_c = np.concatenate([q.T @ f_R.c - q.h, C0])
-    rows_g = np.vstack([q.S @ u_D.g + q.T @ f_R.g - fD_g, C_g])
-    row_scale = np.abs(rows_g).max(axis=1)
-    col_scale = np.abs(rows_g / row_scale[:, None]).max(axis=0)
-    d = np.linalg.solve(rows_g / row_scale[:, None] / col_scale, -rows_c / row_scale) / col_scale
-    return d[:N_DEPENDENT], X(d), d[N_DEPENDENT:], f_R(d), it, settled
+    """The paper's split iteration (module doc; docs/split_iteration.md), defined in ancf/split.c: the fixed
+    point of eq. 56 on the second-order coefficients of X in delta = (u_D, lambda), then the e_D row of eq. 51
+    and eqs. 30-36 with eq. 57 put in, linearized at delta = 0 and solved for delta. Returns u_D, X, lambda,
+    f_R (all at the solved delta; f_R from the second-order series), the number of iterations of eq. 56 and
+    whether its fixed point settled within max_iter: every coefficient's change below tol of its size, or
+    stagnant at round-off below STUCK (ancf.stopping's linear rule)."""
+    keep = [np.ascontiguousarray(a, dtype=float) for a in (q.x0, q.y0_X, q.Y_X, q.Z_X, q.S, q.T, q.h)]
+    px, py = q.constraints.pin(q.phi)
+    problem = compiled.Condensed(*(a.ctypes.data for a in keep), q.constraints.hinge_offset, q.constraints.moment,
+                                 float(px), float(py))
+    rule = compiled.SplitRule(check_p(p), tol, max_iter, **stopping.LINEAR, stuck=stopping.STUCK)
+    u_D, X, lam, f_R = np.empty(N_DEPENDENT), np.empty(4), np.empty(cons.N_CONSTRAINTS), np.empty(4)
+    settled = np.zeros(1, dtype=np.int64)
+    it = compiled.library().paper_split(ctypes.byref(problem), ctypes.byref(rule), u_D.ctypes.data, X.ctypes.data,
+                                        lam.ctypes.data, f_R.ctypes.data, settled.ctypes.data)
+    if it < 0:
+        raise np.linalg.LinAlgError("the split iteration's linearized e_D row and constraints (eqs. 51, 30-36) are "
+                                    "singular at this angle")
+    return u_D, X, lam, f_R, it, bool(settled[0])
