@@ -4,7 +4,7 @@ built once per source into one library with the system's C compiler, loaded with
 
 Why C through ctypes: a step of the luffing boom is one banded solve of 12 N unknowns and a Newton
 iteration on 19 equations, some 10 us of arithmetic, and from Python it is some 100 numpy calls. A
-compiled loop runs the whole interval in one call. The C file needs no headers and no Python API, so
+compiled loop runs the whole interval in one call. The C files need no system headers and no Python API, so
 one build serves every Python and numpy; ctypes is in the standard library and loads it in
 milliseconds (numba would add half a second to every process, Cython a build step to the install).
 The compiler is the one dolfinx's FFCx already needs (Debian's gcc), found as $CC or `cc`. The
@@ -26,6 +26,7 @@ from pathlib import Path
 from problem.boom import ProblemError
 
 SOURCES = tuple(Path(__file__).with_name(name) for name in ("constraints.c", "newmark_loop.c", "band.c", "split.c"))
+HEADERS = (Path(__file__).with_name("split.h"),)      # included by the sources: part of the build's digest
 FLAGS = ("-O3", "-shared", "-fPIC", "-fno-math-errno")   # generic x86-64, no -ffast-math: the same bits on every
 # machine; sqrt sets no errno, so that it is an instruction and the library needs no libm
 
@@ -68,7 +69,7 @@ def _build(target: Path, command: list[str]) -> None:
 def library() -> ctypes.CDLL:
     """The loaded loop, built first if this source and compiler have no library yet."""
     command = shlex.split(os.environ.get("CC") or "cc")
-    text = b"".join(source.read_bytes() for source in SOURCES) + " ".join([*command, *FLAGS]).encode()
+    text = b"".join(f.read_bytes() for f in (*SOURCES, *HEADERS)) + " ".join([*command, *FLAGS]).encode()
     target = build_dir() / f"ancf-{hashlib.sha256(text).hexdigest()[:16]}.so"
     if not target.exists():
         try:
@@ -99,6 +100,9 @@ SIGNATURES = {            # name: (result, arguments...), as in the C files; arr
     "band_solve": (None, _L, _L, _P, _L, _P),
     "band_multiply": (None, _L, _L, _P, _L, _P, _P),
     "paper_split": (_L, _P, _P, _P, _P, _P, _P, _P),
+    "condensed_turn": (None, _P, _D, _D, *[_P] * 6),
+    "condensed_load": (None, *[_P] * 7),
+    "condensed_displacement": (None, *[_P] * 7),
 }
 
 
@@ -106,6 +110,26 @@ class Csr(ctypes.Structure):
     """newmark_loop.c's Csr."""
 
     _fields_ = [("ptr", _P), ("idx", _P), ("val", _P)]
+
+
+class Split(ctypes.Structure):
+    """split.h's Split: ancf.split.Condensation's arrays."""
+
+    _fields_ = [("n_rest", _L), ("rest", _P), ("dependent", _P), ("forced", _P), ("A_DR", _P), ("Y", _P),
+                ("Z", _P), ("S", _P), ("T", _P)]
+
+
+class Condensed(ctypes.Structure):
+    """split.h's Condensed."""
+
+    _fields_ = [("x0", _P), ("y0_X", _P), ("Y_X", _P), ("Z_X", _P), ("S", _P), ("T", _P), ("h", _P),
+                ("hinge_offset", _D), ("moment", _D), ("pin_x", _D), ("pin_y", _D)]
+
+
+class SplitRule(ctypes.Structure):
+    """split.h's SplitRule."""
+
+    _fields_ = [("p", _D), ("tol", _D), ("max_iter", _L), ("window", _L), ("factor", _D), ("stuck", _D)]
 
 
 class Problem(ctypes.Structure):
@@ -116,20 +140,9 @@ class Problem(ctypes.Structure):
                 ("local", _P), ("e0_bar", _P), ("second_order", _L), ("k_load", Csr), ("k_pin", Csr),
                 ("gravity", _D), ("hinge_offset", _D), ("moment", _D), ("length", _D), ("h", _D),
                 ("beta", _D), ("gamma", _D), ("tol", _D), ("constraint_tol", _D),
-                ("max_iter", _L), ("exact", _L), ("tip", _L), ("window", _L), ("factor", _D), ("stuck", _D)]
-
-
-class Condensed(ctypes.Structure):
-    """split.c's Condensed."""
-
-    _fields_ = [("x0", _P), ("y0_X", _P), ("Y_X", _P), ("Z_X", _P), ("S", _P), ("T", _P), ("h", _P),
-                ("hinge_offset", _D), ("moment", _D), ("pin_x", _D), ("pin_y", _D)]
-
-
-class SplitRule(ctypes.Structure):
-    """split.c's SplitRule."""
-
-    _fields_ = [("p", _D), ("tol", _D), ("max_iter", _L), ("window", _L), ("factor", _D), ("stuck", _D)]
+                ("max_iter", _L), ("exact", _L), ("tip", _L), ("window", _L), ("factor", _D), ("stuck", _D),
+                ("split", _L), ("split_rule", SplitRule), ("split_blocks", Split), ("rest_lower", Csr),
+                ("rest_upper", Csr), ("rest_inv_diag", _P)]
 
 
 class Levels(ctypes.Structure):

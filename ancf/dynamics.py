@@ -13,8 +13,8 @@ factorized once per step size (`newmark`). Everything nonlinear acts on the 12 l
 
 solved by Newton ("newton", exact tangent), a frozen tangent ("frozen-tangent", ours, linear
 convergence) or the paper's split iteration of section 2.5 (ancf.split, an approximation of each
-step). The first two run in a compiled loop, ancf/newmark_loop.c (built and loaded by ancf.compiled),
-a whole interval between velocity jumps in one call; the split iteration steps here in Python.
+step; ancf/split.c on A split by eq. 40). All three run in a compiled loop, ancf/newmark_loop.c (built
+and loaded by ancf.compiled), a whole interval between velocity jumps in one call.
 Velocity jumps of phi(t) are impulses (BENCHMARK.md section 4: `impulse`, then `consistent_acceleration`).
 
 The condensation and the three step methods in full: docs/newmark_step.md.
@@ -120,9 +120,10 @@ def _csr(triple: tuple, keep: list) -> compiled.Csr:
 
 class _Loop:
     """The compiled loop (ancf/newmark_loop.c) set up for one Newmark, method and model order: the
-    Problem it reads and the arrays behind its pointers (kept alive here)."""
+    Problem it reads and the arrays behind its pointers (kept alive here). split_p: each step by the
+    paper's split iteration with that p (ancf/split.c, on A split by eq. 40: Newmark.split), not Newton."""
 
-    def __init__(self, nm: Newmark, exact: bool, tol: float, max_iter: int, sigma):
+    def __init__(self, nm: Newmark, exact: bool, tol: float, max_iter: int, sigma, split_p: float | None = None):
         model, keep = nm.model, []
 
         def ptr(array, dtype=float):
@@ -142,8 +143,16 @@ class _Loop:
             gravity=model.boom.gravity, hinge_offset=model.boom.hinge_offset, moment=model.boom.bending_moment,
             length=model.boom.length, h=nm.dt, beta=BETA, gamma=GAMMA, tol=tol, constraint_tol=CONSTRAINT_TOL,
             max_iter=max_iter, exact=int(exact), tip=12 * model.tip_node, stuck=stopping.STUCK, **stagnation)
-        self.keep, self.nm, self.exact = keep, nm, exact
-        self.work = np.empty(5 * model.n_dof)
+        if split_p is not None:
+            c = nm.split
+            p = self.problem
+            p.split, p.split_rule, p.split_blocks = 1, split.rule(split_p), c.blocks
+            keep.append(c)                                   # the arrays behind c.blocks
+            p.rest_lower = _csr(c.rest_factor.strictly_lower(), keep)
+            p.rest_upper = _csr(c.rest_factor.strictly_upper(), keep)
+            p.rest_inv_diag = ptr(1.0 / c.rest_factor.factor.lower[0])
+        self.keep, self.nm, self.exact, self.split_p = keep, nm, exact, split_p
+        self.work = np.empty(6 * model.n_dof)
         self.fail = np.zeros(3)
         self.lib = compiled.library()
 
@@ -173,6 +182,10 @@ class _Loop:
             at = f"t = {t[failed]:.9g} s (phi = {phi[failed]:.9g} rad)"
             if code == -2:
                 raise ConvergenceError(f"singular step matrix at {at}: a zero pivot")
+            if code == -3:
+                raise ConvergenceError(f"split-iteration: the fixed point of eq. 56 did not settle at {at} in "
+                                       f"{split.PAPER_SPLIT_MAX_ITER} iterations, p = {self.split_p:g}; a p nearer 0 "
+                                       "settles faster")
             L = self.nm.model.boom.length
             raise ConvergenceError(
                 f"{'newton' if self.exact else 'frozen-tangent'} step did not converge at {at} after "
@@ -181,7 +194,15 @@ class _Loop:
 
 
 METHODS = ("newton", "frozen-tangent", "split-iteration")
-_EXACT = {"newton": True, "frozen-tangent": False}    # the compiled loop's methods: exact or frozen tangent
+
+
+def _loop(nm: Newmark, method: str, tol: float, max_iter: int, sigma, p: float) -> _Loop:
+    """The compiled loop of a method: Newton (exact tangent), the frozen tangent, or the paper's split
+    iteration with its p. tol and max_iter are Newton's; the split iteration's fixed point has its own
+    (ancf.split.rule)."""
+    if method == "split-iteration":
+        return _Loop(nm, True, tol, max_iter, sigma, split_p=p)
+    return _Loop(nm, method == "newton", tol, max_iter, sigma)
 
 
 def check_method(method) -> str:
@@ -191,38 +212,6 @@ def check_method(method) -> str:
     return method
 
 
-def _paper_step(nm: Newmark, t: float, phi: float, R, x0, b_bar, p):
-    """Eq. 62 by the paper's split iteration (ancf.split.paper_split): u = e - e0 (fixed frame),
-    lambda, the iterations of eq. 56 and max |C| at the result (what the linearization leaves)."""
-    q = split.at_angle(nm.split, R, x0, b_bar, phi, nm.model.boom)
-    u_D, X, lam, f_X, iterations, settled = split.paper_split(q, p)
-    if not settled:
-        raise ConvergenceError(f"split-iteration: the fixed point of eq. 56 did not settle at t = {t:.9g} s "
-                               f"(p = {p:g}); a p nearer 0 settles faster")
-    u = rotate(split.displacement(nm.split, q, u_D, f_X), R)
-    C = nm.constraints.value(x0 + u[nm.local], phi)
-    return u, lam, iterations, float(np.abs(C).max())
-
-
-def _split_step(loop: "_Loop", state: State, profile: luffing.Profile, p: float):
-    """One step of the paper's method: eqs. 59, 60 in the compiled loop's newmark_predict and
-    newmark_update (loop: its Problem, with or without K_sigma), eq. 62 by the split iteration
-    (`_paper_step`). The new State, iterations, max |C|."""
-    nm = loop.nm
-    t = state.t + nm.dt
-    phi, phi_n = profile(t)[0], profile(state.t)[0]
-    e, v, a, lam = (np.array(x, dtype=float) for x in (state.e, state.v, state.a, state.multipliers))
-    e0, d, b, work = (np.empty(nm.model.n_dof) for _ in range(4))
-    loop.lib.newmark_predict(ctypes.byref(loop.problem), math.cos(phi), math.sin(phi), math.cos(phi_n),
-                             math.sin(phi_n), e.ctypes.data, v.ctypes.data, a.ctypes.data, lam.ctypes.data, None,
-                             e0.ctypes.data, d.ctypes.data, b.ctypes.data, work.ctypes.data)
-    u, lam, iterations, residual = _paper_step(nm, t, phi, frame(phi), e0[nm.local], b, p)
-    u = np.ascontiguousarray(u, dtype=float)
-    loop.lib.newmark_update(ctypes.byref(loop.problem), u.ctypes.data, d.ctypes.data, e0.ctypes.data,
-                            e.ctypes.data, v.ctypes.data, a.ctypes.data)
-    return State(t=t, e=e, v=v, a=a, multipliers=lam), iterations, float(residual)
-
-
 def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: str = "newton",
                  tol: float = 1e-14, max_iter: int = 50, p: float = 0.0, sigma=None, sigma_displacement=None):
     """One step t -> t + dt (eqs. 59-62). Returns the new State, iterations, max |C|.
@@ -230,15 +219,13 @@ def newmark_step(nm: Newmark, state: State, profile: luffing.Profile, method: st
     sigma: the second-order model's ancf.geometric.DynamicSigma (K_sigma u of the last step on the
     right side), or None for the paper's linear model; sigma_displacement: the floating-frame u that
     K_sigma acts on instead of the last step's (newton and frozen-tangent)."""
-    if method == "split-iteration":
-        return _split_step(_Loop(nm, True, tol, max_iter, sigma), state, profile, p)
     t = np.array([state.t, state.t + nm.dt])
     phi = np.array([profile(t[0])[0], profile(t[1])[0]])
     e, v, a, lam = (np.array(x, dtype=float) for x in (state.e, state.v, state.a, state.multipliers))
     w, residual, its, multipliers = np.zeros(2), np.zeros(2), np.zeros(2, dtype=np.int64), np.zeros((2, 7))
     sigma_u = None if sigma_displacement is None else np.ascontiguousarray(sigma_displacement, dtype=float)
-    _Loop(nm, _EXACT[check_method(method)], tol, max_iter, sigma).run(t, phi, e, v, a, lam, w, residual, its,
-                                                                      multipliers, sigma_u)
+    _loop(nm, check_method(method), tol, max_iter, sigma, p).run(t, phi, e, v, a, lam, w, residual, its,
+                                                                 multipliers, sigma_u)
     return State(t=float(t[1]), e=e, v=v, a=a, multipliers=lam), int(its[1]), float(residual[1])
 
 
@@ -329,8 +316,8 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
     most dt, so that every jump is a time level; Newmark restarts there after the impulse.
     second_order: the geometric stiffness of the axial force (ancf.geometric) with one factorization.
     observe: called as observe(k, state) at every observe_every-th time level k (0 the initial state),
-    e.g. to keep the boom's shape now and then; it must not change the state. Newton and the frozen
-    tangent run in the compiled loop (ancf/newmark_loop.c), from one observed level to the next."""
+    e.g. to keep the boom's shape now and then; it must not change the state. Every method runs in the
+    compiled loop (ancf/newmark_loop.c), from one observed level to the next."""
     check_method(method)
     sigma = None
     if second_order:
@@ -366,16 +353,7 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
             res[0] = np.max(np.abs(nm.constraints.value(state.e[nm.local], phi[0])))
             if observe:
                 observe(0, state)
-        loop = loops.get(h) or loops.setdefault(h, _Loop(nm, _EXACT.get(method, True), tol, max_iter, sigma))
-        if method == "split-iteration":                  # the loop's predictor and update only
-            for i in range(count):
-                state, its[k + 1], res[k + 1] = _split_step(loop, state, profile, p)
-                k += 1
-                state = State(t=t[k], e=state.e, v=state.v, a=state.a, multipliers=state.multipliers)
-                w[k], lam[k] = tip_deflection(model, state.e, phi[k]), state.multipliers
-                if observe and k % observe_every == 0:
-                    observe(k, state)
-            continue
+        loop = loops.get(h) or loops.setdefault(h, _loop(nm, method, tol, max_iter, sigma, p))
         e, v, acc, mult = (np.array(x, dtype=float) for x in (state.e, state.v, state.a, state.multipliers))
         end = k + count
         while k < end:

@@ -13,7 +13,7 @@
  * with E the 12 local coordinates (A1 r, A1 r_y, A2 r, A2 r_y; ancf/constraints.py), Z = A^{-1} E,
  * W = E^T Z, W_g = R_b W R_b^T, and g = Q_M - C_x^T lambda the local force (eqs. 29-36). The Newton
  * iteration is the method "newton" (exact tangent) or "frozen-tangent" (docs/newmark_step.md), with the
- * stopping rule of ancf/stopping.py. No headers, no libm: cos and sin come in as arrays; the build needs only `cc`.
+ * stopping rule of ancf/stopping.py. No system headers, no libm: cos and sin come in as arrays; the build needs only `cc`.
  */
 
 #define N_LOCAL 12
@@ -22,6 +22,8 @@
 
 void constraint_terms(const double *x, const double *lam, double H, double moment, double px, double py,
                       double *C, double *J, double *g, double *G);       /* ancf/constraints.c */
+void constraint_value(const double *x, double H, double px, double py, double *C);
+#include "split.h"                                                  /* ancf/split.c */
 
 typedef struct {                /* a sparse matrix by rows (or by columns): row i's entries val[ptr[i] .. ptr[i + 1]) in
                                    the columns idx[...]; for csr_add a scalar matrix k (of k (x) I_3), n_vec rows */
@@ -57,6 +59,11 @@ typedef struct {
     long window;                /* ancf/stopping.py, the iteration's Stagnation(window, factor), and STUCK */
     double factor;
     double stuck;
+    long split;                 /* 1: each step by the paper's split iteration (ancf/split.c) on A split by eq. 40 */
+    SplitRule split_rule;       /* ... its p and stopping rule */
+    Split split_blocks;         /* ... A's condensation (ancf/split.h) */
+    Csr rest_lower, rest_upper; /* ... and A_RR = L L^T as A's factor above (cholesky_solve) */
+    const double *rest_inv_diag;
 } Problem;
 
 typedef struct {                /* the per-level inputs of one interval, level 0 its start */
@@ -108,18 +115,16 @@ static void csr_add(double *y, double alpha, const Csr *k, const double *x, long
 /* x = A^{-1} x with A = L L^T: LAPACK dpbtrs's two sweeps, on L's nonzeros only, each row's sum gathered (no
  * stores that the next row waits for) and the diagonal's reciprocal multiplied. A falls apart into independent
  * sets of coordinates, so most of its band is zero in L too. */
-static void cholesky_solve(const Problem *p, double *x)
+static void cholesky_solve(long n, const Csr *lower, const Csr *upper, const double *inv, double *x)
 {
-    long n = 3 * p->n_vec;
-    const double *inv = p->inv_diag;
     for (long j = 0; j < n; j++) {                                      /* L z = x */
         double z = x[j];
-        for (long k = p->lower.ptr[j]; k < p->lower.ptr[j + 1]; k++) z -= p->lower.val[k] * x[p->lower.idx[k]];
+        for (long k = lower->ptr[j]; k < lower->ptr[j + 1]; k++) z -= lower->val[k] * x[lower->idx[k]];
         x[j] = z * inv[j];
     }
     for (long j = n - 1; j >= 0; j--) {                                 /* L^T x = z */
         double z = x[j];
-        for (long k = p->upper.ptr[j]; k < p->upper.ptr[j + 1]; k++) z -= p->upper.val[k] * x[p->upper.idx[k]];
+        for (long k = upper->ptr[j]; k < upper->ptr[j + 1]; k++) z -= upper->val[k] * x[upper->idx[k]];
         x[j] = z * inv[j];
     }
 }
@@ -258,6 +263,37 @@ void newmark_update(const Problem *p, const double *u, const double *d, const do
     }
 }
 
+/* One step's eq. 62 by the paper's split iteration (ancf/split.py at_angle, with_load, displacement; ancf/split.c
+ * paper_split) at phi (cos c, sin s): b the floating-frame right side, e0 = e0(phi); u = e - e0 (fixed frame)
+ * and lambda out; the iterations of eq. 56, -2 (singular) or -3 (its fixed point did not settle); res[1] = max |C|
+ * at the result. work: 2 n_dof doubles. */
+static int split_step(const Problem *p, double c, double s, double px, double py, const double *b, const double *e0,
+                      double *u, double *lam, double *res, double *work)
+{
+    long n = 3 * p->n_vec, nr = p->split_blocks.n_rest;
+    const Split *sp = &p->split_blocks;
+    double P_D[49], P_X[16], Y_X[4 * 7], Z_X[4 * 4], S_g[7 * 7], T_g[7 * 4], y0_X[4], h[7];
+    condensed_turn(sp, c, s, P_D, P_X, Y_X, Z_X, S_g, T_g);
+    double *y0 = work, *u_bar = work + n;                               /* y0 = A_RR^{-1} b_R */
+    for (long i = 0; i < nr; i++) y0[i] = b[sp->rest[i]];
+    cholesky_solve(nr, &p->rest_lower, &p->rest_upper, p->rest_inv_diag, y0);
+    condensed_load(sp, P_D, P_X, b, y0, y0_X, h);
+    double x0[N_LOCAL], u_D[7], X[4], f_X[4];
+    for (int i = 0; i < N_LOCAL; i++) x0[i] = e0[p->local[i]];
+    Condensed q = {x0, y0_X, Y_X, Z_X, S_g, T_g, h, p->hinge_offset, p->moment, px, py};
+    long settled = 0;
+    long its = paper_split(&q, &p->split_rule, u_D, X, lam, f_X, &settled);
+    if (its < 0) return -2;
+    if (!settled) return -3;
+    condensed_displacement(sp, P_D, P_X, y0, u_D, f_X, u_bar);
+    turn(u, u_bar, p->n_vec, c, s, 1);                                  /* u = e - e0(phi) */
+    double x[N_LOCAL], C[N_CONS];
+    for (int i = 0; i < N_LOCAL; i++) x[i] = x0[i] + u[p->local[i]];
+    constraint_value(x, p->hinge_offset, px, py, C);
+    res[1] = max_abs(C, N_CONS);
+    return (int)its;
+}
+
 /* Steps 1..count of an interval from its level 0 by Newton or the frozen tangent, the state (e, v, a,
  * lambda) updated in place; work holds 5 n_dof doubles. Per step k: w[k], max |C| [k], iterations[k],
  * lambda[k] (7). sigma_u: the floating-frame displacement K_sigma acts on in the first step (NULL: the last
@@ -274,8 +310,23 @@ long newmark_steps(const Problem *p, const Levels *lv, long count, double *e, do
         double c = lv->c[k], s = lv->s[k];
         newmark_predict(p, c, s, lv->c[k - 1], lv->s[k - 1], e, v, a, lam, k == 1 ? sigma_u : 0, e0, d, b,
                         scratch);
+        if (p->split) {                                                 /* the paper's method */
+            double res[2] = {0.0, 0.0};
+            double *u = y;
+            int its = split_step(p, c, s, lv->pin_x[k], lv->pin_y[k], b, e0, u, lam, res, scratch);
+            if (its < 0) {
+                fail[0] = its; fail[1] = res[0]; fail[2] = res[1];
+                return k;
+            }
+            newmark_update(p, u, d, e0, e, v, a);
+            w[k] = -s * e[p->tip] + c * e[p->tip + 1] - p->hinge_offset;
+            residual[k] = res[1];
+            iterations[k] = its;
+            for (int j = 0; j < N_CONS; j++) multipliers[N_CONS * k + j] = lam[j];
+            continue;
+        }
         for (long i = 0; i < n; i++) y[i] = b[i];
-        cholesky_solve(p, y);                                            /* y = A^{-1} b, floating frame */
+        cholesky_solve(n, &p->lower, &p->upper, p->inv_diag, y);        /* y = A^{-1} b, floating frame */
         double x0[N_LOCAL], y_loc[N_LOCAL], u_loc[N_LOCAL], g[N_LOCAL], gb[N_LOCAL], W_g[N_LOCAL][N_LOCAL];
         for (int i = 0; i < N_LOCAL; i++) x0[i] = e0[p->local[i]];
         for (int i = 0; i < N_LOCAL; i += 3) {                           /* R_b y_E */

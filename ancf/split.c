@@ -9,7 +9,7 @@
  *     X <- X + (1 - p) [y0_X + Y_X u_D + Z_X f_R(X, delta) - X],    f_R = (arm force at A1, Q_M at A2),
  *
  * then the e_D row of eq. 51 and eqs. 30-36 with eq. 57 put in, linearized at delta = 0 and solved for delta.
- * Matrices are row-major. No headers.
+ * Matrices are row-major. No system headers.
  */
 
 #define N_D 7                              /* u_D: A1 r, A1 r_y3, A2 r (N1 of eq. 40) */
@@ -28,24 +28,102 @@ long dense_solve(long n, double *A, double *b);                                 
 static const int D_LOCAL[N_D] = {0, 1, 2, 5, 6, 7, 8};    /* ancf/split.py D_LOCAL, X_LOCAL: positions in the */
 static const int X_LOCAL[N_X] = {3, 4, 9, 10};            /* 12 local coordinates */
 
-typedef struct {                /* ancf/split.py Condensed, at one angle in the fixed frame */
-    const double *x0;           /* the rigid boom's 12 local coordinates */
-    const double *y0_X;         /* 4 */
-    const double *Y_X;          /* 4 x 7 */
-    const double *Z_X;          /* 4 x 4 */
-    const double *S;            /* 7 x 7 */
-    const double *T;            /* 7 x 4 */
-    const double *h;            /* 7 */
-    double hinge_offset, moment, pin_x, pin_y;   /* the constraints at this angle (ancf/constraints.py) */
-} Condensed;
-
-typedef struct {                /* eq. 56's parameter and when its fixed point stops (ancf/stopping.py) */
-    double p, tol;
-    long max_iter, window;
-    double factor, stuck;
-} SplitRule;
+#include "split.h"
 
 static double absd(double x) { return x < 0.0 ? -x : x; }
+
+/* out = P_l M P_r^T for an m x n M, P_l m x m, P_r n x n (m, n <= 7) */
+static void turned(double *out, const double *P_l, const double *M, const double *P_r, int m, int n)
+{
+    double t[7 * 7];
+    for (int i = 0; i < m; i++)
+        for (int j = 0; j < n; j++) {
+            double sum = 0.0;
+            for (int k = 0; k < m; k++) sum += P_l[i * m + k] * M[k * n + j];
+            t[i * n + j] = sum;
+        }
+    for (int i = 0; i < m; i++)
+        for (int j = 0; j < n; j++) {
+            double sum = 0.0;
+            for (int k = 0; k < n; k++) sum += t[i * n + k] * P_r[j * n + k];
+            out[i * n + j] = sum;
+        }
+}
+
+/* ancf/split.py at_angle: P_D (7 x 7) and P_X (4 x 4), P = I (x) R(phi) on e_D (A1 r, A1 r_y3, A2 r) and on X
+ * (two (r_y1, r_y2) pairs), R's cos c and sin s; the blocks turned into the fixed frame: Y_X = P_X Y[X] P_D^T,
+ * Z_X = P_X Z[X] P_X^T, S_g = P_D S P_D^T, T_g = P_D T P_X^T. */
+void condensed_turn(const Split *sp, double c, double s, double *P_D, double *P_X, double *Y_X, double *Z_X,
+                    double *S_g, double *T_g)
+{
+    double R2[4] = {c, -s, s, c};
+    for (int i = 0; i < 49; i++) P_D[i] = 0.0;
+    for (int i = 0; i < 16; i++) P_X[i] = 0.0;
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++) {
+            P_D[i * 7 + j] = P_D[(4 + i) * 7 + 4 + j] = R2[2 * i + j];
+            P_X[i * 4 + j] = P_X[(2 + i) * 4 + 2 + j] = R2[2 * i + j];
+        }
+    P_D[2 * 7 + 2] = P_D[3 * 7 + 3] = P_D[6 * 7 + 6] = 1.0;
+    double Yf[4 * 7], Zf[4 * 4];
+    for (int k = 0; k < 4; k++) {
+        for (int j = 0; j < 7; j++) Yf[k * 7 + j] = sp->Y[sp->forced[k] * 7 + j];
+        for (int j = 0; j < 4; j++) Zf[k * 4 + j] = sp->Z[sp->forced[k] * 4 + j];
+    }
+    turned(Y_X, P_X, Yf, P_D, 4, 7);
+    turned(Z_X, P_X, Zf, P_X, 4, 4);
+    turned(S_g, P_D, sp->S, P_D, 7, 7);
+    turned(T_g, P_D, sp->T, P_X, 7, 4);
+}
+
+/* ancf/split.py with_load: the blocks of the right side b (floating frame, n_dof) from y0 = A_RR^{-1} b_R:
+ * y0_X = P_X y0[X], h = P_D (b_D - A_DR y0) */
+void condensed_load(const Split *sp, const double *P_D, const double *P_X, const double *b, const double *y0,
+                    double *y0_X, double *h)
+{
+    double bD[7];
+    for (int i = 0; i < 4; i++) {
+        double sum = 0.0;
+        for (int j = 0; j < 4; j++) sum += P_X[i * 4 + j] * y0[sp->forced[j]];
+        y0_X[i] = sum;
+    }
+    for (int i = 0; i < 7; i++) {
+        double sum = 0.0;
+        for (long j = 0; j < sp->n_rest; j++) sum += sp->A_DR[i * sp->n_rest + j] * y0[j];
+        bD[i] = b[sp->dependent[i]] - sum;
+    }
+    for (int i = 0; i < 7; i++) {
+        double sum = 0.0;
+        for (int j = 0; j < 7; j++) sum += P_D[i * 7 + j] * bD[j];
+        h[i] = sum;
+    }
+}
+
+/* ancf/split.py displacement: u_bar = e - e0 in the floating frame (n_dof), e_D = P_D^T u_D given, e_R from its
+ * row of eq. 51, y0 + Y e_D + Z P_X^T f_X */
+void condensed_displacement(const Split *sp, const double *P_D, const double *P_X, const double *y0,
+                            const double *u_D, const double *f_X, double *u_bar)
+{
+    double uD[7], f[4];
+    for (int i = 0; i < 7; i++) {
+        double sum = 0.0;
+        for (int j = 0; j < 7; j++) sum += P_D[j * 7 + i] * u_D[j];
+        uD[i] = sum;
+    }
+    for (int i = 0; i < 4; i++) {
+        double sum = 0.0;
+        for (int j = 0; j < 4; j++) sum += P_X[j * 4 + i] * f_X[j];
+        f[i] = sum;
+    }
+    for (int i = 0; i < 7; i++) u_bar[sp->dependent[i]] = uD[i];
+    for (long i = 0; i < sp->n_rest; i++) {
+        double sum = 0.0;
+        for (int j = 0; j < 7; j++) sum += sp->Y[i * 7 + j] * uD[j];
+        double sum2 = 0.0;
+        for (int j = 0; j < 4; j++) sum2 += sp->Z[i * 4 + j] * f[j];
+        u_bar[sp->rest[i]] = y0[i] + sum + sum2;
+    }
+}
 
 /* The moment of eq. 29 on A2's r_y1, r_y2 (m0, m1) to second order in delta, from the coefficients of X's rows
  * 2, 3 (A2's r_y1, r_y2 beyond x0). As a complex number Q_1 + i Q_2 = i M_B / w with w = r_y1 - i r_y2 at A2
@@ -177,7 +255,10 @@ long paper_split(const Condensed *q, const SplitRule *rule, double *u_D, double 
     }
     for (int j = 0; j < N_DELTA; j++) {
         col_scale[j] = 0.0;
-        for (int i = 0; i < N_DELTA; i++) if (absd(A[i][j] / row_scale[i]) > col_scale[j]) col_scale[j] = absd(A[i][j] / row_scale[i]);
+        for (int i = 0; i < N_DELTA; i++) {
+            double a = absd(A[i][j] / row_scale[i]);
+            if (a > col_scale[j]) col_scale[j] = a;
+        }
     }
     for (int i = 0; i < N_DELTA; i++) {
         for (int j = 0; j < N_DELTA; j++) A[i][j] = A[i][j] / row_scale[i] / col_scale[j];

@@ -55,21 +55,6 @@ def forced_rest_dofs(model: BoomModel) -> np.ndarray:
     return cons.local_dofs(model)[X_LOCAL]
 
 
-def _turn_dependent(R):
-    """P restricted to e_D: (A1 r, A1 r_y3, A2 r) turned by R."""
-    P = np.zeros((N_DEPENDENT, N_DEPENDENT))
-    P[0:3, 0:3] = P[4:7, 4:7] = R
-    P[3, 3] = 1.0
-    return P
-
-
-def _turn_forced(R):
-    """P restricted to X: two (r_y1, r_y2) pairs turned in the plane."""
-    P = np.zeros((4, 4))
-    P[0:2, 0:2] = P[2:4, 2:4] = R[:2, :2]
-    return P
-
-
 @dataclass(frozen=True)
 class Condensation:
     """A (floating frame) split by eq. 40, with A_RR factorized once (eqs. 43-46)."""
@@ -77,13 +62,23 @@ class Condensation:
     n_dof: int
     dependent: np.ndarray     # e_D, global indices
     rest: np.ndarray          # e_R, global indices
-    solve_rest: object        # x -> A_RR^{-1} x
+    rest_factor: band.Cholesky  # A_RR = L L^T (A_RR^{-1} x: rest_factor.solve(x))
     A_DR: np.ndarray          # 7 x n_R
     Y: np.ndarray             # -A_RR^{-1} A_RD, n_R x 7
     Z: np.ndarray             # A_RR^{-1} E_X, n_R x 4
     S: np.ndarray             # A_DD + A_DR Y (7 x 7)
     T: np.ndarray             # A_DR Z (7 x 4)
     forced: np.ndarray        # positions of X within e_R
+    blocks: compiled.Split    # the arrays above as ancf/split.c reads them
+
+    @staticmethod
+    def of(n_dof, dependent, rest, rest_factor, A_DR, Y, Z, S, T, forced) -> "Condensation":
+        ints = [np.ascontiguousarray(x, dtype=np.int64) for x in (dependent, rest, forced)]
+        floats = [np.ascontiguousarray(x, dtype=float) for x in (A_DR, Y, Z, S, T)]
+        (dependent, rest, forced), (A_DR, Y, Z, S, T) = ints, floats
+        blocks = compiled.Split(rest.size, rest.ctypes.data, dependent.ctypes.data, forced.ctypes.data,
+                                *(x.ctypes.data for x in floats))
+        return Condensation(n_dof, dependent, rest, rest_factor, A_DR, Y, Z, S, T, forced, blocks)
 
 
 def condense(A: band.Band, model: BoomModel) -> Condensation:
@@ -99,8 +94,8 @@ def condense(A: band.Band, model: BoomModel) -> Condensation:
     E[forced, np.arange(4)] = 1.0
     Z = A_RR.solve(E)
     S = A.entries(D, D) + A_DR @ Y
-    return Condensation(n_dof=model.n_dof, dependent=D, rest=R, solve_rest=A_RR.solve, A_DR=A_DR, Y=Y,
-                        Z=Z, S=0.5 * (S + S.T), T=A_DR @ Z, forced=forced)
+    return Condensation.of(n_dof=model.n_dof, dependent=D, rest=R, rest_factor=A_RR, A_DR=A_DR, Y=Y,
+                           Z=Z, S=0.5 * (S + S.T), T=A_DR @ Z, forced=forced)
 
 
 @dataclass(frozen=True)
@@ -122,25 +117,33 @@ class Condensed:
 
 
 def at_angle(c: Condensation, R, x0, b_bar, phi, boom) -> Condensed:
-    """Turn the floating-frame blocks by R = R(phi); b_bar is the right side b in the floating frame."""
-    P_D, P_X = _turn_dependent(R), _turn_forced(R)
-    q = Condensed(x0=x0, y0_bar=None, y0_X=None, Y_X=P_X @ c.Y[c.forced] @ P_D.T,
-                  Z_X=P_X @ c.Z[c.forced] @ P_X.T, S=P_D @ c.S @ P_D.T, T=P_D @ c.T @ P_X.T,
-                  h=None, P_D=P_D, P_X=P_X, phi=float(phi), constraints=cons.Constraints.of(boom))
+    """Turn the floating-frame blocks by R = R(phi) (ancf/split.c condensed_turn: P_D, P_X turn e_D and X;
+    Y_X = P_X Y[X] P_D^T, Z_X = P_X Z[X] P_X^T, S = P_D S P_D^T, T = P_D T P_X^T); b_bar is the right side b in
+    the floating frame."""
+    P_D, P_X, Y_X, Z_X, S, T = (np.empty(shape) for shape in ((7, 7), (4, 4), (4, 7), (4, 4), (7, 7), (7, 4)))
+    compiled.library().condensed_turn(ctypes.byref(c.blocks), float(R[0, 0]), float(R[1, 0]),
+                                      *(x.ctypes.data for x in (P_D, P_X, Y_X, Z_X, S, T)))
+    q = Condensed(x0=x0, y0_bar=None, y0_X=None, Y_X=Y_X, Z_X=Z_X, S=S, T=T, h=None, P_D=P_D, P_X=P_X,
+                  phi=float(phi), constraints=cons.Constraints.of(boom))
     return with_load(c, q, b_bar)
 
 
 def with_load(c: Condensation, q: Condensed, b_bar) -> Condensed:
-    """q with another right side b_bar (floating frame): the blocks that depend on b, one solve with A_RR."""
-    y0 = c.solve_rest(b_bar[c.rest])
-    return dataclasses.replace(q, y0_bar=y0, y0_X=q.P_X @ y0[c.forced], h=q.P_D @ (b_bar[c.dependent] - c.A_DR @ y0))
+    """q with another right side b_bar (floating frame): the blocks that depend on b (ancf/split.c
+    condensed_load: y0_X = P_X y0[X], h = P_D (b_D - A_DR y0)), one solve with A_RR, y0 = A_RR^{-1} b_R."""
+    b = np.ascontiguousarray(b_bar, dtype=float)
+    y0, y0_X, h = c.rest_factor.solve(b[c.rest]), np.empty(4), np.empty(N_DEPENDENT)
+    compiled.library().condensed_load(ctypes.byref(c.blocks), *(x.ctypes.data for x in (q.P_D, q.P_X, b, y0, y0_X, h)))
+    return dataclasses.replace(q, y0_bar=y0, y0_X=y0_X, h=h)
 
 
 def displacement(c: Condensation, q: Condensed, u_D, f_X) -> np.ndarray:
-    """u = e - e0 in the floating frame: e_D given, e_R from its row of eq. 51 with the forces f_X."""
+    """u = e - e0 in the floating frame: e_D = P_D^T u_D given, e_R from its row of eq. 51 with the forces f_X,
+    y0 + Y e_D + Z P_X^T f_X (ancf/split.c condensed_displacement)."""
     u = np.empty(c.n_dof)
-    u[c.dependent] = q.P_D.T @ u_D
-    u[c.rest] = q.y0_bar + c.Y @ u[c.dependent] + c.Z @ (q.P_X.T @ f_X)
+    u_D, f_X = (np.ascontiguousarray(x, dtype=float) for x in (u_D, f_X))
+    compiled.library().condensed_displacement(ctypes.byref(c.blocks),
+                                              *(x.ctypes.data for x in (q.P_D, q.P_X, q.y0_bar, u_D, f_X, u)))
     return u
 
 
@@ -197,7 +200,15 @@ def condensed_newton(q: Condensed, u_D, X, lam, max_iter=25):
 
 # --- the paper's method ---------------------------------------------------------------------------
 
-def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
+PAPER_SPLIT_TOL, PAPER_SPLIT_MAX_ITER = 1e-13, 2000     # the fixed point of eq. 56: when it has settled
+
+
+def rule(p=0.0, tol=PAPER_SPLIT_TOL, max_iter=PAPER_SPLIT_MAX_ITER) -> compiled.SplitRule:
+    """split.c's SplitRule: p (eqs. 52-56), and when the fixed point of eq. 56 stops (ancf.stopping's linear rule)."""
+    return compiled.SplitRule(check_p(p), tol, max_iter, **stopping.LINEAR, stuck=stopping.STUCK)
+
+
+def paper_split(q: Condensed, p=0.0, tol=PAPER_SPLIT_TOL, max_iter=PAPER_SPLIT_MAX_ITER):
     """The paper's split iteration (module doc; docs/split_iteration.md), defined in ancf/split.c: the fixed
     point of eq. 56 on the second-order coefficients of X in delta = (u_D, lambda), then the e_D row of eq. 51
     and eqs. 30-36 with eq. 57 put in, linearized at delta = 0 and solved for delta. Returns u_D, X, lambda,
@@ -208,11 +219,10 @@ def paper_split(q: Condensed, p=0.0, tol=1e-13, max_iter=2000):
     px, py = q.constraints.pin(q.phi)
     problem = compiled.Condensed(*(a.ctypes.data for a in keep), q.constraints.hinge_offset, q.constraints.moment,
                                  float(px), float(py))
-    rule = compiled.SplitRule(check_p(p), tol, max_iter, **stopping.LINEAR, stuck=stopping.STUCK)
     u_D, X, lam, f_R = np.empty(N_DEPENDENT), np.empty(4), np.empty(cons.N_CONSTRAINTS), np.empty(4)
     settled = np.zeros(1, dtype=np.int64)
-    it = compiled.library().paper_split(ctypes.byref(problem), ctypes.byref(rule), u_D.ctypes.data, X.ctypes.data,
-                                        lam.ctypes.data, f_R.ctypes.data, settled.ctypes.data)
+    it = compiled.library().paper_split(ctypes.byref(problem), ctypes.byref(rule(p, tol, max_iter)), u_D.ctypes.data,
+                                        X.ctypes.data, lam.ctypes.data, f_R.ctypes.data, settled.ctypes.data)
     if it < 0:
         raise np.linalg.LinAlgError("the split iteration's linearized e_D row and constraints (eqs. 51, 30-36) are "
                                     "singular at this angle")

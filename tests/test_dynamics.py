@@ -97,6 +97,13 @@ def test_the_papers_split_iteration_per_step_is_close_to_newton_but_not_equal(mo
     assert relaxed.iterations[1:].mean() > paper.iterations[1:].mean()
 
 
+def test_a_split_step_that_does_not_settle_says_when_and_why(model10):
+    """p = 0.999 relaxes eq. 56 so much that its fixed point cannot settle in its 2000 iterations."""
+    with pytest.raises(statics.ConvergenceError, match=r"did not settle at t = 0.001 s \(phi = 0.0001 rad\) in "
+                                                       r"2000 iterations, p = 0.999; a p nearer 0"):
+        dyn.simulate(model10, luffing.PAPER, dt=1e-3, t_end=0.003, method="split-iteration", p=0.999)
+
+
 @pytest.mark.parametrize("bad", [1.0, -0.5, "0"])
 def test_dynamics_refuses_a_bad_p_or_method(model10, bad):
     with pytest.raises(ValueError, match=r"p must be a number in \[0, 1\)"):
