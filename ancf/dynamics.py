@@ -429,14 +429,15 @@ def write_csv(result: DynamicResult, path) -> None:
     write_text_atomic(path, "\n".join(lines) + "\n")
 
 
-def _loop_seconds_per_step(model: BoomModel, steps: int = 1000, repeat: int = 5, sigma=None) -> tuple[float, float]:
+def _loop_seconds_per_step(model: BoomModel, steps: int = 1000, repeat: int = 5, sigma=None,
+                           method: str = "newton") -> tuple[float, float]:
     """The compiled loop's wall time per step (best of `repeat` runs of the paper profile's first `steps`
-    steps at dt = 1 ms, Newton) and the factorization's (newmark: Cholesky of A, Z)."""
+    steps at dt = 1 ms, by the method) and the factorization's (newmark: Cholesky of A, Z)."""
     t0 = time.perf_counter()
     nm = newmark(model, 1e-3)
     factorization = time.perf_counter() - t0
     start = restart(model, initial_state(model, luffing.PAPER, sigma is not None), luffing.PAPER, sigma)
-    loop = _Loop(nm, True, 1e-14, 50, sigma)
+    loop = _loop(nm, method, 1e-14, 50, sigma, 0.0)
     t = np.arange(steps + 1) * nm.dt
     phi = np.array([luffing.PAPER(tk)[0] for tk in t])
     best = math.inf
@@ -470,6 +471,9 @@ def benchmark(out=sys.stdout) -> None:
           f"x the linear run), max |w - w_linear| = "
           f"{np.max(np.abs(second.tip_deflection - result.tip_deflection)) / swing:.1e} "
           "of the swing", file=out)
+    per_step = {method: _loop_seconds_per_step(model, method=method)[0] for method in METHODS}
+    print("the compiled loop's time per step at N = 28 (the paper profile's first 1000 steps at dt = 1 ms, best "
+          "of 5): " + ", ".join(f"{method} {1e6 * t:.1f} us" for method, t in per_step.items()), file=out)
     print("the compiled loop's time per step against N (Newton, the paper profile's first 1000 steps at "
           "dt = 1 ms, best of 5; linear, second order):", file=out)
     for n_nodes in (4, 10, 16, 22, 28, 50, 100, 200):
