@@ -1,6 +1,6 @@
 /* Symmetric banded matrices (ancf/band.py) in LAPACK's lower band storage: ab[d * n + j] = A[j + d][j],
  * d = 0 .. kd, j = 0 .. n - 1 - d. Cholesky A = L L^T in place, L in the same storage; solves with it;
- * y = A x. Right sides are n x nrhs, by rows. No headers: sqrt is the compiler's (-fno-math-errno).
+ * y = A x. Right sides are n x nrhs, by rows. No system headers: sqrt is the compiler's (-fno-math-errno).
  */
 
 static long band_width(long n, long kd, long j) { return kd < n - 1 - j ? kd : n - 1 - j; }
