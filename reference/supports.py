@@ -43,7 +43,7 @@ from petsc4py import PETSc
 
 from problem.boom import ProblemError
 from meshes.boom_mesh import A1, A2
-from reference import fenicsx
+from reference import FACTORIZATION, ORDERING, fenicsx
 
 
 def dirichlet(model) -> list:
@@ -93,10 +93,6 @@ def _line_dofs(model, marker, V):
 # takes PORD. On the boom's tangents the approximate minimum degree orderings need fewer flops than PORD
 # (README, section Speed), for the same factor up to round-off.
 ORDERINGS = {"auto": 7, "amd": 0, "amf": 2, "scotch": 3, "pord": 4, "metis": 5, "qamd": 6}
-# The one default of every supported solve (K, M, K + c M, the nonlinear solid's tangent: all symmetric):
-# MUMPS Cholesky with QAMD, fewer flops than LU with PORD. Two factorizations of the boom's ill-conditioned
-# K differ in w by its round-off (README, section Speed).
-FACTORIZATION, ORDERING = "cholesky", "qamd"
 
 
 _prefixes = itertools.count()

@@ -8,7 +8,10 @@ import datetime
 import platform
 import subprocess
 
+from reference import FACTORIZATION, ORDERING
 from .cache import PACKAGES, ROOT, library_versions
+
+_NAMES = {"cholesky": "Cholesky", "lu": "LU"}    # reference.FACTORIZATION as people write it
 
 
 def _git() -> str:
@@ -54,7 +57,8 @@ def provenance(results: dict) -> dict:
                    for lv, rec in results["solid_levels"].items()},
         "solver": {"ancf": f"judged: {c['method']}; Newton on (e, lambda), tolerance 1e-14 relative; the paper's "
                    f"split iteration p = {c['p']}",
-                   "solid": f"Q2 Lagrange, small strain, MUMPS LU, supports {c['support']}"},
+                   "solid": f"Q2 Lagrange, small strain, MUMPS {_NAMES.get(FACTORIZATION, FACTORIZATION)} "
+                            f"({ORDERING.upper()} ordering), supports {c['support']}"},
         "campaign_wall_seconds": results["run"]["wall_seconds"],
         "steps": results["run"]["steps"], "reused_from_cache": results["run"]["reused"],
         "peak_memory_gb": {k: round(v / 2 ** 30, 2) for k, v in results["run"].get("peak_memory_bytes", {}).items()},
