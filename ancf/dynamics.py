@@ -180,6 +180,9 @@ class _Loop:
         if failed:
             code, f_res, c_res = self.fail
             at = f"t = {t[failed]:.9g} s (phi = {phi[failed]:.9g} rad)"
+            if code == -2 and self.split_p is not None:
+                raise ConvergenceError(f"split-iteration: the linearized e_D row and constraints (eqs. 51, 30-36) "
+                                       f"are singular at {at}")
             if code == -2:
                 raise ConvergenceError(f"singular step matrix at {at}: a zero pivot")
             if code == -3:

@@ -73,6 +73,7 @@ class Condensation:
 
     @staticmethod
     def of(n_dof, dependent, rest, rest_factor, A_DR, Y, Z, S, T, forced) -> "Condensation":
+        """The Condensation of these arrays (made contiguous, int64 and float64) with their `blocks`."""
         ints = [np.ascontiguousarray(x, dtype=np.int64) for x in (dependent, rest, forced)]
         floats = [np.ascontiguousarray(x, dtype=float) for x in (A_DR, Y, Z, S, T)]
         (dependent, rest, forced), (A_DR, Y, Z, S, T) = ints, floats
@@ -87,7 +88,7 @@ def condense(A: band.Band, model: BoomModel) -> Condensation:
     D = dependent_dofs(model)
     R = np.setdiff1d(np.arange(model.n_dof), D)
     forced = np.searchsorted(R, forced_rest_dofs(model))
-    A_RR = band.cholesky(A.principal(R), "the stiffness with A1's and A2's pins held (A_RR of eq. 43)")
+    A_RR = band.cholesky(A.principal(R), "A_RR of eq. 43 (the matrix with e_D, A1's and A2's pins, held)")
     A_DR = A.entries(D, R)
     Y = -A_RR.solve(A_DR.T)
     E = np.zeros((R.size, 4))
