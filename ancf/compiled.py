@@ -1,6 +1,7 @@
 """ancf's C: the constraints and the moment (ancf/constraints.c, their one definition), the Newmark loop
-(ancf/newmark_loop.c), the banded Cholesky (ancf/band.c) and the paper's split iteration (ancf/split.c),
-built once per source into one library with the system's C compiler, loaded with ctypes.
+(ancf/newmark_loop.c), the banded Cholesky (ancf/band.c), the paper's split iteration (ancf/split.c) and
+what the iterations share (ancf/iteration.c), built once per source into one library with the system's C
+compiler, loaded with ctypes.
 
 Why C through ctypes: a step of the luffing boom is one banded solve of 12 N unknowns and a Newton
 iteration on 19 equations, some 10 us of arithmetic, and from Python it is some 100 numpy calls. A
@@ -25,8 +26,9 @@ from pathlib import Path
 
 from problem.boom import ProblemError
 
-SOURCES = tuple(Path(__file__).with_name(name) for name in ("constraints.c", "newmark_loop.c", "band.c", "split.c"))
-HEADERS = (Path(__file__).with_name("split.h"),)      # included by the sources: part of the build's digest
+SOURCES = tuple(Path(__file__).with_name(name)
+                for name in ("constraints.c", "newmark_loop.c", "band.c", "split.c", "iteration.c"))
+HEADERS = tuple(Path(__file__).with_name(name) for name in ("iteration.h", "split.h"))   # included: in the digest
 FLAGS = ("-O3", "-shared", "-fPIC", "-fno-math-errno")   # generic x86-64, no -ffast-math: the same bits on every
 # machine; sqrt sets no errno, so that it is an instruction and the library needs no libm
 
@@ -115,15 +117,15 @@ class Csr(ctypes.Structure):
 class Split(ctypes.Structure):
     """split.h's Split: ancf.split.Condensation's arrays."""
 
-    _fields_ = [("n_rest", _L), ("rest", _P), ("dependent", _P), ("forced", _P), ("A_DR", _P), ("Y", _P),
-                ("Z", _P), ("S", _P), ("T", _P)]
+    _fields_ = [("n_rest", _L), ("rest", _P), ("dependent", _P), ("forced", _P), ("d_local", _P), ("x_local", _P),
+                ("A_DR", _P), ("Y", _P), ("Z", _P), ("S", _P), ("T", _P)]
 
 
 class Condensed(ctypes.Structure):
     """split.h's Condensed."""
 
     _fields_ = [("x0", _P), ("y0_X", _P), ("Y_X", _P), ("Z_X", _P), ("S", _P), ("T", _P), ("h", _P),
-                ("hinge_offset", _D), ("moment", _D), ("pin_x", _D), ("pin_y", _D)]
+                ("hinge_offset", _D), ("moment", _D), ("pin_x", _D), ("pin_y", _D), ("d_local", _P), ("x_local", _P)]
 
 
 class SplitRule(ctypes.Structure):

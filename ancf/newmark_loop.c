@@ -24,6 +24,7 @@ void constraint_terms(const double *x, const double *lam, double H, double momen
                       double *C, double *J, double *g, double *G);       /* ancf/constraints.c */
 void constraint_value(const double *x, double H, double px, double py, double *C);
 #include "split.h"                                                  /* ancf/split.c */
+#include "iteration.h"                                              /* ancf/iteration.c */
 
 typedef struct {                /* a sparse matrix by rows (or by columns): row i's entries val[ptr[i] .. ptr[i + 1]) in
                                    the columns idx[...]; for csr_add a scalar matrix k (of k (x) I_3), n_vec rows */
@@ -129,35 +130,6 @@ static void cholesky_solve(long n, const Csr *lower, const Csr *upper, const dou
     }
 }
 
-/* Gaussian elimination with partial pivoting (as LAPACK dgesv): A x = b for an n x n A (row-major), A
- * overwritten; 0 if singular. ancf/split.c solves with it too. */
-long dense_solve(long n, double *A, double *b)
-{
-    for (long k = 0; k < n; k++) {
-        long piv = k;
-        for (long i = k + 1; i < n; i++)
-            if (absd(A[i * n + k]) > absd(A[piv * n + k])) piv = i;
-        if (A[piv * n + k] == 0.0) return 0;
-        if (piv != k) {
-            for (long j = 0; j < n; j++) { double t = A[k * n + j]; A[k * n + j] = A[piv * n + j]; A[piv * n + j] = t; }
-            double t = b[k]; b[k] = b[piv]; b[piv] = t;
-        }
-        double inv = 1.0 / A[k * n + k];
-        for (long i = k + 1; i < n; i++) {
-            double f = A[i * n + k] * inv;
-            if (f == 0.0) continue;
-            for (long j = k + 1; j < n; j++) A[i * n + j] -= f * A[k * n + j];
-            b[i] -= f * b[k];
-        }
-    }
-    for (long k = n - 1; k >= 0; k--) {
-        double z = b[k];
-        for (long j = k + 1; j < n; j++) z -= A[k * n + j] * b[j];
-        b[k] = z / A[k * n + k];
-    }
-    return 1;
-}
-
 /* Newton on the condensed step (docs/newmark_step.md). Returns the iterations, or -1 (no convergence)
  * or -2 (singular); res = {max |F|, max |C|} at the end. */
 static int iterate(const Problem *p, const double *x0, const double *y_loc, double W_g[N_LOCAL][N_LOCAL],
@@ -166,10 +138,7 @@ static int iterate(const Problem *p, const double *x0, const double *y_loc, doub
     double tol_u = p->tol * p->length, tol_c = p->constraint_tol * p->length;
     double C[N_CONS], J[N_CONS][N_LOCAL], G[N_LOCAL][N_LOCAL], F[N_LOCAL], x[N_LOCAL];   /* row-major */
     double A[N_EQ][N_EQ], rhs[N_EQ];
-    long window = p->window;                                             /* ancf.stopping.Stagnation */
-    double factor = p->factor;
-    double best = -1.0;
-    int since = 0;
+    Stagnation stall = stagnation(p->window, p->factor);                /* ancf.stopping.Stagnation */
     for (int it = 0; it <= p->max_iter; it++) {
         for (int i = 0; i < N_LOCAL; i++) x[i] = x0[i] + u[i];
         constraint_terms(x, lam, p->hinge_offset, p->moment, px, py, &C[0], &J[0][0], g, p->exact ? &G[0][0] : 0);
@@ -182,9 +151,7 @@ static int iterate(const Problem *p, const double *x0, const double *y_loc, doub
         res[0] = f_res; res[1] = c_res;
         if (f_res <= tol_u && c_res <= tol_c) return it;
         double measure = (f_res > c_res ? f_res : c_res) / p->length;
-        if (best < 0.0 || measure < factor * best) { if (best < 0.0 || measure < best) best = measure; since = 0; }
-        else since++;
-        if (since >= window && measure <= p->stuck) return it;
+        if (stagnant(&stall, measure) && measure <= p->stuck) return it;
         if (it == p->max_iter) break;
         for (int i = 0; i < N_EQ; i++)                                   /* d(F, C) / d(u_E, lambda) */
             for (int j = 0; j < N_EQ; j++) A[i][j] = (i == j && i < N_LOCAL) ? 1.0 : 0.0;
@@ -280,7 +247,7 @@ static int split_step(const Problem *p, double c, double s, double px, double py
     condensed_load(sp, P_D, P_X, b, y0, y0_X, h);
     double x0[N_LOCAL], u_D[7], X[4], f_X[4];
     for (int i = 0; i < N_LOCAL; i++) x0[i] = e0[p->local[i]];
-    Condensed q = {x0, y0_X, Y_X, Z_X, S_g, T_g, h, p->hinge_offset, p->moment, px, py};
+    Condensed q = {x0, y0_X, Y_X, Z_X, S_g, T_g, h, p->hinge_offset, p->moment, px, py, sp->d_local, sp->x_local};
     long settled = 0;
     long its = paper_split(&q, &p->split_rule, u_D, X, lam, f_X, &settled);
     if (its < 0) return -2;
@@ -294,83 +261,84 @@ static int split_step(const Problem *p, double c, double s, double px, double py
     return (int)its;
 }
 
-/* Steps 1..count of an interval from its level 0 by Newton or the frozen tangent, the state (e, v, a,
- * lambda) updated in place; work holds 5 n_dof doubles. Per step k: w[k], max |C| [k], iterations[k],
- * lambda[k] (7). sigma_u: the floating-frame displacement K_sigma acts on in the first step (NULL: the last
- * step's u_n, as in every later step). Returns 0, or the step (1-based) that failed with its code in
- * fail[0] (-1 no convergence, -2 singular) and its residuals max |F|, max |C| in fail[1], fail[2]. */
+/* One step's eq. 62 by Newton or the frozen tangent (docs/newmark_step.md) at phi (cos c, sin s), the angle's pin
+ * (px, py): b the floating-frame right side in, u = e - e0 (fixed frame) out in its place; d the predictor, a
+ * the last acceleration, e0 = e0(phi); lambda updated. The iterations, or -1 / -2 (`iterate`); res = {max |F|,
+ * max |C|}. y: n_dof doubles of work. */
+static int newton_step(const Problem *p, double c, double s, double px, double py, double *b, const double *d,
+                       const double *a, const double *e0, double *lam, double *res, double *y)
+{
+    long n = 3 * p->n_vec;
+    double h = p->h;
+    for (long i = 0; i < n; i++) y[i] = b[i];
+    cholesky_solve(n, &p->lower, &p->upper, p->inv_diag, y);        /* y = A^{-1} b, floating frame */
+    double x0[N_LOCAL], y_loc[N_LOCAL], u_loc[N_LOCAL], g[N_LOCAL], gb[N_LOCAL], W_g[N_LOCAL][N_LOCAL];
+    for (int i = 0; i < N_LOCAL; i++) x0[i] = e0[p->local[i]];
+    for (int i = 0; i < N_LOCAL; i += 3) {                           /* R_b y_E */
+        double t0 = y[p->local[i]], t1 = y[p->local[i + 1]];
+        y_loc[i] = c * t0 - s * t1;
+        y_loc[i + 1] = s * t0 + c * t1;
+        y_loc[i + 2] = y[p->local[i + 2]];
+    }
+    for (int I = 0; I < N_LOCAL; I += 3)                             /* W_g = R_b W R_b^T, block by block */
+        for (int J = 0; J < N_LOCAL; J += 3) {
+            double T[3][3];                                          /* T = R W_IJ */
+            for (int j = 0; j < 3; j++) {
+                double w0 = p->W[I * N_LOCAL + J + j], w1 = p->W[(I + 1) * N_LOCAL + J + j];
+                T[0][j] = c * w0 - s * w1;
+                T[1][j] = s * w0 + c * w1;
+                T[2][j] = p->W[(I + 2) * N_LOCAL + J + j];
+            }
+            for (int i = 0; i < 3; i++) {                            /* T R^T */
+                W_g[I + i][J] = c * T[i][0] - s * T[i][1];
+                W_g[I + i][J + 1] = s * T[i][0] + c * T[i][1];
+                W_g[I + i][J + 2] = T[i][2];
+            }
+        }
+    for (int i = 0; i < N_LOCAL; i++)                                /* the guess: a_{n+1} = a_n */
+        u_loc[i] = d[p->local[i]] + p->beta * h * h * a[p->local[i]];
+    int its = iterate(p, x0, y_loc, W_g, px, py, u_loc, lam, g, res);
+    if (its < 0) return its;
+    for (int i = 0; i < N_LOCAL; i += 3) {                           /* R_b^T g */
+        gb[i] = c * g[i] + s * g[i + 1];
+        gb[i + 1] = -s * g[i] + c * g[i + 1];
+        gb[i + 2] = g[i + 2];
+    }
+    for (long i = 0; i < n; i++) {                                   /* y + Z R_b^T g */
+        double sum = 0.0;
+        for (long k = p->Z.ptr[i]; k < p->Z.ptr[i + 1]; k++) sum += p->Z.val[k] * gb[p->Z.idx[k]];
+        y[i] += sum;
+    }
+    double *u = b;                                                   /* b is no longer needed */
+    turn(u, y, p->n_vec, c, s, 1);                                   /* u = e - e0(phi) */
+    for (int i = 0; i < N_LOCAL; i++) u[p->local[i]] = u_loc[i];     /* keeps e on C = 0 exactly */
+    return its;
+}
+
+/* Steps 1..count of an interval from its level 0 by Newton, the frozen tangent or the paper's split iteration
+ * (p->split), the state (e, v, a, lambda) updated in place; work holds 6 n_dof doubles. Per step k: w[k],
+ * max |C| [k], iterations[k], lambda[k] (7). sigma_u: the floating-frame displacement K_sigma acts on in the
+ * first step (NULL: the last step's u_n, as in every later step). Returns 0, or the step (1-based) that failed
+ * with its code in fail[0] (-1 no convergence, -2 singular, -3 the split iteration's fixed point unsettled) and
+ * its residuals max |F|, max |C| in fail[1], fail[2]. */
 long newmark_steps(const Problem *p, const Levels *lv, long count, double *e, double *v, double *a,
                    double *lam, const double *sigma_u, double *w, double *residual, long *iterations,
                    double *multipliers, double *work, double *fail)
 {
     long n = 3 * p->n_vec;
-    double h = p->h;
     double *d = work, *y = work + n, *b = work + 2 * n, *e0 = work + 3 * n, *scratch = work + 4 * n;
     for (long k = 1; k <= count; k++) {
         double c = lv->c[k], s = lv->s[k];
         newmark_predict(p, c, s, lv->c[k - 1], lv->s[k - 1], e, v, a, lam, k == 1 ? sigma_u : 0, e0, d, b,
                         scratch);
-        if (p->split) {                                                 /* the paper's method */
-            double res[2] = {0.0, 0.0};
-            double *u = y;
-            int its = split_step(p, c, s, lv->pin_x[k], lv->pin_y[k], b, e0, u, lam, res, scratch);
-            if (its < 0) {
-                fail[0] = its; fail[1] = res[0]; fail[2] = res[1];
-                return k;
-            }
-            newmark_update(p, u, d, e0, e, v, a);
-            w[k] = -s * e[p->tip] + c * e[p->tip + 1] - p->hinge_offset;
-            residual[k] = res[1];
-            iterations[k] = its;
-            for (int j = 0; j < N_CONS; j++) multipliers[N_CONS * k + j] = lam[j];
-            continue;
-        }
-        for (long i = 0; i < n; i++) y[i] = b[i];
-        cholesky_solve(n, &p->lower, &p->upper, p->inv_diag, y);        /* y = A^{-1} b, floating frame */
-        double x0[N_LOCAL], y_loc[N_LOCAL], u_loc[N_LOCAL], g[N_LOCAL], gb[N_LOCAL], W_g[N_LOCAL][N_LOCAL];
-        for (int i = 0; i < N_LOCAL; i++) x0[i] = e0[p->local[i]];
-        for (int i = 0; i < N_LOCAL; i += 3) {                           /* R_b y_E */
-            double t0 = y[p->local[i]], t1 = y[p->local[i + 1]];
-            y_loc[i] = c * t0 - s * t1;
-            y_loc[i + 1] = s * t0 + c * t1;
-            y_loc[i + 2] = y[p->local[i + 2]];
-        }
-        for (int I = 0; I < N_LOCAL; I += 3)                             /* W_g = R_b W R_b^T, block by block */
-            for (int J = 0; J < N_LOCAL; J += 3) {
-                double T[3][3];                                          /* T = R W_IJ */
-                for (int j = 0; j < 3; j++) {
-                    double w0 = p->W[I * N_LOCAL + J + j], w1 = p->W[(I + 1) * N_LOCAL + J + j];
-                    T[0][j] = c * w0 - s * w1;
-                    T[1][j] = s * w0 + c * w1;
-                    T[2][j] = p->W[(I + 2) * N_LOCAL + J + j];
-                }
-                for (int i = 0; i < 3; i++) {                            /* T R^T */
-                    W_g[I + i][J] = c * T[i][0] - s * T[i][1];
-                    W_g[I + i][J + 1] = s * T[i][0] + c * T[i][1];
-                    W_g[I + i][J + 2] = T[i][2];
-                }
-            }
-        for (int i = 0; i < N_LOCAL; i++)                                /* the guess: a_{n+1} = a_n */
-            u_loc[i] = d[p->local[i]] + p->beta * h * h * a[p->local[i]];
         double res[2] = {0.0, 0.0};
-        int its = iterate(p, x0, y_loc, W_g, lv->pin_x[k], lv->pin_y[k], u_loc, lam, g, res);
+        double *u = p->split ? y : b;                                    /* where each method leaves u */
+        int its = p->split ? split_step(p, c, s, lv->pin_x[k], lv->pin_y[k], b, e0, u, lam, res, scratch)
+                           : newton_step(p, c, s, lv->pin_x[k], lv->pin_y[k], b, d, a, e0, lam, res, y);
         if (its < 0) {
             fail[0] = its; fail[1] = res[0]; fail[2] = res[1];
             return k;
         }
-        for (int i = 0; i < N_LOCAL; i += 3) {                           /* R_b^T g */
-            gb[i] = c * g[i] + s * g[i + 1];
-            gb[i + 1] = -s * g[i] + c * g[i + 1];
-            gb[i + 2] = g[i + 2];
-        }
-        for (long i = 0; i < n; i++) {                                   /* y + Z R_b^T g */
-            double sum = 0.0;
-            for (long k = p->Z.ptr[i]; k < p->Z.ptr[i + 1]; k++) sum += p->Z.val[k] * gb[p->Z.idx[k]];
-            y[i] += sum;
-        }
-        double *u = b;                                                   /* b is no longer needed */
-        turn(u, y, p->n_vec, c, s, 1);                                   /* u = e - e0(phi) */
-        for (int i = 0; i < N_LOCAL; i++) u[p->local[i]] = u_loc[i];     /* keeps e on C = 0 exactly */
         newmark_update(p, u, d, e0, e, v, a);
         w[k] = -s * e[p->tip] + c * e[p->tip + 1] - p->hinge_offset;     /* w, section 5 */
         residual[k] = res[1];

@@ -23,12 +23,9 @@
 
 void constraint_value(const double *x, double H, double px, double py, double *C);       /* constraints.c */
 void constraint_jacobian(const double *x, double *J);
-long dense_solve(long n, double *A, double *b);                                           /* newmark_loop.c */
-
-static const int D_LOCAL[N_D] = {0, 1, 2, 5, 6, 7, 8};    /* ancf/split.py D_LOCAL, X_LOCAL: positions in the */
-static const int X_LOCAL[N_X] = {3, 4, 9, 10};            /* 12 local coordinates */
 
 #include "split.h"
+#include "iteration.h"                     /* dense_solve, the Stagnation rule */
 
 static double absd(double x) { return x < 0.0 ? -x : x; }
 
@@ -202,8 +199,8 @@ long paper_split(const Condensed *q, const SplitRule *rule, double *u_D, double 
         base[k][0] += q->y0_X[k];
         for (int j = 0; j < N_D; j++) base[k][G(j)] += q->Y_X[N_D * k + j];
     }
-    double best = -1.0;                                               /* ancf.stopping.Stagnation */
-    long since = 0, it;
+    Stagnation stall = stagnation(rule->window, rule->factor);        /* ancf.stopping.Stagnation */
+    long it;
     *settled = 0;
     for (it = 1; it <= rule->max_iter; it++) {
         moment_series(q, Xp[2], Xp[3], m0, m1);
@@ -215,10 +212,7 @@ long paper_split(const Condensed *q, const SplitRule *rule, double *u_D, double 
             }
         }
         double change = relative_change(update, Xp);
-        if (change <= rule->tol) { *settled = 1; break; }
-        if (best < 0.0 || change < rule->factor * best) { if (best < 0.0 || change < best) best = change; since = 0; }
-        else since++;
-        if (since >= rule->window && change <= rule->stuck) { *settled = 1; break; }
+        if (change <= rule->tol || (stagnant(&stall, change) && change <= rule->stuck)) { *settled = 1; break; }
     }
     if (it > rule->max_iter) it = rule->max_iter;
     moment_series(q, Xp[2], Xp[3], m0, m1);                           /* f_R at the fixed point */
@@ -226,7 +220,7 @@ long paper_split(const Condensed *q, const SplitRule *rule, double *u_D, double 
      * f_D = -C_e^T lambda on e_D is C_e(x(0))_D^T (-lambda), and C = C(x(0)) + C_e dx */
     double x[N_LOCAL], C0[N_CONS], J[N_CONS][N_LOCAL], A[N_DELTA][N_DELTA], rhs[N_DELTA];
     for (int i = 0; i < N_LOCAL; i++) x[i] = q->x0[i];
-    for (int k = 0; k < N_X; k++) x[X_LOCAL[k]] += Xp[k][0];
+    for (int k = 0; k < N_X; k++) x[q->x_local[k]] += Xp[k][0];
     constraint_value(x, q->hinge_offset, q->pin_x, q->pin_y, C0);
     constraint_jacobian(x, &J[0][0]);
     for (int i = 0; i < N_D; i++) {                                   /* S u_D + T f_R - h - f_D */
@@ -237,15 +231,15 @@ long paper_split(const Condensed *q, const SplitRule *rule, double *u_D, double 
         for (int j = 0; j < N_DELTA; j++) {
             double s = 0.0;
             for (int k = 0; k < N_X; k++) s += T[k] * f[k][G(j)];
-            A[i][j] = (j < N_D ? q->S[N_D * i + j] : 0.0) + s + (j < N_D ? 0.0 : J[j - N_D][D_LOCAL[i]]);
+            A[i][j] = (j < N_D ? q->S[N_D * i + j] : 0.0) + s + (j < N_D ? 0.0 : J[j - N_D][q->d_local[i]]);
         }
     }
     for (int i = 0; i < N_CONS; i++) {                                /* C(x(0)) + C_e dx */
         rhs[N_D + i] = C0[i];
         for (int j = 0; j < N_DELTA; j++) {
             double s = 0.0;
-            for (int k = 0; k < N_X; k++) s += J[i][X_LOCAL[k]] * Xp[k][G(j)];
-            A[N_D + i][j] = (j < N_D ? J[i][D_LOCAL[j]] : 0.0) + s;
+            for (int k = 0; k < N_X; k++) s += J[i][q->x_local[k]] * Xp[k][G(j)];
+            A[N_D + i][j] = (j < N_D ? J[i][q->d_local[j]] : 0.0) + s;
         }
     }
     double row_scale[N_DELTA], col_scale[N_DELTA], d[N_DELTA];      /* equilibrated: forces and lengths mix */

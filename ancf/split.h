@@ -4,6 +4,7 @@
 typedef struct {                /* ancf/split.py Condensation: A (floating frame) split by eq. 40 */
     long n_rest;                /* e_R's size; its global indices, e_D's (7) and X's positions within e_R (4) */
     const long *rest, *dependent, *forced;
+    const long *d_local, *x_local;  /* e_D's (7) and X's (4) positions in the 12 local coordinates (ancf.split) */
     const double *A_DR;         /* 7 x n_rest */
     const double *Y;            /* -A_RR^{-1} A_RD, n_rest x 7 */
     const double *Z;            /* A_RR^{-1} E_X, n_rest x 4 */
@@ -20,6 +21,7 @@ typedef struct {                /* ancf/split.py Condensed, at one angle in the 
     const double *T;            /* 7 x 4 */
     const double *h;            /* 7 */
     double hinge_offset, moment, pin_x, pin_y;   /* the constraints at this angle (ancf/constraints.py) */
+    const long *d_local, *x_local;  /* as in Split */
 } Condensed;
 
 typedef struct {                /* eq. 56's parameter and when its fixed point stops (ancf/stopping.py) */

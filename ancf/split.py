@@ -33,8 +33,10 @@ from .assembly import BoomModel
 
 N_DEPENDENT = 7
 # positions in the 12 local coordinates [A1 r, A1 r_y, A2 r, A2 r_y] (ancf.constraints.local_dofs)
-D_LOCAL = np.array([0, 1, 2, 5, 6, 7, 8])          # N1 of eq. 40: A1 r1 r2 r3, A1 r_y3, A2 r1 r2 r3
-X_LOCAL = np.array([3, 4, 9, 10])                  # A1 r_y1 r_y2, A2 r_y1 r_y2: the forced part of N2
+D_LOCAL = np.array([0, 1, 2, 5, 6, 7, 8], dtype=np.int64)   # N1 of eq. 40: A1 r1 r2 r3, A1 r_y3, A2 r1 r2 r3
+X_LOCAL = np.array([3, 4, 9, 10], dtype=np.int64)            # A1 r_y1 r_y2, A2 r_y1 r_y2: the forced part of N2
+D_LOCAL.setflags(write=False)                                # ancf/split.c reads both through their addresses
+X_LOCAL.setflags(write=False)
 
 
 def check_p(p) -> float:
@@ -78,7 +80,7 @@ class Condensation:
         floats = [np.ascontiguousarray(x, dtype=float) for x in (A_DR, Y, Z, S, T)]
         (dependent, rest, forced), (A_DR, Y, Z, S, T) = ints, floats
         blocks = compiled.Split(rest.size, rest.ctypes.data, dependent.ctypes.data, forced.ctypes.data,
-                                *(x.ctypes.data for x in floats))
+                                D_LOCAL.ctypes.data, X_LOCAL.ctypes.data, *(x.ctypes.data for x in floats))
         return Condensation(n_dof, dependent, rest, rest_factor, A_DR, Y, Z, S, T, forced, blocks)
 
 
@@ -219,7 +221,7 @@ def paper_split(q: Condensed, p=0.0, tol=PAPER_SPLIT_TOL, max_iter=PAPER_SPLIT_M
     keep = [np.ascontiguousarray(a, dtype=float) for a in (q.x0, q.y0_X, q.Y_X, q.Z_X, q.S, q.T, q.h)]
     px, py = q.constraints.pin(q.phi)
     problem = compiled.Condensed(*(a.ctypes.data for a in keep), q.constraints.hinge_offset, q.constraints.moment,
-                                 float(px), float(py))
+                                 float(px), float(py), D_LOCAL.ctypes.data, X_LOCAL.ctypes.data)
     u_D, X, lam, f_R = np.empty(N_DEPENDENT), np.empty(4), np.empty(cons.N_CONSTRAINTS), np.empty(4)
     settled = np.zeros(1, dtype=np.int64)
     it = compiled.library().paper_split(ctypes.byref(problem), ctypes.byref(rule(p, tol, max_iter)), u_D.ctypes.data,
