@@ -48,11 +48,6 @@ class Band:
     def __abs__(self) -> "Band":
         return Band(np.abs(self.lower))
 
-    def __mul__(self, s: float) -> "Band":
-        return Band(self.lower * float(s))
-
-    __rmul__ = __mul__
-
     def __truediv__(self, s: float) -> "Band":
         return Band(self.lower / float(s))
 
@@ -62,9 +57,6 @@ class Band:
         lower[:self.kd + 1] += self.lower
         lower[:other.kd + 1] += other.lower
         return Band(lower)
-
-    def diagonal(self) -> np.ndarray:
-        return self.lower[0].copy()
 
     def entries(self, rows, cols) -> np.ndarray:
         """The dense block A[rows][:, cols]."""
@@ -127,14 +119,10 @@ def from_blocks(blocks, n_nodes: int, size: int) -> Band:
 
 
 def of(matrix) -> Band:
-    """The Band of a symmetric matrix, dense or scipy sparse (its lower triangle is read)."""
-    if hasattr(matrix, "tocoo"):
-        coo = matrix.tocoo()
-        rows, cols, values = coo.row, coo.col, coo.data
-    else:
-        matrix = np.asarray(matrix, dtype=float)
-        rows, cols = np.nonzero(matrix)
-        values = matrix[rows, cols]
+    """The Band of a dense symmetric matrix (its lower triangle is read)."""
+    matrix = np.asarray(matrix, dtype=float)
+    rows, cols = np.nonzero(matrix)
+    values = matrix[rows, cols]
     below = rows >= cols
     d, j = (rows - cols)[below], cols[below]
     lower = np.zeros((int(d.max(initial=0)) + 1, matrix.shape[0]))
@@ -144,14 +132,10 @@ def of(matrix) -> Band:
 
 def csr(matrix) -> tuple:
     """(indptr, indices, data) of a matrix's nonzeros by rows, each row's in ascending columns: a Band (both
-    triangles), a dense array or a scipy sparse matrix; int64 and float64, as ancf/newmark_loop.c reads them."""
+    triangles) or a dense array; int64 and float64, as ancf/newmark_loop.c reads them."""
     if isinstance(matrix, Band):
         rows, cols, values = matrix.coordinates()
         n_rows = matrix.n
-    elif hasattr(matrix, "tocoo"):
-        coo = matrix.tocsr().tocoo()          # summed duplicates, by rows and columns
-        keep = coo.data != 0.0
-        rows, cols, values, n_rows = coo.row[keep], coo.col[keep], coo.data[keep], matrix.shape[0]
     else:
         matrix = np.asarray(matrix, dtype=float)
         rows, cols = np.nonzero(matrix)
