@@ -156,6 +156,10 @@ class Cholesky:
                                       1 if x.ndim == 1 else x.shape[1], x.ctypes.data)
         return x
 
+    def sweeps(self) -> tuple:
+        """L as ancf/newmark_loop.c's cholesky_solve sweeps it: `strictly_lower`, `strictly_upper` and 1 / L_jj."""
+        return self.strictly_lower(), self.strictly_upper(), 1.0 / self.factor.lower[0]
+
     def strictly_lower(self) -> tuple:
         """L's nonzeros below the diagonal by rows, each row's in ascending columns (csr's triple)."""
         L = self.factor.lower

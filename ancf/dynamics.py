@@ -90,8 +90,7 @@ class Newmark:
         self.model, self.dt = model, float(dt)
         self.A = model.mass_band / (BETA * dt * dt) + model.stiffness
         self.cholesky = band.cholesky(self.A, "the Newmark step matrix M / (beta dt^2) + K (eq. 62)")
-        self.lower, self.upper = self.cholesky.strictly_lower(), self.cholesky.strictly_upper()
-        self.inv_diag = 1.0 / self.cholesky.factor.lower[0]          # L's diagonal
+        self.lower, self.upper, self.inv_diag = self.cholesky.sweeps()
         self.local = cons.local_dofs(model)
         E = np.zeros((model.n_dof, N_LOCAL))
         E[self.local, np.arange(N_LOCAL)] = 1.0
@@ -148,9 +147,8 @@ class _Loop:
             p = self.problem
             p.split, p.split_rule, p.split_blocks = 1, split.rule(split_p), c.blocks
             keep.append(c)                                   # the arrays behind c.blocks
-            p.rest_lower = _csr(c.rest_factor.strictly_lower(), keep)
-            p.rest_upper = _csr(c.rest_factor.strictly_upper(), keep)
-            p.rest_inv_diag = ptr(1.0 / c.rest_factor.factor.lower[0])
+            lower, upper, inv_diag = c.rest_factor.sweeps()
+            p.rest_lower, p.rest_upper, p.rest_inv_diag = _csr(lower, keep), _csr(upper, keep), ptr(inv_diag)
         self.keep, self.nm, self.exact, self.split_p = keep, nm, exact, split_p
         self.work = np.empty(6 * model.n_dof)
         self.fail = np.zeros(3)
