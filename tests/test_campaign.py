@@ -184,3 +184,73 @@ def test_the_runner_lists_ten_of_twelve_steps(tmp_path):
     assert len(slowest) == 10 and len(runner.computed) == 12
     assert min(s["seconds"] for s in slowest) >= max(s["seconds"] for s in runner.computed if s["step"] not in listed)
     assert 0 < sum(s["share"] for s in slowest) < 1
+
+
+
+SMALL_DYNAMIC = ANCF_ONLY + """
+[dynamic]
+node_counts = [4, 10]
+tip_masses = [0.0]
+profiles = ["smoothed"]
+dt = 2e-3
+t_end = 0.2
+"""
+
+
+def _failing_at(monkeypatch, name, nodes):
+    """ancf_cases.<name> raising a ConvergenceError for n_nodes == nodes, computing the others."""
+    from ancf.statics import ConvergenceError
+    from verify import ancf_cases
+    real = getattr(ancf_cases, name)
+
+    def failing(boom, n_nodes, *args, **kwargs):
+        if n_nodes == nodes:
+            raise ConvergenceError(f"N = {n_nodes}: Newton did not converge (a stand-in)")
+        return real(boom, n_nodes, *args, **kwargs)
+    monkeypatch.setattr(ancf_cases, name, failing)
+    return real
+
+
+def test_a_unit_that_fails_costs_only_its_study(tmp_path, monkeypatch):
+    """A dynamic run that cannot be computed: the static part is judged (here it fails: beam theory has no
+    own error), the dynamic part is named as incomplete in the verdict and the report."""
+    from verify import ancf_cases
+    from verify.verdict import headline
+    real = _failing_at(monkeypatch, "dynamic_run", 10)
+    c = _campaign(tmp_path, SMALL_DYNAMIC)
+    lines = []
+    results = run_campaign(c, cache=ResultCache(tmp_path / "cache"), progress=lines.append)
+    assert "dynamic" not in results and len(results["ancf"]) == 8          # the static part is all there
+    [failed] = results["incomplete"]
+    assert failed["study"] == "dynamics" and "N= 10" in failed["unit"] and "stand-in" in failed["error"]
+    verdict = evaluate(results)
+    assert verdict["dynamic"] is None and verdict["static"]["failing"]
+    assert verdict["outcome"] == "FAIL" and not verdict["passed"]      # a failed criterion is a finding
+    assert any(v.startswith("dynamics: ") and "stand-in" in v for v in verdict["incomplete"])
+    assert headline(verdict).endswith("; 1 study incomplete (dynamics)")
+    assert any("FAILED" in line and "stand-in" in line for line in lines)
+    out = write_report(results, verdict, tmp_path / "report")
+    html = (out / "index.html").read_text()
+    assert "Incomplete: what could not be computed" in html and "stand-in" in html
+    assert "Dynamics: the luffing motion" not in html and "Acceptance at N = 10" in html
+    # the unit that failed is computed on a rerun; the 8 static and 1 dynamic units that finished are reused
+    monkeypatch.setattr(ancf_cases, "dynamic_run", real)
+    again = run_campaign(c, cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
+    assert not again["incomplete"] and again["run"]["reused"] == 9
+
+
+def test_incomplete_is_its_own_outcome_and_exit_status(tmp_path, monkeypatch, capsys):
+    """A static ANCF case that cannot be computed: the static and element parts are left out, nothing
+    judged fails, so the outcome is INCOMPLETE with exit status 4 and a report naming the unit."""
+    from verify.__main__ import main
+    _failing_at(monkeypatch, "static_case", 10)
+    (tmp_path / "c.toml").write_text(SMALL_DYNAMIC)
+    status = main(["campaign", str(tmp_path / "c.toml"), "--out", str(tmp_path / "report"),
+                   "--cache", str(tmp_path / "cache")])
+    out = capsys.readouterr().out
+    assert status == 4, out
+    assert "INCOMPLETE static: ANCF N= 10 phi= 0.0 deg m=0 kg paper could not be computed" in out
+    assert out.rstrip().splitlines()[-1].startswith("INCOMPLETE: 1 study not computed (static)")
+    data = json.loads((tmp_path / "report" / "results.json").read_text())
+    assert data["verdict"]["outcome"] == "INCOMPLETE" and data["verdict"]["static"] is None
+    assert main(["report", str(tmp_path / "report" / "results.json")]) == 4     # judged again, the same

@@ -11,7 +11,8 @@
 
 Exit status: 0 pass (or done), 1 the verdict or the baseline failed (or a stored verdict is not the one
 its results give), 2 bad input, 3 the file system refused (a path that cannot be read or written, a full
-disk: the message names the path), 130 interrupted.
+disk: the message names the path), 4 incomplete (a unit of work could not be computed: the report says
+which and why, and judges the rest), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -50,6 +51,8 @@ def _print_verdict(verdict: dict) -> None:
         print(f"warning: {line}")
     for line in verdict["failing"]:
         print(f"FAIL {line}")
+    for line in verdict.get("incomplete") or []:
+        print(f"INCOMPLETE {line}")
     print(headline(verdict))
 
 
@@ -58,7 +61,7 @@ def cmd_campaign(args) -> int:
     from .campaign import DEFAULT_CAMPAIGN, load_campaign, run_campaign
     from .report import check_report_folder, write_report
     from .solid_process import compiler_log
-    from .verdict import evaluate
+    from .verdict import EXIT_STATUS, evaluate
     args.file, args.cache = args.file or DEFAULT_CAMPAIGN, args.cache or CACHE_DIR
     compiler_log(args.verbose)
     campaign = load_campaign(args.file, quick=args.quick)
@@ -83,11 +86,12 @@ def cmd_campaign(args) -> int:
         for s in slowest:
             print(f"  [{s['step']:3d}] {s['seconds']:7.1f} s {100 * s['share']:5.1f} %  {s['label']}")
     _print_verdict(verdict)
-    return 0 if verdict["passed"] else 1
+    return EXIT_STATUS[verdict["outcome"]]
 
 
 def cmd_report(args) -> int:
     from .report import VerdictMismatch, check_report_folder, load_results, write_report
+    from .verdict import EXIT_STATUS
     out = check_report_folder(args.out or args.results.resolve().parent)
     try:
         results, verdict = load_results(args.results)
@@ -101,7 +105,7 @@ def cmd_report(args) -> int:
                          "rerun the campaign with this version to write them again") from None
     print(f"Report: {out / 'index.html'} (rebuilt from {args.results}; the verdict as stored)")
     _print_verdict(verdict)
-    return 0 if verdict["passed"] else 1
+    return EXIT_STATUS[verdict["outcome"]]
 
 
 def parse_angles(words) -> tuple:

@@ -19,6 +19,7 @@ from .cache import ResultCache
 from .config import merge_keys, read_campaign_file
 from .provenance import provenance
 from .runner import Runner
+from .solid_process import UnitFailed
 from .studies import STUDIES
 
 DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaigns" / "paper.toml"
@@ -73,10 +74,22 @@ def load_campaign(path, quick: bool = False) -> Campaign:
     return Campaign(fields)
 
 
-def _run_studies(studies, c: Campaign, runner) -> dict:
+def study_name(study) -> str:
+    """A study's name in the verdict and the report: its module's (verify/studies/NAME.py)."""
+    return study.__name__.rsplit(".", 1)[-1]
+
+
+def _run_studies(studies, c: Campaign, runner, failed: list) -> dict:
+    """The studies' parts of the results; a study one of whose units could not be computed (UnitFailed)
+    leaves no part and a line in `failed` (its name, the unit, why), and the others go on."""
     parts: dict = {}
     for study in studies:
-        parts |= study.run(c, runner)
+        try:
+            parts |= study.run(c, runner)
+        except UnitFailed as err:
+            failed.append({"study": study_name(study), "unit": err.label, "kind": err.kind, "error": err.message})
+            runner.progress(f"      study {study_name(study)} is incomplete: {err.label} could not be computed; "
+                            "the campaign goes on without it")
     return parts
 
 
@@ -87,15 +100,17 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
     a thread beside the others (the ANCF runs, the 3D picture, the dynamics with its own modal solid)."""
     runner = Runner(cache or ResultCache(), force, progress)
     started = time.time()
+    failed: list = []
     try:
         with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool, solid_process.stop_all_on_error():
-            solid_side = pool.submit(_run_studies, [s for s in STUDIES if s.SIDE == "solid"], c, runner)
-            parts = _run_studies([s for s in STUDIES if s.SIDE == "ancf"], c, runner)
+            solid_side = pool.submit(_run_studies, [s for s in STUDIES if s.SIDE == "solid"], c, runner, failed)
+            parts = _run_studies([s for s in STUDIES if s.SIDE == "ancf"], c, runner, failed)
             parts |= solid_side.result()
     finally:
         solid_process.STOPPING.clear()          # every thread has ended: a later campaign may run
     results = {"campaign": {k: v for k, v in c.as_dict().items() if k not in ("boom", "dynamic")}
                | {"boom": boom_record(c.boom)}, **parts,
+               "incomplete": sorted(failed, key=lambda f: [study_name(s) for s in STUDIES].index(f["study"])),
                "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
                        "reused": runner.reused, "peak_memory_bytes": _peak_memory(),
                        "slowest_steps": runner.slowest(10)}}

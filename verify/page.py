@@ -206,7 +206,7 @@ STYLE = ("body{font-family:sans-serif;max-width:%dpx;margin:1.5em auto;padding:0
          "table{border-collapse:collapse;font-size:13px;margin:1em 0}td,th{border:1px solid #bbb;"
          "padding:3px 7px;text-align:right}th{background:#eee}.fail{background:#fbb;font-weight:bold}"
          ".verdict{padding:.6em 1em;font-size:1.2em;border-radius:6px}"
-         ".pass{background:#d8f5d0}.failv{background:#f8d0d0}"
+         ".pass{background:#d8f5d0}.failv{background:#f8d0d0}.incompletev{background:#fbe8b0}"
          "figure{display:inline-block;vertical-align:top;margin:.5em 0 1em 0;max-width:100%%}"
          "figure.half{margin-right:1em}figure img{display:block;max-width:100%%;height:auto}"
          "figcaption{font-size:14px;max-width:%dpx;margin-top:.3em}"

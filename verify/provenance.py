@@ -26,7 +26,7 @@ def _git() -> str:
 
 
 def _solid_records(results: dict) -> list[dict]:
-    records = list(results["solid_levels"].values()) + [results.get("support_check") or {},
+    records = list((results.get("solid_levels") or {}).values()) + [results.get("support_check") or {},
                                                         results.get("wall_check") or {}]
     dyn = results.get("dynamic") or {}
     records += list(dyn.get("modal", {}).values())
@@ -48,13 +48,13 @@ def provenance(results: dict) -> dict:
     out = {
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "git_commit": _git(),
-        "code_hash": results["code"],
+        "code_hash": results.get("code") or {},      # the static study's (absent when it is incomplete)
         "python": platform.python_version(),
         "versions": library_versions() | {"matplotlib": plotting},
         "imported_by_solid_processes": {k: ", ".join(sorted(v)) for k, v in sorted(imported.items())},
         "meshes": {lv: {"cells": rec["cells"], "file": rec["mesh"], "dofs": rec["dofs"],
                         "ranks": rec["ranks"], "seconds": rec["seconds"]}
-                   for lv, rec in results["solid_levels"].items()},
+                   for lv, rec in (results.get("solid_levels") or {}).items()},
         "solver": {"ancf": f"judged: {c['method']}; Newton on (e, lambda), tolerance 1e-14 relative; the paper's "
                    f"split iteration p = {c['p']}",
                    "solid": f"Q2 Lagrange, small strain, MUMPS {_NAMES.get(FACTORIZATION, FACTORIZATION)} "

@@ -124,6 +124,7 @@ def _verdict_difference(kept: dict, verdict: dict) -> str | None:
     return "its overall verdict or notes differ from those its results give"
 
 
+VERDICT_CLASS = {"PASS": "pass", "FAIL": "failv", "INCOMPLETE": "incompletev"}     # the verdict line's style
 REPORT_MARKER = "results.json"      # what makes a folder a report's (check_report_folder)
 
 
@@ -155,12 +156,15 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     files; return the directory. verdict: verify.verdict.evaluate(results), computed once by the caller
     and stored here as it is."""
     from .studies import STUDIES
-    from .verdict import headline
+    from .verdict import blocked, headline
     c = results["campaign"]
     final = Path(out_dir or REPORTS / c["name"])
     title_line = headline(verdict)
+    left_out = blocked(results)
     with atomic_directory(final) as out:           # the report is moved into place whole (problem/files.py)
-        sections = [s for s in (study.section(results, verdict, out) for study in STUDIES) if s]
+        sections = [s for s in [incomplete_section(results, left_out)]
+                    + [study.section(results, verdict, out) for study in STUDIES
+                       if study.__name__.rsplit(".", 1)[-1] not in left_out] if s]
         figures = [f for s in sections for f in s.figures]
         facts = [f for s in sections for f in s.facts] + verdict["notes"]
         if verdict["small_deformation"]:
@@ -169,6 +173,7 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
                          + ("; ..." if len(verdict["small_deformation"]) > 5 else ""))
         if not verdict["passed"]:
             facts += [f"FAIL {f}" for f in verdict["failing"]]
+            facts += [f"INCOMPLETE {f}" for f in verdict.get("incomplete") or []]
         prov = results["provenance"]
         md = [f"# {c['title']}", "", f"**{title_line}**", ""] + [f"- {f}" for f in facts] + [""]
         for s in sections:
@@ -183,18 +188,38 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
         write_json_atomic(out / "results.json", {**skeleton, "archive": {"file": stored.ARCHIVE,
                                                                          "sha256": stored.digest(blob)}})
         write_text_atomic(out / "summary.md", "\n".join(md))
-        write_text_atomic(out / "index.html", _html(c["title"], title_line, verdict["passed"], facts,
+        write_text_atomic(out / "index.html", _html(c["title"], title_line, verdict["outcome"], facts,
                                                    [s.html for s in sections], prov))
     return final
 
 
-def _html(title: str, verdict_line: str, passed: bool, facts, bodies, prov) -> str:
+def incomplete_section(results: dict, left_out: dict):
+    """The units of work that could not be computed and the studies left out for them (verify/verdict.py
+    blocked), first in the report; None when everything was computed."""
+    from .page import Section, md_section_html
+    if not left_out:
+        return None
+    failed = results.get("incomplete") or []
+    md = ["## Incomplete: what could not be computed", "",
+          "These units of work failed; every other result of the campaign is in this report. The studies "
+          "below are not judged and their sections are left out, so the verdict is not PASS. Rerun after "
+          "the cause is removed: every finished unit is cached.", "",
+          "| study | unit of work | what went wrong |", "|---|---|---|"]
+    md += [f"| {f['study']} | {f['unit']} | {f['error'].replace('|', '/')} |" for f in failed]
+    others = [(name, why) for name, why in left_out.items() if name not in {f["study"] for f in failed}]
+    if others:
+        md += ["", "Left out as well, for they use those results:", "", "| study | why |", "|---|---|"]
+        md += [f"| {name} | {why} |" for name, why in others]
+    return Section(markdown=md, html=md_section_html(md))
+
+
+def _html(title: str, verdict_line: str, outcome: str, facts, bodies, prov) -> str:
     """The page: title, verdict, facts, the contents, each section, the provenance."""
     body, toc = with_anchors("".join(bodies) + "<h2>Provenance</h2><pre>"
                              + html.escape(json.dumps(prov, indent=1, sort_keys=True)) + "</pre>")
     return "".join([
         f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
         f"<style>{STYLE}</style></head><body><h1>{html.escape(title)}</h1>",
-        f"<p class='verdict {'pass' if passed else 'failv'}'>{html.escape(verdict_line)}</p><ul>"
+        f"<p class='verdict {VERDICT_CLASS[outcome]}'>{html.escape(verdict_line)}</p><ul>"
         + "".join(f"<li>{html.escape(f)}</li>" for f in facts) + "</ul>",
         toc_html(toc), body, "</body></html>"])

@@ -3,6 +3,11 @@
 A unit is (label, kind, inputs, code, compute): its key is a hash of kind, inputs and the digest of the
 code behind it (verify/cache.py); a cached record is reused, a missing or damaged one computed under
 the key's lock (another campaign on the same cache may be computing it) and stored atomically.
+
+A unit whose computation raises (a solver that does not converge, a solid job that fails, a bug) is
+not stored: the runner raises UnitFailed naming it, and the campaign goes on without the study that
+needed it (verify/campaign.py). An interrupt (Ctrl-C, the campaign stopping) and the file system's
+refusals (OSError: exit 3) are not a unit's failure and end the campaign as before.
 """
 from __future__ import annotations
 
@@ -11,6 +16,7 @@ import time
 from pathlib import Path
 
 from . import solid_process
+from .solid_process import UnitFailed
 from .cache import ResultCache, case_key, library_versions
 from .progress import Progress, Timings
 
@@ -59,6 +65,16 @@ class Runner:
         token = self.tracker.start(label, kind)
         try:
             record = compute()
+        except (UnitFailed, OSError, solid_process.Stopped):
+            self.tracker.finish(token, record_time=False)
+            raise
+        except Exception as err:
+            self.tracker.finish(token, record_time=False)
+            message = str(err) or type(err).__name__
+            if not isinstance(err, (ValueError, RuntimeError, ArithmeticError)):
+                message = f"{type(err).__name__}: {message}"      # what a bug or the machine raised
+            self.progress(f"      [{step:3d}] FAILED: {message}")
+            raise UnitFailed(label, kind, message) from None
         except BaseException:
             self.tracker.finish(token, record_time=False)
             raise

@@ -69,6 +69,16 @@ class SolidFailed(RuntimeError):
     """A solid job refused its input or ended with an error: its message names the job and its last lines."""
 
 
+class UnitFailed(Exception):
+    """A unit of work of a campaign could not be computed (verify/runner.py): it costs only itself and the
+    parts of the verdict that need it, which are then INCOMPLETE (verify/verdict.py). label and kind name the
+    unit, message says why."""
+
+    def __init__(self, label: str, kind: str, message: str):
+        super().__init__(f"{label}: {message}")
+        self.label, self.kind, self.message = label, kind, message
+
+
 def check_not_stopping() -> None:
     if STOPPING.is_set():
         raise Stopped("the campaign is stopping")
@@ -93,9 +103,12 @@ def stop_all(grace: float = 1.0) -> None:
 @contextlib.contextmanager
 def stop_all_on_error():
     """Around work that runs threads beside it: any exception, Ctrl-C above all, stops every thread's
-    next step and every child (stop_all) before the threads are waited for."""
+    next step and every child (stop_all) before the threads are waited for; but a unit that could not be
+    computed (UnitFailed) costs only itself: the others go on."""
     try:
         yield
+    except UnitFailed:
+        raise
     except BaseException:
         stop_all()
         raise

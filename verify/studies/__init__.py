@@ -10,7 +10,10 @@
     headline(part) -> str                       its words in the verdict's one line
     section(results, verdict, out) -> Section   its part of the report (verify/page.py), files into out
 
-and SIDE: "solid" (its units run one after another in the solid's thread) or "ancf" (beside it).
+and SIDE: "solid" (its units run one after another in the solid's thread) or "ancf" (beside it), and
+USES: the other studies whose results its judge and section read. A study one of whose units could not
+be computed leaves no results (verify/campaign.py); it, and every study that USES it, is then left out
+of the verdict and the report, which say so (INCOMPLETE: verify/verdict.py).
 STUDIES is the one list: the order in which they are read, judged and written up. The element
 formulations are a dimension of the static and dynamics studies (each runs every element);
 `elements` compares them and judges the element row.

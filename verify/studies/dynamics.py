@@ -64,6 +64,7 @@ class DynamicCampaign:
 
 KEY = "dynamic"         # its part of the verdict: the dynamic gate row
 SIDE = "ancf"           # its ANCF runs here, its modal solid in a thread of its own beside them
+USES = ()   # the other studies whose results its judge and section need
 
 
 DYNAMIC_KEYS = ("node_counts", "tip_masses", "profiles", "dt", "t_end", "compared_nodes", "levels", "modes",

@@ -23,6 +23,7 @@ from ..rule import bounded, checks
 
 KEY = "element"         # its part of the verdict: the element row
 SIDE = "ancf"           # nothing of its own to run (the static and dynamics studies run every element)
+USES = ("static", "dynamics")   # the studies whose results it reads: its rows compare the static and dynamic results
 
 
 # --- Settings --------------------------------------------------------------------------------------

@@ -64,6 +64,7 @@ def ancf_static_lines(boom: Boom, cases, n_nodes: int, element: str = "paper") -
 
 
 SIDE = "solid"          # its solid unit runs in the solid's thread
+USES = ("static",)   # the studies whose results it reads: its files are the static solid's fields
 
 
 KEYS = {"campaign": ("paraview",), "quick": ("paraview",)}

@@ -37,6 +37,7 @@ def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float
 
 
 SIDE = "ancf"           # beside the solid's thread (its own solid solve is one small level)
+USES = ()   # the other studies whose results its judge and section need
 
 
 KEYS: dict = {}          # no settings of its own

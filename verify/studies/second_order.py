@@ -68,6 +68,7 @@ def solid_level(boom, level: str, angles, masses, ranks: int, check: bool, progr
 
 KEY = "second_order"    # its part of the verdict: the second gate row
 SIDE = "solid"          # its units run in the solid's thread (the nonlinear solid is most of it)
+USES = ()   # the other studies whose results its judge and section need
 
 
 KEYS = {"static": ("second_order",), "reference": ("nonlinear_levels", "nonlinear_level"),

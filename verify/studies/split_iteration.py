@@ -136,6 +136,7 @@ def dynamic_run(boom, n_nodes, profile, tip_mass, dt, t_end, p=0.0) -> dict:
 
 
 SIDE = "ancf"           # its units run beside the solid's thread
+USES = ()   # the other studies whose results its judge and section need
 
 
 SPLIT_STUDY_KEYS = ("p_values", "node_counts", "dynamic_nodes", "dynamic_t_end", "dynamic_dt", "dynamic_profiles",

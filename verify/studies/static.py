@@ -33,6 +33,7 @@ from ..rule import bounded, failure, pct
 
 KEY = "static"          # its part of the verdict
 SIDE = "solid"          # its units run one after another beside the ANCF-side studies
+USES = ()   # the other studies whose results its judge and section need
 
 # The keys it reads, by table (the campaign file's schema is the union of every study's KEYS).
 KEYS = {"campaign": ("name", "title"), "boom": None,         # problem.boom.boom_from_dict knows its fields
