@@ -27,6 +27,7 @@ the only nonlinearities are the constraints and the moment of eq. 29.
 """
 from __future__ import annotations
 
+import math
 import threading
 import time
 from dataclasses import dataclass
@@ -368,6 +369,24 @@ def axial_load_ratio(boom, phi: float) -> float:
     axial = boom.gravity * max(np.sin(phi), 0.0)
     return float(axial * (boom.tip_mass / (np.pi ** 2 * EI / (4 * c * c))
                           + boom.density * boom.area * c / (7.837 * EI / (c * c))))
+
+
+# Far beyond the small-deformation model: where the same two estimates of its error (below) reach 100 %
+# instead of TARGET_ERROR. A campaign refuses such a boom before any work (verify/campaign.py check_range).
+REFUSED_ERROR = 1.0
+
+
+def linear_error_estimate(boom, phi: float, w: float) -> tuple[float, str]:
+    """(estimate, what) of the small-deformation model's relative error at a tip deflection w (from any
+    linear model: beam theory before any work) at angle phi: the larger of the tip section's rotation
+    (TIP_SLOPE_PER_W_OVER_L |w| / L)^2 / 2 and the axial load's n / (1 - n) (`axial_load_ratio`; infinite
+    at or past buckling), the measures of `small_deformation_warning`; `what` names the figure."""
+    ratio, n = abs(w) / boom.length, axial_load_ratio(boom, phi)
+    rotation = TIP_SLOPE_PER_W_OVER_L * ratio
+    by_rotation = rotation ** 2 / 2
+    by_axial = n / (1.0 - n) if n < 1.0 else math.inf
+    figures = f"|w| / L = {ratio:.3g}, tip rotation about {rotation:.3g} rad, axial load {n:.3g} of buckling"
+    return max(by_rotation, by_axial), figures
 
 
 def small_deformation_warning(model: BoomModel, e: np.ndarray, phi: float) -> str | None:

@@ -3,6 +3,8 @@
     boomcheck campaign [FILE] [--quick] [--force] [--out DIR] [--cache DIR] [--verbose]
                                                      the campaign and its report
     boomcheck report RESULTS_JSON [--out DIR]        rebuild a report from its results.json (no dolfinx)
+    boomcheck family [FILE] [--quick] [--only NAME ...] [--ci] [--out DIR] [--cache DIR]
+                                                     the family of booms' campaigns and their summary page
     boomcheck table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--element NAME] [--angles DEG ...]
                     [--compare] [--second-order]
                                               the ANCF static table (mm) by one method (--compare: all three)
@@ -67,6 +69,8 @@ def cmd_campaign(args) -> int:
     campaign = load_campaign(args.file, quick=args.quick)
     out = check_report_folder(args.out or REPORTS / campaign.name)      # before the first step
     print(f"Campaign {campaign.name}: {campaign.title}")
+    for note in campaign.range_notes:                 # before any work (verify/campaign.py check_range)
+        print(f"warning: {note}")
     t0 = time.perf_counter()
     try:
         results = run_campaign(campaign, force=args.force, progress=lambda s: print(s, flush=True),
@@ -87,6 +91,28 @@ def cmd_campaign(args) -> int:
             print(f"  [{s['step']:3d}] {s['seconds']:7.1f} s {100 * s['share']:5.1f} %  {s['label']}")
     _print_verdict(verdict)
     return EXIT_STATUS[verdict["outcome"]]
+
+
+def cmd_family(args) -> int:
+    from .cache import CACHE_DIR, ResultCache
+    from .family import FAMILY, exit_status, load_family, run_family
+    family = load_family(args.file or FAMILY)
+    names = list(args.only or (family["ci"] if args.ci else family["members"]))
+    unknown = [n for n in names if n not in family["members"]]
+    if unknown:
+        raise ValueError(f"--only {unknown[0]}: no such member; the family has {', '.join(family['members'])}")
+    out = args.out or REPORTS / family["name"]
+    print(f"Family {family['name']}: {len(names)} of {len(family['members'])} members{' (--quick)' if args.quick else ''}")
+    t0 = time.perf_counter()
+    try:
+        rows = run_family(family, names, args.quick, out, ResultCache(args.cache or CACHE_DIR), args.force,
+                          progress=lambda s: print(s, flush=True))
+    except KeyboardInterrupt:
+        raise KeyboardInterrupt(f"every step that finished is kept in {args.cache or CACHE_DIR}; rerun to resume") from None
+    print(f"\nFamily summary: {out / 'index.html'}; wall time {time.perf_counter() - t0:.0f} s")
+    for r in rows:
+        print(f"  {r['name']:16s} {r['outcome']}" + (f": {r['error']}" if r.get("error") else ""))
+    return exit_status(rows)
 
 
 def cmd_report(args) -> int:
@@ -261,6 +287,17 @@ def main(argv=None) -> int:
     p.add_argument("--cache", type=Path, default=None,
                    help="results cache folder (default reports/cache; campaigns may share one, also at once)")
     p.set_defaults(run=cmd_campaign)
+    p = sub.add_parser("family", help="run the family of booms' campaigns and write one summary page",
+                       description="Run the campaign of every member of a family file (verify/campaigns/family.toml) "
+                       "and write the summary page; exit 1 when a member fails, 4 when one is incomplete or refused.")
+    p.add_argument("file", nargs="?", default=None, type=Path, help="family file (default verify/campaigns/family.toml)")
+    p.add_argument("--only", nargs="+", metavar="NAME", help="only these members")
+    p.add_argument("--ci", action="store_true", help="only the members of [family] ci (what CI runs, with --quick)")
+    p.add_argument("--quick", action="store_true", help="each member's [quick] subset")
+    p.add_argument("--force", action="store_true", help="recompute everything, ignoring the cache")
+    p.add_argument("--out", type=Path, default=None, help="summary directory (default reports/<family name>)")
+    p.add_argument("--cache", type=Path, default=None, help="results cache folder (default reports/cache)")
+    p.set_defaults(run=cmd_family)
     p = sub.add_parser("report", help="rebuild a report from its results.json (needs no dolfinx)",
                        description="Rebuild index.html, summary.md, cases.csv and the figures from a stored "
                        "results.json, with the verdict as it was computed; exit 1 when that verdict failed.")

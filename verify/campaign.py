@@ -16,7 +16,7 @@ from . import solid_process
 from problem.boom import boom_record
 
 from .cache import ResultCache
-from .config import merge_keys, read_campaign_file
+from .config import CampaignError, check_schema, merge_keys, read_campaign_file
 from .provenance import provenance
 from .runner import Runner
 from .solid_process import UnitFailed
@@ -65,13 +65,55 @@ class Campaign:
 
 def load_campaign(path, quick: bool = False) -> Campaign:
     """Read and check a campaign file, each study its own tables (verify/studies/); with quick=True its
-    [quick] table overrides the rest."""
+    [quick] table overrides the rest. A boom whose loads lie far beyond the models' range is refused here,
+    before any work (check_range)."""
     path = Path(path)
-    data = read_campaign_file(path, SCHEMA)
+    return campaign_from_data(read_campaign_file(path, SCHEMA), str(path), quick)
+
+
+def campaign_from_data(data: dict, source: str, quick: bool = False) -> Campaign:
+    """A campaign from a campaign file's tables (checked against SCHEMA here too); source names them in
+    messages (a file, or a member of verify/campaigns/family.toml)."""
+    check_schema(data, source, SCHEMA)
     fields: dict = {}
     for study in STUDIES:
-        fields |= study.load(data, str(path), quick, fields)
-    return Campaign(fields)
+        fields |= study.load(data, source, quick, fields)
+    return Campaign(fields | {"range_notes": check_range(fields, source)})
+
+
+def check_range(fields: dict, source: str) -> list[str]:
+    """Where the campaign's cases lie against the range of the small-deformation models (the paper's ANCF
+    and the linear solid), estimated before any work from Euler-Bernoulli's tip deflection
+    (reference/beam_theory.py) by ancf.statics.linear_error_estimate: CampaignError when a case lies far
+    beyond it (the estimate reaches REFUSED_ERROR: no linear answer there is a prediction, and the nonlinear
+    solid may find no equilibrium), else the notes of the cases past TARGET_ERROR (the report shows them)."""
+    import math
+    from ancf.statics import REFUSED_ERROR, TARGET_ERROR, linear_error_estimate
+    from reference.beam_theory import tip_deflection
+    from problem.luffing import PROFILES
+    boom, dyn = fields["boom"], fields.get("dynamic")
+    cases = {(a, m) for a in fields["angles_deg"] for m in fields["tip_masses"]}
+    if dyn:
+        top = max(math.degrees(PROFILES[p](dyn.t_end * k / 100)[0]) for p in dyn.profiles for k in range(101))
+        cases |= {(a, m) for a in (0.0, top) for m in dyn.tip_masses}
+    notes, worst = [], (0.0, None)
+    for a, m in sorted(cases):
+        phi = math.radians(a)
+        w = tip_deflection(boom.with_(tip_mass=m), phi)
+        estimate, figures = linear_error_estimate(boom.with_(tip_mass=m), phi, w)
+        if estimate > worst[0]:
+            worst = (estimate, f"phi = {a:g} deg, tip mass {m:g} kg: {figures}")
+        if estimate > TARGET_ERROR:
+            notes.append(f"phi = {a:g} deg, tip mass {m:g} kg: beam theory's w = {w:.4g} m ({figures}) puts the "
+                         f"small-deformation models' error at about {100 * min(estimate, 9.99):.0f} %, beyond the "
+                         f"{100 * TARGET_ERROR:g} % of their range")
+    if worst[0] >= REFUSED_ERROR:
+        raise CampaignError(
+            f"{source}: the boom and its loads lie far beyond the range of the models ({worst[1]}; beam theory, "
+            f"before any work): the small-deformation models' error would be {100 * REFUSED_ERROR:g} % or more, "
+            "and the nonlinear solid may find no equilibrium. Lower the tip masses or the angles, or stiffen "
+            "the boom ([boom] height, width, walls)")
+    return notes
 
 
 def study_name(study) -> str:

@@ -166,7 +166,8 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
                     + [study.section(results, verdict, out) for study in STUDIES
                        if study.__name__.rsplit(".", 1)[-1] not in left_out] if s]
         figures = [f for s in sections for f in s.figures]
-        facts = [f for s in sections for f in s.facts] + verdict["notes"]
+        facts = ([f"Beyond the range of the small-deformation models, as estimated before the run: {n}"
+                  for n in c.get("range_notes", [])] + [f for s in sections for f in s.facts] + verdict["notes"])
         if verdict["small_deformation"]:
             facts.append(f"Beyond the small-deformation assumption ({len(verdict['small_deformation'])} cases): "
                          + "; ".join(verdict["small_deformation"][:5])

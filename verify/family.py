@@ -1,0 +1,219 @@
+"""The family of booms: one campaign per member of verify/campaigns/family.toml, and one summary page.
+
+`load_family(path)` reads the table: [family] (name, title, ci: the members CI runs), [template] (the
+tables every member's campaign starts from) and each [[member]] (name, title, and the campaign tables it
+gives over the template's, key by key). `run_family` runs the chosen members' campaigns one after another,
+each into its own report folder (<out>/<name>/) on one results cache, and writes the summary
+(<out>/index.html, summary.md, family.json): per member its proportions, each gate row's worst error
+bound against its tolerance and its verdict, the references' own errors, wall time and peak memory.
+
+A member is a unit of the family as a unit of work is of a campaign: one that is refused (its loads far
+beyond the models' range) or whose campaign cannot finish costs only itself; its row says why.
+"""
+from __future__ import annotations
+
+import html
+import re
+import time
+from pathlib import Path
+
+from problem.boom import ProblemError, read_toml
+from problem.files import write_json_atomic, write_text_atomic
+
+from .config import CampaignError, slug, text
+from .page import STYLE
+
+FAMILY = Path(__file__).resolve().parent / "campaigns" / "family.toml"
+FAMILY_KEYS = ("name", "title", "ci")
+MEMBER_KEYS = ("name", "title")                 # and the campaign tables it gives over the template's
+TEMPLATE_TABLES = ("static", "reference", "acceptance", "dynamic", "quick", "split_study")
+MAX_MEMBERS = 64
+
+
+def load_family(path=FAMILY) -> dict:
+    """{name, title, ci, members: {name: campaign tables}} of a family file, every member's campaign
+    checked (verify.campaign.campaign_from_data) before any work; CampaignError naming file, member and key."""
+    from .campaign import campaign_from_data
+    src = str(path)
+    try:
+        data = read_toml(path, "family file")
+    except ProblemError as err:
+        raise CampaignError(str(err)) from None
+    unknown = set(data) - {"family", "template", "member"}
+    if unknown:
+        raise CampaignError(f"{src}: unknown table [{sorted(unknown)[0]}]; a family file has [family], [template] "
+                            "and [[member]]")
+    head, template, members = data.get("family", {}), data.get("template", {}), data.get("member", [])
+    if not isinstance(head, dict) or not isinstance(template, dict) or not isinstance(members, list):
+        raise CampaignError(f"{src}: [family] and [template] are tables, [[member]] an array of tables")
+    for key in head:
+        if key not in FAMILY_KEYS:
+            raise CampaignError(f"{src}: unknown key {key!r} in [family]; it takes {', '.join(FAMILY_KEYS)}")
+    for table in template:
+        if table not in TEMPLATE_TABLES:
+            raise CampaignError(f"{src}: unknown table [template.{table}]; the template takes "
+                                f"{', '.join(TEMPLATE_TABLES)} (a member gives its own [boom] and name)")
+    if not 1 <= len(members) <= MAX_MEMBERS:
+        raise CampaignError(f"{src}: a family has 1 to {MAX_MEMBERS} [[member]] tables, got {len(members)}")
+    out = {}
+    for i, member in enumerate(members):
+        where = f"{src}: [[member]] {i + 1}"
+        if not isinstance(member, dict):
+            raise CampaignError(f"{where} must be a table")
+        name = slug(member.get("name"), where, "name")
+        if name in out:
+            raise CampaignError(f"{where}: the name {name!r} is given twice")
+        where = f"{src}: member {name!r}"
+        tables = {"campaign": {"name": name, "title": text(member.get("title", name), where, "title")}}
+        for table, value in template.items():
+            tables[table] = dict(value)
+        for table, value in member.items():
+            if table in MEMBER_KEYS:
+                continue
+            if not isinstance(value, dict):
+                raise CampaignError(f"{where}: {table} must be a table of the campaign's [{table}] keys, got {value!r}")
+            tables[table] = tables.get(table, {}) | value
+        campaign_from_data(tables, where)             # every member checked before any work
+        out[name] = tables
+    ci = head.get("ci", [])
+    if not isinstance(ci, list) or any(n not in out for n in ci):
+        raise CampaignError(f"{src}: [family] ci must list members' names, got {ci!r}")
+    return {"name": slug(head.get("name", "family"), src), "title": text(head.get("title", "A family of booms"),
+                                                                          src, "[family] title"),
+            "ci": list(ci), "members": out, "source": src}
+
+
+def proportions(boom) -> dict:
+    """What puts a boom in the family: L/h, the section, the walls' h/t, the pin's share of L, its mass."""
+    walls = (boom.height / boom.flange_thickness, boom.width / boom.web_thickness) if boom.section == "box" else None
+    return {"L_over_h": boom.length / boom.height, "section": boom.section,
+            "h_over_t": max(walls) if walls else None, "pin_over_L": boom.pin_distance / boom.length,
+            "boom_mass": boom.density * boom.area * boom.length}
+
+
+def member_row(name: str, campaign, results: dict | None, verdict: dict | None, seconds: float,
+               error: str | None = None) -> dict:
+    """One member's line of the summary: its proportions, the gate rows (worst bound, tolerance, verdict),
+    the references' own errors, wall time and peak memory (the family process and its largest child so far)."""
+    row = {"name": name, "title": campaign.title if campaign else name, "seconds": seconds, "error": error}
+    if campaign is not None:
+        row |= proportions(campaign.boom) | {"tip_masses": list(campaign.tip_masses),
+                                             "angles_deg": list(campaign.angles_deg)}
+    if verdict is None:
+        row["outcome"] = "INCOMPLETE" if campaign is not None else "REFUSED"
+        return row
+    from .verdict import JUDGED, blocked
+    row["outcome"] = verdict["outcome"]
+    row["incomplete"] = verdict.get("incomplete") or []
+    rows = {}
+    for s in JUDGED:
+        part = verdict.get(s.KEY)
+        if not part:
+            if s.__name__.rsplit(".", 1)[-1] in blocked(results):
+                rows[s.KEY] = {"verdict": "INCOMPLETE"}
+            continue
+        bounds = _bounds(part)
+        rows[s.KEY] = {"verdict": "FAIL" if part["failing"] else "PASS", "worst_bound": max(bounds) if bounds else None,
+                       "tolerance": part.get("tolerance"), "reference_error": _reference_error(part)}
+    row["gate"] = rows
+    peak = results["run"]["peak_memory_bytes"]
+    row["peak_memory_bytes"] = max(peak["campaign_process"], peak["largest_subprocess"])
+    return row
+
+
+def _bounds(part: dict) -> list[float]:
+    """Every error bound (measured + the reference's own) a part of the verdict holds, whatever its layout."""
+    out = []
+    for r in part.get("rows", []) + part.get("checks", []):
+        b = r.get("error_bound", r.get("bound"))
+        if isinstance(b, (int, float)):
+            out.append(float(b))
+    return out
+
+
+def _reference_error(part: dict) -> float | None:
+    """The largest own error of the reference a part of the verdict holds."""
+    own = [r.get("ref_error", r.get("reference_error", r.get("error_nonlinear")))
+           for r in part.get("rows", []) + part.get("checks", [])]
+    own = [float(x) for x in own if isinstance(x, (int, float))]
+    return max(own) if own else None
+
+
+def run_family(family: dict, names, quick: bool, out: Path, cache, force: bool = False, progress=print) -> list[dict]:
+    """Each named member's campaign into out/<name>/, then the summary; the rows of the summary."""
+    from .campaign import campaign_from_data, run_campaign
+    from .report import check_report_folder, write_report
+    from .verdict import evaluate
+    rows = []
+    for k, name in enumerate(names, 1):
+        progress(f"\n=== family member {k} of {len(names)}: {name} ===")
+        t0, campaign = time.perf_counter(), None
+        try:
+            campaign = campaign_from_data(family["members"][name], f"{family['source']}: member {name!r}", quick)
+            for note in campaign.range_notes:
+                progress(f"warning: {note}")
+            target = check_report_folder(out / name)
+            results = run_campaign(campaign, force=force, progress=progress, cache=cache)
+            verdict = evaluate(results)
+            write_report(results, verdict, target)
+            from .verdict import headline
+            progress(headline(verdict))
+            rows.append(member_row(name, campaign, results, verdict, time.perf_counter() - t0))
+        except (CampaignError, ProblemError) as err:
+            progress(f"member {name} refused: {err}")
+            rows.append(member_row(name, campaign, None, None, time.perf_counter() - t0, str(err)))
+    write_summary(family, rows, out, quick)
+    return rows
+
+
+def _pct(x) -> str:
+    return "-" if x is None else f"{100 * x:.3f} %"
+
+
+GATE_NAMES = {"static": "static, N = 28", "dynamic": "dynamic", "second_order": "second order", "element": "element row"}
+
+
+def summary_lines(family: dict, rows: list[dict], quick: bool) -> list[str]:
+    """The summary as Markdown: one line per member."""
+    keys = [k for k in GATE_NAMES if any(k in (r.get("gate") or {}) for r in rows)]
+    head = ["member", "L/h", "section", "h/t", "pin / L", "tip masses (kg)", "angles (deg)"]
+    head += [f"{GATE_NAMES[k]}: bound / tol. (ref. own)" for k in keys] + ["verdict", "wall (s)", "peak (GB)"]
+    md = [f"# {family['title']}", "", f"{len(rows)} members{' (--quick)' if quick else ''}; each member's report "
+          "is in its own folder. A gate row's figure is its worst error bound (the measured error plus the "
+          "reference's own, verify/rule.py) against its tolerance, with the reference's largest own error.", "",
+          "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        line = [f"[{r['name']}]({r['name']}/index.html)" if r.get("gate") is not None else r["name"]]
+        line += [f"{r['L_over_h']:.0f}", r["section"], "-" if r["h_over_t"] is None else f"{r['h_over_t']:.0f}",
+                 f"{r['pin_over_L']:.2f}", ", ".join(f"{m:g}" for m in r["tip_masses"]),
+                 ", ".join(f"{a:g}" for a in r["angles_deg"])] if "L_over_h" in r else ["-"] * 6
+        for k in keys:
+            g = (r.get("gate") or {}).get(k)
+            line.append("-" if not g else g["verdict"] if g["verdict"] == "INCOMPLETE" else
+                        f"{g['verdict']} {_pct(g['worst_bound'])} / {_pct(g['tolerance'])} ({_pct(g['reference_error'])})")
+        peak = r.get("peak_memory_bytes")
+        line += [r["outcome"], f"{r['seconds']:.0f}", "-" if peak is None else f"{peak / 1e9:.2f}"]
+        md.append("| " + " | ".join(line) + " |")
+    notes = [f"- {r['name']}: {r['error']}" for r in rows if r.get("error")]
+    notes += [f"- {r['name']}: incomplete: {i}" for r in rows for i in r.get("incomplete") or []]
+    return md + ([""] + notes if notes else [])
+
+
+def write_summary(family: dict, rows: list[dict], out: Path, quick: bool) -> None:
+    """index.html, summary.md and family.json in out (each member's report folder beside them)."""
+    from .page import md_section_html
+    md = summary_lines(family, rows, quick)
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out / "summary.md", "\n".join(md) + "\n")
+    write_json_atomic(out / "family.json", {"family": family["name"], "quick": quick, "members": rows})
+    body = re.sub(r"\[([A-Za-z0-9_-]+)\]\(([A-Za-z0-9_-]+)/index\.html\)", r"<a href='\2/index.html'>\1</a>",
+                  md_section_html(md[1:]))
+    page = (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(family['title'])}</title>"
+            f"<style>{STYLE}</style></head><body><h1>{html.escape(family['title'])}</h1>{body}</body></html>")
+    write_text_atomic(out / "index.html", page)
+
+
+def exit_status(rows: list[dict]) -> int:
+    """1 when a member's verdict failed, else 4 when one is incomplete or refused, else 0."""
+    outcomes = {r["outcome"] for r in rows}
+    return 1 if "FAIL" in outcomes else 4 if outcomes - {"PASS"} else 0
