@@ -162,7 +162,7 @@ def run_family(family: dict, names, quick: bool, out: Path, cache, force: bool =
         except (CampaignError, ProblemError) as err:
             progress(f"member {name} refused: {err}")
             rows.append(member_row(name, campaign, None, None, time.perf_counter() - t0, str(err)))
-    write_summary(family, rows, out, quick)
+        write_summary(family, rows, out, quick)          # after each member: an interrupted family keeps its rows
     return rows
 
 

@@ -102,4 +102,4 @@ def nonlinear_gap(results: dict) -> dict | None:
         return None
     return {_key(c["angle_deg"], c["tip_mass"]): {"w_nonlinear": c["w"], "w_linear": c["w_linear"],
                                                    "gap": (c["w"] - c["w_linear"]) / abs(c["w_linear"])}
-            for c in level["cases"]}
+            for c in level["cases"] if c.get("w") is not None}          # not at a limit point

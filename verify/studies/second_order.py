@@ -168,6 +168,11 @@ def solid_reference(part: dict) -> dict:
     per = [{_key(c["angle_deg"], c["tip_mass"]): c for c in lv["cases"]} for lv in levels]
     out = {}
     for case in per[0]:
+        stopped = [p[case] for p in per if p[case].get("w") is None]
+        if stopped:                           # a limit point (reference/nonlinear.py): a finding, no w
+            out[case] = {"limit_point": stopped[0].get("limit_point") or "the nonlinear solid found no equilibrium",
+                         "load_factor": min(c.get("load_factor", 0.0) for c in stopped)}
+            continue
         nl = estimate(h, [p[case]["w"] for p in per])
         lin = estimate(h, [p[case]["w_linear"] for p in per])
         changes = [(p[case]["w"] - p[case]["w_linear"]) / abs(p[case]["w_linear"]) for p in per]
@@ -211,7 +216,9 @@ def comparison(results: dict) -> list[dict]:
         row = {"angle_deg": r["angle_deg"], "tip_mass": r["tip_mass"], "n_nodes": r["n_nodes"],
                "w_second_order": r["w_second_order"], "w_ancf_linear": r["w_linear"],
                "change_ancf": (r["w_second_order"] - r["w_linear"]) / abs(r["w_linear"])}
-        if case in ref:
+        if case in ref and "limit_point" in ref[case]:
+            row |= {"limit_point": ref[case]["limit_point"], "load_factor": ref[case]["load_factor"]}
+        elif case in ref:
             s = ref[case]
             row |= {k: s[k] for k in ("w_nonlinear", "error_nonlinear", "rule_nonlinear", "w_linear", "error_linear")}
             row["w_solid_linear"] = row.pop("w_linear")
@@ -246,7 +253,7 @@ def report_lines(results: dict, judged: dict | None) -> list[str]:
     if passed is None:
         lines += ["**Second gate row: not evaluated** (no nonlinear solid level in this campaign).", ""]
     else:
-        worst = max(r["error_bound"] for r in rows if "error_bound" in r)
+        worst = max((r["error_bound"] for r in rows if "error_bound" in r), default=float("nan"))
         lines += [f"**Second gate row: {'PASS' if passed else 'FAIL'}**: second-order ANCF-FFR at N = {n} against "
                   f"the nonlinear solid, largest error plus the reference's own error {100 * worst:.3f} % "
                   f"(criterion {100 * tol:g} %)" + ("" if passed else "; " + "; ".join(failing)) + ".", ""]
@@ -264,6 +271,10 @@ def report_lines(results: dict, judged: dict | None) -> list[str]:
                      + (f"{percent(r['change_solid'], '+.3f')} | {percent(r['change_difference'])} | "
                         f"{percent(r['error_nonlinear'], '.4f')} |" if "error" in r else "- | - | - |"))
     lines.append("")
+    for r in rows:
+        if "limit_point" in r:
+            lines.append(f"Limit point at {r['angle_deg']:g} deg and {r['tip_mass']:g} kg: {r['limit_point']}. "
+                         "The second-order model's w there is not verified.")
     lines.append("change = (w_second-order - w_linear) / |w_linear| for ANCF-FFR, "
                  "(w_nonlinear - w_linear) / |w_linear| "
                  f"for the solid (negative: further toward the ground); acceptance: the two within "
@@ -301,10 +312,15 @@ def report_lines(results: dict, judged: dict | None) -> list[str]:
 
 def judge(results: dict) -> dict | None:
     """The second gate row: second-order ANCF-FFR against the nonlinear solid; None without one."""
-    rows = [r for r in comparison(results) if "error" in r]
-    if not rows:
+    every = comparison(results)
+    rows = [r for r in every if "error" in r]
+    stopped = [r for r in every if "limit_point" in r]
+    if not rows and not stopped:
         return None
     tol, failing = results["campaign"]["tolerance"], []
+    for r in stopped:                        # the model gives a w where the reference finds no equilibrium
+        failing.append(f"second order N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg: not "
+                       f"verified: {r['limit_point']}")
     for r in rows:
         r["passed"], r["error_bound"] = bounded(r["error"], r["error_nonlinear"], tol)
         if not r["passed"]:
