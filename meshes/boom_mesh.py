@@ -155,6 +155,17 @@ def mesh_parameters(level: str, boom: Boom, arm: bool, half: bool = False, wall_
     return params
 
 
+def generator_digest() -> bytes:
+    """SHA-256 of this module's source: part of every mesh file's key (mesh_file)."""
+    return hashlib.sha256(Path(__file__).read_bytes()).digest()
+
+
+def mesh_key(params: dict) -> str:
+    """The key in a mesh file's name: its parameters and this generator's own code (its every line, not a
+    version bumped by hand), so that an edit of the generator makes a new mesh."""
+    return hashlib.sha1(json.dumps(params, sort_keys=True).encode() + generator_digest()).hexdigest()[:12]
+
+
 def mesh_file(level: str, boom: Boom, arm: bool = False, half: bool = False, wall_cells: int = WALL_CELLS) -> Path:
     """Path of the .msh file of `level` for `boom`, generated on rank 0 if it is not cached.
 
@@ -165,7 +176,7 @@ def mesh_file(level: str, boom: Boom, arm: bool = False, half: bool = False, wal
 
     comm = MPI.COMM_WORLD
     params = mesh_parameters(level, boom, arm, half, wall_cells)
-    key = hashlib.sha1(json.dumps(params, sort_keys=True).encode()).hexdigest()[:12]
+    key = mesh_key(params)
     nx, ny, nz = params["cells"]
     box = "-box" if boom.section == "box" else ""
     path = CACHE / f"boom-{level}-{nx}x{ny}x{nz}{box}{'-arm' if arm else ''}{'-half' if half else ''}-{key}.msh"

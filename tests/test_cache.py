@@ -74,6 +74,49 @@ def test_a_code_digest_follows_the_imports_of_the_code_it_names(tmp_path, monkey
     assert solid1 == solid0 and ancf1 != ancf0
 
 
+def test_a_code_digest_follows_the_c_the_solver_builds(tmp_path, monkeypatch):
+    """Issue 32, 1: a constant changed in ancf/constraints.c (built by ancf/compiled.py, which names it) or in
+    a header it includes changes the ANCF records' digest; the solid's, which builds no C, stays."""
+    from verify import ancf_cases, solid_process
+    root = tmp_path / "tree"
+    for part in cache.PACKAGES:
+        shutil.copytree(cache.ROOT / part, root / part, ignore=shutil.ignore_patterns("__pycache__", "cache"))
+    monkeypatch.setattr(cache, "ROOT", root)
+    digests = lambda: (cache.code_digest(*ancf_cases.CODE), cache.code_digest(*solid_process.STATIC_CODE))
+    ancf0, solid0 = digests()
+    source = root / "ancf" / "constraints.c"
+    text = source.read_text()
+    assert "moment" in text
+    source.write_text(text.replace("moment", "moment * 3.0", 1))
+    ancf1, solid1 = digests()
+    assert ancf1 != ancf0 and solid1 == solid0
+    with open(root / "ancf" / "iteration.h", "a") as f:
+        f.write("\n/* changed */\n")
+    assert digests()[0] != ancf1
+
+
+def test_keys_depend_on_the_c_compiler(monkeypatch):
+    """The compiler's identity is part of every key (library_versions["cc"])."""
+    versions = dict(library_versions())
+    assert versions["cc"].startswith(("cc", "gcc", "clang")) or ":" in versions["cc"]
+    key = case_key("x", {}, "c")
+    monkeypatch.setattr(cache, "library_versions", lambda: versions | {"cc": "cc: another 1.0"})
+    assert case_key("x", {}, "c") != key
+
+
+def test_a_mesh_file_is_keyed_by_its_generators_code(monkeypatch):
+    """Issue 32, 3: a mesh file's key carries a digest of meshes/boom_mesh.py itself (no version bumped by
+    hand), so an edit of the generator (a transfinite progression, say) gives a new file."""
+    import hashlib
+    from pathlib import Path
+    from meshes import boom_mesh
+    assert boom_mesh.generator_digest() == hashlib.sha256(Path(boom_mesh.__file__).read_bytes()).digest()
+    params = boom_mesh.mesh_parameters("coarse", boom_mesh.PAPER, False, True, boom_mesh.WALL_CELLS)
+    key = boom_mesh.mesh_key(params)
+    monkeypatch.setattr(boom_mesh, "generator_digest", lambda: b"the digest of an edited generator")
+    assert boom_mesh.mesh_key(params) != key
+
+
 def test_keys_depend_on_the_library_versions(monkeypatch):
     key = case_key("k", {"a": 1}, "code")
     versions = dict(library_versions())

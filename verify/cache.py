@@ -2,9 +2,10 @@
 ran on; atomic writes.
 
 A record's key (`case_key`) hashes its kind, its inputs, a digest of the code that produces it
-(`code_digest`: the module that builds the record, the model it runs, and every module of this
-project that they import, found by reading their import statements) and the versions of the
-numerical libraries (`library_versions`): a change to any of them recomputes the record. A record
+(`code_digest`: the module that builds the record, the model it runs, every module of this project
+that they import, found by reading their import statements, and the C sources and headers beside
+them that they name, found by reading their text) and the versions of the
+numerical libraries and the C compiler (`library_versions`): a change to any of them recomputes the record. A record
 is written atomically, so an interrupted run leaves either the whole record or nothing, with the
 usual permissions (problem/files.py, the one atomic writer).
 
@@ -49,7 +50,23 @@ def library_versions() -> dict:
         out["gmsh"] = gmsh.__version__
     except ImportError:
         out["gmsh"] = "not installed"
+    out["cc"] = compiler_identity()
     return out
+
+
+def compiler_identity() -> str:
+    """The C compiler that builds ancf's C (ancf/compiled.py: $CC or cc) and the first line of its
+    --version, part of every key: another compiler may give other bits."""
+    import os
+    import shlex
+    import subprocess
+    command = shlex.split(os.environ.get("CC") or "cc")
+    try:
+        run = subprocess.run([*command, "--version"], capture_output=True, text=True, timeout=30)
+        first = (run.stdout or run.stderr).strip().splitlines()[:1]
+    except (OSError, subprocess.SubprocessError):
+        first = ["not found"]
+    return " ".join(command) + ": " + (first[0] if first else "unknown")
 
 
 PACKAGES = ("problem", "ancf", "reference", "meshes", "verify")   # this project's code, as far as a digest follows it
@@ -91,7 +108,27 @@ def code_digest(*modules: str) -> str:
         files.add(path)
         stat = path.stat()
         todo += _imported(path, (stat.st_mtime_ns, stat.st_size))
+        files |= set(_companions(path, (stat.st_mtime_ns, stat.st_size)))
     return source_digest(*(str(p.relative_to(ROOT)) for p in sorted(files)))
+
+
+COMPANION_SUFFIXES = (".c", ".h")      # the sources a module builds or reads beside it (ancf/compiled.py)
+
+
+@functools.lru_cache(maxsize=None)
+def _companions(path: Path, stamp: tuple) -> tuple:
+    """The files beside a module (COMPANION_SUFFIXES) whose names its source mentions: the C that
+    ancf/compiled.py builds, and the headers; the C files' own #include "x.h" lines are followed too."""
+    text = path.read_text()
+    found, todo = [], [p for p in sorted(path.parent.iterdir()) if p.suffix in COMPANION_SUFFIXES and p.name in text]
+    while todo:
+        p = todo.pop()
+        if p in found:
+            continue
+        found.append(p)
+        body = p.read_text(errors="replace")
+        todo += [q for q in sorted(p.parent.iterdir()) if q.suffix == ".h" and f'"{q.name}"' in body]
+    return tuple(found)
 
 
 def source_digest(*sources: str) -> str:
