@@ -101,7 +101,18 @@ def test_os_errors_are_one_line_naming_the_path_with_exit_3(tmp_path):
     busy.mkdir()
     (busy / "notes.txt").write_text("mine")
     out = _boomcheck("campaign", campaign, "--out", busy, "--cache", tmp_path / "cache")
-    assert out.returncode == 2 and "no results.json" in out.stderr and (busy / "notes.txt").read_text() == "mine"
+    assert out.returncode == 2 and "no .boomcheck-report" in out.stderr and (busy / "notes.txt").read_text() == "mine"
+    # issue 32, 2: a results.json does not make a folder a report's; the user's files are named, not deleted
+    (busy / "results.json").write_text("{}")
+    (busy / "mydata").mkdir()
+    out = _boomcheck("campaign", campaign, "--out", busy, "--cache", tmp_path / "cache")
+    assert out.returncode == 2 and "mydata, notes.txt, results.json" in out.stderr and "would be lost" in out.stderr
+    out = _boomcheck("report", busy / "results.json")
+    assert out.returncode == 2 and "would be lost" in out.stderr
+    assert (busy / "notes.txt").read_text() == "mine" and (busy / "mydata").is_dir()
+    # issue 32, 5: a cache inside the report folder would be replaced with it: refused before any work
+    out = _boomcheck("campaign", campaign, "--out", tmp_path / "r", "--cache", tmp_path / "r" / "cache")
+    assert out.returncode == 2 and "lies inside the report folder" in out.stderr and not (tmp_path / "r").exists()
 
 
 # --- 5: the report as a whole is atomic -------------------------------------------------------------

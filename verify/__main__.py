@@ -67,7 +67,7 @@ def cmd_campaign(args) -> int:
     args.file, args.cache = args.file or DEFAULT_CAMPAIGN, args.cache or CACHE_DIR
     compiler_log(args.verbose)
     campaign = load_campaign(args.file, quick=args.quick)
-    out = check_report_folder(args.out or REPORTS / campaign.name)      # before the first step
+    out = check_report_folder(args.out or REPORTS / campaign.name, args.cache)      # before the first step
     print(f"Campaign {campaign.name}: {campaign.title}")
     for note in campaign.range_notes:                 # before any work (verify/campaign.py check_range)
         print(f"warning: {note}")

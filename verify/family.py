@@ -152,7 +152,7 @@ def run_family(family: dict, names, quick: bool, out: Path, cache, force: bool =
             campaign = campaign_from_data(family["members"][name], f"{family['source']}: member {name!r}", quick)
             for note in campaign.range_notes:
                 progress(f"warning: {note}")
-            target = check_report_folder(out / name)
+            target = check_report_folder(out / name, cache.directory)
             results = run_campaign(campaign, force=force, progress=progress, cache=cache)
             verdict = evaluate(results)
             write_report(results, verdict, target)

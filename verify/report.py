@@ -125,21 +125,27 @@ def _verdict_difference(kept: dict, verdict: dict) -> str | None:
 
 
 VERDICT_CLASS = {"PASS": "pass", "FAIL": "failv", "INCOMPLETE": "incompletev"}     # the verdict line's style
-REPORT_MARKER = "results.json"      # what makes a folder a report's (check_report_folder)
+REPORT_MARKER = ".boomcheck-report"     # the file write_report puts into every report folder it writes
 
 
-def check_report_folder(out: Path) -> Path:
-    """The report folder, checked before any work: a new folder, or a report's (it holds results.json),
-    whose parent can be written; the report replaces it whole. OSError (naming the path) when the file
-    system refuses, ValueError when the folder is someone else's."""
+def check_report_folder(out: Path, cache: Path | None = None) -> Path:
+    """The report folder, checked before any work: a new or empty folder, or one this suite wrote (it
+    holds REPORT_MARKER), whose parent can be written; the report replaces it whole, so a folder of anyone
+    else's is refused, naming files that would be lost, and so is a results cache inside it. OSError
+    (naming the path) when the file system refuses, ValueError when the folder is someone else's."""
     import errno
     import os
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(errno.ENOTDIR, "is a file, not a folder for the report", str(out))
     if out.is_dir() and any(out.iterdir()) and not (out / REPORT_MARKER).is_file():
-        raise ValueError(f"--out {out} is a folder with other files in it and no {REPORT_MARKER}: a report "
-                         "replaces its folder whole; give a new folder or a report's")
+        names = sorted(p.name for p in out.iterdir())
+        raise ValueError(f"--out {out} holds files that this suite did not write ({', '.join(names[:5])}"
+                         f"{', ...' if len(names) > 5 else ''}; no {REPORT_MARKER}): a report replaces its folder "
+                         "whole, and they would be lost; give a new folder, or move them away")
+    if cache is not None and Path(cache).resolve().is_relative_to(out.resolve()):
+        raise ValueError(f"--cache {cache} lies inside the report folder {out}, which every report replaces whole: "
+                         "give a cache folder outside it")
     parent = out.parent
     while not parent.exists():
         parent = parent.parent
@@ -189,6 +195,7 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
         write_json_atomic(out / "results.json", {**skeleton, "archive": {"file": stored.ARCHIVE,
                                                                          "sha256": stored.digest(blob)}})
         write_text_atomic(out / "summary.md", "\n".join(md))
+        write_text_atomic(out / REPORT_MARKER, "a boomcheck report folder: the next report replaces it whole\n")
         write_text_atomic(out / "index.html", _html(c["title"], title_line, verdict["outcome"], facts,
                                                    [s.html for s in sections], prov))
     return final
