@@ -177,10 +177,12 @@ def summary_lines(family: dict, rows: list[dict], quick: bool) -> list[str]:
     """The summary as Markdown: one line per member."""
     keys = [k for k in GATE_NAMES if any(k in (r.get("gate") or {}) for r in rows)]
     head = ["member", "L/h", "section", "h/t", "pin / L", "tip masses (kg)", "angles (deg)"]
-    head += [f"{GATE_NAMES[k]}: bound / tol. (ref. own)" for k in keys] + ["verdict", "wall (s)", "peak (GB)"]
+    head += [f"{GATE_NAMES[k]}: bound / tol. (ref. own)" for k in keys] + ["verdict", "wall (s)", "peak so far (GB)"]
     md = [f"# {family['title']}", "", f"{len(rows)} members{' (--quick)' if quick else ''}; each member's report "
           "is in its own folder. A gate row's figure is its worst error bound (the measured error plus the "
-          "reference's own, verify/rule.py) against its tolerance, with the reference's largest own error.", "",
+          "reference's own, verify/rule.py) against its tolerance, with the reference's largest own error. "
+          "Peak memory is the family's so far (the largest of its process and its solid subprocesses when the "
+          "member ended): the members run in one process, one after another.", "",
           "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         line = [f"[{r['name']}]({r['name']}/index.html)" if r.get("gate") is not None else r["name"]]
