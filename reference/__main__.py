@@ -151,10 +151,13 @@ def _nonlinear(r):
     lines = [f"nonlinear solid, level {r['level']} ({r['dofs']} dofs, {r['support']}, half={r['half']}): "
              f"{r['wall_time']:.1f} s, set-up {r['set_up_seconds']:.1f} s"]
     for c in r["cases"]:
+        if c["w"] is None:                      # a limit point (reference/nonlinear.py): a finding
+            lines.append(f"  {c['angle_deg']:5g} deg {c['tip_mass']:4g} kg: limit point: {c['limit_point']}")
+            continue
         line = (f"  {c['angle_deg']:5g} deg {c['tip_mass']:4g} kg: w = {1e3 * c['w']:.6f} mm, linear "
                 f"{1e3 * c['w_linear']:.6f} mm, change {100 * (c['w'] - c['w_linear']) / abs(c['w_linear']):+.4f} %, "
                 f"{c['iterations']} iterations, theta {c['theta']:.2e}, {c['seconds']:.1f} s")
-        if "w_check" in c:
+        if c.get("w_check") is not None:
             line += f"; check moves w by {abs(c['w_check'] - c['w']) / abs(c['w']):.1e}"
         lines.append(line)
     return lines

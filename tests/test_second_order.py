@@ -333,3 +333,90 @@ def test_a_case_on_another_cases_tangent_converges_to_its_own_solution(monkeypat
     assert again["w_linear"] == own["w_linear"]
     assert forced["own_tangent"] == 1 and forced["iterations"] == 2 + own_30["iterations"]
     assert abs(forced["w"] - own_30["w"]) < 1e-9 * abs(own_30["w"])
+
+
+# --- the nonlinear solid on booms of other proportions: adaptive load steps, limit points --------
+
+# A slender boom (L / h = 100) with a light M_B: its own mass is 50 kg, and with a tip mass of some
+# hundred kg the nonlinearity is some ten per cent, which one load step does not get over.
+SLENDER = Boom(length=4.0, height=0.04, width=0.04, pin_distance=1.0, hinge_offset=0.1, bending_moment=10)
+
+
+@pytest.mark.solid
+def test_anderson_step_never_raises(monkeypatch):
+    """Non-finite input, or finite increments whose normal equations overflow, give None (the caller halves
+    the load step); a failing least-squares solve gives the plain step x + f. Before, numpy's
+    LinAlgError (a SystemError with Debian's OpenBLAS) went through to the user."""
+    from mpi4py import MPI
+    from reference import nonlinear
+    comm = MPI.COMM_SELF
+    x, f = np.ones(4), np.full(4, 0.5)
+    history = []
+    assert np.array_equal(nonlinear.anderson_step(x, f, history, comm), x + f)
+    assert nonlinear.anderson_step(x, np.array([0.1, np.nan, 0.0, 0.0]), list(history), comm) is None
+    assert nonlinear.anderson_step(x, np.array([0.1, np.inf, 0.0, 0.0]), list(history), comm) is None
+    assert nonlinear.anderson_step(x, np.full(4, 1e200), list(history), comm) is None   # dF^T dF overflows
+
+    def fails(*args, **kwargs):
+        raise np.linalg.LinAlgError("SVD did not converge in Linear Least Squares")
+    monkeypatch.setattr(nonlinear.np.linalg, "lstsq", fails)
+    g = np.array([0.2, 0.1, 0.0, -0.1])
+    assert np.array_equal(nonlinear.anderson_step(x, g, list(history), comm), x + g)
+
+
+@pytest.mark.solid
+def test_a_load_that_one_step_does_not_get_over_reaches_the_full_load_by_halving():
+    """The slender boom at 0 deg with 300 kg at the tip (w 0.73 m, 6 % below the linear w): one load step
+    does not converge on its own tangent (before, a ProblemError: "try more load_steps"); halving the
+    step gets there (0.5, 0.75, 1 of the load), to the w of 8 equal steps (each converged without a
+    halving) within 1e-8 of w (seen 3e-13); the record says how (steps_taken, halvings, smallest_step)."""
+    from reference import nonlinear, solid
+    load = solid.case_load(SLENDER, 0.0, 300.0)
+    nl = nonlinear.NonlinearSolid(SLENDER, "coarse")
+    try:
+        adaptive = nl.solve(load)
+        equal = nl.solve(load, load_steps=8)
+    finally:
+        nl.destroy()
+    assert adaptive["halvings"] >= 1 and adaptive["steps_taken"] >= 2 and adaptive["smallest_step"] <= 0.5
+    assert "converged" not in adaptive and "limit_point" not in adaptive
+    assert "halvings" not in equal                     # 8 equal steps, every one converged at once
+    assert abs(adaptive["w"] - equal["w"]) <= 1e-8 * abs(equal["w"])
+    assert adaptive["w_linear"] == equal["w_linear"]
+    assert abs(adaptive["w"] - adaptive["w_linear"]) > 0.03 * abs(adaptive["w_linear"])
+
+
+@pytest.mark.solid
+def test_a_load_past_buckling_is_a_limit_point_finding_and_the_other_cases_are_solved():
+    """The slender boom standing at 89 deg with 10 t at its tip: the compressive load is far past the
+    buckling load (about 0.107 of it, from the amplification of w), and the smallest load step
+    (SMALLEST_STEP, 1/256) does not get beyond 0.066 of it (reference/nonlinear.py: the frozen-tangent
+    iteration stops converging short of a buckling load).
+    tip_deflections returns that as a finding (converged False, w None, the load factor reached, w there,
+    the limit_point message; JSON without NaN), not an error, and solves the case after it (89 deg, no tip
+    mass) on the tangent the limit point left as a fresh solid does; the step/tolerance check skips the
+    case without a w. A case whose first attempt converges has today's keys only."""
+    import json
+    from reference import nonlinear, solid
+    out = nonlinear.tip_deflections(SLENDER, "coarse", angles_deg=[89.0], tip_masses=[10000.0, 0.0], check=True)
+    json.dumps(out, allow_nan=False)
+    limit, plain = out["cases"]
+    assert limit["converged"] is False and limit["w"] is None and limit["theta"] is None
+    assert 0.02 < limit["load_factor"] < 0.2
+    assert (limit["load_factor"] * 256).is_integer() and limit["smallest_step"] == nonlinear.SMALLEST_STEP
+    assert math.isfinite(limit["w_at_load_factor"]) and math.isfinite(limit["theta_at_load_factor"])
+    # bent far more than linearly: past the linear solution at that load factor, the column's amplification
+    assert abs(limit["w_at_load_factor"]) > 1.5 * limit["load_factor"] * abs(limit["w_linear"])
+    message = limit["limit_point"]
+    assert message.startswith("at 89 deg and 10000 kg, the nonlinear solid reached ")
+    assert f"{limit['load_factor']:.4g} of the load on level 'coarse'" in message and "1/256" in message
+    assert "w_check" not in limit and "w_check" in plain
+    assert set(plain) == {"angle_deg", "tip_mass", "w", "w_linear", "iterations", "own_tangent", "theta",
+                          "seconds", "w_check", "check_iterations", "check_seconds"}
+    assert abs(plain["w_check"] - plain["w"]) < 1e-6 * abs(plain["w"])
+    fresh = nonlinear.NonlinearSolid(SLENDER, "coarse")
+    try:
+        alone = fresh.solve(solid.case_load(SLENDER, math.radians(89.0), 0.0))
+    finally:
+        fresh.destroy()
+    assert abs(plain["w"] - alone["w"]) < 1e-9 * abs(alone["w"]) and plain["w_linear"] == alone["w_linear"]

@@ -189,7 +189,7 @@ def step_check(part: dict) -> dict | None:
     for name in part.get("nonlinear_levels", []):
         lv = part["levels"][name]
         if lv.get("check"):
-            c = next((c for c in lv["cases"] if "w_check" in c), None)
+            c = next((c for c in lv["cases"] if c.get("w_check") is not None and c.get("w") is not None), None)
             if c is None:
                 return None
             move = abs(c["w_check"] - c["w"]) / abs(c["w"])
