@@ -420,3 +420,25 @@ def test_a_load_past_buckling_is_a_limit_point_finding_and_the_other_cases_are_s
     finally:
         fresh.destroy()
     assert abs(plain["w"] - alone["w"]) < 1e-9 * abs(alone["w"]) and plain["w_linear"] == alone["w_linear"]
+
+
+def test_a_limit_point_is_a_finding_of_the_second_gate_row_not_a_crash():
+    """A case where the nonlinear solid found no equilibrium (w None, reference/nonlinear.py) is reported
+    with its load factor and fails the row as not verified; the other case is judged by the rule."""
+    from verify.studies import second_order
+    stopped = {"angle_deg": 75.0, "tip_mass": 900.0, "w": None, "w_linear": -0.2, "load_factor": 0.4, "iterations": 90,
+               "limit_point": "the nonlinear solid reached 0.4 of the load on level 'coarse'"}
+    level = lambda cells, w: {"cells": [cells, 2, 2], "dofs": 1, "ranks": 1, "wall_time": 1.0, "set_up_seconds": 0.5,
+                              "cases": [{"angle_deg": 0.0, "tip_mass": 0.0, "w": w, "w_linear": 0.99 * w,
+                                         "iterations": 5}, dict(stopped)]}
+    part = {"nonlinear_levels": ["coarse", "paper"], "gated_nodes": 28, "tolerance": 0.01,
+            "levels": {"coarse": level(72, -0.1010), "paper": level(144, -0.1004)},
+            "ancf": [{"n_nodes": 28, "angle_deg": a, "tip_mass": m, "w_second_order": -0.1002, "w_linear": -0.0992,
+              "second_order_seconds": 0.01, "linear_seconds": 0.01}
+                     for a, m in ((0.0, 0.0), (75.0, 900.0))]}
+    results = {"second_order": part, "campaign": {"tolerance": 0.01}}
+    verdict = second_order.judge(results)
+    assert len(verdict["rows"]) == 1 and verdict["rows"][0]["passed"]
+    [line] = verdict["failing"]
+    assert "phi=75 deg m=900 kg: not verified" in line and "0.4 of the load" in line
+    assert any("Limit point at 75 deg and 900 kg" in x for x in second_order.report_lines(results, verdict))

@@ -271,7 +271,7 @@ def report_lines(results: dict, judged: dict | None) -> list[str]:
                      + (f"{percent(r['change_solid'], '+.3f')} | {percent(r['change_difference'])} | "
                         f"{percent(r['error_nonlinear'], '.4f')} |" if "error" in r else "- | - | - |"))
     lines.append("")
-    for r in rows:
+    for r in comparison(results):
         if "limit_point" in r:
             lines.append(f"Limit point at {r['angle_deg']:g} deg and {r['tip_mass']:g} kg: {r['limit_point']}. "
                          "The second-order model's w there is not verified.")
