@@ -60,6 +60,8 @@ EIGEN_TOLERANCE = 1e-12
 # less time on the paper's boom but needed about half as many vectors again, and on the box example
 # (the thin walls' denser spectrum) they ran out of the basis budget (max_columns) at 500 kg.
 LANCZOS_BLOCK = 1
+# Thick restarts of block Lanczos when its basis is full (max_columns): the bound after which it gives up.
+LANCZOS_MAX_RESTARTS = 50
 
 
 def cross_ez(w: np.ndarray) -> np.ndarray:
@@ -250,9 +252,10 @@ class ModalModel:
         return W, MW, R
 
     def lanczos(self, count: int, block: int = LANCZOS_BLOCK, start: np.ndarray | None = None,
-                tolerance: float = EIGEN_TOLERANCE, max_columns: int | None = None):
+                tolerance: float = EIGEN_TOLERANCE, max_columns: int | None = None,
+                max_restarts: int = LANCZOS_MAX_RESTARTS, keep: int | None = None):
         """(mu, Phi, applications) of the `count` largest eigenvalues mu = 1 / omega^2 of T = K_s^{-1} M,
-        by block Lanczos in the M inner product with full reorthogonalization, without restarts:
+        by block Lanczos in the M inner product with full reorthogonalization:
 
             T Q_j = Q_1 H_1j + .. + Q_j H_jj + Q_{j+1} R_j,   Q^T M Q = I,
 
@@ -260,7 +263,18 @@ class ModalModel:
         (X^T M T X s = mu X^T M X s with X = [Q_1 .. Q_j], X^T M T X from the stored M Q and T Q), stopped
         when the first `count` Ritz pairs have ||T phi - mu phi||_M = ||R_j s_j|| <= tolerance mu (phi
         M-normalized, s_j its coefficients on Q_j). start: the first block (e.g. the modes of a
-        neighbouring problem), `block` random (seeded) columns by default."""
+        neighbouring problem), `block` random (seeded) columns by default.
+
+        When the basis would exceed max_columns (12 per mode by default), a thick restart (Wu and Simon):
+        the basis becomes its best `keep` Ritz vectors Y = X S_keep (count + half the room left, by
+        default), A and B their projections S_keep^T A S_keep = Theta and S_keep^T B S_keep = I, and the
+        expansion goes on from the block Q_{j+1} already made M-orthogonal to X, hence to Y. The
+        relation stays T X = X A + Q_{j+1} R_j E_j^T for the restarted basis: T Y = Y Theta + Q_{j+1}
+        (R_j S_j,keep)^T lies in span(Y, Q_{j+1}), and so does T q of every later column but the last
+        block's, so the estimate ||R_j s_j|| on the last block holds after any number of restarts. A
+        basis that never fills (the paper's boom) takes exactly the path without restarts. After
+        max_restarts restarts a ProblemError names the level, the converged count and the largest
+        residuals."""
         n = self.n_local
         N = self.comm.allreduce(n, op=MPI.SUM)
         max_columns = min(N, max_columns or max(12 * count, 200))
@@ -270,7 +284,8 @@ class ModalModel:
         Q, MQ, TQ = (np.empty((n, capacity), order="F") for _ in range(3))
         A, B = np.empty((capacity, capacity)), np.empty((capacity, capacity))
         V, MV, _ = self._orthonormal(np.asarray(start, dtype=float), Q[:, :0], MQ[:, :0])
-        m = applications = 0
+        m = applications = restarts = ritz = 0                 # ritz: the restarted basis's leading Ritz vectors
+        estimate = coupling = None
         while True:
             k = V.shape[1]
             if m + k > capacity:                              # grow the basis storage
@@ -284,24 +299,61 @@ class ModalModel:
             m += k
             first = self._gram(MQ[:, :m], W)                  # (M Q)^T T Q_j: a column block of A
             A[:m, m - k:m] = first
-            A[m - k:m, :m - k] = first[:m - k].T
+            if ritz:                                          # after a restart: Y's rows by the relation
+                A[:ritz, m - k:m] = coupling if coupling is not None and coupling.shape[1] == k else 0.0
+                coupling = None
+            A[m - k:m, :m - k] = A[:m - k, m - k:m].T
             B[:m, m - k:m] = self._gram(Q[:, :m], MV)
             B[m - k:m, :m - k] = B[:m - k, m - k:m].T
-            mu, S = scipy.linalg.eigh(0.5 * (A[:m, :m] + A[:m, :m].T), 0.5 * (B[:m, :m] + B[:m, :m].T))
+            Am, Bm = 0.5 * (A[:m, :m] + A[:m, :m].T), 0.5 * (B[:m, :m] + B[:m, :m].T)
+            mu, S = scipy.linalg.eigh(Am, Bm)
             mu, S = mu[::-1], S[:, ::-1]                      # the largest mu: the lowest frequencies
             V, MV, R = self._orthonormal(W, Q[:, :m], MQ[:, :m], first)
             if m >= count:
                 estimate = np.linalg.norm(R @ S[m - k:m, :count], axis=0) / mu[:count]
                 if np.all(estimate <= tolerance):
                     break
-            if m + V.shape[1] > max_columns:
-                raise ProblemError(f"block Lanczos: {count} modes of level {self.level!r} not converged "
-                                   f"with {m} vectors; ask for fewer modes")
+            if m + (V.shape[1] or block) > max_columns:      # the basis is full: a thick restart
+                kept = self._restart_size(count, block, max_columns) if keep is None else keep
+                if restarts >= max_restarts or not count <= kept < m:
+                    raise self._unconverged(count, estimate, tolerance, applications, restarts, max_columns,
+                                            kept, m)
+                coupling = (R @ S[m - k:m, :kept]).T           # T Y = Y Theta + V coupling^T
+                S = S[:, :kept]
+                for X in (Q, MQ, TQ):
+                    X[:, :kept] = X[:, :m] @ S
+                A[:kept, :kept], B[:kept, :kept] = S.T @ Am @ S, S.T @ Bm @ S
+                m = ritz = kept
+                restarts += 1
             if V.shape[1] == 0:                                # an invariant subspace: start afresh
                 fresh = np.random.default_rng(m + self.comm.rank).standard_normal((n, block))
                 V, MV, _ = self._orthonormal(fresh, Q[:, :m], MQ[:, :m])
-        self.last_applications = applications
+        self.last_applications, self.last_restarts = applications, restarts
         return mu[:count], Q[:, :m] @ S[:, :count], applications
+
+    @staticmethod
+    def _restart_size(count: int, block: int, max_columns: int) -> int:
+        """The Ritz vectors a thick restart keeps: the `count` wanted and half the room past them (at
+        most count / 2 + block), so that the next cycle adds at least a block."""
+        room = max_columns - count
+        return count + min(max(count // 2, block), (room - block) // 2)
+
+    def _unconverged(self, count, estimate, tolerance, applications, restarts, max_columns, kept, m):
+        """The error of a Lanczos run that gives up: level, converged count, the largest residuals."""
+        if estimate is None:
+            done, worst = 0, "no Ritz pairs to judge yet"
+        else:
+            done = int(np.sum(estimate <= tolerance))
+            order = np.argsort(estimate)[::-1][:3]
+            worst = "the largest residuals ||T phi - mu phi||_M / mu are " + ", ".join(
+                f"{estimate[i]:.1e} (mode {i + 1})" for i in order) + f" (tolerance {tolerance:g})"
+        if count <= kept < m:
+            why = f"the bound of {restarts} restarts reached"
+        else:
+            why = f"a basis of {max_columns} vectors leaves no room to restart with {kept} Ritz vectors"
+        return ProblemError(
+            f"block Lanczos: {done} of {count} modes of level {self.level!r} converged after {applications} "
+            f"solves and {restarts} restarts ({why}); {worst}; ask for fewer modes")
 
     def modes(self, count: int, method: str = "lanczos", start: np.ndarray | None = None):
         """(omega, Phi) of the first `count` modes, ascending, M-orthonormal (Rayleigh-Ritz).
