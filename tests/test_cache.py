@@ -33,13 +33,19 @@ def _run(tmp_path, cache_dir, lines=None):
                         progress=(lines.append if lines is not None else lambda s: None))
 
 
-def test_changing_a_record_builder_recomputes_the_record(tmp_path, monkeypatch):
-    """The code digest reads the tree at ROOT: a copy of the code in which verify/ancf_cases.py (the
-    builder of the static ANCF records, not the solver) gains a line recomputes the record."""
+def _copy_of_the_tree(tmp_path, monkeypatch):
+    """The project's packages copied into tmp_path, and cache.ROOT pointed there (a digest reads the copy)."""
     root = tmp_path / "tree"
     for part in cache.PACKAGES:
         shutil.copytree(cache.ROOT / part, root / part, ignore=shutil.ignore_patterns("__pycache__", "cache"))
     monkeypatch.setattr(cache, "ROOT", root)
+    return root
+
+
+def test_changing_a_record_builder_recomputes_the_record(tmp_path, monkeypatch):
+    """The code digest reads the tree at ROOT: a copy of the code in which verify/ancf_cases.py (the
+    builder of the static ANCF records, not the solver) gains a line recomputes the record."""
+    root = _copy_of_the_tree(tmp_path, monkeypatch)
     first = _run(tmp_path, tmp_path / "cache")
     assert first["run"]["reused"] == 0
     assert _run(tmp_path, tmp_path / "cache")["run"]["reused"] == 1
@@ -56,10 +62,7 @@ def test_a_code_digest_follows_the_imports_of_the_code_it_names(tmp_path, monkey
     schema reference/jobs.py, in solid_process.run_job) changes it; a change to the ANCF solver, which
     the solid does not import, does not, and changes the ANCF records' digest instead."""
     from verify import ancf_cases, solid_process
-    root = tmp_path / "tree"
-    for part in cache.PACKAGES:
-        shutil.copytree(cache.ROOT / part, root / part, ignore=shutil.ignore_patterns("__pycache__", "cache"))
-    monkeypatch.setattr(cache, "ROOT", root)
+    root = _copy_of_the_tree(tmp_path, monkeypatch)
     digests = lambda: (cache.code_digest(*solid_process.STATIC_CODE), cache.code_digest(*ancf_cases.CODE))
     solid0, ancf0 = digests()
     for path in ("reference/load_cases.py", "meshes/boom_mesh.py", "reference/jobs.py", "reference/__main__.py"):
@@ -78,10 +81,7 @@ def test_a_code_digest_follows_the_c_the_solver_builds(tmp_path, monkeypatch):
     """Issue 32, 1: a constant changed in ancf/constraints.c (built by ancf/compiled.py, which names it) or in
     a header it includes changes the ANCF records' digest; the solid's, which builds no C, stays."""
     from verify import ancf_cases, solid_process
-    root = tmp_path / "tree"
-    for part in cache.PACKAGES:
-        shutil.copytree(cache.ROOT / part, root / part, ignore=shutil.ignore_patterns("__pycache__", "cache"))
-    monkeypatch.setattr(cache, "ROOT", root)
+    root = _copy_of_the_tree(tmp_path, monkeypatch)
     digests = lambda: (cache.code_digest(*ancf_cases.CODE), cache.code_digest(*solid_process.STATIC_CODE))
     ancf0, solid0 = digests()
     source = root / "ancf" / "constraints.c"

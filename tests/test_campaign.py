@@ -25,6 +25,16 @@ tolerance = 0.5
 """
 
 
+SMALL_DYNAMIC = ANCF_ONLY + """
+[dynamic]
+node_counts = [4, 10]
+tip_masses = [0.0]
+profiles = ["smoothed"]
+dt = 2e-3
+t_end = 0.6
+"""
+
+
 def _campaign(tmp_path, text=ANCF_ONLY, quick=False):
     f = tmp_path / "c.toml"
     f.write_text(text)
@@ -123,15 +133,7 @@ def test_report_of_an_ancf_only_campaign(tmp_path):
 
 
 def test_dynamic_part_of_a_campaign_and_its_report(tmp_path):
-    text = ANCF_ONLY + """
-[dynamic]
-node_counts = [4, 10]
-tip_masses = [0.0]
-profiles = ["smoothed"]
-dt = 2e-3
-t_end = 0.6
-"""
-    c = _campaign(tmp_path, text)
+    c = _campaign(tmp_path, SMALL_DYNAMIC)
     assert c.dynamic.profiles == ("smoothed",) and c.dynamic.compared_nodes == ()
     results = run_campaign(c, cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
     runs = results["dynamic"]["runs"]["ancf"]
@@ -185,16 +187,6 @@ def test_the_runner_lists_ten_of_twelve_steps(tmp_path):
     assert min(s["seconds"] for s in slowest) >= max(s["seconds"] for s in runner.computed if s["step"] not in listed)
     assert 0 < sum(s["share"] for s in slowest) < 1
 
-
-
-SMALL_DYNAMIC = ANCF_ONLY + """
-[dynamic]
-node_counts = [4, 10]
-tip_masses = [0.0]
-profiles = ["smoothed"]
-dt = 2e-3
-t_end = 0.2
-"""
 
 
 def _failing_at(monkeypatch, name, nodes):
