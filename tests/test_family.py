@@ -2,7 +2,6 @@
 any work, and CI's subset run through its campaigns, so that a regression on a boom other than the
 paper's fails CI."""
 import json
-import math
 
 import pytest
 

@@ -102,13 +102,15 @@ def cmd_family(args) -> int:
     if unknown:
         raise ValueError(f"--only {unknown[0]}: no such member; the family has {', '.join(family['members'])}")
     out = args.out or REPORTS / family["name"]
-    print(f"Family {family['name']}: {len(names)} of {len(family['members'])} members{' (--quick)' if args.quick else ''}")
+    print(f"Family {family['name']}: {len(names)} of {len(family['members'])} members"
+          + (" (--quick)" if args.quick else ""))
     t0 = time.perf_counter()
     try:
         rows = run_family(family, names, args.quick, out, ResultCache(args.cache or CACHE_DIR), args.force,
                           progress=lambda s: print(s, flush=True))
     except KeyboardInterrupt:
-        raise KeyboardInterrupt(f"every step that finished is kept in {args.cache or CACHE_DIR}; rerun to resume") from None
+        raise KeyboardInterrupt(f"every step that finished is kept in {args.cache or CACHE_DIR}; "
+                                "rerun to resume") from None
     print(f"\nFamily summary: {out / 'index.html'}; wall time {time.perf_counter() - t0:.0f} s")
     for r in rows:
         print(f"  {r['name']:16s} {r['outcome']}" + (f": {r['error']}" if r.get("error") else ""))
@@ -290,7 +292,8 @@ def main(argv=None) -> int:
     p = sub.add_parser("family", help="run the family of booms' campaigns and write one summary page",
                        description="Run the campaign of every member of a family file (verify/campaigns/family.toml) "
                        "and write the summary page; exit 1 when a member fails, 4 when one is incomplete or refused.")
-    p.add_argument("file", nargs="?", default=None, type=Path, help="family file (default verify/campaigns/family.toml)")
+    p.add_argument("file", nargs="?", default=None, type=Path,
+                   help="family file (default verify/campaigns/family.toml)")
     p.add_argument("--only", nargs="+", metavar="NAME", help="only these members")
     p.add_argument("--ci", action="store_true", help="only the members of [family] ci (what CI runs, with --quick)")
     p.add_argument("--quick", action="store_true", help="each member's [quick] subset")

@@ -170,7 +170,8 @@ def _pct(x) -> str:
     return "-" if x is None else f"{100 * x:.3f} %"
 
 
-GATE_NAMES = {"static": "static, N = 28", "dynamic": "dynamic", "second_order": "second order", "element": "element row"}
+GATE_NAMES = {"static": "static, N = 28", "dynamic": "dynamic", "second_order": "second order",
+              "element": "element row"}
 
 
 def summary_lines(family: dict, rows: list[dict], quick: bool) -> list[str]:
@@ -192,7 +193,8 @@ def summary_lines(family: dict, rows: list[dict], quick: bool) -> list[str]:
         for k in keys:
             g = (r.get("gate") or {}).get(k)
             line.append("-" if not g else g["verdict"] if g["verdict"] == "INCOMPLETE" else
-                        f"{g['verdict']} {_pct(g['worst_bound'])} / {_pct(g['tolerance'])} ({_pct(g['reference_error'])})")
+                        f"{g['verdict']} {_pct(g['worst_bound'])} / {_pct(g['tolerance'])} "
+                        f"({_pct(g['reference_error'])})")
         peak = r.get("peak_memory_bytes")
         line += [r["outcome"], f"{r['seconds']:.0f}", "-" if peak is None else f"{peak / 1e9:.2f}"]
         md.append("| " + " | ".join(line) + " |")
