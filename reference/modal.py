@@ -19,7 +19,8 @@ about 0 (K_s^{-1} the supported solve, one MUMPS factorization), which is self-a
 product: an M-orthonormal Krylov basis Q with full reorthogonalization, T Q and M Q kept, and the
 Rayleigh-Ritz step on the whole basis (Q^T M T Q s = mu Q^T M Q s, scipy eigh) after every
 application, until the first `count` Ritz pairs have ||T phi - mu phi||_M <= 1e-12 mu by the Lanczos
-relation (ModalModel.lanczos; one solve per basis vector and none after it), so that Phi is
+relation (ModalModel.lanczos; one solve per basis vector and none after it; a thick restart on the
+best Ritz vectors when the basis reaches 12 vectors per mode), so that Phi is
 M-orthonormal to round-off and omega_i = mu_i^(-1/2) are Ritz values. SLEPc's Krylov-Schur with a
 Ritz step on its converged vectors (ModalModel.modes(method="slepc")) is kept as the cross-check.
 M = M_0 + m M_tip is assembled once per part; a tip mass changes only M. Modal data, all small dense
@@ -60,7 +61,9 @@ EIGEN_TOLERANCE = 1e-12
 # less time on the paper's boom but needed about half as many vectors again, and on the box example
 # (the thin walls' denser spectrum) they ran out of the basis budget (max_columns) at 500 kg.
 LANCZOS_BLOCK = 1
-# Thick restarts of block Lanczos when its basis is full (max_columns): the bound after which it gives up.
+# Block Lanczos restarts (thick, ModalModel.lanczos) when its basis is full (max_columns, 12 vectors per
+# mode): this many restarts at most, then it gives up (with the default basis, 50 x 10.5 solves per mode,
+# some 100 times what a boom needs without restarts).
 LANCZOS_MAX_RESTARTS = 50
 
 
@@ -202,8 +205,11 @@ class ModalModel:
         eps.solve()
         found = eps.getConverged()
         if found < count:
-            raise ProblemError(f"SLEPc converged {found} of {count} modes of level {self.level!r}; "
-                               "ask for fewer modes")
+            iterations, (_, ncv, _) = eps.getIterationNumber(), eps.getDimensions()
+            eps.destroy()
+            T.destroy()
+            raise ProblemError(f"SLEPc Krylov-Schur: {found} of {count} modes of level {self.level!r} converged "
+                               f"after {iterations} iterations with a {ncv}-vector basis; ask for fewer modes")
         x = self.stiffness.new_vector()
         X = np.empty((n, found))
         for i in range(found):
@@ -265,16 +271,25 @@ class ModalModel:
         M-normalized, s_j its coefficients on Q_j). start: the first block (e.g. the modes of a
         neighbouring problem), `block` random (seeded) columns by default.
 
-        When the basis would exceed max_columns (12 per mode by default), a thick restart (Wu and Simon):
-        the basis becomes its best `keep` Ritz vectors Y = X S_keep (count + half the room left, by
-        default), A and B their projections S_keep^T A S_keep = Theta and S_keep^T B S_keep = I, and the
-        expansion goes on from the block Q_{j+1} already made M-orthogonal to X, hence to Y. The
-        relation stays T X = X A + Q_{j+1} R_j E_j^T for the restarted basis: T Y = Y Theta + Q_{j+1}
-        (R_j S_j,keep)^T lies in span(Y, Q_{j+1}), and so does T q of every later column but the last
-        block's, so the estimate ||R_j s_j|| on the last block holds after any number of restarts. A
-        basis that never fills (the paper's boom) takes exactly the path without restarts. After
-        max_restarts restarts a ProblemError names the level, the converged count and the largest
-        residuals."""
+        When the basis would exceed max_columns (12 vectors per mode by default), a thick restart (Wu
+        and Simon): the basis becomes its best `keep` Ritz vectors Y = X S_keep (the `count` wanted and
+        half the room past them, at most count / 2 more, by default), M Y, T Y, A and B their images
+        (S_keep^T A S_keep = Theta, S_keep^T B S_keep = I to round-off), and the expansion goes on from
+        the block Q_{j+1} already made M-orthogonal to X, hence to Y. The relation then reads
+
+            T Y = Y Theta + Q_{j+1} C^T,   C = R_j S_j,keep  (s_j,keep: Y's coefficients on Q_j),
+
+        so T y lies in span(Y, Q_{j+1}) like T q of every later column but the last block's, and the
+        estimate ||R_j s_j|| on the last block holds after any number of restarts. For that, Y's rows of
+        A are the relation's: C for the block Q_{j+1}, 0 for later blocks, not the computed
+        (M Y)^T T Q_l. These differ by the M-asymmetry of the computed solve (K's round-off, ~1e-9
+        relative on a thin-walled box), which the Gram-Schmidt step still removes from T Q_l; with the
+        computed values each restart put that asymmetry back into Y's Ritz pairs and their estimates
+        stalled near 1e-10. A basis that never fills (the paper's boom, 2 to 3 vectors per mode) takes
+        the path without restarts, bit for bit. After max_restarts restarts (LANCZOS_MAX_RESTARTS) a
+        ProblemError names the level, how many of the `count` modes converged and the largest residual
+        estimates; so does a max_columns with no room past `count` (keep >= the basis). The restart
+        count is left in self.last_restarts, the solves in self.last_applications."""
         n = self.n_local
         N = self.comm.allreduce(n, op=MPI.SUM)
         max_columns = min(N, max_columns or max(12 * count, 200))
@@ -333,8 +348,8 @@ class ModalModel:
 
     @staticmethod
     def _restart_size(count: int, block: int, max_columns: int) -> int:
-        """The Ritz vectors a thick restart keeps: the `count` wanted and half the room past them (at
-        most count / 2 + block), so that the next cycle adds at least a block."""
+        """The Ritz vectors a thick restart keeps: the `count` wanted and half the room past them, at most
+        max(count / 2, block) more, so that the next cycle adds at least a block where there is room."""
         room = max_columns - count
         return count + min(max(count // 2, block), (room - block) // 2)
 
@@ -347,13 +362,15 @@ class ModalModel:
             order = np.argsort(estimate)[::-1][:3]
             worst = "the largest residuals ||T phi - mu phi||_M / mu are " + ", ".join(
                 f"{estimate[i]:.1e} (mode {i + 1})" for i in order) + f" (tolerance {tolerance:g})"
+        plural = lambda number, word: f"{number} {word}" + ("" if number == 1 else "s")
         if count <= kept < m:
-            why = f"the bound of {restarts} restarts reached"
+            why = f"the bound of {plural(restarts, 'restart')}"
         else:
-            why = f"a basis of {max_columns} vectors leaves no room to restart with {kept} Ritz vectors"
+            why = f"a basis of {max_columns} vectors leaves no room to restart on {kept} Ritz vectors"
         return ProblemError(
-            f"block Lanczos: {done} of {count} modes of level {self.level!r} converged after {applications} "
-            f"solves and {restarts} restarts ({why}); {worst}; ask for fewer modes")
+            f"block Lanczos: {done} of {count} modes of level {self.level!r} converged after "
+            f"{plural(applications, 'solve')} and {plural(restarts, 'restart')} ({why}); {worst}; "
+            "ask for fewer modes")
 
     def modes(self, count: int, method: str = "lanczos", start: np.ndarray | None = None):
         """(omega, Phi) of the first `count` modes, ascending, M-orthonormal (Rayleigh-Ritz).

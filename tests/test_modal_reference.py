@@ -3,6 +3,7 @@
 Run: cd /work/main && .venv/bin/python -m pytest tests/test_modal_reference.py
 """
 import math
+import re
 
 import numpy as np
 import pytest
@@ -232,3 +233,76 @@ def test_lanczos_agrees_with_slepc_and_the_mass_parts_with_one_form(coarse):
         # no restarts, no basis much larger than the modes: block Lanczos of modal.LANCZOS_BLOCK columns
         # applies T about 3 times per mode (1 column: about 2; the basis's cap is 12 per mode)
         assert model.last_applications < 4 * 24
+
+
+# --- Block Lanczos's thick restart (issue 30): a full basis restarts on its best Ritz vectors -------
+
+BOX = Boom(length=12, height=0.5, width=0.3, section="box", web_thickness=0.006, flange_thickness=0.01,
+           pin_distance=3, hinge_offset=0.5, bending_moment=5000)
+
+
+def _orthonormality(model, Phi):
+    return np.max(np.abs(model._gram(Phi, model.mass_block(Phi)) - np.eye(Phi.shape[1])))
+
+
+@pytest.mark.parametrize("max_columns", [28, 36])
+def test_thick_restarts_give_the_unrestarted_modes(coarse, max_columns):
+    """24 modes of the coarse level with a basis of 28 or 36 vectors (the unrestarted run needs 50):
+    the restarted Ritz values are the unrestarted ones to 1e-9 (seen 1e-12), the modes M-orthonormal,
+    their tip values the same (up to sign)."""
+    model, _ = coarse
+    mu0, P0, _ = model.lanczos(24)
+    assert model.last_restarts == 0
+    mu, P, solves = model.lanczos(24, max_columns=max_columns)
+    assert model.last_restarts >= 2 and solves == model.last_applications
+    assert np.max(np.abs(mu / mu0 - 1)) < 1e-9
+    assert _orthonormality(model, P) < 1e-12
+    tip0, tip = model.c.array_r @ P0, model.c.array_r @ P
+    assert np.max(np.abs(np.abs(tip) - np.abs(tip0))) < 1e-7 * np.max(np.abs(tip0))
+
+
+def test_thick_restarts_converge_where_the_old_basis_ran_out(coarse):
+    """40 modes in a basis of 52 vectors: Lanczos without restarts needs 76 and gave up at the cap
+    ("not converged with 52 vectors"); restarted it converges in about as many solves, to the 40
+    frequencies of the modal data (unrestarted) within 1e-9."""
+    model, data = coarse
+    mu, P, solves = model.lanczos(40, max_columns=52)
+    assert model.last_restarts >= 1 and solves < 2 * 76
+    assert np.max(np.abs(1.0 / np.sqrt(mu) / np.array(data["omega"]) - 1)) < 1e-9
+    assert _orthonormality(model, P) < 1e-12
+
+
+def test_thick_restarts_converge_on_a_thin_walled_box():
+    """The box of 6 and 10 mm walls (coarse level): 8 modes take 108 solves without restarts; in a
+    basis of 16 vectors, 20 restarts and about as many solves (112). Its computed solve is M-asymmetric
+    to ~1e-9 (K's round-off), so the restarted Ritz vectors' rows of A are the Lanczos relation's
+    (ModalModel.lanczos): with the computed products they stalled near 1e-10 and never converged.
+    The true residuals (a fresh solve) and SLEPc's frequencies agree to that floor."""
+    model = ModalModel(BOX, "coarse")
+    mu, P, solves = model.lanczos(8, max_columns=16)
+    assert model.last_restarts >= 5 and solves < 200
+    assert _orthonormality(model, P) < 1e-12
+    MP = model.mass_block(P)
+    R = model.stiffness.solve_block(MP) - P * mu
+    residual = np.sqrt(model.comm.allreduce(np.einsum("ij,ij->j", R, model.mass_block(R)))) / mu
+    assert np.max(residual) < 1e-6, residual
+    omega, _ = model.modes(8, method="slepc")
+    assert np.max(np.abs(1.0 / np.sqrt(mu) / omega - 1)) < 1e-8
+
+
+@pytest.mark.parametrize("options, reason", [
+    ({"max_columns": 28, "max_restarts": 1}, r"the bound of 1 restart\)"),
+    ({"max_columns": 24}, "a basis of 24 vectors leaves no room to restart"),
+])
+def test_lanczos_that_gives_up_names_the_level_and_the_converged_modes(coarse, options, reason):
+    """After max_restarts restarts, or with no room past `count` in the basis, the error says how many
+    of the modes of which level converged, after how many solves and restarts, and the worst residuals."""
+    from problem.boom import ProblemError
+    model, _ = coarse
+    with pytest.raises(ProblemError) as caught:
+        model.lanczos(24, **options)
+    message = str(caught.value)
+    found = re.match(r"block Lanczos: (\d+) of 24 modes of level 'coarse' converged after \d+ solves and \d+ "
+                     r"restarts? \(", message)
+    assert found and int(found.group(1)) < 24, message
+    assert re.search(reason, message) and "the largest residuals" in message and "(mode " in message, message
