@@ -12,6 +12,8 @@ import pytest
 # Before any module of the project is imported: problem.files reads it once.
 REPORTS = Path(tempfile.mkdtemp(prefix="boomcheck-test-reports-"))
 os.environ["BOOMCHECK_REPORTS"] = str(REPORTS)
+# The records' digest key (verify/cache.py record_key_file) in a temporary folder, not the user's home.
+os.environ["BOOMCHECK_KEY_FILE"] = str(Path(tempfile.mkdtemp(prefix="boomcheck-test-key-")) / "record-key")
 
 
 # The session fixtures that run a campaign: the tests that use them run on one pytest-xdist worker, so

@@ -181,3 +181,19 @@ def test_the_suite_fails_a_test_that_writes_where_reports_go_by_default(tmp_path
                           str(stray)], cwd=root, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
     assert run.returncode != 0 and "tests wrote into the default reports folder" in run.stdout
     assert "cache/stray.json" in run.stdout
+
+
+def test_an_edited_record_with_a_recomputed_plain_hash_is_damaged(tmp_path):
+    """Issue 32, 4: a record rewritten with its SHA-256 recomputed, as anyone could, does not carry the
+    keyed digest, so it is named damaged and computed again; the key lives outside the cache, made once,
+    readable by its owner only (the suite's: tests/conftest.py)."""
+    import hashlib
+    c = ResultCache(tmp_path / "cache")
+    stored = c.put("ancf-static-x", {"w_ancf": -0.0123})
+    assert c.load("ancf-static-x") == (stored, "cached")
+    forged = {k: v for k, v in stored.items() if k != "record_digest"} | {"w_ancf": -0.0100}
+    forged["record_digest"] = hashlib.sha256(json.dumps(forged, sort_keys=True, default=float).encode()).hexdigest()
+    (tmp_path / "cache" / "ancf-static-x.json").write_text(json.dumps(forged))
+    assert c.load("ancf-static-x") == (None, "damaged")
+    key = cache.record_key_file()
+    assert key.is_file() and not key.is_relative_to(tmp_path / "cache") and key.stat().st_mode & 0o077 == 0

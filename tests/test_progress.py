@@ -1,6 +1,7 @@
 """Progress of long steps (verify/progress.py): elapsed time and an estimate of what remains, a bar on
 a terminal, plain lines otherwise; the campaign's Runner feeds it. The tests drive the tracker's clock
 and its ticks themselves (Progress(clock=..., ticker=False)): no test waits on the wall clock."""
+import pytest
 import io
 
 from verify.cache import ResultCache
@@ -74,3 +75,16 @@ def test_the_runner_keeps_the_duration_of_a_step_for_the_next_estimate(tmp_path)
     runner("a long step", "test-kind", {"x": 1}, "code", lambda: (clock.advance(75.0), {"value": 1})[1])
     assert Timings(tmp_path / "timings.json").get("test-kind", "a long step") == 75.0
     assert lines[0] == "[  1] a long step ..." and "done in" in lines[-1]
+
+
+@pytest.mark.parametrize("damage", ["[]", "{", "\"text\"", "[" * 100000, b"\xff\xfe"])
+def test_a_damaged_timings_file_only_costs_the_estimates(tmp_path, damage):
+    """Issue 32, 7: timings.json that is a list, broken, a string, nested 100,000 deep or not UTF-8 is read
+    as no estimates, and the next duration is written over it."""
+    from verify.progress import Timings
+    f = tmp_path / "timings.json"
+    f.write_bytes(damage if isinstance(damage, bytes) else damage.encode())
+    t = Timings(f)
+    assert t.get("solid-units", "x") is None
+    t.put("solid-units", "x", 2.5)
+    assert Timings(f).get("solid-units", "x") == 2.5

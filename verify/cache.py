@@ -10,8 +10,10 @@ is written atomically, so an interrupted run leaves either the whole record or n
 usual permissions (problem/files.py, the one atomic writer).
 
 A stored record is a stranger's until checked: it is accepted only when it is a JSON object whose
-`cache_key` is its own key and whose `record_digest` (a hash of the rest, written with it) still
-matches, so that a truncated, edited or foreign file counts as damaged and is computed again. Two
+`cache_key` is its own key and whose `record_digest` (an HMAC of the rest, written with it, keyed by a
+secret this machine keeps outside the cache: record_key_file) still matches, so that a truncated,
+edited or foreign file counts as damaged and is computed again, even one whose editor recomputed a
+plain hash. A cache copied from another machine is therefore recomputed there. Two
 campaigns on one cache at once: `lock(key)` (an exclusive lock on a file per key) lets one compute a
 record while the other waits for it and then reads it.
 """
@@ -148,10 +150,47 @@ def case_key(kind: str, inputs: dict, code: str) -> str:
     return f"{kind}-{hashlib.sha256(blob.encode()).hexdigest()[:20]}"
 
 
+def record_key_file() -> Path:
+    """Where this machine's key for the records' digests lives: $BOOMCHECK_KEY_FILE, else
+    ~/.config/boomcheck/record-key; outside every cache, so that whoever can write a cache cannot sign."""
+    import os
+    given = os.environ.get("BOOMCHECK_KEY_FILE")
+    return Path(given) if given else Path.home() / ".config" / "boomcheck" / "record-key"
+
+
+@functools.lru_cache(maxsize=None)
+def _record_key(path: Path) -> bytes:
+    """The key in `path`, made (32 random bytes, readable by its owner only) the first time. Where it can
+    be neither read nor made (a read-only home), a key of this process alone: its records are then
+    trusted in this run only, and a rerun recomputes them."""
+    import os
+    import secrets
+    try:
+        key = path.read_bytes()
+        if len(key) >= 32:
+            return key
+    except OSError:
+        pass
+    key = secrets.token_bytes(32)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        with os.fdopen(fd, "wb") as f:
+            f.write(key)
+    except FileExistsError:                       # another process made it meanwhile: use that one
+        return path.read_bytes()
+    except OSError:
+        pass
+    return key
+
+
 def record_digest(record: dict) -> str:
-    """The hash a stored record carries of everything else in it (ResultCache.put)."""
+    """The keyed hash (HMAC-SHA256, with this machine's key: record_key_file) that a stored record carries
+    of everything else in it (ResultCache.put): an edit that recomputes a plain hash does not match it."""
+    import hmac
     body = {k: v for k, v in record.items() if k != "record_digest"}
-    return hashlib.sha256(json.dumps(body, sort_keys=True, default=float).encode()).hexdigest()
+    blob = json.dumps(body, sort_keys=True, default=float).encode()
+    return hmac.new(_record_key(record_key_file()), blob, hashlib.sha256).hexdigest()
 
 
 def file_digest(path: Path) -> str:

@@ -51,10 +51,15 @@ class Timings:
         self.path = Path(path) if path else None
         self.data = {}
         if self.path and self.path.is_file():
-            try:
-                self.data = json.loads(self.path.read_text())
-            except (OSError, json.JSONDecodeError):
-                self.data = {}           # a damaged file only costs the estimates
+            self.data = self._read()     # a damaged file only costs the estimates
+
+    def _read(self) -> dict:
+        """The stored durations, or {} when the file is not a JSON object (damaged, foreign, too deep)."""
+        try:
+            stored = json.loads(self.path.read_text())
+        except (OSError, ValueError, RecursionError):       # JSONDecodeError and UnicodeDecodeError among them
+            return {}
+        return stored if isinstance(stored, dict) else {}
 
     def get(self, kind: str, label: str) -> float | None:
         value = self.data.get(f"{kind}|{label}")
@@ -67,11 +72,8 @@ class Timings:
             try:
                 with open(self.path.with_suffix(".lock"), "a") as lock:
                     fcntl.flock(lock, fcntl.LOCK_EX)
-                    try:
-                        stored = json.loads(self.path.read_text()) if self.path.is_file() else {}
-                    except (OSError, json.JSONDecodeError):
-                        stored = {}
-                    self.data = {**(stored if isinstance(stored, dict) else {}), **self.data}
+                    stored = self._read() if self.path.is_file() else {}
+                    self.data = {**stored, **self.data}
                     write_json_atomic(self.path, self.data)
             except OSError:
                 pass                     # estimates are a convenience, never a reason to stop
