@@ -331,7 +331,7 @@ METHODS = {"newton": static_newton, "split-iteration": split_iteration, "partiti
 
 
 def check_method(method) -> str:
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"unknown static method {method!r}; choose one of {', '.join(METHODS)} "
                          "(split-iteration is the paper's method of section 2.5)")
     return method

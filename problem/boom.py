@@ -257,10 +257,15 @@ def read_toml(path, what: str = "configuration file") -> dict:
     """The tables of a TOML file; a missing or broken file is a ProblemError that says which."""
     import tomllib                       # here, not at the top: a solver run reads no file
     path = Path(path)
+    if path.is_dir():
+        raise ProblemError(f"{what} {path} is a folder: give the TOML file in it")
     if not path.is_file():
         raise ProblemError(f"{what} {path} does not exist")
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise ProblemError(f"{what} {path} is not UTF-8 text (byte {err.start}: {err.reason}); TOML files are "
+                           "UTF-8: save it as such") from None
     except tomllib.TOMLDecodeError as err:
         raise ProblemError(f"{path} is not valid TOML: {err}") from None
 

@@ -413,13 +413,12 @@ def test_an_unreadable_campaign_file_is_one_line_and_exit_3(tmp_path, monkeypatc
     refusal is made by hand)."""
     from verify.__main__ import main
     campaign = _write(tmp_path, ANCF_ONLY)
-    real = Path.read_text
-
-    def refuse(self, *args, **kwargs):
-        if self == campaign:
-            raise PermissionError(errno.EACCES, "Permission denied", str(self))
-        return real(self, *args, **kwargs)
-    monkeypatch.setattr(Path, "read_text", refuse)
+    for method in ("read_text", "read_bytes"):
+        def refuse(self, *args, real=getattr(Path, method), **kwargs):
+            if self == campaign:
+                raise PermissionError(errno.EACCES, "Permission denied", str(self))
+            return real(self, *args, **kwargs)
+        monkeypatch.setattr(Path, method, refuse)
     assert main(["campaign", str(campaign), "--out", str(tmp_path / "r"), "--cache", str(tmp_path / "c")]) == 3
     err = capsys.readouterr().err
     assert str(campaign) in err and "Permission denied" in err and len(err.strip().splitlines()) == 1
@@ -450,3 +449,45 @@ def test_a_report_reads_its_series_only_from_its_own_archive(tmp_path):
     (out / "results.npz").unlink()
     refused = _boomcheck("report", out / "results.json", "--out", tmp_path / "x")
     assert refused.returncode == 2 and "results.npz" in refused.stderr and "missing" in refused.stderr
+
+
+# --- issue 32, 8 and 12: one-line refusals naming the file and table, exit 2, before any work ---------
+
+_DYNAMIC = "\n[dynamic]\nnode_counts = [4]\ntip_masses = [0.0]\n"
+_BAD_CAMPAIGNS = [      # (what is replaced in ANCF_ONLY, by what; the refusal)
+    (("[static]\n", '[static]\nmethod = ["newton"]\n'), r"\[static\] unknown static method \['newton'\]"),
+    (("tolerance = 0.5\n", "tolerance = 0.5\n" + _DYNAMIC + 'profiles = [["paper"]]\n'),
+     r"dynamic.profiles must be a non-empty list"),
+    (("tolerance = 0.5\n", "tolerance = 0.5\n" + _DYNAMIC + "t_end = 1e7\n"), r"is 1e\+10 time steps"),
+    (("tolerance = 0.5\n", "tolerance = 0.5\n" + _DYNAMIC + "dt = 1e-300\nt_end = 0.1\n"),
+     r"dynamic.dt must lie in \[1e-07 s"),
+    (("[static]\n", "[boom]\npoisson_ratio = 0.7\n[static]\n"), r"\[boom\] poisson_ratio must lie in \(-1, 0.5\)"),
+    (("node_counts = [4, 10]", "node_counts = [1, 10]"), r"\[static\] node_counts: number of nodes must be at least 3"),
+    (("tip_masses = [0.0, 50.0]", "tip_masses = [0.0, 1e12]"), r"far beyond the range of the models"),
+]
+
+
+@pytest.mark.parametrize("change,message", _BAD_CAMPAIGNS)
+def test_bad_campaign_values_are_one_line_refusals(tmp_path, capsys, change, message):
+    import re
+    from verify.__main__ import main
+    assert change[0] in ANCF_ONLY
+    f = tmp_path / "c.toml"
+    f.write_text(ANCF_ONLY.replace(change[0], change[1], 1))
+    status = main(["campaign", str(f), "--out", str(tmp_path / "out"), "--cache", str(tmp_path / "cache")])
+    err = capsys.readouterr().err.strip()
+    assert status == 2 and len(err.splitlines()) == 1 and str(f) in err and re.search(message, err), err
+    assert not (tmp_path / "out").exists() and not (tmp_path / "cache").exists()
+
+
+@pytest.mark.parametrize("content,message", [(b"\xff\xfe[\x00c\x00", "is not UTF-8 text"), (None, "is a folder")])
+def test_a_campaign_that_is_not_utf8_text_or_is_a_folder_is_named(tmp_path, capsys, content, message):
+    from verify.__main__ import main
+    f = tmp_path / "c.toml"
+    if content is None:
+        f.mkdir()
+    else:
+        f.write_bytes(content)
+    assert main(["campaign", str(f), "--out", str(tmp_path / "out"), "--cache", str(tmp_path / "cache")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(f) in err and message in err

@@ -38,6 +38,12 @@ from ..rule import checks
 from ..config import CampaignError, element_names, numbers
 from ..cache import code_digest
 
+# The limits of a run, checked before any work: a time step the loop can still resolve in float64 next
+# to t_end, and a length whose stored series (every ancf_cases.RECORD_EVERY-th step) stay in memory.
+MIN_DT = 1e-7               # s
+MAX_T_END = 1000.0          # s
+MAX_STEPS = 2e7             # t_end / dt
+
 RESPONSE_CODE = ("verify.studies.dynamics", "reference.modal_response")   # behind reference_response's records
 
 
@@ -130,7 +136,8 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
         except ValueError as err:
             raise CampaignError(f"{source}: dynamic.node_counts: {err}") from None
     profiles = table.get("profiles", ["paper"])
-    if not isinstance(profiles, list) or not profiles or len(set(map(str, profiles))) < len(profiles):
+    if (not isinstance(profiles, list) or not profiles or not all(isinstance(p, str) for p in profiles)
+            or len(set(profiles)) < len(profiles)):
         raise CampaignError(f"{source}: dynamic.profiles must be a non-empty list of profile names without "
                             f"repeats ({', '.join(luffing.PROFILES)}), got {profiles!r}")
     profiles = tuple(profiles)
@@ -142,6 +149,12 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
     for key, value in (("dt", dt), ("t_end", t_end), ("check_rtol", rtol)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or not math.isfinite(value):
             raise CampaignError(f"{source}: dynamic.{key} must be a positive number, got {value!r}")
+    if not MIN_DT <= dt <= t_end:
+        raise CampaignError(f"{source}: dynamic.dt must lie in [{MIN_DT:g} s, t_end = {t_end:g} s], got {dt!r}")
+    if t_end > MAX_T_END or t_end / dt > MAX_STEPS:
+        raise CampaignError(f"{source}: dynamic.t_end / dt = {t_end:g} s / {dt:g} s is {t_end / dt:.3g} time steps; "
+                            f"a run takes t_end <= {MAX_T_END:g} s and at most {MAX_STEPS:.0e} steps (the stored "
+                            "series grow with them): shorten t_end or lengthen dt")
     levels = table.get("levels", [])
     if not isinstance(levels, list) or any(lv not in LEVELS for lv in levels):
         raise CampaignError(f"{source}: dynamic.levels must be a list of mesh levels ({', '.join(LEVELS)}), "

@@ -62,13 +62,14 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     try:
         boom = boom_from_dict(data.get("boom", {}), source=src)
     except ProblemError as err:
-        raise CampaignError(str(err)) from None
+        message = str(err).removeprefix(f"{src}: ")
+        raise CampaignError(f"{src}: {'' if '[boom]' in message else '[boom] '}{message}") from None
     node_counts = numbers(static, "node_counts", src, int, name="[static] node_counts")
     try:
         for n in node_counts:
             check_nodes(n)
     except ProblemError as err:
-        raise CampaignError(f"{src}: node_counts: {err}") from None
+        raise CampaignError(f"{src}: [static] node_counts: {err}") from None
     angles = numbers(static, "angles_deg", src, name="[static] angles_deg")
     try:
         for a in angles:
