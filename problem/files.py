@@ -79,3 +79,21 @@ def write_text_atomic(path, text, mode: str = "w") -> None:
 
 def write_json_atomic(path, data) -> None:
     write_text_atomic(path, json.dumps(data, indent=1, sort_keys=True, default=float))
+
+
+def check_can_create(path) -> Path:
+    """`path` (a file or folder still to be written), checked before any work: its nearest existing
+    ancestor is a folder in which something can really be made (a probe folder is made and removed there:
+    permissions alone say nothing of /proc, a read-only mount or a full disk). OSError naming the place."""
+    import errno
+    path = Path(path)
+    parent = path.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, "is a file, so nothing can be made in it", str(parent))
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".boomcheck-probe-", dir=parent))
+    except OSError as err:
+        raise OSError(err.errno, f"nothing can be made there ({err.strerror or err})", str(parent)) from None
+    return path

@@ -32,6 +32,9 @@ def launched_rank() -> int:
     return 0
 
 
+MAX_JOB_BYTES = 1 << 20          # a job is a few lines of JSON
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     rank = launched_rank()
@@ -40,17 +43,27 @@ def main(argv=None) -> int:
             return _fail(rank, USAGE, 2)
         path = Path(argv[0])
         try:
-            text = path.read_text()
+            if path.is_file() and path.stat().st_size > MAX_JOB_BYTES:
+                return _fail(rank, f"error: the job {path} has {path.stat().st_size} bytes; a job is a few lines "
+                             f"of JSON, at most {MAX_JOB_BYTES} bytes", 2)
+            raw = path.read_bytes()
         except OSError as err:
             return _fail(rank, f"error: cannot read the job {path}: {err.strerror or err}", 3)
         try:
-            data = json.loads(text)
+            data = json.loads(raw.decode("utf-8"))
+        except UnicodeDecodeError as err:
+            return _fail(rank, f"error: the job {path} is not UTF-8 text (byte {err.start}: {err.reason})", 2)
         except ValueError as err:
             return _fail(rank, f"error: {path} is not valid JSON: {err}", 2)
+        except RecursionError:
+            return _fail(rank, f"error: {path} is nested too deeply to be a job (a job is one flat object)", 2)
         try:
             job = jobs.check(data, str(path))
             if job["output"] is not None and job["output"].is_dir():
                 raise OSError(f"output {job['output']} is a folder")
+            if job["output"] is not None:
+                from problem.files import check_can_create
+                check_can_create(job["output"])            # before any work: /etc/passwd/x.json, /proc/x
             from mpi4py import MPI
             rank = MPI.COMM_WORLD.rank
             stream = sys.stdout if job["output"] is not None else sys.stderr

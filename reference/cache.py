@@ -47,7 +47,7 @@ def cached(kind: str, boom: Boom, args: dict, compute, directory: Path = CACHE):
     if comm.rank == 0 and path.is_file():
         try:
             data = json.loads(path.read_text())
-        except (OSError, ValueError):
+        except (OSError, ValueError, RecursionError):
             data = None                                  # damaged: computed again
     data = comm.bcast(data, root=0)
     if data is not None:

@@ -491,3 +491,37 @@ def test_a_campaign_that_is_not_utf8_text_or_is_a_folder_is_named(tmp_path, caps
     assert main(["campaign", str(f), "--out", str(tmp_path / "out"), "--cache", str(tmp_path / "cache")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and str(f) in err and message in err
+
+
+# --- issue 32, 9 and 11: nesting, encodings and places that cannot be written, refused up front ------
+
+def test_json_nested_100000_deep_is_refused_in_one_line(tmp_path):
+    from tests.cli import run_module
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100000 + "]" * 100000)
+    for out in (_boomcheck("report", deep, "--out", tmp_path / "r"), _boomcheck("compare", deep, deep),
+                run_module("reference", str(deep))):
+        assert out.returncode == 2 and "nested too deeply" in out.stderr and "Traceback" not in out.stderr
+        assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+
+
+def test_a_job_that_is_not_utf8_is_named(tmp_path):
+    from tests.cli import run_module
+    job = tmp_path / "job.json"
+    job.write_bytes(b'\xff{"kind": "static"}')
+    out = run_module("reference", str(job))
+    assert out.returncode == 2 and "is not UTF-8 text" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_places_where_nothing_can_be_made_are_refused_before_any_work(tmp_path):
+    """--out under /proc and a job's output under a file: refused at once, with exit 3, naming the place."""
+    from tests.cli import run_job
+    campaign = _write(tmp_path, ANCF_ONLY)
+    out = _boomcheck("campaign", campaign, "--out", "/proc/boomcheck-report", "--cache", tmp_path / "cache")
+    assert out.returncode == 3 and "/proc" in out.stderr and "ANCF N=" not in out.stdout
+    t0 = time.perf_counter()
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x")
+    out = run_job({"kind": "static", "level": "coarse", "output": str(a_file / "x.json")}, tmp_path)
+    assert out.returncode == 3 and str(a_file) in out.stderr and "Traceback" not in out.stderr
+    assert time.perf_counter() - t0 < 20                         # no solid was built first

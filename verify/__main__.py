@@ -163,7 +163,8 @@ def check_output_file(path: Path) -> Path:
         parent = parent.parent
     if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
         raise PermissionError(errno.EACCES, "cannot be written into", str(parent))
-    return path
+    from problem.files import check_can_create
+    return check_can_create(path)
 
 
 def cmd_table(args) -> int:
@@ -252,7 +253,11 @@ def cmd_decomposition(args) -> int:
     if c.dynamic is None or not c.dynamic.decomposition_nodes:
         print(f"error: {args.campaign}: no [dynamic] decomposition_nodes: nothing to run", file=sys.stderr)
         return 2
-    references = json.loads(args.reference_json.read_text())
+    try:
+        references = json.loads(args.reference_json.read_bytes().decode("utf-8"))
+    except (ValueError, RecursionError) as err:        # not UTF-8, not JSON, nested too deeply
+        raise ValueError(f"{args.reference_json} is not a JSON list of reference records "
+                         f"({type(err).__name__})") from None
     runner = Runner(ResultCache(args.cache), False, print)
     study = run_study(c.dynamic, c.boom, runner, print)
     rows = decomposition(study, references)

@@ -215,7 +215,7 @@ class ResultCache:
             return None, "missing"
         try:
             record = json.loads(path.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError, OSError, ValueError):
+        except (OSError, ValueError, RecursionError):        # JSONDecodeError, UnicodeDecodeError among them
             return None, "damaged"
         if (not isinstance(record, dict) or record.get("cache_key") != key
                 or record.get("record_digest") != record_digest(record)):

@@ -44,6 +44,9 @@ def load_results(path) -> tuple[dict, dict]:
             raise TypeError
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise ValueError(f"{path} is not valid JSON ({err}); rerun the campaign to write it again") from None
+    except RecursionError:
+        raise ValueError(f"{path} is nested too deeply to be a campaign's results.json; rerun the campaign to "
+                         "write it again") from None
     except (KeyError, TypeError):
         raise ValueError(f"{path} is not a campaign's results.json (it needs 'results' and 'verdict'); "
                          "rerun the campaign with this version to write one") from None
@@ -154,6 +157,8 @@ def check_report_folder(out: Path, cache: Path | None = None) -> Path:
     if not os.access(parent, os.W_OK | os.X_OK):
         raise PermissionError(errno.EACCES, "cannot be written, so the report folder cannot be made in it",
                               str(parent))
+    from problem.files import check_can_create
+    check_can_create(out)                 # and something can really be made there (/proc, a read-only mount)
     return out
 
 
