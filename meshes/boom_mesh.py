@@ -87,6 +87,28 @@ def level_cells(level: str, boom: Boom | None = None) -> tuple[int, int, int]:
     return nx, k * CELLS_PER_HEIGHT, k * nz
 
 
+# The largest mesh a level may have, checked before any work (check_level_size): about four times the
+# cells of the paper boom's fine level (408 x 6 x 6), where the solid's factorization stays within a few
+# GB on this project's 2-core, 24 GB machines. A level of more (a very slender boom: cells along the axis
+# grow as L/h) is refused with its count; use a coarser level or a stouter boom.
+MAX_CELLS = 60_000
+
+
+def check_level_size(level: str, boom: Boom, wall_cells: int | None = None) -> int:
+    """The cells of `level` on `boom` (the whole section), or a ProblemError naming them and MAX_CELLS."""
+    nx, ny, nz = level_cells(level, boom)
+    if boom.section == "box" and wall_cells is not None and wall_cells != WALL_CELLS:
+        ys, zs = section_cells(level, boom, wall_cells)
+        ny, nz = sum(ys), sum(zs)
+    cells = nx * ny * nz
+    if cells > MAX_CELLS:
+        raise ProblemError(
+            f"level {level!r} of this boom has {nx} x {ny} x {nz} = {cells} cells (L/h = "
+            f"{boom.length / boom.height:.3g}), more than the {MAX_CELLS} a solid level may have on this "
+            "kind of machine: use a coarser level" + (" or fewer wall_cells" if boom.section == "box" else ""))
+    return cells
+
+
 def axial_cells(level: str, boom: Boom) -> list[tuple[float, float, int]]:
     """The intervals along the axis, [(x_from, x_to, cells)]: the zone at A1, the rest of A1-A2, A2-tip,
     each with k times its count at level 1 (the family above)."""

@@ -14,13 +14,14 @@ importing dolfinx; `run` runs a checked job and returns its result, plain JSON-r
 from __future__ import annotations
 
 import difflib
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 from problem import luffing
 from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, ProblemError, boom_from_dict, boom_record, check_angle_deg
-from meshes.boom_mesh import LEVELS, WALL_CELLS, level_cells
+from meshes.boom_mesh import LEVELS, WALL_CELLS, check_level_size, level_cells
 from reference import SUPPORTS
 
 COMMON = ("kind", "boom", "output")
@@ -57,10 +58,29 @@ def _number(value) -> float:
     return float(value)
 
 
-def _angles(value):
+# The sizes a job may ask for, checked before any work (each named in its refusal with its range).
+MAX_CASES = 64            # entries of a list of angles, tip masses or field cases, none repeated
+MAX_WALL_CELLS = 16       # a box's cells through each wall (2 by default, 4 in the campaign's wall check)
+MAX_MODES = 400
+MAX_LOAD_STEPS = 256
+MAX_FREQUENCIES = 50
+MIN_DT, MAX_T_END, MAX_STEPS = 1e-7, 1000.0, 2e7     # s, s, t_end / dt (verify/studies/dynamics.py's limits)
+
+
+def _short_list(value, what: str) -> list:
+    """value, a non-empty list of at most MAX_CASES entries without repeats (ProblemError otherwise)."""
     if not isinstance(value, list) or not value:
-        raise ProblemError(f"must be a list of boom angles in degrees, got {value!r}")
-    return [check_angle_deg(v) for v in value]
+        raise ProblemError(f"must be a list of {what}, got {value!r}"[:300])
+    if len(value) > MAX_CASES:
+        raise ProblemError(f"must list at most {MAX_CASES} {what}, got {len(value)}")
+    seen = [json.dumps(v, sort_keys=True) for v in value]
+    if len(set(seen)) < len(seen):
+        raise ProblemError(f"lists {what} with repeats ({next(v for v in seen if seen.count(v) > 1)}): give each once")
+    return value
+
+
+def _angles(value):
+    return [check_angle_deg(v) for v in _short_list(value, "boom angles in degrees")]
 
 
 def _mass(value) -> float:
@@ -70,21 +90,22 @@ def _mass(value) -> float:
 
 
 def _masses(value):
-    if not isinstance(value, list) or not value:
-        raise ProblemError(f"must be a list of tip masses in kg, got {value!r}")
-    return [_mass(v) for v in value]
+    return [_mass(v) for v in _short_list(value, "tip masses in kg")]
 
 
 def _optional_cases(value):
+    if value == []:
+        return []
     if not isinstance(value, list) or any(not isinstance(c, list) or len(c) != 2 for c in value):
-        raise ProblemError(f"must be a list of [angle_deg, tip_mass] pairs (empty: none), got {value!r}")
-    return [(check_angle_deg(a), _mass(m)) for a, m in value]
+        raise ProblemError(f"must be a list of [angle_deg, tip_mass] pairs (empty: none), got {value!r}"[:300])
+    return [(check_angle_deg(a), _mass(m)) for a, m in _short_list(value, "[angle_deg, tip_mass] pairs")]
 
 
-def _whole(least: int):
+def _whole(least: int, most: int | None = None):
     def check(value):
-        if isinstance(value, bool) or not isinstance(value, int) or value < least:
-            raise ProblemError(f"must be a whole number of at least {least}, got {value!r}")
+        if isinstance(value, bool) or not isinstance(value, int) or value < least or (most is not None and value > most):
+            span = f"from {least} to {most}" if most is not None else f"of at least {least}"
+            raise ProblemError(f"must be a whole number {span}, got {value!r}"[:300])
         return value
     return check
 
@@ -118,7 +139,7 @@ def _optional_path(value):
 
 
 def _profile(value):
-    if value not in luffing.PROFILES:
+    if not isinstance(value, str) or value not in luffing.PROFILES:
         raise ProblemError(f"unknown profile {value!r}; valid profiles are {', '.join(luffing.PROFILES)}")
     return value
 
@@ -138,7 +159,7 @@ KINDS = {
                    "solutions, written into directory (reference/fields.py)",
                    {"level": ("paper", _level), "support": ("rigid-arm", _support),
                     "angles_deg": (PAPER_ANGLES, _angles), "tip_masses": (PAPER_MASSES, _masses),
-                    "wall_cells": (WALL_CELLS, _whole(1)),       # a box's cells through each wall
+                    "wall_cells": (WALL_CELLS, _whole(1, MAX_WALL_CELLS)),       # a box's cells through each wall
                     "field_cases": ([], _optional_cases), "directory": (None, _optional_path)}),
     "convergence": Kind("the static cases on several levels, their Richardson value and each level's error "
                         "(reference/convergence.py), and the stiff-arm nonlinear solid on one level beside its "
@@ -149,16 +170,16 @@ KINDS = {
                          "cache": (True, _flag)}),
     "modal": Kind("the modes and modal data of one level for each tip mass (reference/modal.py)",
                   {"level": ("coarse", _level), "support": ("rigid-arm", _support),
-                   "tip_masses": ([0.0], _masses), "modes": (20, _whole(1))}),
+                   "tip_masses": ([0.0], _masses), "modes": (20, _whole(1, MAX_MODES))}),
     "nonlinear": Kind("the geometrically nonlinear solid of one level, every case (reference/nonlinear.py)",
                       {"level": ("coarse", _level), "angles_deg": (PAPER_ANGLES, _angles),
-                       "tip_masses": (PAPER_MASSES, _masses), "load_steps": (1, _whole(1)),
+                       "tip_masses": (PAPER_MASSES, _masses), "load_steps": (1, _whole(1, MAX_LOAD_STEPS)),
                        "tol": (1e-10, _newton_tolerance),        # reference/nonlinear.py TOLERANCE
                        "check": (False, _flag)}),
     "dynamics": Kind("the luffing motion of the solid by Newmark, w(t) (reference/solid_dynamics.py)",
                      {"level": ("coarse", _level), "support": ("rigid-arm", _support),
                       "profile": ("paper", _profile), "dt": (1e-3, _positive), "t_end": (10.0, _positive),
-                      "frequencies": (0, _whole(0)), "csv": (None, _optional_path)}),
+                      "frequencies": (0, _whole(0, MAX_FREQUENCIES)), "csv": (None, _optional_path)}),
 }
 
 
@@ -197,6 +218,17 @@ def check(job, source: str = "job") -> dict:
         raise ProblemError(f"{source}: output: {err}") from None
     if kind == "static" and out["field_cases"] and out["directory"] is None:
         raise ProblemError(f"{source}: field_cases needs a directory to write the fields into")
+    if kind == "dynamics":
+        dt, t_end = out["dt"], out["t_end"]
+        if not MIN_DT <= dt <= t_end or t_end > MAX_T_END or t_end / dt > MAX_STEPS:
+            raise ProblemError(f"{source}: dt = {dt:g} s and t_end = {t_end:g} s: a run takes dt in [{MIN_DT:g} s, "
+                               f"t_end], t_end <= {MAX_T_END:g} s and at most {MAX_STEPS:.0e} steps")
+    levels = [out[key] for key in ("level", "nonlinear_level") if out.get(key)] + list(out.get("levels", []))
+    for level in dict.fromkeys(levels):
+        try:
+            check_level_size(level, out["boom"], out.get("wall_cells"))
+        except ProblemError as err:
+            raise ProblemError(f"{source}: {err}") from None
     if kind == "convergence":
         h = [1.0 / level_cells(level, out["boom"])[0] for level in out["levels"]]
         if h != sorted(h, reverse=True) or len(set(h)) < len(h):

@@ -61,7 +61,18 @@ def test_a_static_job_gives_the_solids_numbers(tmp_path):
     ({"kind": "static", "angles_deg": [120]}, "angles_deg: boom angle 120.0 deg is not within"),
     ({"kind": "static", "field_cases": [[0, 0]]}, "field_cases needs a directory to write the fields into"),
     ({"kind": "static", "field_cases": [[0, -5]]}, "field_cases: a tip mass must be zero or positive"),
-    ({"kind": "modal", "modes": 2.5}, "modes: must be a whole number of at least 1"),
+    ({"kind": "modal", "modes": 2.5}, "modes: must be a whole number from 1 to 400"),
+    # issue 32, 6 and 8: sizes checked before any work, each with its range
+    ({"kind": "static", "level": "coarse", "wall_cells": 100000}, "wall_cells: must be a whole number from 1 to 16"),
+    ({"kind": "modal", "modes": 100000000}, "modes: must be a whole number from 1 to 400"),
+    ({"kind": "static", "angles_deg": [0.0] * 100}, "angles_deg: must list at most 64"),
+    ({"kind": "static", "angles_deg": [0, 30, 0]}, "angles_deg: lists boom angles in degrees with repeats (0)"),
+    ({"kind": "nonlinear", "load_steps": 10 ** 6}, "load_steps: must be a whole number from 1 to 256"),
+    ({"kind": "dynamics", "dt": 1e-300}, "a run takes dt in [1e-07 s, t_end]"),
+    ({"kind": "dynamics", "t_end": 1e300}, "t_end <= 1000 s"),
+    ({"kind": "dynamics", "profile": [1]}, "profile: unknown profile [1]"),
+    ({"kind": "static", "level": "fine", "boom": {"length": 100.0, "height": 0.1, "width": 0.1, "pin_distance": 10.0}},
+     "level 'fine' of this boom has 5058 x 6 x 6 = 182088 cells"),
     ({"kind": "convergence", "levels": ["paper", "coarse"]}, "levels must go from coarse to fine"),
 ])
 def test_bad_jobs_are_one_line_and_exit_2(tmp_path, job, words):

@@ -78,7 +78,22 @@ def campaign_from_data(data: dict, source: str, quick: bool = False) -> Campaign
     fields: dict = {}
     for study in STUDIES:
         fields |= study.load(data, source, quick, fields)
+    check_sizes(fields, source)
     return Campaign(fields | {"range_notes": check_range(fields, source)})
+
+
+def check_sizes(fields: dict, source: str) -> None:
+    """Every solid level the campaign asks for within the cells a level may have (meshes/boom_mesh.py
+    check_level_size), before any work: CampaignError naming the level and its cells."""
+    from meshes.boom_mesh import check_level_size
+    from problem.boom import ProblemError
+    dyn = fields.get("dynamic")
+    levels = [*fields.get("solid_levels", ()), *fields.get("nonlinear_levels", ()), *(dyn.levels if dyn else ())]
+    for level in dict.fromkeys(levels):
+        try:
+            check_level_size(level, fields["boom"])
+        except ProblemError as err:
+            raise CampaignError(f"{source}: {err}") from None
 
 
 def check_range(fields: dict, source: str) -> list[str]:
