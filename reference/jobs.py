@@ -103,7 +103,8 @@ def _optional_cases(value):
 
 def _whole(least: int, most: int | None = None):
     def check(value):
-        if isinstance(value, bool) or not isinstance(value, int) or value < least or (most is not None and value > most):
+        too_many = most is not None and isinstance(value, int) and value > most
+        if isinstance(value, bool) or not isinstance(value, int) or value < least or too_many:
             span = f"from {least} to {most}" if most is not None else f"of at least {least}"
             raise ProblemError(f"must be a whole number {span}, got {value!r}"[:300])
         return value
