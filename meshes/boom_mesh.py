@@ -87,11 +87,12 @@ def level_cells(level: str, boom: Boom | None = None) -> tuple[int, int, int]:
     return nx, k * CELLS_PER_HEIGHT, k * nz
 
 
-# The largest mesh a level may have, checked before any work (check_level_size): about four times the
-# cells of the paper boom's fine level (408 x 6 x 6), where the solid's factorization stays within a few
-# GB on this project's 2-core, 24 GB machines. A level of more (a very slender boom: cells along the axis
-# grow as L/h) is refused with its count; use a coarser level or a stouter boom.
-MAX_CELLS = 60_000
+# The largest mesh a level may have, checked before any work (check_level_size), so that no campaign
+# passes its 6 GB budget (issue 30): a solid unit's peak grows with the level's cells (whole section),
+# about 0.24-0.28 MB a cell as measured on 2026-12-22 (README, "The family of booms"), and 24 000 cells is
+# about 6 GB. The paper boom's fine level has 14 688. A level of more (a very slender boom: its cells
+# along the axis grow as L/h) is refused with its count; use a coarser level or a stouter boom.
+MAX_CELLS = 24_000
 
 
 def check_level_size(level: str, boom: Boom, wall_cells: int | None = None) -> int:

@@ -75,3 +75,19 @@ def test_cis_members_complete_their_quick_campaigns(tmp_path, family):
 def _cache(tmp_path):
     from verify.cache import ResultCache
     return ResultCache(tmp_path / "cache")
+
+
+def test_a_run_of_some_members_keeps_the_others_rows(tmp_path, family):
+    """The summary of `family --only X` keeps the rows an earlier run into the same folder wrote for the
+    other members (their reports still there), in the family's order; a foreign family.json is ignored."""
+    from verify.family import with_earlier
+    first, second = list(family["members"])[:2]
+    (tmp_path / first).mkdir()
+    (tmp_path / first / "results.json").write_text("{}")
+    row = lambda name: {"name": name, "outcome": "PASS", "gate": {}}
+    (tmp_path / "family.json").write_text(json.dumps({"family": family["name"], "quick": True,
+                                                      "members": [row(first)]}))
+    assert [r["name"] for r in with_earlier(family, [row(second)], tmp_path, True)] == [first, second]
+    assert [r["name"] for r in with_earlier(family, [row(second)], tmp_path, False)] == [second]  # not --quick's
+    (tmp_path / "family.json").write_text("[" * 100000)
+    assert [r["name"] for r in with_earlier(family, [row(second)], tmp_path, True)] == [second]

@@ -162,8 +162,25 @@ def run_family(family: dict, names, quick: bool, out: Path, cache, force: bool =
         except (CampaignError, ProblemError) as err:
             progress(f"member {name} refused: {err}")
             rows.append(member_row(name, campaign, None, None, time.perf_counter() - t0, str(err)))
-        write_summary(family, rows, out, quick)          # after each member: an interrupted family keeps its rows
+        write_summary(family, with_earlier(family, rows, out, quick), out, quick)   # after each member
     return rows
+
+
+def with_earlier(family: dict, rows: list[dict], out: Path, quick: bool) -> list[dict]:
+    """rows with those of the family's other members from an earlier run into the same folder (its
+    family.json, the same family and --quick, each row's report folder still there), in the family's
+    order: a run of some members (--only) updates their rows and keeps the rest. A damaged or foreign
+    family.json is ignored."""
+    import json
+    try:
+        earlier = json.loads((out / "family.json").read_text())
+        kept = earlier["members"] if earlier.get("family") == family["name"] and earlier.get("quick") == quick else []
+        kept = [r for r in kept if isinstance(r, dict) and r.get("name") in family["members"]
+                and r.get("gate") is not None and (out / r["name"] / "results.json").is_file()]
+    except (OSError, ValueError, RecursionError, KeyError, TypeError, AttributeError):
+        kept = []
+    by_name = {r["name"]: r for r in kept} | {r["name"]: r for r in rows}
+    return [by_name[n] for n in family["members"] if n in by_name]
 
 
 def _pct(x) -> str:
