@@ -30,7 +30,7 @@ import math
 import os
 from pathlib import Path
 
-from problem.files import atomic_path
+from problem.files import atomic_path, write_text_atomic
 from problem.boom import PAPER, Boom, ProblemError
 
 GENERATOR_VERSION = 2       # of the rectangle's meshes; a box's parameters carry their own version
@@ -183,6 +183,28 @@ def generator_digest() -> bytes:
     return hashlib.sha256(Path(__file__).read_bytes()).digest()
 
 
+def digest_file(path: Path) -> Path:
+    """The file beside a generated mesh holding its SHA-256 (written by _generate)."""
+    return path.with_name(path.name + ".sha256")
+
+
+def file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def intact(path: Path) -> bool:
+    """Whether a cached mesh is the one this generator wrote: its SHA-256 is the one written beside it (a
+    mesh edited, truncated or copied in without it is not, and is generated again)."""
+    try:
+        return path.is_file() and digest_file(path).read_text().strip() == file_sha256(path)
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
 def mesh_key(params: dict) -> str:
     """The key in a mesh file's name: its parameters and this generator's own code (its every line, not a
     version bumped by hand), so that an edit of the generator makes a new mesh."""
@@ -204,7 +226,7 @@ def mesh_file(level: str, boom: Boom, arm: bool = False, half: bool = False, wal
     box = "-box" if boom.section == "box" else ""
     path = CACHE / f"boom-{level}-{nx}x{ny}x{nz}{box}{'-arm' if arm else ''}{'-half' if half else ''}-{key}.msh"
     error = None
-    if comm.rank == 0 and not path.exists():
+    if comm.rank == 0 and not intact(path):         # missing, or changed since it was written: made anew
         try:
             _generate(path, boom, params, arm, half)
         except Exception as err:  # reported on every rank below
@@ -338,3 +360,4 @@ def _generate(path: Path, boom: Boom, params: dict, arm: bool, half: bool = Fals
             raise RuntimeError(f"expected only 27-node hexahedra (gmsh type 12), got types {list(types)}")
         with atomic_path(path, keep_suffix=True) as tmp:      # gmsh picks the format by the suffix
             gmsh.write(str(tmp))
+        write_text_atomic(digest_file(path), file_sha256(path) + "\n")   # what mesh_file checks on every use

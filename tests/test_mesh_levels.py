@@ -81,3 +81,23 @@ def test_the_box_example_campaign_loads_and_its_wall_check_needs_a_box(tmp_path)
                     .replace("flange_thickness = 0.010", ""))
     with pytest.raises(CampaignError, match="check_walls = true needs"):
         load_campaign(rect)
+
+
+def test_a_cached_mesh_that_was_changed_is_generated_again(tmp_path, monkeypatch):
+    """Issue 32, 13: a cached .msh whose nodes were shifted (its SHA-256 no longer the one written beside
+    it) is not used: mesh_file makes it anew, and a mesh without its digest file likewise."""
+    from meshes import boom_mesh
+    monkeypatch.setattr(boom_mesh, "CACHE", tmp_path)
+    path = boom_mesh.mesh_file("coarse", boom_mesh.PAPER, half=True)
+    original = path.read_bytes()
+    assert boom_mesh.intact(path)
+    text = original.decode()
+    start = text.index("$Nodes")
+    shifted = text[:start] + text[start:].replace(".5", ".6", 3)        # a few coordinates moved
+    path.write_text(shifted)
+    assert not boom_mesh.intact(path)
+    assert boom_mesh.mesh_file("coarse", boom_mesh.PAPER, half=True) == path and path.read_bytes() == original
+    boom_mesh.digest_file(path).unlink()
+    assert not boom_mesh.intact(path)
+    boom_mesh.mesh_file("coarse", boom_mesh.PAPER, half=True)
+    assert boom_mesh.intact(path) and path.read_bytes() == original
