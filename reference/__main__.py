@@ -33,6 +33,40 @@ def launched_rank() -> int:
 
 
 MAX_JOB_BYTES = 1 << 20          # a job is a few lines of JSON
+WATCH_SECONDS = 0.25
+
+
+def watch_parent(job_path: Path) -> None:
+    """When the campaign that started this job has gone (kill -9 included: nothing of it can clean up),
+    end the job within WATCH_SECONDS: remove its temporary job folder and kill this process's group, which
+    is the job's own session (its mpirun and every rank). A daemon thread on every rank; nothing when the
+    job was not started by a campaign."""
+    import signal
+    import threading
+    import time
+    parent = os.environ.get(jobs.PARENT_ENV, "")
+    if not parent.isdigit():
+        return
+    pid = int(parent)
+
+    def alive() -> bool:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        return True
+
+    def watch():
+        while alive():
+            time.sleep(WATCH_SECONDS)
+        folder = job_path.resolve().parent
+        if folder.name.startswith(jobs.JOB_FOLDER_PREFIX):
+            import shutil
+            shutil.rmtree(folder, ignore_errors=True)
+        os.killpg(os.getpgid(0), signal.SIGKILL)
+    threading.Thread(target=watch, name="watch-parent", daemon=True).start()
 
 
 def main(argv=None) -> int:
@@ -42,6 +76,7 @@ def main(argv=None) -> int:
         if len(argv) != 1 or argv[0].startswith("-"):
             return _fail(rank, USAGE, 2)
         path = Path(argv[0])
+        watch_parent(path)
         try:
             if path.is_file() and path.stat().st_size > MAX_JOB_BYTES:
                 return _fail(rank, f"error: the job {path} has {path.stat().st_size} bytes; a job is a few lines "

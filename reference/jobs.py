@@ -58,6 +58,11 @@ def _number(value) -> float:
     return float(value)
 
 
+# A job started by a campaign (verify/solid_process.py run_job): the campaign's pid in the environment and
+# the prefix of its temporary folder, by which the job ends with the campaign (reference/__main__.py).
+PARENT_ENV = "BOOMCHECK_PARENT_PID"
+JOB_FOLDER_PREFIX = "boomcheck-job-"
+
 # The sizes a job may ask for, checked before any work (each named in its refusal with its range).
 MAX_CASES = 64            # entries of a list of angles, tip masses or field cases, none repeated
 MAX_WALL_CELLS = 16       # a box's cells through each wall (2 by default, 4 in the campaign's wall check)

@@ -320,7 +320,7 @@ def test_two_campaigns_at_once_on_one_cache_lose_nothing(tmp_path):
 
 # --- 7: Ctrl-C, to the process or to its group ------------------------------------------------------
 
-def _start_and_interrupt(tmp_path, to_group: bool):
+def _start_and_interrupt(tmp_path, to_group: bool, sig=signal.SIGINT):
     """A campaign whose solid child is running, then SIGINT to the campaign alone or to its whole group;
     (exit code, seconds from the signal to the exit, stderr). The campaign and every process it starts
     carry TAG=tmp_path in their environment (`_children_left`).
@@ -333,7 +333,8 @@ def _start_and_interrupt(tmp_path, to_group: bool):
     try:
         proc = subprocess.Popen([sys.executable, "-m", "verify", "campaign", str(_write(tmp_path, SOLID)),
                                  "--out", str(tmp_path / "report"), "--cache", str(tmp_path / "cache")], cwd=ROOT,
-                                env={**CLI_ENV, TAG: str(tmp_path)}, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                env={**CLI_ENV, TAG: str(tmp_path), "TMPDIR": str(_tmp(tmp_path))},
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 text=True, stdin=subprocess.DEVNULL, start_new_session=True)
     finally:
         if previous is not None:                 # None: set outside Python, nothing to give back
@@ -352,7 +353,7 @@ def _start_and_interrupt(tmp_path, to_group: bool):
     assert started.wait(300), "the solid step did not start"
     time.sleep(2.0)                                               # the child is importing dolfinx, meshing
     t0 = time.perf_counter()
-    (os.killpg if to_group else os.kill)(proc.pid, signal.SIGINT)
+    (os.killpg if to_group else os.kill)(proc.pid, sig)
     code = proc.wait(timeout=30)
     seconds = time.perf_counter() - t0
     for reader in readers:                                        # to the end of both streams
@@ -361,6 +362,13 @@ def _start_and_interrupt(tmp_path, to_group: bool):
 
 
 TAG = "BOOMCHECK_TEST_CAMPAIGN"
+
+
+def _tmp(tmp_path) -> Path:
+    """The campaign's TMPDIR in `_start_and_interrupt`: where its solid jobs' folders are made."""
+    folder = tmp_path / "tmp"
+    folder.mkdir(exist_ok=True)
+    return folder
 
 
 def _children_left(tmp_path) -> list[str]:
@@ -387,6 +395,28 @@ def test_ctrl_c_ends_every_thread_and_child_within_two_seconds(tmp_path, to_grou
     assert not _children_left(tmp_path)
     assert not list((tmp_path / "cache").rglob("*.partial"))
     assert not (tmp_path / "report").exists()
+
+
+@pytest.mark.solid
+def test_sigterm_stops_the_campaign_as_ctrl_c_does(tmp_path):
+    """Issue 32, 10: SIGTERM to the campaign: exit 130 with one line, every child ended within 2 s, no job
+    folder left."""
+    code, seconds, stderr = _start_and_interrupt(tmp_path, False, signal.SIGTERM)
+    assert code == 130 and seconds < 2.0, (code, seconds, stderr)
+    assert "interrupted:" in stderr and "Traceback" not in stderr, stderr
+    assert not _children_left(tmp_path) and not list(_tmp(tmp_path).glob("boomcheck-job-*"))
+
+
+@pytest.mark.solid
+def test_a_campaign_killed_with_sigkill_leaves_no_child_and_no_folder(tmp_path):
+    """Issue 32, 10: kill -9 of the campaign, which can clean up nothing: its solid child sees it gone
+    (reference/__main__.py watch_parent) and ends its whole session and removes its job folder, within 2 s."""
+    code, _, _ = _start_and_interrupt(tmp_path, False, signal.SIGKILL)
+    assert code == -signal.SIGKILL
+    deadline = time.perf_counter() + 2.0
+    while (_children_left(tmp_path) or list(_tmp(tmp_path).glob("boomcheck-job-*"))) and time.perf_counter() < deadline:
+        time.sleep(0.05)
+    assert not _children_left(tmp_path) and not list(_tmp(tmp_path).glob("boomcheck-job-*"))
 
 
 def test_a_failed_solid_job_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):

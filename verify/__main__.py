@@ -19,6 +19,7 @@ which and why, and judges the rest), 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import io
 import sys
@@ -362,6 +363,31 @@ def main(argv=None) -> int:
     p.add_argument("--rtol", type=float, default=0.0, help="relative tolerance (default 0: bit for bit)")
     p.set_defaults(run=cmd_compare)
     args = parser.parse_args(argv)
+    with _terminate_as_interrupt():
+        return _run(args)
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt("terminated (SIGTERM); every step that finished is kept")
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM ends a command as Ctrl-C does (every thread and solid child stopped, what finished kept,
+    exit 130), on the main thread, the previous handler restored after."""
+    import signal
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _run(args) -> int:
     try:
         return args.run(args)
     except (ProblemError, ConvergenceError, ValueError, SolidFailed) as err:

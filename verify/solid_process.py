@@ -137,9 +137,12 @@ def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> d
             jobs.check(job, "the job")           # a bad job is refused before any process starts
         except ProblemError as err:
             raise SolidFailed(f"{what} failed: {err}") from None
+    from reference.jobs import JOB_FOLDER_PREFIX, PARENT_ENV
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1")
-    with tempfile.TemporaryDirectory() as tmp:
+               OMPI_MCA_rmaps_base_oversubscribe="1", **{PARENT_ENV: str(os.getpid())})
+    # the child watches this process and ends with it, removing this folder (reference/__main__.py
+    # watch_parent), so that a campaign killed with -9 leaves no solid running and no folder behind
+    with tempfile.TemporaryDirectory(prefix=JOB_FOLDER_PREFIX) as tmp:
         out, job_file = Path(tmp) / "result.json", Path(tmp) / "job.json"
         job_file.write_text(json.dumps({**job, "output": str(out)}, indent=1))
         with _CHILDREN_LOCK:
