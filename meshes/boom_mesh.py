@@ -30,7 +30,7 @@ import math
 import os
 from pathlib import Path
 
-from problem.files import atomic_path, write_text_atomic
+from problem.files import atomic_path, file_digest, write_text_atomic
 from problem.boom import PAPER, Boom, ProblemError
 
 GENERATOR_VERSION = 2       # of the rectangle's meshes; a box's parameters carry their own version
@@ -188,19 +188,11 @@ def digest_file(path: Path) -> Path:
     return path.with_name(path.name + ".sha256")
 
 
-def file_sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def intact(path: Path) -> bool:
     """Whether a cached mesh is the one this generator wrote: its SHA-256 is the one written beside it (a
     mesh edited, truncated or copied in without it is not, and is generated again)."""
     try:
-        return path.is_file() and digest_file(path).read_text().strip() == file_sha256(path)
+        return path.is_file() and digest_file(path).read_text().strip() == file_digest(path)
     except (OSError, UnicodeDecodeError):
         return False
 
@@ -360,4 +352,4 @@ def _generate(path: Path, boom: Boom, params: dict, arm: bool, half: bool = Fals
             raise RuntimeError(f"expected only 27-node hexahedra (gmsh type 12), got types {list(types)}")
         with atomic_path(path, keep_suffix=True) as tmp:      # gmsh picks the format by the suffix
             gmsh.write(str(tmp))
-        write_text_atomic(digest_file(path), file_sha256(path) + "\n")   # what mesh_file checks on every use
+        write_text_atomic(digest_file(path), file_digest(path) + "\n")   # what mesh_file checks on every use

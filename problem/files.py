@@ -97,3 +97,13 @@ def check_can_create(path) -> Path:
     except OSError as err:
         raise OSError(err.errno, f"nothing can be made there ({err.strerror or err})", str(parent)) from None
     return path
+
+
+def file_digest(path) -> str:
+    """The SHA-256 of a file's bytes (hex), read in blocks."""
+    import hashlib
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()

@@ -220,7 +220,7 @@ def test_a_solid_field_file_that_matches_its_digest_but_not_its_contents_is_a_no
     """The cached .npz of a ParaView unit holds what its record's digest says but not the arrays the
     report needs (a stranger's file): one note saying to rerun, no traceback, the other files written."""
     import numpy as np
-    from verify.cache import file_digest
+    from problem.files import file_digest
     from verify.studies import paraview
     folder = tmp_path / "paraview" / "solid-units-0123456789abcdef0123"
     folder.mkdir(parents=True)

@@ -193,12 +193,6 @@ def record_digest(record: dict) -> str:
     return hmac.new(_record_key(record_key_file()), blob, hashlib.sha256).hexdigest()
 
 
-def file_digest(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 class ResultCache:

@@ -32,10 +32,10 @@ from ancf.assembly import assemble, centre_line
 from problem.boom import Boom, boom_from_dict, frame
 from ancf.statics import static_newton
 
-from problem.files import atomic_directory
+from problem.files import atomic_directory, file_digest
 
 from .. import solid_process, xdmf
-from ..cache import case_key, code_digest, file_digest
+from ..cache import case_key, code_digest
 from ..config import CampaignError
 from ..page import Section, md_section_html
 
