@@ -112,23 +112,26 @@ def member_row(name: str, campaign, results: dict | None, verdict: dict | None, 
             if s.__name__.rsplit(".", 1)[-1] in blocked(results):
                 rows[s.KEY] = {"verdict": "INCOMPLETE"}
             continue
-        bounds = _bounds(part)
-        rows[s.KEY] = {"verdict": "FAIL" if part["failing"] else "PASS", "worst_bound": max(bounds) if bounds else None,
-                       "tolerance": part.get("tolerance"), "reference_error": _reference_error(part)}
+        bound, tolerance = _worst(part)
+        rows[s.KEY] = {"verdict": "FAIL" if part["failing"] else "PASS", "worst_bound": bound,
+                       "tolerance": tolerance, "reference_error": _reference_error(part)}
     row["gate"] = rows
     peak = results["run"]["peak_memory_bytes"]
     row["peak_memory_bytes"] = max(peak["campaign_process"], peak["largest_subprocess"])
     return row
 
 
-def _bounds(part: dict) -> list[float]:
-    """Every error bound (measured + the reference's own) a part of the verdict holds, whatever its layout."""
-    out = []
+def _worst(part: dict) -> tuple[float | None, float | None]:
+    """(bound, tolerance) of the criterion of a part of the verdict nearest its tolerance or furthest past
+    it (the largest bound / tolerance; a bound is the measured error plus the reference's own, and each
+    criterion has its tolerance, the part's by default), whatever the part's layout."""
+    worst = (None, None)
     for r in part.get("rows", []) + part.get("checks", []):
-        b = r.get("error_bound", r.get("bound"))
-        if isinstance(b, (int, float)):
-            out.append(float(b))
-    return out
+        b, tol = r.get("error_bound", r.get("bound")), r.get("tolerance", part.get("tolerance"))
+        if isinstance(b, (int, float)) and isinstance(tol, (int, float)) and tol > 0:
+            if worst[0] is None or b / tol > worst[0] / worst[1]:
+                worst = (float(b), float(tol))
+    return worst
 
 
 def _reference_error(part: dict) -> float | None:
