@@ -108,7 +108,7 @@ def test_an_interrupted_run_keeps_what_finished(tmp_path):
             raise KeyboardInterrupt
     with pytest.raises(KeyboardInterrupt):
         run_campaign(c, cache=cache, progress=progress)
-    records = list((tmp_path / "cache").glob("*.json"))
+    records = [p for p in (tmp_path / "cache").glob("*.json") if p.name != "timings.json"]   # the records
     assert len(records) == 3 and not list((tmp_path / "cache").glob(".*tmp"))
     resumed = run_campaign(c, cache=cache, progress=lambda s: None)
     assert resumed["run"]["reused"] == 3
@@ -232,17 +232,47 @@ def test_a_unit_that_fails_costs_only_its_study(tmp_path, monkeypatch):
 
 
 def test_incomplete_is_its_own_outcome_and_exit_status(tmp_path, monkeypatch, capsys):
-    """A static ANCF case that cannot be computed: the static and element parts are left out, nothing
-    judged fails, so the outcome is INCOMPLETE with exit status 4 and a report naming the unit."""
+    """The solid level the static study needs cannot be computed, and nothing judged fails: the outcome is
+    INCOMPLETE with exit status 4 and a report naming the unit."""
+    from verify import solid_process
     from verify.__main__ import main
-    _failing_at(monkeypatch, "static_case", 10)
-    (tmp_path / "c.toml").write_text(SMALL_DYNAMIC)
+    from verify.studies import picture
+
+    def fail(*args, **kwargs):
+        raise solid_process.SolidFailed("the solid of level 'coarse' failed (exit 134): std::bad_alloc (a stand-in)")
+    monkeypatch.setattr(solid_process, "static_units", fail)
+    monkeypatch.setattr(picture, "picture", lambda *a, **k: (_ for _ in ()).throw(RuntimeError("no picture here")))
+    (tmp_path / "c.toml").write_text(SMALL_DYNAMIC.replace("solid_levels = []", 'solid_levels = ["coarse"]'))
     status = main(["campaign", str(tmp_path / "c.toml"), "--out", str(tmp_path / "report"),
                    "--cache", str(tmp_path / "cache")])
     out = capsys.readouterr().out
     assert status == 4, out
-    assert "INCOMPLETE static: ANCF N= 10 phi= 0.0 deg m=0 kg paper could not be computed" in out
+    assert "INCOMPLETE static: solid coarse (rigid-arm)" in out and "bad_alloc" in out
     assert out.rstrip().splitlines()[-1].startswith("INCOMPLETE: 1 study not computed (static)")
     data = json.loads((tmp_path / "report" / "results.json").read_text())
     assert data["verdict"]["outcome"] == "INCOMPLETE" and data["verdict"]["static"] is None
     assert main(["report", str(tmp_path / "report" / "results.json")]) == 4     # judged again, the same
+
+
+def test_a_static_case_that_fails_costs_only_itself(tmp_path, monkeypatch):
+    """One static ANCF case (N = 4 at 45 deg) that cannot be computed: every other case is computed and
+    judged, the report says which one is missing, and the outcome is not PASS."""
+    from ancf.statics import ConvergenceError
+    from verify import ancf_cases
+    real = ancf_cases.static_case
+
+    def failing(boom, n_nodes, angle_deg, *args, **kwargs):
+        if n_nodes == 4 and angle_deg == 45.0 and boom.tip_mass == 0.0:
+            raise ConvergenceError("Newton did not converge (a stand-in)")
+        return real(boom, n_nodes, angle_deg, *args, **kwargs)
+    monkeypatch.setattr(ancf_cases, "static_case", failing)
+    c = _campaign(tmp_path)
+    results = run_campaign(c, cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)
+    assert len(results["ancf"]) == 7
+    [missing] = results["incomplete"]
+    assert missing["partial"] and missing["study"] == "static" and "phi=45.0" in missing["unit"]
+    verdict = evaluate(results)
+    assert verdict["static"] is not None and len(verdict["static"]["rows"]) == 7
+    assert verdict["outcome"] != "PASS" and any("judged without it" in i for i in verdict["incomplete"])
+    html = (write_report(results, verdict, tmp_path / "report") / "index.html").read_text()
+    assert "stand-in" in html and "Acceptance at N = 10" in html

@@ -141,6 +141,7 @@ def _run_studies(studies, c: Campaign, runner, failed: list) -> dict:
     leaves no part and a line in `failed` (its name, the unit, why), and the others go on."""
     parts: dict = {}
     for study in studies:
+        runner.in_study(study_name(study))
         try:
             parts |= study.run(c, runner)
         except UnitFailed as err:
@@ -167,7 +168,8 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
         solid_process.STOPPING.clear()          # every thread has ended: a later campaign may run
     results = {"campaign": {k: v for k, v in c.as_dict().items() if k not in ("boom", "dynamic")}
                | {"boom": boom_record(c.boom)}, **parts,
-               "incomplete": sorted(failed, key=lambda f: [study_name(s) for s in STUDIES].index(f["study"])),
+               "incomplete": sorted(failed + runner.partial,
+                                    key=lambda f: [study_name(s) for s in STUDIES].index(f["study"])),
                "run": {"started": started, "wall_seconds": time.time() - started, "steps": runner.steps,
                        "reused": runner.reused, "peak_memory_bytes": _peak_memory(),
                        "slowest_steps": runner.slowest(10)}}

@@ -31,7 +31,9 @@ class Runner:
                                 # sets a signal handler, which only the main thread may; the units run in threads
         self.steps, self.reused = 0, 0
         self.computed: list[dict] = []          # each computed step: its number, label and wall time (s)
+        self.partial: list[dict] = []           # the units `attempt` could not compute (their studies went on)
         self._lock = threading.Lock()
+        self._study = threading.local()         # the study whose units this thread runs (in_study)
         # lines, and the running steps' elapsed time and estimate (a bar on a terminal): verify/progress.py
         self.tracker = Progress(progress, timings=Timings(Path(cache.directory) / "timings.json"))
 
@@ -86,6 +88,23 @@ class Runner:
             self.computed.append({"step": step, "label": label, "seconds": seconds})
         self.progress(f"      [{step:3d}] done in {seconds:.1f} s")
         return record
+
+    def attempt(self, label: str, kind: str, inputs: dict, code: str, compute):
+        """The record as __call__ gives it, or None when its unit could not be computed: then the failure is
+        kept in `partial` (the study, the unit, why) and the study goes on without it. For a study whose
+        units are independent cases (the static ANCF cases): one that fails costs only itself, and the
+        verdict is then INCOMPLETE (verify/verdict.py), never PASS."""
+        try:
+            return self(label, kind, inputs, code, compute)
+        except UnitFailed as err:
+            with self._lock:
+                self.partial.append({"study": getattr(self._study, "name", "?"), "unit": err.label,
+                                     "kind": err.kind, "error": err.message, "partial": True})
+            return None
+
+    def in_study(self, name: str):
+        """Name the study whose units this thread runs next (the campaign's threads each run studies)."""
+        self._study.name = name
 
     def slowest(self, count: int = 10) -> list[dict]:
         """The `count` slowest computed steps, each with its share of all computed steps' time."""

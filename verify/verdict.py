@@ -48,7 +48,8 @@ def blocked(results: dict) -> dict:
     not be computed, and those that use their results (a study's USES)."""
     failed = {}
     for f in results.get("incomplete") or []:
-        failed.setdefault(f["study"], f"{f['unit']} could not be computed: {f['error']}")
+        if not f.get("partial"):            # a unit whose study went on without it blocks nothing
+            failed.setdefault(f["study"], f"{f['unit']} could not be computed: {f['error']}")
     out = dict(failed)
     for s in STUDIES:
         name = s.__name__.rsplit(".", 1)[-1]
@@ -63,8 +64,10 @@ def evaluate(results: dict) -> dict:
     left_out = blocked(results)
     parts = {s.KEY: None if s.__name__.rsplit(".", 1)[-1] in left_out else s.judge(results) for s in JUDGED}
     failing = [f for part in parts.values() if part for f in part["failing"]]
-    failed = {f["study"] for f in results.get("incomplete") or []}
+    failed = {f["study"] for f in results.get("incomplete") or [] if not f.get("partial")}
     incomplete = [f"{name}: {why}" for name, why in left_out.items() if name in failed]   # the others: the report
+    incomplete += [f"{f['study']}: {f['unit']} could not be computed ({f['error']}); judged without it"
+                   for f in results.get("incomplete") or [] if f.get("partial")]
     outcome = FAIL if failing else INCOMPLETE if incomplete else PASS
     return {**parts, "outcome": outcome, "passed": outcome == PASS, "failing": failing, "incomplete": incomplete,
             "notes": [n for part in parts.values() if part for n in part["notes"]],

@@ -21,6 +21,7 @@ from problem.boom import Boom, boom_record, frame
 from ancf.statics import static_newton
 
 from ..cache import code_digest
+from ..solid_process import UnitFailed
 from ..page import Figure, Section, figures_html
 
 
@@ -49,7 +50,7 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
 
 def run(c, runner) -> dict:
     """The picture of the case at half the largest angle and the largest tip mass, on the coarsest level;
-    a failed drawing is a note, not the campaign's end."""
+    a failed drawing (the runner's UnitFailed) is a note, not the campaign's end."""
     if not c.solid_levels:
         return {"render": None}
     boom_inputs = boom_record(c.boom)
@@ -59,9 +60,8 @@ def run(c, runner) -> dict:
         return {"render": runner(f"3D picture ({c.solid_levels[0]} level)", "render", inputs,
                                  code_digest("verify.studies.picture"),
                                  lambda: picture(c.boom, c.solid_levels[0], *case, n_nodes=c.gated_nodes))}
-    except RuntimeError as err:
-        runner.progress(f"      {err}")
-        return {"render": {"error": str(err)}}
+    except UnitFailed as err:               # a drawing that fails is a note of the report, not a gap
+        return {"render": {"error": err.message}}
 
 
 def section(results: dict, verdict: dict, out) -> Section | None:

@@ -141,10 +141,12 @@ def run(c, runner) -> dict:
                 for a in c.angles_deg:
                     inputs = {"boom": boom_inputs, "tip_mass": m, "n_nodes": n, "angle_deg": a, "p": c.p,
                               "method": c.method, "element": element}
-                    ancf.append(runner(f"ANCF N={n:3d} phi={a:4.1f} deg m={m:g} kg {element}", "ancf-static",
-                                       inputs, ancf_code,
-                                       lambda: ancf_cases.static_case(c.boom.with_(tip_mass=m), n, a, c.method,
-                                                                      c.p, element)))
+                    record = runner.attempt(f"ANCF N={n:3d} phi={a:4.1f} deg m={m:g} kg {element}", "ancf-static",
+                                            inputs, ancf_code,
+                                            lambda: ancf_cases.static_case(c.boom.with_(tip_mass=m), n, a, c.method,
+                                                                           c.p, element))
+                    if record is not None:          # a case that failed costs only itself (Runner.attempt)
+                        ancf.append(record)
     solid_levels = {}
     for level in c.solid_levels:
         inputs = {"boom": boom_inputs, "level": level, "support": c.support}
