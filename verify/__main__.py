@@ -83,8 +83,10 @@ def cmd_campaign(args) -> int:
     verdict = evaluate(results)
     out = write_report(results, verdict, out)
     print(f"\nReport: {out / 'index.html'} (and summary.md, cases.csv, results.json)")
+    peak = results["run"]["peak_memory_bytes"]
     print(f"Wall time {time.perf_counter() - t0:.1f} s; {results['run']['reused']} of "
-          f"{results['run']['steps']} steps from the cache")
+          f"{results['run']['steps']} steps from the cache; peak memory {peak['campaign_process'] / 1e9:.2f} GB "
+          f"in the campaign's process, {peak['largest_subprocess'] / 1e9:.2f} GB in its largest solid subprocess")
     slowest = results["run"]["slowest_steps"]
     if slowest:
         print("The slowest computed steps (s; share of the computed steps' total, two threads at once):")
