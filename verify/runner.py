@@ -6,8 +6,9 @@ the key's lock (another campaign on the same cache may be computing it) and stor
 
 A unit whose computation raises (a solver that does not converge, a solid job that fails, a bug) is
 not stored: the runner raises UnitFailed naming it, and the campaign goes on without the study that
-needed it (verify/campaign.py). An interrupt (Ctrl-C, the campaign stopping) and the file system's
-refusals (OSError: exit 3) are not a unit's failure and end the campaign as before.
+needed it (verify/campaign.py). An interrupt (Ctrl-C, the campaign stopping), the file system's
+refusals (OSError: exit 3) and a missing C compiler (ancf.compiled.CompilerError: every unit would fail
+alike) are not a unit's failure and end the campaign as before.
 """
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from pathlib import Path
 
 from . import solid_process
 from .solid_process import UnitFailed
+from ancf.compiled import CompilerError
 from .cache import ResultCache, case_key, library_versions
 from .progress import Progress, Timings
 
@@ -67,7 +69,7 @@ class Runner:
         token = self.tracker.start(label, kind)
         try:
             record = compute()
-        except (UnitFailed, OSError, solid_process.Stopped):
+        except (UnitFailed, OSError, CompilerError, solid_process.Stopped):     # the machine's, not the unit's
             self.tracker.finish(token, record_time=False)
             raise
         except Exception as err:
