@@ -266,14 +266,15 @@ class ModalModel:
             T Q_j = Q_1 H_1j + .. + Q_j H_jj + Q_{j+1} R_j,   Q^T M Q = I,
 
         each block's T Q_j by one multi-column supported solve, Rayleigh-Ritz on the whole space
-        (X^T M T X s = mu X^T M X s with X = [Q_1 .. Q_j], X^T M T X from the stored M Q and T Q), stopped
+        (X^T M T X s = mu X^T M X s with X = [Q_1 .. Q_j], X^T M T X from M Q and each new T Q_j, which is
+        not kept: its part is in A), stopped
         when the first `count` Ritz pairs have ||T phi - mu phi||_M = ||R_j s_j|| <= tolerance mu (phi
         M-normalized, s_j its coefficients on Q_j). start: the first block (e.g. the modes of a
         neighbouring problem), `block` random (seeded) columns by default.
 
         When the basis would exceed max_columns (12 vectors per mode by default), a thick restart (Wu
         and Simon): the basis becomes its best `keep` Ritz vectors Y = X S_keep (the `count` wanted and
-        half the room past them, at most count / 2 more, by default), M Y, T Y, A and B their images
+        half the room past them, at most count / 2 more, by default), M Y, A and B their images
         (S_keep^T A S_keep = Theta, S_keep^T B S_keep = I to round-off), and the expansion goes on from
         the block Q_{j+1} already made M-orthogonal to X, hence to Y. The relation then reads
 
@@ -296,7 +297,7 @@ class ModalModel:
         if start is None:
             start = np.random.default_rng(1 + self.comm.rank).standard_normal((n, block))
         capacity = min(max_columns, 3 * count + 2 * block + 2 * np.shape(start)[1])
-        Q, MQ, TQ = (np.empty((n, capacity), order="F") for _ in range(3))
+        Q, MQ = (np.empty((n, capacity), order="F") for _ in range(2))     # T Q is not kept: A holds its part
         A, B = np.empty((capacity, capacity)), np.empty((capacity, capacity))
         V, MV, _ = self._orthonormal(np.asarray(start, dtype=float), Q[:, :0], MQ[:, :0])
         m = applications = restarts = ritz = 0                 # ritz: the restarted basis's leading Ritz vectors
@@ -305,12 +306,11 @@ class ModalModel:
             k = V.shape[1]
             if m + k > capacity:                              # grow the basis storage
                 capacity = min(max_columns, 2 * capacity + k)
-                Q, MQ, TQ = (np.asfortranarray(np.hstack([X[:, :m], np.empty((n, capacity - m))]))
-                             for X in (Q, MQ, TQ))
+                Q, MQ = (np.asfortranarray(np.hstack([X[:, :m], np.empty((n, capacity - m))])) for X in (Q, MQ))
                 A, B = (np.pad(X[:m, :m], ((0, capacity - m), (0, capacity - m))) for X in (A, B))
             W = self.stiffness.solve_block(MV)
             applications += k
-            Q[:, m:m + k], MQ[:, m:m + k], TQ[:, m:m + k] = V, MV, W
+            Q[:, m:m + k], MQ[:, m:m + k] = V, MV
             m += k
             first = self._gram(MQ[:, :m], W)                  # (M Q)^T T Q_j: a column block of A
             A[:m, m - k:m] = first
@@ -335,7 +335,7 @@ class ModalModel:
                                             kept, m)
                 coupling = (R @ S[m - k:m, :kept]).T           # T Y = Y Theta + V coupling^T
                 S = S[:, :kept]
-                for X in (Q, MQ, TQ):
+                for X in (Q, MQ):
                     X[:, :kept] = X[:, :m] @ S
                 A[:kept, :kept], B[:kept, :kept] = S.T @ Am @ S, S.T @ Bm @ S
                 m = ritz = kept
