@@ -16,11 +16,11 @@ Modes: K phi_i = omega_i^2 M phi_i on the admissible space (of the symmetric hal
 luffing: every load is symmetric about z = 0, so only the symmetric, in-plane modes are excited and
 only they are computed), the first `count` by Lanczos on the shift-invert operator T = K_s^{-1} M
 about 0 (K_s^{-1} the supported solve, one MUMPS factorization), which is self-adjoint in the M inner
-product: an M-orthonormal Krylov basis Q with full reorthogonalization, T Q and M Q kept, and the
+product: an M-orthonormal Krylov basis Q with full reorthogonalization, M Q kept, and the
 Rayleigh-Ritz step on the whole basis (Q^T M T Q s = mu Q^T M Q s, scipy eigh) after every
 application, until the first `count` Ritz pairs have ||T phi - mu phi||_M <= 1e-12 mu by the Lanczos
 relation (ModalModel.lanczos; one solve per basis vector and none after it; a thick restart on the
-best Ritz vectors when the basis reaches 12 vectors per mode), so that Phi is
+best Ritz vectors when the basis reaches LANCZOS_COLUMNS_PER_MODE vectors per mode), so that Phi is
 M-orthonormal to round-off and omega_i = mu_i^(-1/2) are Ritz values. SLEPc's Krylov-Schur with a
 Ritz step on its converged vectors (ModalModel.modes(method="slepc")) is kept as the cross-check.
 M = M_0 + m M_tip is assembled once per part; a tip mass changes only M. Modal data, all small dense
@@ -61,9 +61,14 @@ EIGEN_TOLERANCE = 1e-12
 # less time on the paper's boom but needed about half as many vectors again, and on the box example
 # (the thin walls' denser spectrum) they ran out of the basis budget (max_columns) at 500 kg.
 LANCZOS_BLOCK = 1
-# Block Lanczos restarts (thick, ModalModel.lanczos) when its basis is full (max_columns, 12 vectors per
-# mode): this many restarts at most, then it gives up (with the default basis, 50 x 10.5 solves per mode,
-# some 100 times what a boom needs without restarts).
+# The basis of block Lanczos, in vectors per mode: the memory it holds is 2 x dofs x this x modes doubles
+# (Q and M Q). The paper's boom needs 2 to 3 a mode and never restarts; a thin-walled box about 5, and
+# then restarts once or twice, for a few seconds more, where 12 a mode held 1.2 GB on box-100's paper
+# level (260 k dofs, 48 modes) and took its job past the 6 GB budget.
+LANCZOS_COLUMNS_PER_MODE = 4
+# Block Lanczos restarts (thick, ModalModel.lanczos) when its basis is full (max_columns): this many
+# restarts at most, then it gives up (with the default basis, 50 x 2.5 solves per mode, some 25 times
+# what a boom needs without restarts).
 LANCZOS_MAX_RESTARTS = 50
 
 
@@ -272,9 +277,9 @@ class ModalModel:
         M-normalized, s_j its coefficients on Q_j). start: the first block (e.g. the modes of a
         neighbouring problem), `block` random (seeded) columns by default.
 
-        When the basis would exceed max_columns (12 vectors per mode by default), a thick restart (Wu
-        and Simon): the basis becomes its best `keep` Ritz vectors Y = X S_keep (the `count` wanted and
-        half the room past them, at most count / 2 more, by default), M Y, A and B their images
+        When the basis would exceed max_columns (LANCZOS_COLUMNS_PER_MODE vectors per mode by default), a
+        thick restart (Wu and Simon): the basis becomes its best `keep` Ritz vectors Y = X S_keep (the
+        `count` wanted and half the room past them, at most count / 2 more, by default), M Y, A and B their images
         (S_keep^T A S_keep = Theta, S_keep^T B S_keep = I to round-off), and the expansion goes on from
         the block Q_{j+1} already made M-orthogonal to X, hence to Y. The relation then reads
 
@@ -293,7 +298,7 @@ class ModalModel:
         count is left in self.last_restarts, the solves in self.last_applications."""
         n = self.n_local
         N = self.comm.allreduce(n, op=MPI.SUM)
-        max_columns = min(N, max_columns or max(12 * count, 200))
+        max_columns = min(N, max_columns or max(LANCZOS_COLUMNS_PER_MODE * count, 100))
         if start is None:
             start = np.random.default_rng(1 + self.comm.rank).standard_normal((n, block))
         capacity = min(max_columns, 3 * count + 2 * block + 2 * np.shape(start)[1])
