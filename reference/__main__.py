@@ -36,6 +36,17 @@ MAX_JOB_BYTES = 1 << 20          # a job is a few lines of JSON
 WATCH_SECONDS = 0.25
 
 
+def _printer(stream):
+    """print to stream; nothing once the stream's reader has gone (a campaign killed: the job then ends
+    by watch_parent, not by a BrokenPipeError in the middle of a solve)."""
+    def say(line):
+        try:
+            print(line, file=stream, flush=True)
+        except BrokenPipeError:
+            pass
+    return say
+
+
 def watch_parent(job_path: Path) -> None:
     """When the campaign that started this job has gone (kill -9 included: nothing of it can clean up),
     end the job within WATCH_SECONDS: remove its temporary job folder and kill this process's group, which
@@ -58,15 +69,21 @@ def watch_parent(job_path: Path) -> None:
             return True
         return True
 
-    def watch():
-        while alive():
-            time.sleep(WATCH_SECONDS)
+    def end():
         folder = job_path.resolve().parent
         if folder.name.startswith(jobs.JOB_FOLDER_PREFIX):
             import shutil
             shutil.rmtree(folder, ignore_errors=True)
         os.killpg(os.getpgid(0), signal.SIGKILL)
+
+    def watch():
+        while alive():
+            time.sleep(WATCH_SECONDS)
+        end()
     threading.Thread(target=watch, name="watch-parent", daemon=True).start()
+    # the job may end on its own first, once its campaign has gone: its output pipe broken, say
+    import atexit
+    atexit.register(lambda: None if alive() else end())
 
 
 def main(argv=None) -> int:
@@ -102,7 +119,7 @@ def main(argv=None) -> int:
             from mpi4py import MPI
             rank = MPI.COMM_WORLD.rank
             stream = sys.stdout if job["output"] is not None else sys.stderr
-            say = (lambda line: print(line, file=stream, flush=True)) if rank == 0 else (lambda line: None)
+            say = _printer(stream) if rank == 0 else (lambda line: None)
             result = jobs.run(job, say)
             if rank == 0:
                 for line in summary(job, result):

@@ -30,6 +30,20 @@ from petsc4py import PETSc
 VERSION = tuple(int(part) for part in dolfinx.__version__.split(".")[:2])   # (0, 5) or (0, 9)
 
 
+def _python_sigpipe() -> None:
+    """SIGPIPE back to Python's own (ignored: a write to a closed pipe raises BrokenPipeError). PETSc's
+    initialization installs a handler that aborts the process on it, so a solid job whose campaign was
+    killed died at its next line of output, before it could remove its job folder
+    (reference/__main__.py watch_parent). Only the main thread may set a handler."""
+    import signal
+    import threading
+    if threading.current_thread() is threading.main_thread() and hasattr(signal, "SIGPIPE"):
+        signal.signal(signal.SIGPIPE, signal.SIG_IGN)
+
+
+_python_sigpipe()
+
+
 # --- Function spaces -------------------------------------------------------------------------------
 
 def vector_space(mesh, family: str = "Lagrange", degree: int = 2, components: int = 3):

@@ -409,14 +409,30 @@ def test_sigterm_stops_the_campaign_as_ctrl_c_does(tmp_path):
 
 @pytest.mark.solid
 def test_a_campaign_killed_with_sigkill_leaves_no_child_and_no_folder(tmp_path):
-    """Issue 32, 10: kill -9 of the campaign, which can clean up nothing: its solid child sees it gone
-    (reference/__main__.py watch_parent) and ends its whole session and removes its job folder, within 2 s."""
+    """Issue 32, 10: kill -9 of the campaign, which can clean up nothing: its running solid child sees it
+    gone (reference/__main__.py watch_parent), ends its whole session and removes its job folder, within
+    2 s; a job that had just finished leaves its folder, which the next campaign removes before any work."""
     code, _, _ = _start_and_interrupt(tmp_path, False, signal.SIGKILL)
     assert code == -signal.SIGKILL
     deadline = time.perf_counter() + 2.0
-    while (_children_left(tmp_path) or list(_tmp(tmp_path).glob("boomcheck-job-*"))) and time.perf_counter() < deadline:
+    while _children_left(tmp_path) and time.perf_counter() < deadline:
         time.sleep(0.05)
-    assert not _children_left(tmp_path) and not list(_tmp(tmp_path).glob("boomcheck-job-*"))
+    assert not _children_left(tmp_path)
+    out = subprocess.run([sys.executable, "-m", "verify", "campaign", str(_write(tmp_path, ANCF_ONLY)), "--out",
+                          str(tmp_path / "r2"), "--cache", str(tmp_path / "c2")], cwd=ROOT, capture_output=True,
+                         env={**CLI_ENV, "TMPDIR": str(_tmp(tmp_path))}, stdin=subprocess.DEVNULL, timeout=300)
+    assert out.returncode in (0, 1) and not list(_tmp(tmp_path).glob("boomcheck-job-*")), out.stderr
+
+
+def test_only_the_job_folders_of_campaigns_gone_are_removed(tmp_path):
+    from verify.solid_process import remove_stale_job_folders
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    stale = tmp_path / f"boomcheck-job-{int(gone.stdout)}-x"
+    alive, other = tmp_path / f"boomcheck-job-{os.getpid()}-y", tmp_path / "boomcheck-job-notapid"
+    for folder in (stale, alive, other):
+        folder.mkdir()
+    assert remove_stale_job_folders(tmp_path) == [stale]
+    assert alive.is_dir() and other.is_dir() and not stale.exists()
 
 
 def test_a_failed_solid_job_is_one_line_and_exit_2(tmp_path, monkeypatch, capsys):

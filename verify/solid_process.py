@@ -126,6 +126,34 @@ def command(job_file: Path, ranks: int, entry: str = ENTRY) -> list[str]:
     return (["mpirun", "-n", str(ranks)] + cmd) if ranks > 1 else cmd
 
 
+def remove_stale_job_folders(folder: Path | None = None) -> list[Path]:
+    """Remove the job folders (reference.jobs.JOB_FOLDER_PREFIX<pid>-..., in the temporary folder) of
+    campaigns that are no longer running: one killed with -9 between its job's end and its own cleanup
+    left its folder behind (a running job removes its own: reference/__main__.py watch_parent). The
+    folders removed."""
+    import re
+    import shutil
+    from reference.jobs import JOB_FOLDER_PREFIX
+    removed = []
+    for path in Path(folder or tempfile.gettempdir()).glob(f"{JOB_FOLDER_PREFIX}*"):
+        match = re.fullmatch(re.escape(JOB_FOLDER_PREFIX) + r"(\d+)-.*", path.name)
+        if not match or not path.is_dir() or _running(int(match.group(1))):
+            continue
+        shutil.rmtree(path, ignore_errors=True)
+        removed.append(path)
+    return removed
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> dict:
     """The result of a job (reference/jobs.py) run as `python -m reference JOB.json`; SolidFailed naming
     `what` if it fails. The job's "output" is set here (a file beside the job, in a temporary folder).
@@ -142,7 +170,8 @@ def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> d
                OMPI_MCA_rmaps_base_oversubscribe="1", **{PARENT_ENV: str(os.getpid())})
     # the child watches this process and ends with it, removing this folder (reference/__main__.py
     # watch_parent), so that a campaign killed with -9 leaves no solid running and no folder behind
-    with tempfile.TemporaryDirectory(prefix=JOB_FOLDER_PREFIX) as tmp:
+    remove_stale_job_folders()
+    with tempfile.TemporaryDirectory(prefix=f"{JOB_FOLDER_PREFIX}{os.getpid()}-") as tmp:
         out, job_file = Path(tmp) / "result.json", Path(tmp) / "job.json"
         job_file.write_text(json.dumps({**job, "output": str(out)}, indent=1))
         with _CHILDREN_LOCK:
