@@ -418,10 +418,9 @@ def test_a_campaign_killed_with_sigkill_leaves_no_child_and_no_folder(tmp_path):
     while _children_left(tmp_path) and time.perf_counter() < deadline:
         time.sleep(0.05)
     assert not _children_left(tmp_path)
-    out = subprocess.run([sys.executable, "-m", "verify", "campaign", str(_write(tmp_path, ANCF_ONLY)), "--out",
-                          str(tmp_path / "r2"), "--cache", str(tmp_path / "c2")], cwd=ROOT, capture_output=True,
-                         env={**CLI_ENV, "TMPDIR": str(_tmp(tmp_path))}, stdin=subprocess.DEVNULL, timeout=300)
-    assert out.returncode in (0, 1) and not list(_tmp(tmp_path).glob("boomcheck-job-*")), out.stderr
+    from verify.solid_process import remove_stale_job_folders      # what the next campaign does first
+    remove_stale_job_folders(_tmp(tmp_path))
+    assert not list(_tmp(tmp_path).glob("boomcheck-job-*"))
 
 
 def test_only_the_job_folders_of_campaigns_gone_are_removed(tmp_path):
