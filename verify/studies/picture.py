@@ -142,5 +142,20 @@ def draw(scene: Path, out: Path, window=(1400, 700)) -> None:
     p.close()
 
 
+def end_with_parent(seconds: float = 0.25) -> None:
+    """End this drawing process within `seconds` of the campaign that started it (its parent: a kill -9 of
+    the campaign alone leaves it nobody to wait for its picture)."""
+    import threading
+    import time
+    parent = os.getppid()
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(seconds)
+        os._exit(1)
+    threading.Thread(target=watch, daemon=True).start()
+
+
 if __name__ == "__main__":
+    end_with_parent()
     draw(Path(sys.argv[1]), Path(sys.argv[2]))
