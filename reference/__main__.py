@@ -61,13 +61,7 @@ def watch_parent(job_path: Path) -> None:
     pid = int(parent)
 
     def alive() -> bool:
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return False
-        except PermissionError:
-            return True
-        return True
+        return jobs.running(pid)
 
     def end():
         folder = job_path.resolve().parent

@@ -63,6 +63,18 @@ def _number(value) -> float:
 PARENT_ENV = "BOOMCHECK_PARENT_PID"
 JOB_FOLDER_PREFIX = "boomcheck-job-"
 
+
+def running(pid: int) -> bool:
+    """Whether the process `pid` still runs (one of another user's counts as running)."""
+    import os
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
 # The sizes a job may ask for, checked before any work (each named in its refusal with its range).
 MAX_CASES = 64            # entries of a list of angles, tip masses or field cases, none repeated
 MAX_WALL_CELLS = 16       # a box's cells through each wall (2 by default, 4 in the campaign's wall check)

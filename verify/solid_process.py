@@ -133,25 +133,15 @@ def remove_stale_job_folders(folder: Path | None = None) -> list[Path]:
     folders removed."""
     import re
     import shutil
-    from reference.jobs import JOB_FOLDER_PREFIX
+    from reference.jobs import JOB_FOLDER_PREFIX, running
     removed = []
     for path in Path(folder or tempfile.gettempdir()).glob(f"{JOB_FOLDER_PREFIX}*"):
         match = re.fullmatch(re.escape(JOB_FOLDER_PREFIX) + r"(\d+)-.*", path.name)
-        if not match or not path.is_dir() or _running(int(match.group(1))):
+        if not match or not path.is_dir() or running(int(match.group(1))):
             continue
         shutil.rmtree(path, ignore_errors=True)
         removed.append(path)
     return removed
-
-
-def _running(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> dict:
