@@ -45,6 +45,6 @@ def _imports(path: Path) -> set[str]:
 def test_the_loop_names_no_study():
     for shell in ("campaign.py", "verdict.py", "report.py"):
         used = _imports(VERIFY / shell)
-        named = {n for n in used if "studies." in n and not n.endswith("studies.STUDIES")}
+        named = {n for n in used if "studies." in n and not n.endswith(("studies.STUDIES", "studies.study_name"))}
         assert not named, (shell, named)
         assert any(n.endswith("studies.STUDIES") or n.endswith("studies") for n in used), shell

@@ -20,7 +20,7 @@ from .config import CampaignError, check_schema, merge_keys, read_campaign_file
 from .provenance import provenance
 from .runner import Runner
 from .solid_process import UnitFailed
-from .studies import STUDIES
+from .studies import STUDIES, study_name
 
 DEFAULT_CAMPAIGN = Path(__file__).resolve().parent / "campaigns" / "paper.toml"
 
@@ -129,11 +129,6 @@ def check_range(fields: dict, source: str) -> list[str]:
             "and the nonlinear solid may find no equilibrium. Lower the tip masses or the angles, or stiffen "
             "the boom ([boom] height, width, walls)")
     return notes
-
-
-def study_name(study) -> str:
-    """A study's name in the verdict and the report: its module's (verify/studies/NAME.py)."""
-    return study.__name__.rsplit(".", 1)[-1]
 
 
 def _run_studies(studies, c: Campaign, runner, failed: list) -> dict:

@@ -102,6 +102,7 @@ def member_row(name: str, campaign, results: dict | None, verdict: dict | None, 
     if verdict is None:
         row["outcome"] = "INCOMPLETE" if campaign is not None else "REFUSED"
         return row
+    from .studies import study_name
     from .verdict import JUDGED, blocked
     row["outcome"] = verdict["outcome"]
     row["incomplete"] = verdict.get("incomplete") or []
@@ -109,7 +110,7 @@ def member_row(name: str, campaign, results: dict | None, verdict: dict | None, 
     for s in JUDGED:
         part = verdict.get(s.KEY)
         if not part:
-            if s.__name__.rsplit(".", 1)[-1] in blocked(results):
+            if study_name(s) in blocked(results):
                 rows[s.KEY] = {"verdict": "INCOMPLETE"}
             continue
         bound, tolerance = _worst(part)

@@ -166,7 +166,7 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     """Write index.html, summary.md, results.json (+ results.npz) and every study's section, figures and
     files; return the directory. verdict: verify.verdict.evaluate(results), computed once by the caller
     and stored here as it is."""
-    from .studies import STUDIES
+    from .studies import STUDIES, study_name
     from .verdict import blocked, headline
     c = results["campaign"]
     final = Path(out_dir or REPORTS / c["name"])
@@ -175,7 +175,7 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     with atomic_directory(final) as out:           # the report is moved into place whole (problem/files.py)
         sections = [s for s in [incomplete_section(results, left_out)]
                     + [study.section(results, verdict, out) for study in STUDIES
-                       if study.__name__.rsplit(".", 1)[-1] not in left_out] if s]
+                       if study_name(study) not in left_out] if s]
         figures = [f for s in sections for f in s.figures]
         facts = ([f"Beyond the range of the small-deformation models, as estimated before the run: {n}"
                   for n in c.get("range_notes", [])] + [f for s in sections for f in s.facts] + verdict["notes"])

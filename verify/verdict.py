@@ -23,7 +23,7 @@ then: a failure is a finding, an incomplete part only a gap.
 from __future__ import annotations
 
 from . import metrics
-from .studies import STUDIES
+from .studies import STUDIES, study_name
 
 JUDGED = [s for s in STUDIES if getattr(s, "KEY", None)]     # the studies with a part of the verdict
 PARTS = tuple(s.KEY for s in JUDGED)
@@ -52,7 +52,7 @@ def blocked(results: dict) -> dict:
             failed.setdefault(f["study"], f"{f['unit']} could not be computed: {f['error']}")
     out = dict(failed)
     for s in STUDIES:
-        name = s.__name__.rsplit(".", 1)[-1]
+        name = study_name(s)
         needs = [u for u in getattr(s, "USES", ()) if u in failed]
         if name not in out and needs:
             out[name] = f"it needs the results of the {needs[0]} study, which is incomplete"
@@ -62,7 +62,7 @@ def blocked(results: dict) -> dict:
 def evaluate(results: dict) -> dict:
     """The one verdict of a campaign's results (JSON-ready)."""
     left_out = blocked(results)
-    parts = {s.KEY: None if s.__name__.rsplit(".", 1)[-1] in left_out else s.judge(results) for s in JUDGED}
+    parts = {s.KEY: None if study_name(s) in left_out else s.judge(results) for s in JUDGED}
     failing = [f for part in parts.values() if part for f in part["failing"]]
     failed = {f["study"] for f in results.get("incomplete") or [] if not f.get("partial")}
     incomplete = [f"{name}: {why}" for name, why in left_out.items() if name in failed]   # the others: the report

@@ -21,3 +21,8 @@ formulations are a dimension of the static and dynamics studies (each runs every
 from . import dynamics, elements, paraview, picture, second_order, split_iteration, static
 
 STUDIES = (static, picture, dynamics, second_order, elements, split_iteration, paraview)
+
+
+def study_name(study) -> str:
+    """A study's name in the verdict and the report: its module's (verify/studies/NAME.py)."""
+    return study.__name__.rsplit(".", 1)[-1]
