@@ -29,6 +29,17 @@ a_j = sin(phi), cos(phi), 1, -phi'', phi'^2 for j = x, y, M, E, C: the exact sta
 solid minus the part the K modes already carry. At rest it gives the static reference's w for any K.
 
 `integrator="dop853"` integrates every piece with DOP853 instead (the check of the closed form).
+
+What the truncation leaves out (`mode_bounds`, docs/modal_truncation.md; not in the paper): with the static
+correction, mode j adds tip_j e_j to w, e_j = q_j - g_j / omega_j^2 (g_j its forcing above). Uncoupled
+(G and Pm dropped, terms of order phi' / omega_j), e'' + omega^2 e = -g'' / omega^2 with e(0) = 0, so
+
+    |e_j(t)| <= sum over jumps |D f_E,j| / omega_j                 (the impulses: a 1 / omega decay)
+              + sum over breaks (|Delta g_j| / omega_j^2 + |Delta g_j'| / omega_j^3)
+              + integral |g_j''| dt / omega_j^3                    (the smooth forcing: 1 / omega^3),
+
+over (0, t_end), g' taken as 0 before the start. The sum of |tip_j| e_j over the modes left out bounds the
+truncation's error in w at every instant; the profile's spectrum sets how fast it decays.
 """
 from __future__ import annotations
 
@@ -156,6 +167,42 @@ def _integrated(modal: Modal, profile, x0, a: float, b: float, times: np.ndarray
     if not sol.success:
         raise RuntimeError(f"DOP853 failed on ({a}, {b}) s: {sol.message}")
     return sol.y.T
+
+
+def mode_bounds(data: dict, profile, t_end: float, samples: int = 2000) -> np.ndarray:
+    """|tip_j| times the bound on |e_j(t)| over (0, t_end) of the module doc, for every mode of the record (m)."""
+    modal = Modal(data)
+    om = modal.omega
+
+    def g(t, after=False):
+        phi, phi_dot, phi_ddot = profile(t, after)
+        return modal.forcing(phi, phi_dot, phi_ddot)
+
+    bound = np.zeros(om.size)
+    before, slope_before = g(0.0), np.zeros(om.size)          # at rest before the start
+    for a, b in _pieces(profile, t_end):
+        if a in profile.jumps:
+            D = profile(a, after=True)[1] - profile(a)[1]
+            bound += abs(D) * np.abs(modal.f["euler"]) / om
+        ts = np.linspace(a, b, samples)
+        gs = np.array([g(a, after=True)] + [g(t) for t in ts[1:]])
+        slope = np.gradient(gs, ts, axis=0)
+        bound += np.abs(gs[0] - before) / om ** 2 + np.abs(slope[0] - slope_before) / om ** 3
+        bound += np.abs(np.diff(slope, axis=0)).sum(axis=0) / om ** 3      # integral |g''| over the piece
+        before, slope_before = gs[-1], slope[-1]
+    return np.abs(modal.tip) * bound
+
+
+def truncation_bound(bounds: np.ndarray, n: int) -> tuple[float, float | None]:
+    """What the modes after the first n leave out of w (m): the sum of `bounds` over the modes n + 1 .. of the
+    record, and an estimate of the rest beyond the record's last mode, extrapolated geometrically from its last
+    two halvings (None when they do not decrease)."""
+    count = bounds.size
+    within = float(bounds[n:].sum())
+    half, quarter = bounds[count // 2:].sum(), bounds[count // 4:count // 2].sum()
+    ratio = half / quarter if quarter > 0 else math.inf
+    beyond = float(half * ratio / (1.0 - ratio)) if ratio < 1.0 else None
+    return within, beyond
 
 
 def tip_history(data: dict, profile, times, K: int | None = None, integrator: str = "closed-form",

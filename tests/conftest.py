@@ -3,7 +3,9 @@ session's temporary cache, ancf's compiled loop is built into a session's folder
 of reports and caches (problem.files.REPORTS) is a temporary folder that must stay empty, so that a
 test that forgets its --out or --cache fails, and a campaign the user runs in this checkout meanwhile
 is not mistaken for one (generated meshes in meshes/cache may be shared)."""
+import atexit
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -13,7 +15,10 @@ import pytest
 REPORTS = Path(tempfile.mkdtemp(prefix="boomcheck-test-reports-"))
 os.environ["BOOMCHECK_REPORTS"] = str(REPORTS)
 # The records' digest key (verify/cache.py record_key_file) in a temporary folder, not the user's home.
-os.environ["BOOMCHECK_KEY_FILE"] = str(Path(tempfile.mkdtemp(prefix="boomcheck-test-key-")) / "record-key")
+KEYS = Path(tempfile.mkdtemp(prefix="boomcheck-test-key-"))
+os.environ["BOOMCHECK_KEY_FILE"] = str(KEYS / "record-key")
+for _folder in (REPORTS, KEYS):              # removed when this process (the session, or an xdist worker) ends
+    atexit.register(shutil.rmtree, _folder, ignore_errors=True)
 
 
 # The session fixtures that run a campaign: the tests that use them run on one pytest-xdist worker, so

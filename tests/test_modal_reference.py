@@ -2,6 +2,7 @@
 
 Run: cd /work/main && .venv/bin/python -m pytest tests/test_modal_reference.py
 """
+import dataclasses
 import math
 import re
 
@@ -12,7 +13,7 @@ from problem import luffing
 from problem.boom import Boom
 from reference import solid
 from reference.modal import ModalModel
-from reference.modal_response import tip_history
+from reference.modal_response import mode_bounds, tip_history, truncation_bound
 from tests.cli import run_job
 from verify import ancf_cases, solid_process
 from verify.studies import dynamics as dynamic_part
@@ -121,6 +122,51 @@ def test_newmark_solid_converges_to_the_modal_reference(coarse):
     assert filtered[-1] < 1e-3 * 0.16          # below 0.1 % of the swing (0.16 m) at the finest dt
 
 
+@pytest.mark.parametrize("profile", ["paper", "smoothed"])
+def test_truncation_bound_bounds_what_the_left_out_modes_change(coarse, profile):
+    """docs/modal_truncation.md: w with n modes differs from w with 4 n by at most the bound of modes n + 1 .. 4 n
+    (the couplings G, Pm that the bound drops are of order phi' / omega: 1e-6 of the swing, a thousandth of the
+    reference's own-error target, is allowed for them)."""
+    _, data = coarse
+    prof = luffing.PROFILES[profile]
+    t = np.linspace(0.0, 8.0, 1601)
+    bounds = mode_bounds(data, prof, 8.0)
+    w40 = tip_history(data, prof, t)
+    swing = w40.max() - w40.min()
+    for n in (4, 6, 10):
+        gap = np.max(np.abs(tip_history(data, prof, t, n) - tip_history(data, prof, t, 4 * n)))
+        assert gap <= bounds[n:4 * n].sum() + 1e-6 * swing, (n, gap, bounds[n:4 * n].sum())
+
+
+def test_truncation_bound_falls_as_the_profiles_spectrum_says(coarse):
+    """The velocity jumps excite every mode (terms in 1 / omega), the smoothed profile's ramps fall as 1 / omega^3:
+    from modes 4-8 to modes 20-40 (omega up about 10x), the paper's bound falls less than 100x, the smoothed one's
+    more than 100x; and the extrapolated rest is below what the record holds beyond 20 modes."""
+    _, data = coarse
+    paper = mode_bounds(data, luffing.PAPER, 8.0)
+    smoothed = mode_bounds(data, luffing.SMOOTHED, 8.0)
+    assert paper[4:8].sum() / paper[20:40].sum() < 100 < smoothed[4:8].sum() / smoothed[20:40].sum()
+    within, beyond = truncation_bound(paper, 20)
+    assert within == pytest.approx(paper[20:].sum()) and 0 < beyond < within
+
+
+def test_modes_come_from_the_boom(coarse):
+    """choose_modes: 4 K is the fewest modes whose bound is at most the target, K at least MIN_K; a set K stays."""
+    _, data = coarse
+    probe = {"level": "coarse", "count": data["count"], "masses": {"0": data}}
+    d = dynamic_part.DynamicCampaign(node_counts=(28,), tip_masses=(0.0,), profiles=("paper",), dt=1e-3, t_end=8.0,
+                                     compared_nodes=(28,), levels=("coarse",), truncation_target=1e-3)
+    choice = dynamic_part.choose_modes(d, probe)
+    case = choice["cases"][0]
+    bounds = mode_bounds(data, luffing.PAPER, 8.0)
+    need = case["needed"]
+    assert sum(truncation_bound(bounds, need)) <= 1e-3 * case["swing"] < sum(truncation_bound(bounds, need - 1))
+    assert choice["rule"] == "auto" and choice["K"] == max(dynamic_part.MIN_K, math.ceil(need / 4))
+    tighter = dynamic_part.choose_modes(dataclasses.replace(d, truncation_target=1e-5), probe)
+    assert tighter["K"] >= choice["K"]
+    assert dynamic_part.choose_modes(dataclasses.replace(d, modes=3), probe)["K"] == 3
+
+
 def test_modal_job_refuses_bad_input(tmp_path):
     out = run_job({"kind": "modal", "level": "nowhere"}, tmp_path, timeout=120)
     assert out.returncode == 2 and "unknown mesh level 'nowhere'" in out.stderr
@@ -132,7 +178,8 @@ def test_modal_job_refuses_bad_input(tmp_path):
     ({"solid_levels": ["coarse"]}, "dynamic.solid_levels is not a setting"),
     ({"levels": ["paper", "paper"]}, "coarse to fine without repeats"),
     ({"levels": ["fine", "paper"]}, "coarse to fine without repeats"),
-    ({"levels": ["paper"], "modes": 1}, "dynamic.modes must be a whole number"),
+    ({"levels": ["paper"], "modes": 1}, "dynamic.modes must be \"auto\""),
+    ({"levels": ["paper"], "modes": "many"}, "dynamic.modes must be \"auto\""),
     ({"levels": ["nowhere"]}, "must be a list of mesh levels"),
     ({"levels": "paper"}, "must be a list of mesh levels"),
 ])

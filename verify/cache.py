@@ -25,6 +25,7 @@ import fcntl
 import functools
 import hashlib
 import json
+import threading
 from pathlib import Path
 
 from problem.files import REPORTS, write_json_atomic
@@ -83,13 +84,18 @@ def _module_file(name: str) -> Path | None:
     return next((p for p in (base.with_suffix(".py"), base / "__init__.py") if p.is_file()), None)
 
 
+_PARSING = threading.Lock()
+
+
 @functools.lru_cache(maxsize=None)
 def _imported(path: Path, stamp: tuple) -> tuple:
     """The modules a file imports, at module level or inside functions (stamp: the file's mtime and size)."""
     package = path.relative_to(ROOT).with_suffix("").parts
     package = package[:-1] if package[-1] != "__init__" else package[:-1]
     names = []
-    for node in ast.walk(ast.parse(path.read_text())):
+    with _PARSING:                      # CPython 3.11's ast.parse is not thread-safe (gh-106905: SystemError)
+        tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             names += [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):

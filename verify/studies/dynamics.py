@@ -5,11 +5,15 @@ ANCF-FFR: w(t) for every (N, tip mass, profile) with ancf.dynamics (Newmark, dt)
 The reference: the 3D solid by modal superposition (reference/modal.py for the modes, on the
 symmetric half model, one subprocess per mesh level so that its memory is returned and it can run
 under `mpirun -n ranks`; reference/modal_response.py for w(t), exact between the profile's breaks,
-impulses exact). `levels` go from coarse to fine; the judged reference is the finest with 4 K modes
-(K = `modes`), the others have K. Its own error is estimated per stage, ingredient by ingredient,
-each from two (or three) resolutions:
+impulses exact). `levels` go from coarse to fine; the judged reference is the finest with 4 K modes,
+the others have K. K comes from the boom (`modes = "auto"`, the default): the coarsest level's first
+PROBE_MODES modes are the probe, and 4 K is the fewest modes whose truncation bound
+(reference/modal_response.mode_bounds, docs/modal_truncation.md) is at most TRUNCATION_SHARE of the
+reference's own-error target, for every tip mass and profile; a whole number `modes` sets K instead.
+Its own error is estimated per stage, ingredient by ingredient:
 
-    modes: 2 K against 4 K modes (the judged level),
+    modes: the truncation bound of the judged 4 K modes: the probe's modes beyond them, and the rest
+           extrapolated (reference/modal_response.truncation_bound),
     mesh:  the two finest levels, K modes on both: factor * max |w_fine - w_next| with the factor
            of reference/convergence.finest_error_bound (the grid convergence index, with the order
            observed in the first in-plane frequency over the three finest levels; 1 with two levels),
@@ -44,6 +48,12 @@ MIN_DT = 1e-7               # s
 MAX_T_END = 1000.0          # s
 MAX_STEPS = 2e7             # t_end / dt
 
+# The number of modes from the boom (module doc): the probe's modes on the coarsest level, the truncation's
+# share of [acceptance] reference_error_target, and the range of K either way.
+PROBE_MODES = 96
+TRUNCATION_SHARE = 0.1
+MIN_K, MAX_K = 2, 200
+
 RESPONSE_CODE = ("verify.studies.dynamics", "reference.modal_response")   # behind reference_response's records
 
 
@@ -56,7 +66,8 @@ class DynamicCampaign:
     t_end: float
     compared_nodes: tuple
     levels: tuple = ()                # solid levels, coarse to fine; the finest is judged (() = no solid)
-    modes: int = 12                   # K: judged with 4 K, modes ingredient 2 K against 4 K
+    modes: int | str = "auto"         # K (judged with 4 K), or "auto": from the boom (module doc)
+    truncation_target: float = 1e-4   # "auto": the judged modes' truncation bound at most this of the swing
     check_rtol: float = 1e-9          # the time ingredient: DOP853 at this tolerance
     ranks: int = 1                    # MPI ranks of each solid subprocess
     decomposition_nodes: tuple = ()   # verify/studies/decomposition.py: N of the decomposition study (() = off)
@@ -85,7 +96,8 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     table = dict(data.get("dynamic", {}))
     if quick:
         table.update({k[len("dynamic_"):]: v for k, v in data.get("quick", {}).items() if k.startswith("dynamic_")})
-    return {"dynamic": load_dynamic(table, src, ranks=fields["ranks"], elements=fields["elements"]),
+    return {"dynamic": load_dynamic(table, src, ranks=fields["ranks"], elements=fields["elements"],
+                                    reference_error_target=fields["reference_error_target"]),
             "dynamic_tolerances": _dynamic_tolerances(data.get("acceptance", {}), src)}
 
 
@@ -118,7 +130,8 @@ def run(c, runner) -> dict:
     return {"dynamic": dynamic}
 
 
-def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("paper",)) -> DynamicCampaign | None:
+def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("paper",),
+                 reference_error_target: float = 0.001) -> DynamicCampaign | None:
     """The [dynamic] table of a campaign file, checked; its elements default to [static] elements."""
     if not table:
         return None
@@ -163,10 +176,10 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
     cells = [level_cells(lv)[0] for lv in levels]
     if cells != sorted(set(cells)):
         raise CampaignError(f"{source}: dynamic.levels must go from coarse to fine without repeats, got {levels!r}")
-    modes = table.get("modes", 12)
-    if isinstance(modes, bool) or not isinstance(modes, int) or not 2 <= modes <= 200:
-        raise CampaignError(f"{source}: dynamic.modes must be a whole number from 2 to 200 (K: the reference "
-                            f"uses 4 K modes), got {modes!r}")
+    modes = table.get("modes", "auto")
+    if modes != "auto" and (isinstance(modes, bool) or not isinstance(modes, int) or not MIN_K <= modes <= MAX_K):
+        raise CampaignError(f"{source}: dynamic.modes must be \"auto\" (from the boom, the default) or a whole "
+                            f"number K from {MIN_K} to {MAX_K} (the reference uses 4 K modes), got {modes!r}")
     compared = table.get("compared_nodes", [n for n in nodes if n >= 22])
     if compared != []:
         compared = listed("compared_nodes", int, compared)
@@ -185,33 +198,70 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
                             f"([static] elements' first), got {list(run_elements)}")
     return DynamicCampaign(node_counts=nodes, tip_masses=masses, profiles=profiles, dt=float(dt),
                            t_end=float(t_end), compared_nodes=compared, levels=tuple(levels),
-                           modes=modes, check_rtol=float(rtol), ranks=ranks,
+                           modes=modes, truncation_target=TRUNCATION_SHARE * reference_error_target,
+                           check_rtol=float(rtol), ranks=ranks,
                            decomposition_nodes=decomposition_nodes, decomposition_limit=decomposition_limit,
                            elements=run_elements)
 
 
-def _times(d: DynamicCampaign, profile: str) -> np.ndarray:
+def choose_modes(d: DynamicCampaign, probe: dict) -> dict:
+    """K from the probe (the coarsest level's modal data, every tip mass; module doc), or d.modes when set.
+
+    Per (tip mass, profile): the probe's swing, and the fewest modes n whose truncation bound is at most
+    d.truncation_target of it; K = ceil(n / 4) over all of them, from MIN_K to the probe's count / 4."""
+    from reference.modal_response import mode_bounds, tip_history, truncation_bound
+    cases = []
+    for profile in d.profiles:
+        prof = luffing.PROFILES[profile]
+        for m in d.tip_masses:
+            data = probe["masses"][f"{m:g}"]
+            bounds = mode_bounds(data, prof, d.t_end)
+            w = tip_history(data, prof, _times(d, profile, max(d.dt, d.t_end / 2000)))
+            swing = float(w.max() - w.min())
+            needed = next((n for n in range(1, bounds.size + 1)
+                           if sum(x or 0.0 for x in truncation_bound(bounds, n)) <= d.truncation_target * swing),
+                          None)
+            cases.append({"tip_mass": m, "profile": profile, "swing": swing, "needed": needed,
+                          "beyond_probe": truncation_bound(bounds, bounds.size)[1]})
+    most = probe["count"] // 4
+    if d.modes != "auto":
+        K, rule = d.modes, "set"
+    else:
+        K = min(max(MIN_K, max(math.ceil((c["needed"] or probe["count"]) / 4) for c in cases)), most)
+        rule = "auto"
+    return {"rule": rule, "K": K, "judged_modes": 4 * K, "probe_level": probe["level"], "probe_modes": probe["count"],
+            "target": d.truncation_target, "cases": cases,
+            "reached": all(c["needed"] is not None and c["needed"] <= 4 * K for c in cases)}
+
+
+def _times(d: DynamicCampaign, profile: str, dt: float | None = None) -> np.ndarray:
     parts = [np.zeros(1)]
-    for a, b, count in luffing.time_levels(luffing.PROFILES[profile], d.t_end, d.dt):
+    for a, b, count in luffing.time_levels(luffing.PROFILES[profile], d.t_end, dt or d.dt):
         parts.append(a + (b - a) * np.arange(1, count + 1) / count)
     return np.concatenate(parts)
 
 
-def reference_response(d: DynamicCampaign, boom: Boom, records: list[dict], profile: str) -> dict:
+def reference_response(d: DynamicCampaign, boom: Boom, records: list[dict], profile: str, K: int,
+                       probe: dict) -> dict:
     """The judged w(t) and its error ingredients for one (profile, tip mass); numpy only.
 
-    records: the modal data of d.levels for this tip mass, coarse to fine (the last has 4 K modes)."""
+    records: the modal data of d.levels for this tip mass, coarse to fine (the last judged with its first 4 K
+    modes); probe: the probe's modal data of this tip mass (choose_modes), behind the modes ingredient."""
     from meshes.boom_mesh import level_cells
     from reference.convergence import estimate, finest_error_bound
-    from reference.modal_response import tip_history
+    from reference.modal_response import mode_bounds, tip_history, truncation_bound
     prof = luffing.PROFILES[profile]
     t = _times(d, profile)
     judged = records[-1]
-    K = judged["count"] // 4
-    w = tip_history(judged, prof, t)                                   # 4 K modes
+    w = tip_history(judged, prof, t, 4 * K)
     w_K = tip_history(judged, prof, t, K)
-    pairs = {"modes": (f"{2 * K} against {4 * K} modes, {judged['level']} level", 1.0,
-                       tip_history(judged, prof, t, 2 * K), w)}
+    within, beyond = truncation_bound(mode_bounds(probe, prof, d.t_end), 4 * K)
+    swing = float(w.max() - w.min())
+    gaps = {"modes": (f"the truncation bound of {4 * K} modes: the {probe['level']} level's modes {4 * K + 1} to "
+                      f"{probe['count']} ({within / swing:.1e} of the swing) and those beyond, extrapolated ("
+                      + (f"{beyond / swing:.1e})" if beyond is not None else "not bounded: the bounds do not "
+                         "decrease)"), within + (beyond or 0.0))}
+    pairs = {}
     h = [1.0 / level_cells(r["level"], boom)[0] for r in records]
     freqs = [ancf_cases.first_in_plane(r["frequency_hz"], r["in_plane_share"]) for r in records]
     if len(records) > 1:
@@ -223,13 +273,15 @@ def reference_response(d: DynamicCampaign, boom: Boom, records: list[dict], prof
         pairs["mesh"] = (how + f", {K} modes", factor, tip_history(records[-2], prof, t, K), w_K)
     pairs["time"] = (f"closed form against DOP853 at rtol {d.check_rtol:g}, {K} modes", 1.0, w_K,
                      tip_history(judged, prof, t, K, integrator="dop853", rtol=d.check_rtol))
-    swing = float(w.max() - w.min())
     ingredients = []
-    for name, (what, factor, a, b) in pairs.items():
-        for stage, start, end in dynamic_metrics.STAGES:
-            m = dynamic_metrics.stage_mask(t, start, end)
-            if m.sum() < 3:
-                continue
+    for stage, start, end in dynamic_metrics.STAGES:
+        m = dynamic_metrics.stage_mask(t, start, end)
+        if m.sum() < 3:
+            continue
+        for name, (what, gap) in gaps.items():             # the same bound in every stage: over the whole run
+            ingredients.append({"ingredient": name, "what": what, "stage": stage, "max_abs_error": gap,
+                                "error_swing": gap / swing})
+        for name, (what, factor, a, b) in pairs.items():
             gap = factor * float(np.max(np.abs(a[m] - b[m])))
             ingredients.append({"ingredient": name, "what": what, "stage": stage, "max_abs_error": gap,
                                 "error_swing": gap / swing})
@@ -240,24 +292,31 @@ def reference_response(d: DynamicCampaign, boom: Boom, records: list[dict], prof
             "frequency_error": {"error": f_est.error, "rule": f_est.rule, "order": f_est.order} if f_est else None}
 
 
+def _modal_unit(d: DynamicCampaign, boom: Boom, runner, progress, level: str, count: int) -> dict:
+    inputs = {"boom": boom_record(boom), "level": level, "masses": list(d.tip_masses), "count": count,
+              "support": "rigid-arm", "half": True}
+    return runner(f"solid modes {level} ({count} modes, m = {', '.join(f'{m:g}' for m in d.tip_masses)} kg)",
+                  "solid-modes", inputs, code_digest(*solid_process.MODAL_CODE),
+                  lambda: solid_process.modal_units(boom, level, d.tip_masses, count, d.ranks, progress))
+
+
 def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
-    boom_inputs = boom_record(boom)
     runs = {"ancf": [], "solid": []}
-    modal = {}
-    K = d.modes
-    levels = [(lv, 4 * K if lv == d.judged_by else K) for lv in d.levels]
+    modal, choice = {}, {}
     with concurrent.futures.ThreadPoolExecutor(max_workers=1) as pool, solid_process.stop_all_on_error():
         futures = {}
-        if levels:
+        if d.levels:
             def solid_units():
-                for level, count in reversed(levels):          # the judged (longest) first
-                    inputs = {"boom": boom_inputs, "level": level, "masses": list(d.tip_masses), "count": count,
-                              "support": "rigid-arm", "half": True}
-                    modal[level] = runner(f"solid modes {level} ({count} modes, m = "
-                                          f"{', '.join(f'{m:g}' for m in d.tip_masses)} kg)", "solid-modes",
-                                          inputs, code_digest(*solid_process.MODAL_CODE),
-                                          lambda: solid_process.modal_units(boom, level, d.tip_masses, count,
-                                                                            d.ranks, progress))
+                probe_level = d.levels[0]
+                fixed = d.modes if d.modes != "auto" else 0
+                probe_count = max(PROBE_MODES, 4 * fixed if probe_level == d.judged_by else fixed)
+                modal[probe_level] = _modal_unit(d, boom, runner, progress, probe_level, probe_count)
+                choice.update(choose_modes(d, modal[probe_level]))
+                K = choice["K"]
+                progress(f"      {4 * K} modes judged ({choice['rule']}: K = {K}, from the {probe_level} level's "
+                         f"{probe_count})")
+                for level in reversed(d.levels[1:]):              # the judged (longest) first
+                    modal[level] = _modal_unit(d, boom, runner, progress, level, 4 * K if level == d.judged_by else K)
             futures["solid"] = pool.submit(solid_units)
         for element in d.elements:                 # the ANCF runs on this core meanwhile
             for profile in d.profiles:
@@ -271,30 +330,33 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
         study = decomposition.run_study(d, boom, runner, progress)    # also beside the solid
         for f in futures.values():
             f.result()
-    if levels:
+    if d.levels:
+        K, probe_level = choice["K"], d.levels[0]
         for profile in d.profiles:
             for m in d.tip_masses:
                 key = f"{m:g}"
                 records = [modal[lv]["masses"][key] for lv in d.levels]
-                judged = records[-1]
-                inputs = {"modal": [modal[lv]["cache_key"] for lv in d.levels], "tip_mass": m, "profile": profile,
-                          "dt": d.dt, "t_end": d.t_end, "rtol": d.check_rtol}
+                probe = modal[probe_level]["masses"][key]
+                inputs = {"modal": [modal[lv]["cache_key"] for lv in d.levels], "K": K, "tip_mass": m,
+                          "profile": profile, "dt": d.dt, "t_end": d.t_end, "rtol": d.check_rtol}
                 rec = runner(f"solid modal response {d.judged_by} m={m:g} kg {profile}", "solid-response",
                              inputs, code_digest(*RESPONSE_CODE),
-                             lambda: reference_response(d, boom, records, profile))
+                             lambda: reference_response(d, boom, records, profile, K, probe))
+                judged = records[-1]
                 runs["solid"].append({"tip_mass": m, "profile": profile, "level": d.judged_by,
-                                      "modes": judged["count"], "dofs": judged["dofs"], "ranks": judged["ranks"],
+                                      "modes": 4 * K, "dofs": judged["dofs"], "ranks": judged["ranks"],
                                       "first_in_plane_frequency": ancf_cases.first_in_plane(
                                           judged["frequency_hz"], judged["in_plane_share"]),
                                       "frequencies": [[f, "in-plane" if s > 0.5 else "out-of-plane"] for f, s in
                                                       zip(judged["frequency_hz"][:6], judged["in_plane_share"][:6])],
-                                      **rec})
+                                      "cutoff_hz": judged["frequency_hz"][4 * K - 1], **rec})
     from reference import beam_theory
     runs["beam"] = [{"theory": theory, "tip_mass": m, "frequencies": list(f),
                      "first_in_plane_frequency": float(f[0])}
                     for m in d.tip_masses for theory in beam_theory.THEORIES
                     for f in [beam_theory.natural_frequencies(boom.with_(tip_mass=m), theory)]]
     return {"campaign": dataclasses.asdict(d) | {"judged_by": d.judged_by}, "runs": runs, "decomposition": study,
+            "modes": choice or None,
             "modal": {level: {k: v for k, v in rec.items() if k != "masses"} for level, rec in modal.items()}}
 
 
@@ -424,6 +486,8 @@ def section(results: dict, verdict: dict, out) -> Section | None:
                      f"({worst['profile']} profile, {worst['tip_mass']:g} kg, {worst['stage']}; target "
                      f"{100 * c['reference_error_target']:g} %).")
     md = ["## Dynamics: the luffing motion", "", page.DYNAMIC_TEXT, ""]
+    if dyn.get("modes"):
+        md += [modes_line(dyn), ""]
     md += (page.dynamic_acceptance_table(part["checks"]) if part else []) + [""] + page.frequency_table(dyn)
     md += ["", f"Per stage against the 3D solid ({d['judged_by']} level, modal):", ""]
     md += page.dynamic_table(rows, d["compared_nodes"]) if rows else ["No dynamic 3D reference was run in this "
@@ -438,6 +502,22 @@ def section(results: dict, verdict: dict, out) -> Section | None:
         md += [""] + more
         html += md_section_html(more)
     return Section(markdown=md, html=html, figures=figures, facts=facts)
+
+
+def modes_line(dyn: dict) -> str:
+    """How many modes the reference used and why (choose_modes), with the cut-off and the truncation bound."""
+    ch, solid = dyn["modes"], dyn["runs"]["solid"]
+    cutoff = max((r.get("cutoff_hz") or 0.0 for r in solid), default=0.0)
+    how = (f"from the boom: the fewest whose truncation bound (docs/modal_truncation.md) is at most "
+           f"{100 * ch['target']:g} % of the swing in every case, by the {ch['probe_level']} level's first "
+           f"{ch['probe_modes']} modes" if ch["rule"] == "auto" else "set by dynamic.modes (K), an override")
+    line = (f"Modes: the reference superposes its first {ch['judged_modes']} modes, up to {cutoff:.0f} Hz, with the "
+            f"static correction of the rest ({how}).")
+    if not ch["reached"]:
+        short = [c for c in ch["cases"] if c["needed"] is None or c["needed"] > ch["judged_modes"]]
+        line += (f" In {len(short)} of {len(ch['cases'])} cases the bound stays above that target with these modes; "
+                 "its figure is the modes ingredient of the reference's own error below.")
+    return line
 
 
 def _caption(c: dict, profile: str, m: float, stages: bool) -> str:

@@ -190,11 +190,11 @@ def figure_animation(dyn, boom, n_nodes):
 
 
 REFERENCE_ERROR_TEXT = (
-    "Each ingredient of the modal reference's own error is the largest difference over the stage between two "
-    "resolutions of it, as a percentage of the reference's swing (max w - min w over the run): modes (2 K against "
-    "4 K modes), mesh (the judged level against the check level, K modes on both; the finer of the two is the "
-    "more accurate, so this bounds the coarser one's error) and time (the closed-form integration against "
-    "DOP853). Total: their sum, judged against the target.")
+    "Each ingredient of the modal reference's own error is a percentage of the reference's swing (max w - min w "
+    "over the run). Modes: the bound on what the modes left out add to w at any instant (docs/modal_truncation.md), "
+    "the same in every stage. Mesh: the largest difference over the stage between the judged level and the check "
+    "level, K modes on both (the finer of the two is the more accurate, so this bounds the coarser one's error). "
+    "Time: the closed-form integration against DOP853. Total: their sum, judged against the target.")
 
 
 def reference_error_table(rows, target):
