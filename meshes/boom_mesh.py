@@ -229,6 +229,27 @@ def mesh_file(level: str, boom: Boom, arm: bool = False, half: bool = False, wal
     return path
 
 
+def import_gmsh():
+    """The gmsh module, imported without its change to Ctrl-C: gmsh 4.8 (Debian 12) sets SIGINT to SIG_DFL
+    when imported, so that a Ctrl-C after it (on a campaign whose meshes were all cached, for the whole run)
+    killed the process at once, silently, its children left to notice alone, instead of raising
+    KeyboardInterrupt (the campaign's clean stop). Every import of gmsh in the project goes through here,
+    dolfinx's gmshio after it (reference/fenicsx.py)."""
+    import signal
+    import sys
+    import threading
+    if "gmsh" in sys.modules or threading.current_thread() is not threading.main_thread():
+        import gmsh
+        return gmsh
+    before = signal.getsignal(signal.SIGINT)
+    try:
+        import gmsh
+    finally:
+        if before is not None and signal.getsignal(signal.SIGINT) is not before:
+            signal.signal(signal.SIGINT, before)
+    return gmsh
+
+
 @contextlib.contextmanager
 def gmsh_session():
     """gmsh initialized (quiet, no configuration files) for the block and finalized after it, leaving the
@@ -238,8 +259,8 @@ def gmsh_session():
     finalize never restores it (it restores a module variable that initialize assigns only locally), so
     after the first mesh a Ctrl-C killed the process instead of raising KeyboardInterrupt (the campaign's
     clean stop, tests/test_hostile.py): interruptible=False where gmsh has it. gmsh 4.8 (Debian 12) has
-    no such argument; it sets SIG_DFL when imported and restores the handler of that moment in finalize."""
-    import gmsh
+    no such argument (import_gmsh undoes what its import does)."""
+    gmsh = import_gmsh()
 
     quiet = {"interruptible": False} if "interruptible" in inspect.signature(gmsh.initialize).parameters else {}
     gmsh.initialize(["-noenv"], readConfigFiles=False, **quiet)

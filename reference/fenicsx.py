@@ -24,8 +24,12 @@ import dolfinx
 import numpy as np
 from dolfinx import fem, geometry, la
 from dolfinx.fem import petsc as fem_petsc
-from dolfinx.io import gmshio   # a submodule: `import dolfinx.io` alone does not load it in 0.5.2
 from petsc4py import PETSc
+
+from meshes.boom_mesh import import_gmsh
+
+import_gmsh()                   # before gmshio imports it: Ctrl-C kept (meshes.boom_mesh.import_gmsh)
+from dolfinx.io import gmshio   # noqa: E402  a submodule: `import dolfinx.io` alone does not load it in 0.5.2
 
 VERSION = tuple(int(part) for part in dolfinx.__version__.split(".")[:2])   # (0, 5) or (0, 9)
 
@@ -99,9 +103,9 @@ def read_msh(path, comm):
     it to dolfinx.io.gmsh and returns a MeshData). gmshio.read_from_msh would do all of it in 0.9, but
     Debian 12's 0.5.2 fails in it (a NameError of its packaging), so both versions take this way.
     gmsh itself through meshes.boom_mesh.gmsh_session (which keeps Ctrl-C working under gmsh 4.13)."""
-    import gmsh
-
     from meshes.boom_mesh import gmsh_session
+
+    gmsh = import_gmsh()
 
     with gmsh_session() if comm.rank == 0 else contextlib.nullcontext():
         if comm.rank == 0:

@@ -320,10 +320,16 @@ def test_two_campaigns_at_once_on_one_cache_lose_nothing(tmp_path):
 
 # --- 7: Ctrl-C, to the process or to its group ------------------------------------------------------
 
+# The interrupted campaign: after the coarse level's static unit, the paper level's takes several seconds, so that
+# the campaign is still at work when the signal comes (with one level it could finish during the wait, and then
+# give its verdict's exit status: the "exit 1 and no word" of issue 32, 14, a run that had completed).
+LONG_SOLID = SOLID.replace('solid_levels = ["coarse"]', 'solid_levels = ["coarse", "paper"]')
+
+
 def _start_and_interrupt(tmp_path, to_group: bool, sig=signal.SIGINT):
     """A campaign whose solid child is running, then SIGINT to the campaign alone or to its whole group;
-    (exit code, seconds from the signal to the exit, stderr). The campaign and every process it starts
-    carry TAG=tmp_path in their environment (`_children_left`).
+    (exit code, seconds from the signal to the exit, stderr, the last lines of stdout). The campaign and every
+    process it starts carry TAG=tmp_path in their environment (`_children_left`).
 
     The campaign starts with SIGINT at its default, as from a terminal: a process started with SIGINT
     ignored (a suite run in the background by a non-interactive shell, as `.ci/run &` is) passes the
@@ -331,7 +337,7 @@ def _start_and_interrupt(tmp_path, to_group: bool, sig=signal.SIGINT):
     here becomes the default in the child."""
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        proc = subprocess.Popen([sys.executable, "-m", "verify", "campaign", str(_write(tmp_path, SOLID)),
+        proc = subprocess.Popen([sys.executable, "-m", "verify", "campaign", str(_write(tmp_path, LONG_SOLID)),
                                  "--out", str(tmp_path / "report"), "--cache", str(tmp_path / "cache")], cwd=ROOT,
                                 env={**CLI_ENV, TAG: str(tmp_path), "TMPDIR": str(_tmp(tmp_path))},
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -340,10 +346,11 @@ def _start_and_interrupt(tmp_path, to_group: bool, sig=signal.SIGINT):
         if previous is not None:                 # None: set outside Python, nothing to give back
             signal.signal(signal.SIGINT, previous)
     started = threading.Event()
-    err = []
+    err, out = [], []
 
     def read_out():
         for line in proc.stdout:
+            out.append(line)
             if "solid coarse (rigid-arm)" in line and line.rstrip().endswith("..."):   # the static unit started
                 started.set()
     readers = [threading.Thread(target=read_out, daemon=True),
@@ -351,14 +358,18 @@ def _start_and_interrupt(tmp_path, to_group: bool, sig=signal.SIGINT):
     for reader in readers:
         reader.start()
     assert started.wait(300), "the solid step did not start"
-    time.sleep(2.0)                                               # the child is importing dolfinx, meshing
+    deadline = time.perf_counter() + 60
+    while not _solid_jobs(tmp_path) and time.perf_counter() < deadline:           # its child is running
+        time.sleep(0.02)
+    time.sleep(0.5)                                               # the child is importing dolfinx, meshing
+    assert not any(line.startswith("Report:") for line in out), "the campaign ended before the signal"
     t0 = time.perf_counter()
     (os.killpg if to_group else os.kill)(proc.pid, sig)
     code = proc.wait(timeout=30)
     seconds = time.perf_counter() - t0
     for reader in readers:                                        # to the end of both streams
         reader.join(timeout=10)
-    return code, seconds, "".join(err)
+    return code, seconds, "".join(err), "".join(out[-12:])
 
 
 TAG = "BOOMCHECK_TEST_CAMPAIGN"
@@ -369,6 +380,18 @@ def _tmp(tmp_path) -> Path:
     folder = tmp_path / "tmp"
     folder.mkdir(exist_ok=True)
     return folder
+
+
+def _solid_jobs(tmp_path) -> list[str]:
+    """The campaign's running solid jobs (python -m reference): those of `_children_left`."""
+    return [pid for pid in _children_left(tmp_path) if b"reference" in _command_line(pid)]
+
+
+def _command_line(pid: str) -> bytes:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return b""
 
 
 def _children_left(tmp_path) -> list[str]:
@@ -388,8 +411,8 @@ def _children_left(tmp_path) -> list[str]:
 @pytest.mark.solid
 @pytest.mark.parametrize("to_group", [False, True], ids=["process", "group"])
 def test_ctrl_c_ends_every_thread_and_child_within_two_seconds(tmp_path, to_group):
-    code, seconds, stderr = _start_and_interrupt(tmp_path, to_group)
-    assert code == 130 and seconds < 2.0, (code, seconds, stderr)
+    code, seconds, stderr, stdout = _start_and_interrupt(tmp_path, to_group)
+    assert code == 130 and seconds < 2.0, (code, seconds, stderr, stdout)
     lines = [ln for ln in stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and lines[0].startswith("interrupted:") and "Traceback" not in stderr, stderr
     assert not _children_left(tmp_path)
@@ -397,12 +420,47 @@ def test_ctrl_c_ends_every_thread_and_child_within_two_seconds(tmp_path, to_grou
     assert not (tmp_path / "report").exists()
 
 
+def test_importing_gmsh_keeps_ctrl_c():
+    """Issue 32, 14: gmsh 4.8 (Debian 12) sets SIGINT to SIG_DFL when imported; through meshes.boom_mesh.import_gmsh
+    (every import of it in the project) Ctrl-C stays KeyboardInterrupt, in a fresh process."""
+    code = ("import signal, meshes.boom_mesh as b; before = signal.getsignal(signal.SIGINT); b.import_gmsh(); "
+            "import reference.fenicsx; print(signal.getsignal(signal.SIGINT) is before is signal.default_int_handler)")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120,
+                         env=CLI_ENV)
+    assert run.stdout.strip() == "True", run.stderr
+
+
+@pytest.mark.solid
+def test_ctrl_c_after_the_report_is_written_leaves_the_verdict(tmp_path):
+    """Issue 32, 14: a Ctrl-C that lands once the report is written stops nothing: the exit status is the verdict's
+    (this campaign FAILs: one level, its own error unknown), the report is whole, and stderr is empty or the one
+    line that says so; before, the same Ctrl-C killed the process in its finalization (exit -2 or 120, no word)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen([sys.executable, "-m", "verify", "campaign", str(_write(tmp_path, SOLID)),
+                                 "--out", str(tmp_path / "report"), "--cache", str(tmp_path / "cache")], cwd=ROOT,
+                                env={**CLI_ENV, "TMPDIR": str(_tmp(tmp_path))}, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL, start_new_session=True)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+    for line in proc.stdout:
+        if line.startswith("Report:"):
+            os.killpg(proc.pid, signal.SIGINT)
+            break
+    rest, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 1, (proc.returncode, stderr)
+    assert stderr.strip() in ("", "interrupted after the report was written: the report and the verdict above are "
+                              "complete"), stderr
+    assert (tmp_path / "report" / "index.html").is_file()
+
+
 @pytest.mark.solid
 def test_sigterm_stops_the_campaign_as_ctrl_c_does(tmp_path):
     """Issue 32, 10: SIGTERM to the campaign: exit 130 with one line, every child ended within 2 s, no job
     folder left."""
-    code, seconds, stderr = _start_and_interrupt(tmp_path, False, signal.SIGTERM)
-    assert code == 130 and seconds < 2.0, (code, seconds, stderr)
+    code, seconds, stderr, stdout = _start_and_interrupt(tmp_path, False, signal.SIGTERM)
+    assert code == 130 and seconds < 2.0, (code, seconds, stderr, stdout)
     assert "interrupted:" in stderr and "Traceback" not in stderr, stderr
     assert not _children_left(tmp_path) and not list(_tmp(tmp_path).glob("boomcheck-job-*"))
 
@@ -412,7 +470,7 @@ def test_a_campaign_killed_with_sigkill_leaves_no_child_and_no_folder(tmp_path):
     """Issue 32, 10: kill -9 of the campaign, which can clean up nothing: its running solid child sees it
     gone (reference/__main__.py watch_parent), ends its whole session and removes its job folder, within
     2 s; a job that had just finished leaves its folder, which the next campaign removes before any work."""
-    code, _, _ = _start_and_interrupt(tmp_path, False, signal.SIGKILL)
+    code, *_ = _start_and_interrupt(tmp_path, False, signal.SIGKILL)
     assert code == -signal.SIGKILL
     # 2 s is the issue's target; under CI's load a child was seen alive after 2 s (once in three runs, not
     # yet explained: README), so this holds the 5 s that every run has met

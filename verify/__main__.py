@@ -83,6 +83,7 @@ def cmd_campaign(args) -> int:
         raise SolidFailed(f"{err} (every step that finished is kept in {args.cache})") from None
     verdict = evaluate(results)
     out = write_report(results, verdict, out)
+    late = _LateInterrupt()                           # the report is written: the verdict stands
     print(f"\nReport: {out / 'index.html'} (and summary.md, cases.csv, results.json)")
     peak = results["run"]["peak_memory_bytes"]
     print(f"Wall time {time.perf_counter() - t0:.1f} s; {results['run']['reused']} of "
@@ -94,7 +95,35 @@ def cmd_campaign(args) -> int:
         for s in slowest:
             print(f"  [{s['step']:3d}] {s['seconds']:7.1f} s {100 * s['share']:5.1f} %  {s['label']}")
     _print_verdict(verdict)
+    late.close()
     return EXIT_STATUS[verdict["outcome"]]
+
+
+class _LateInterrupt:
+    """From the moment the report is written, Ctrl-C stops nothing: there is nothing left to stop, and the
+    exit status is the verdict's. A Ctrl-C while the last lines are printed is said in one line on stderr;
+    after `close`, SIGINT is ignored to the end of the process, since Python's finalization would give it
+    back its default action, which kills the process with no word (exit -2, or 120 from the flush of stdout)
+    after a run that is complete."""
+
+    def __init__(self):
+        import signal
+        import threading
+        self.came = False
+        self.main = threading.current_thread() is threading.main_thread()
+        if self.main:
+            signal.signal(signal.SIGINT, self._note)
+
+    def _note(self, signum, frame):
+        self.came = True
+
+    def close(self) -> None:
+        import signal
+        if self.main:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        if self.came:
+            print("interrupted after the report was written: the report and the verdict above are complete",
+                  file=sys.stderr)
 
 
 def cmd_family(args) -> int:
@@ -366,8 +395,15 @@ def main(argv=None) -> int:
     p.add_argument("--rtol", type=float, default=0.0, help="relative tolerance (default 0: bit for bit)")
     p.set_defaults(run=cmd_compare)
     args = parser.parse_args(argv)
-    with _terminate_as_interrupt():
-        return _run(args)
+    import signal
+    import threading
+    before = signal.getsignal(signal.SIGINT) if threading.current_thread() is threading.main_thread() else None
+    try:
+        with _terminate_as_interrupt():
+            return _run(args)
+    finally:
+        if argv is not None and before is not None:      # called from Python, not as the command: its Ctrl-C back
+            signal.signal(signal.SIGINT, before)
 
 
 def _terminate(signum, frame):
@@ -402,7 +438,7 @@ def _run(args) -> int:
               "permissions and the free space)", file=sys.stderr)
         return 3
     except KeyboardInterrupt as err:
-        print(f"\ninterrupted: {err or 'nothing half-written is kept'}", file=sys.stderr)
+        print(f"\ninterrupted: {str(err) or 'nothing half-written is kept'}", file=sys.stderr)
         return 130
 
 

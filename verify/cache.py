@@ -49,8 +49,8 @@ def library_versions() -> dict:
         except importlib.metadata.PackageNotFoundError:
             out[name] = "not installed"
     try:                                          # Debian's gmsh has no package metadata
-        import gmsh
-        out["gmsh"] = gmsh.__version__
+        from meshes.boom_mesh import import_gmsh
+        out["gmsh"] = import_gmsh().__version__
     except ImportError:
         out["gmsh"] = "not installed"
     out["cc"] = compiler_identity()
