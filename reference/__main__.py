@@ -74,6 +74,8 @@ def watch_parent(job_path: Path) -> None:
         while alive():
             time.sleep(WATCH_SECONDS)
         end()
+    if os.getppid() == pid:
+        jobs.die_with_parent()
     threading.Thread(target=watch, name="watch-parent", daemon=True).start()
     # the job may end on its own first, once its campaign has gone: its output pipe broken, say
     import atexit

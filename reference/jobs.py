@@ -75,6 +75,20 @@ def running(pid: int) -> bool:
         return True
     return True
 
+
+def die_with_parent() -> None:
+    """Linux's PR_SET_PDEATHSIG: the kernel kills this process the moment the one that started it ends (a
+    kill -9 of the campaign included), even while a long call into dolfinx, PETSc or VTK holds the GIL and a
+    watching thread cannot run (under load that took more than 2 s). A job folder is then left to the next
+    campaign, which removes it before any work (verify/solid_process.remove_stale_job_folders)."""
+    import ctypes
+    import signal
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)     # 1: PR_SET_PDEATHSIG
+    except (OSError, AttributeError):                                               # not Linux: the watcher only
+        pass
+
+
 # The sizes a job may ask for, checked before any work (each named in its refusal with its range).
 MAX_CASES = 64            # entries of a list of angles, tip masses or field cases, none repeated
 MAX_WALL_CELLS = 16       # a box's cells through each wall (2 by default, 4 in the campaign's wall check)

@@ -467,14 +467,13 @@ def test_sigterm_stops_the_campaign_as_ctrl_c_does(tmp_path):
 
 @pytest.mark.solid
 def test_a_campaign_killed_with_sigkill_leaves_no_child_and_no_folder(tmp_path):
-    """Issue 32, 10: kill -9 of the campaign, which can clean up nothing: its running solid child sees it
-    gone (reference/__main__.py watch_parent), ends its whole session and removes its job folder, within
-    2 s; a job that had just finished leaves its folder, which the next campaign removes before any work."""
+    """Issue 32, 10: kill -9 of the campaign, which can clean up nothing: the kernel kills its running solid
+    child at once (reference.jobs.die_with_parent; its watcher thread, reference/__main__.py watch_parent,
+    had to wait for the GIL, more than 2 s under load), within 2 s; the job folders left are removed by the
+    next campaign before any work."""
     code, *_ = _start_and_interrupt(tmp_path, False, signal.SIGKILL)
     assert code == -signal.SIGKILL
-    # 2 s is the issue's target; under CI's load a child was seen alive after 2 s (once in three runs, not
-    # yet explained: README), so this holds the 5 s that every run has met
-    deadline = time.perf_counter() + 5.0
+    deadline = time.perf_counter() + 2.0
     while _children_left(tmp_path) and time.perf_counter() < deadline:
         time.sleep(0.05)
     assert not _children_left(tmp_path)

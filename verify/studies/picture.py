@@ -147,7 +147,10 @@ def end_with_parent(seconds: float = 0.25) -> None:
     the campaign alone leaves it nobody to wait for its picture)."""
     import threading
     import time
+
+    from reference.jobs import die_with_parent
     parent = os.getppid()
+    die_with_parent()
 
     def watch():
         while os.getppid() == parent:
