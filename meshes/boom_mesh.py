@@ -157,8 +157,6 @@ def mesh_parameters(level: str, boom: Boom, arm: bool, half: bool = False, wall_
         ys, zs = section_cells(level, boom, wall_cells)
         ny, nz = sum(ys), sum(zs)
     if half:
-        if arm:
-            raise ProblemError("the symmetric half mesh (z >= 0) has no meshed arm")
         if nz % 2:
             raise ProblemError(f"level {level!r} has {nz} cells across the width: the symmetric half "
                                "needs an even count (a mesh plane at z = 0)")

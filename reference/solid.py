@@ -137,7 +137,7 @@ class Model:
     """Mesh, Q2 space, measures and the load form of one (boom, level, support).
 
     half=True: the symmetric half z >= 0 with u_z = 0 on z = 0 (meshes/boom_mesh.py, half=True). Every
-    load and support of "rigid-arm" and "clamped" is symmetric about z = 0, so the full model's
+    load and support (the meshed arm of "stiff-arm" included) is symmetric about z = 0, so the full model's
     solution is symmetric and its half solves this model exactly (same nodes, same Q2 space), at about
     a quarter of the factorization's work. Sections and loads are then halves: area h w / 2, and the
     traction of M_B carries M_B / 2 (check_sections); the response is the full model's. Its modes are
@@ -150,8 +150,6 @@ class Model:
         if support not in SUPPORTS:
             raise ProblemError(f"unknown support {support!r}; valid supports are {', '.join(SUPPORTS)}")
         half = support in HALF_SUPPORTS if half is None else half
-        if half and support == "stiff-arm":
-            raise ProblemError("the stiff-arm support is meshed in full (half=False)")
         self.boom, self.level, self.support, self.half = boom, level, support, half
 
         # The mesh

@@ -84,6 +84,17 @@ def test_support_realizations_agree():
     assert exact[(0.0, 0.0)] < 0 and exact[(0.0, 50.0)] < exact[(0.0, 0.0)]  # the tip mass pulls down
 
 
+def test_the_stiff_arm_on_the_half_model_is_the_whole_one():
+    """The meshed arm and the line pin are symmetric about z = 0 like every load, so the stiff-arm support is
+    solved on the half model (reference.HALF_SUPPORTS; about half the memory of the whole section): w of every
+    unit case equals the whole section's to LU round-off of the arm's 1000 E (seen 6e-8 here, 2e-5 on a box)."""
+    load = solid.case_load(PAPER, math.radians(30.0), 50.0)
+    half = solid.StaticSolver(PAPER, "coarse", "stiff-arm")
+    full = solid.StaticSolver(PAPER, "coarse", "stiff-arm", half=False)
+    assert half.model.half and half.model.dofs < 0.7 * full.model.dofs
+    assert half.response(load) == pytest.approx(full.response(load), rel=1e-6)
+
+
 @pytest.mark.parametrize("support", ["rigid-arm", "stiff-arm"])
 def test_superposition_equals_direct_solve(support):
     """The unit cases combined with sin/cos phi and m equal one solve of rho g_local, m g_local, M_B."""

@@ -52,6 +52,7 @@ MAX_STEPS = 2e7             # t_end / dt
 # share of [acceptance] reference_error_target, and the range of K either way.
 PROBE_MODES = 96
 TRUNCATION_SHARE = 0.1
+SWING_MODES = 24            # the probe's swing (the scale of the bound's target) from its first modes
 MIN_K, MAX_K = 2, 200
 
 RESPONSE_CODE = ("verify.studies.dynamics", "reference.modal_response")   # behind reference_response's records
@@ -216,7 +217,7 @@ def choose_modes(d: DynamicCampaign, probe: dict) -> dict:
         for m in d.tip_masses:
             data = probe["masses"][f"{m:g}"]
             bounds = mode_bounds(data, prof, d.t_end)
-            w = tip_history(data, prof, _times(d, profile, max(d.dt, d.t_end / 2000)))
+            w = tip_history(data, prof, _times(d, profile, max(d.dt, d.t_end / 2000)), min(SWING_MODES, probe["count"]))
             swing = float(w.max() - w.min())
             needed = next((n for n in range(1, bounds.size + 1)
                            if sum(x or 0.0 for x in truncation_bound(bounds, n)) <= d.truncation_target * swing),
@@ -311,7 +312,11 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                 fixed = d.modes if d.modes != "auto" else 0
                 probe_count = max(PROBE_MODES, 4 * fixed if probe_level == d.judged_by else fixed)
                 modal[probe_level] = _modal_unit(d, boom, runner, progress, probe_level, probe_count)
-                choice.update(choose_modes(d, modal[probe_level]))
+                inputs = {"probe": modal[probe_level]["cache_key"], "modes": d.modes, "target": d.truncation_target,
+                          "profiles": list(d.profiles), "tip_masses": list(d.tip_masses), "t_end": d.t_end, "dt": d.dt}
+                choice.update(runner(f"the number of modes, from the {probe_level} level's", "solid-modes-choice",
+                                     inputs, code_digest(*RESPONSE_CODE),
+                                     lambda: choose_modes(d, modal[probe_level])))
                 K = choice["K"]
                 progress(f"      {4 * K} modes judged ({choice['rule']}: K = {K}, from the {probe_level} level's "
                          f"{probe_count})")
