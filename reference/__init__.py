@@ -8,7 +8,7 @@ half model is reference/solid.py's Model): a campaign file's [reference] support
 and a job's support, are checked against these without importing dolfinx.
 """
 SUPPORTS = ("rigid-arm", "stiff-arm", "clamped")
-HALF_SUPPORTS = ("rigid-arm", "stiff-arm", "clamped")  # symmetric about z = 0: solved on the half model (Model, half=True)
+HALF_SUPPORTS = ("rigid-arm", "stiff-arm", "clamped")   # symmetric about z = 0: the half model (Model, half=True)
 # The one default of every supported solve (reference/supports.py: K, M, K + c M, the nonlinear solid's tangent: all
 # symmetric): MUMPS Cholesky with QAMD, fewer flops than LU with PORD. Two factorizations of the boom's
 # ill-conditioned K differ in w by its round-off (README, section Speed). Here, so that the report names it

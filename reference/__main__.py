@@ -231,8 +231,13 @@ def _dynamics(r):
             f"({1e3 * r['step_time']:.2f} ms/step, {mean:.3f} solves/step), total {r['wall_time']:.1f} s"]
 
 
+def _picture(r):
+    return [f"the displacement field of the 3D picture in {r['file']}: {r['dofs']} dofs, w = "
+            f"{1e3 * r['tip_deflection']:.4f} mm"]
+
+
 SUMMARIES = {"static": _static, "convergence": _convergence, "modal": _modal,
-             "nonlinear": _nonlinear, "dynamics": _dynamics}
+             "nonlinear": _nonlinear, "picture": _picture, "dynamics": _dynamics}
 assert set(SUMMARIES) == set(jobs.KINDS)
 
 

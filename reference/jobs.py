@@ -208,6 +208,10 @@ KINDS = {
                        "tip_masses": (PAPER_MASSES, _masses), "load_steps": (1, _whole(1, MAX_LOAD_STEPS)),
                        "tol": (1e-10, _newton_tolerance),        # reference/nonlinear.py TOLERANCE
                        "check": (False, _flag)}),
+    "picture": Kind("the displacement field of one static case on the whole section (rigid-arm supports) for the "
+                    "campaign's 3D picture (verify/studies/picture.py), written into directory as picture.npz",
+                    {"level": ("coarse", _level), "angle_deg": (30.0, check_angle_deg), "tip_mass": (0.0, _mass),
+                     "directory": (".", _path)}),
     "dynamics": Kind("the luffing motion of the solid by Newmark, w(t) (reference/solid_dynamics.py)",
                      {"level": ("coarse", _level), "support": ("rigid-arm", _support),
                       "profile": ("paper", _profile), "dt": (1e-3, _positive), "t_end": (10.0, _positive),
@@ -349,6 +353,24 @@ def _nonlinear(job, say):
     return {"boom": boom_record(job["boom"]), **out}
 
 
+def _picture(job, say):
+    """(topology, cell types, points in the boom frame, nodal displacements) of one case in directory/picture.npz,
+    and its tip deflection w."""
+    import numpy as np
+
+    from problem.files import atomic_path
+    from reference import fenicsx
+    from reference.solid import StaticSolver, case_load
+    b = job["boom"].with_(tip_mass=job["tip_mass"])
+    solver = StaticSolver(b, job["level"], "rigid-arm", half=False)    # the picture shows the whole section
+    u = solver.solid.solve(solver.solid.load_vector(case_load(b, math.radians(job["angle_deg"]), job["tip_mass"])))
+    topology, cell_types, points = fenicsx.vtk_mesh(solver.model.V)
+    path = Path(job["directory"]) / "picture.npz"
+    with atomic_path(path, keep_suffix=True) as tmp:
+        np.savez(tmp, topology=topology, cell_types=cell_types, points=points, u=u.x.array.reshape(-1, 3))
+    return {"file": path.name, "tip_deflection": solver.model.tip_deflection(u), "dofs": solver.model.dofs}
+
+
 def _dynamics(job, say):
     from reference import solid_dynamics
     from reference.modal import natural_modes
@@ -372,4 +394,4 @@ def _dynamics(job, say):
 
 
 RUNNERS = {"static": _static, "convergence": _convergence, "modal": _modal,
-           "nonlinear": _nonlinear, "dynamics": _dynamics}
+           "nonlinear": _nonlinear, "picture": _picture, "dynamics": _dynamics}

@@ -47,7 +47,7 @@ def test_a_static_job_gives_the_solids_numbers(tmp_path):
 
 @pytest.mark.parametrize("job, words", [
     ({"kind": "statics"}, "unknown kind 'statics' (did you mean 'static'?); valid kinds are static, convergence, "
-                          "modal, nonlinear, dynamics"),
+                          "modal, nonlinear, picture, dynamics"),
     ({"level": "coarse"}, "has no \"kind\"; valid kinds are static"),
     ({"kind": "static", "levle": "coarse"}, "unknown key 'levle' in a 'static' job (did you mean 'level'?); "
                                             "valid keys are kind, boom, output, level, support"),

@@ -217,6 +217,13 @@ def modal_units(boom, level: str, masses, count: int, ranks: int, progress) -> d
     return run_job(job, ranks, progress, f"the modal solid of level {level!r}")
 
 
+def picture_unit(boom, level: str, angle_deg: float, tip_mass: float, folder) -> dict:
+    """The 3D picture's displacement field (reference/jobs.py "picture"), written into folder, from a subprocess."""
+    job = {"kind": "picture", "boom": boom_record(boom), "level": level, "angle_deg": float(angle_deg),
+           "tip_mass": float(tip_mass), "directory": str(folder)}
+    return run_job(job, 1, lambda s: None, f"the 3D picture's solid on level {level!r}")
+
+
 def nonlinear_units(boom, level: str, angles, masses, check: bool, ranks: int) -> dict:
     """The nonlinear solid of one level, every case (reference/nonlinear.py), from a subprocess."""
     job = {"kind": "nonlinear", "boom": boom_record(boom), "level": level,

@@ -21,20 +21,16 @@ from problem.boom import Boom, boom_record, frame
 from ancf.statics import static_newton
 
 from ..cache import code_digest
-from ..solid_process import UnitFailed
+from ..solid_process import UnitFailed, picture_unit
 from ..page import Figure, Section, figures_html
 
 
-def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float):
-    """(vtk topology, cell types, nodal points in the boom frame, nodal displacements) of one case."""
-    from reference import fenicsx
-    from reference.solid import StaticSolver, case_load
-    b = boom.with_(tip_mass=tip_mass)
-    solver = StaticSolver(b, level, "rigid-arm", half=False)    # the picture shows the whole section
-    F = solver.solid.load_vector(case_load(b, math.radians(angle_deg), tip_mass))
-    u = solver.solid.solve(F)
-    topology, cell_types, points = fenicsx.vtk_mesh(solver.model.V)
-    return topology, cell_types, points, u.x.array.reshape(-1, 3), solver.model.tip_deflection(u)
+def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float, folder: Path):
+    """(vtk topology, cell types, nodal points in the boom frame, nodal displacements, w) of one case, from a
+    solid job (reference/jobs.py "picture"): no dolfinx in the campaign's process."""
+    out = picture_unit(boom, level, angle_deg, tip_mass, folder)
+    with np.load(folder / out["file"]) as d:
+        return d["topology"], d["cell_types"], d["points"], d["u"], out["tip_deflection"]
 
 
 SIDE = "ancf"           # beside the solid's thread (its own solid solve is one small level)
@@ -58,7 +54,7 @@ def run(c, runner) -> dict:
     inputs = {"boom": boom_inputs, "level": c.solid_levels[0], "case": case, "n": c.gated_nodes}
     try:
         return {"render": runner(f"3D picture ({c.solid_levels[0]} level)", "render", inputs,
-                                 code_digest("verify.studies.picture"),
+                                 code_digest("verify.studies.picture", "reference.__main__", "reference.solid"),
                                  lambda: picture(c.boom, c.solid_levels[0], *case, n_nodes=c.gated_nodes))}
     except UnitFailed as err:               # a drawing that fails is a note of the report, not a gap
         return {"render": {"error": err.message}}
@@ -80,13 +76,14 @@ def picture(boom: Boom, level: str, angle_deg: float, tip_mass: float, n_nodes: 
             magnification: float = 20.0) -> dict:
     """The figure of one case, as base64 PNG with its caption.
 
-    The fields are computed here; the drawing runs in a separate Python process that imports neither
-    dolfinx nor PETSc (`python -m verify.studies.picture`): VTK's software OpenGL aborts in a process
-    that has PETSc and MPI loaded.
+    The solid's field comes from a solid job (a subprocess, as all solid work); the drawing runs in another
+    Python process that imports neither dolfinx nor PETSc (`python -m verify.studies.picture`): VTK's software
+    OpenGL aborts in a process that has PETSc and MPI loaded.
     """
     phi = math.radians(angle_deg)
     R = frame(phi)
-    topology, cell_types, X, u, w_solid = solid_displacement(boom, level, angle_deg, tip_mass)
+    with tempfile.TemporaryDirectory() as tmp:
+        topology, cell_types, X, u, w_solid = solid_displacement(boom, level, angle_deg, tip_mass, Path(tmp))
     O = np.array([0.0, -boom.hinge_offset, 0.0])                   # the hinge in the boom frame
     to_global = lambda p: (p - O) @ R.T
 
