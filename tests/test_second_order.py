@@ -247,7 +247,7 @@ def _results(levels: dict, ancf_boom):
 def test_the_nonlinear_solid_is_converged_in_load_step_and_tolerance(coarse_nonlinear):
     """Half the load step and the tolerance 100 times tighter move w by less than 0.01 % on the case the
     nonlinearity moves most; that change linear -> nonlinear is far larger (1.7 % at 60 deg, 50 kg)."""
-    check = second_order.step_check({"nonlinear_levels": ["coarse"], "levels": {"coarse": coarse_nonlinear}})
+    check = second_order.step_check({"nonlinear_levels": ["coarse"], "levels": {"coarse": coarse_nonlinear}}, 1e-4)
     assert check["passed"] and check["move"] < 1e-4
     most = max(coarse_nonlinear["cases"], key=lambda c: abs(c["w"] - c["w_linear"]) / abs(c["w_linear"]))
     assert (check["angle_deg"], check["tip_mass"]) == (most["angle_deg"], most["tip_mass"])
@@ -267,15 +267,26 @@ def paper_nonlinear(quick_report):
 def test_the_second_gate_row_fails_for_a_perturbed_model(coarse_nonlinear, paper_nonlinear):
     """Second-order ANCF at N = 28 passes against the nonlinear solid (coarse and paper levels, the
     reference's own error estimated with order 2 assumed) at 1 % and fails with E 2 % off; the change
-    linear -> second order matches the solid's within 0.1 % of w."""
+    linear -> second order matches the solid's within 0.1 % of w (the paper level against the coarse)."""
     levels = {"coarse": coarse_nonlinear, "paper": paper_nonlinear}
     judged = second_order.judge(_results(levels, PAPER))
     assert judged["passed"] and not judged["failing"]
     assert all(0 < r["error_nonlinear"] < 1e-3 for r in judged["rows"])
-    assert all(r["change_difference"] < second_order.CHANGE_TOLERANCE for r in judged["rows"])
+    assert all(r["change_difference"] < 1e-3 for r in judged["rows"])
     stiff = PAPER.with_(youngs_modulus=1.02 * PAPER.youngs_modulus)
     judged = second_order.judge(_results(levels, stiff))
     assert judged["passed"] is False and len(judged["failing"]) == 2
+
+
+@pytest.mark.solid
+def test_a_nonlinear_solid_that_misses_its_step_check_target_fails_the_row(coarse_nonlinear, paper_nonlinear):
+    """Issue 36, 1: the step check's target is [acceptance] step_check_target, and judged: a reference whose w moves
+    more than it when the load step is halved does not verify the row (a target below what it moved here)."""
+    results = _results({"coarse": coarse_nonlinear, "paper": paper_nonlinear}, PAPER)
+    check = second_order.step_check(results["second_order"], 1e-4)
+    results["campaign"]["step_check_target"] = check["move"] / 2
+    judged = second_order.judge(results)
+    assert not judged["passed"] and any("step_check_target" in f for f in judged["failing"])
 
 
 @pytest.mark.solid

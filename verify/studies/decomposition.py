@@ -53,7 +53,6 @@ DEFAULT_LIMIT = 400
 TEMPORAL_NODES = (28, 200)      # N run at dt / FINE_FACTOR as well (the module docstring says why)
 FINE_FACTOR = 4
 PAPER_CLAIM = "are almost completely aligned"   # the paper on its 22- and 28-node dynamic results
-ALIGNED_BELOW = 0.02            # ours: a max gap under 2 % of the swing reads as one line on a figure
 
 
 def load_settings(table: dict, source: str) -> tuple[tuple, int]:
@@ -241,9 +240,6 @@ def _text(rows, settings) -> list[str]:
                         f"N = {n}: " + _stage_list(by_n[n], ("gap_swing", "gap_aligned_swing", "gap_scaled_swing"))
                         for n in paper_ns) + ".")
         n = paper_ns[-1]
-        within = [st for st, r in by_n[n].items() if r["gap_swing"] is not None and r["gap_swing"] < ALIGNED_BELOW]
-        text.append(f"At N = {n}, {', '.join(within) if within else 'no stage'} within {100 * ALIGNED_BELOW:g} % of "
-                    "the swing (our reading of \"aligned\" on a figure of the swing's height).")
         steady = by_n[n].get("steady")
         if steady and steady["predicted_amplitude_error"] is not None:
             measured, predicted = steady["amplitude_error"], steady["predicted_amplitude_error"]
@@ -267,8 +263,8 @@ def _text(rows, settings) -> list[str]:
         any_stage = next(iter(lim.values()))
         text.append(f"The converged ANCF (N = {limit}) has f₁ = {any_stage['frequency']:.5f} Hz, "
                     f"{percent(any_stage['frequency_error'], '.3f')} % from the reference's "
-                    f"{'–' if f_ref is None else f'{f_ref:.5f}'} Hz (expected: within "
-                    "about 0.02 %)" + (f"; its post-braking gap is {percent(st['gap_swing'], '.2f')} % of the swing, "
+                    f"{'–' if f_ref is None else f'{f_ref:.5f}'} Hz"
+                    + (f"; its post-braking gap is {percent(st['gap_swing'], '.2f')} % of the swing, "
                                       f"{percent(st['gap_stage'], '.1f')} % of the post-braking amplitude "
                                       f"({percent(st['gap_aligned_stage'], '.1f')} % once the phase is aligned)"
                                       + _temporal_note(by_n, settings) if st else "") + ".")

@@ -514,13 +514,14 @@ def modes_line(dyn: dict) -> str:
     ch, solid = dyn["modes"], dyn["runs"]["solid"]
     cutoff = max((r.get("cutoff_hz") or 0.0 for r in solid), default=0.0)
     how = (f"from the boom: the fewest whose truncation bound (docs/modal_truncation.md) is at most "
-           f"{100 * ch['target']:g} % of the swing in every case, by the {ch['probe_level']} level's first "
-           f"{ch['probe_modes']} modes" if ch["rule"] == "auto" else "set by dynamic.modes (K), an override")
+           f"{TRUNCATION_SHARE:g} x the reference's own-error target of the swing in every case, by the "
+           f"{ch['probe_level']} level's first {ch['probe_modes']} modes" if ch["rule"] == "auto"
+           else "set by dynamic.modes (K), an override")
     line = (f"Modes: the reference superposes its first {ch['judged_modes']} modes, up to {cutoff:.0f} Hz, with the "
             f"static correction of the rest ({how}).")
     if not ch["reached"]:
         short = [c for c in ch["cases"] if c["needed"] is None or c["needed"] > ch["judged_modes"]]
-        line += (f" In {len(short)} of {len(ch['cases'])} cases the bound stays above that target with these modes; "
+        line += (f" In {len(short)} of {len(ch['cases'])} cases the bound stays above that with these modes; "
                  "its figure is the modes ingredient of the reference's own error below.")
     return line
 

@@ -26,15 +26,14 @@ from reference.convergence import estimate
 
 from .. import metrics, solid_process
 from ..cache import code_digest
-from ..config import CampaignError, levels
+from ..config import CampaignError, fraction, levels
 from ..page import HALF_WIDTH, Figure, Section, figures_html, md_section_html, percent, png, pyplot
 from ..rule import bounded, failure
 
 # The code behind this module's records (verify.cache.code_digest): this module and the model it runs.
 ANCF_CODE = ("verify.studies.second_order",)
 SOLID_CODE = ("verify.studies.second_order", "verify.solid_process", "reference.__main__", "reference.nonlinear")
-CHANGE_TOLERANCE = 0.001      # |change_ANCF - change_solid| below 0.1 % of w
-CHECK_TARGET = 1e-4           # load step halved, tolerance tightened: w moves by less than 0.01 %
+STEP_CHECK_TARGET = 1e-4      # [acceptance] step_check_target's default: load step halved, tolerance tightened
 
 
 def _key(a, m):
@@ -72,7 +71,7 @@ USES = ()   # the other studies whose results its judge and section need
 
 
 KEYS = {"static": ("second_order",), "reference": ("nonlinear_levels", "nonlinear_level"),
-        "quick": ("nonlinear_levels",)}
+        "quick": ("nonlinear_levels",), "acceptance": ("step_check_target",)}
 
 
 def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
@@ -88,7 +87,10 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     second = data.get("static", {}).get("second_order", False)
     if not isinstance(second, bool):
         raise CampaignError(f"{src}: [static] second_order must be true or false, got {second!r}")
-    return {"second_order": second, "nonlinear_levels": nonlinear_levels if second else ()}
+    return {"second_order": second, "nonlinear_levels": nonlinear_levels if second else (),
+            # how far w may move when the nonlinear solid's load step is halved and its tolerance tightened
+            "step_check_target": fraction(data.get("acceptance", {}), "step_check_target", src, STEP_CHECK_TARGET,
+                                          "[acceptance]")}
 
 
 def run(c, runner) -> dict:
@@ -183,9 +185,10 @@ def solid_reference(part: dict) -> dict:
     return out
 
 
-def step_check(part: dict) -> dict | None:
+def step_check(part: dict, target: float) -> dict | None:
     """The load-step / tolerance check of the first level: |w_check - w| / |w| of the case it was run on
-    (reference/nonlinear.py: the one the nonlinearity moves most), and which case that is."""
+    (reference/nonlinear.py: the one the nonlinearity moves most), and which case that is, against target
+    ([acceptance] step_check_target)."""
     for name in part.get("nonlinear_levels", []):
         lv = part["levels"][name]
         if lv.get("check"):
@@ -194,7 +197,7 @@ def step_check(part: dict) -> dict | None:
                 return None
             move = abs(c["w_check"] - c["w"]) / abs(c["w"])
             return {"level": name, "move": move, "angle_deg": c["angle_deg"], "tip_mass": c["tip_mass"],
-                    "target": CHECK_TARGET, "passed": move < CHECK_TARGET, "tol": lv["tol"],
+                    "target": target, "passed": move < target, "tol": lv["tol"],
                     "check_tol": lv["check_tol"], "load_steps": lv["load_steps"]}
     return None
 
@@ -277,21 +280,21 @@ def report_lines(results: dict, judged: dict | None) -> list[str]:
                          "The second-order model's w there is not verified.")
     lines.append("change = (w_second-order - w_linear) / |w_linear| for ANCF-FFR, "
                  "(w_nonlinear - w_linear) / |w_linear| "
-                 f"for the solid (negative: further toward the ground); acceptance: the two within "
-                 f"{100 * CHANGE_TOLERANCE:g} % of w, and 2nd-order ANCF within 0.6 % of the nonlinear solid.")
+                 "for the solid (negative: further toward the ground); the gate judges 2nd-order ANCF against the "
+                 "nonlinear solid (the table's first error column), the changes show how much of w the "
+                 "nonlinearity is.")
     judged = [r for r in rows if "error" in r]
     if judged:
         lines.append("Largest |change ANCF - change solid|: "
-                     f"{100 * max(r['change_difference'] for r in judged):.4f} % of w "
-                     f"(target {100 * CHANGE_TOLERANCE:g} %). The nonlinear reference's own estimated error: at most "
-                     f"{100 * max(r['error_nonlinear'] for r in judged):.4f} %.")
-    check = step_check(part)
+                     f"{100 * max(r['change_difference'] for r in judged):.4f} % of w. The nonlinear reference's own "
+                     f"estimated error: at most {100 * max(r['error_nonlinear'] for r in judged):.4f} %.")
+    check = step_check(part, results["campaign"].get("step_check_target", STEP_CHECK_TARGET))
     if check:
         lines.append(f"Load stepping and Newton tolerance ({check['level']} level, on the case the nonlinearity "
                      f"moves most, {check['angle_deg']:g} deg and {check['tip_mass']:g} kg): halving the load step "
                      f"({check['load_steps']} -> {2 * check['load_steps']} steps) and tightening the tolerance "
-                     f"({check['tol']:g} -> {check['check_tol']:g}) moves w by {check['move']:.1e} "
-                     f"(target {check['target']:g}): {'converged' if check['passed'] else 'NOT converged'}.")
+                     f"({check['tol']:g} -> {check['check_tol']:g}) moves w by {100 * check['move']:.1e} % "
+                     f"(target {100 * check['target']:g} %): {'converged' if check['passed'] else 'NOT converged'}.")
     if part["levels"]:
         lines += ["", "Iterations: on the first case's tangent for every case, Anderson-accelerated; a case that "
                   "does not converge on it gets its own (reference/nonlinear.py).", "",
@@ -327,6 +330,11 @@ def judge(results: dict) -> dict | None:
             failing.append(failure(f"second order N={r['n_nodes']} phi={r['angle_deg']:g} deg m={r['tip_mass']:g} kg",
                                    r["error"], r["error_nonlinear"], r["error_bound"], tol,
                                    "the nonlinear reference's own error"))
+    check = step_check(results["second_order"], results["campaign"].get("step_check_target", STEP_CHECK_TARGET))
+    if check and not check["passed"]:
+        failing.append(f"second order: the nonlinear solid is not converged in its load step and tolerance (halving "
+                       f"the step moves w by {100 * check['move']:.1e} %, against [acceptance] step_check_target "
+                       f"{100 * check['target']:g} %)")
     assumed = sum(r.get("rule_nonlinear") == "assumed-order" for r in rows)
     notes = [f"The nonlinear reference's own error assumes order 2 (two levels) in {assumed} cases."] if assumed else []
     if any(r.get("rule_nonlinear") == "spread" for r in rows):

@@ -346,7 +346,8 @@ def figure_mesh_convergence(results, ref):
         if all(x > 0 for x in d[:-1]):
             ax.loglog(nx[:len(d)], [max(x, 1e-12) for x in d], marker="o", ms=3, lw=0.8,
                       label=f"{case[0]:g} deg, {case[1]:g} kg")
-    ax.axhline(results["campaign"]["reference_error_target"], color="r", ls="--", lw=1, label="0.1 % target")
+    target = results["campaign"]["reference_error_target"]
+    ax.axhline(target, color="r", ls="--", lw=1, label=f"{100 * target:g} % target")
     ax.set(xlabel="cells along the boom n_x", ylabel="|w_level - w_ref| / |w_ref|",
            title="3D reference: mesh convergence")
     ax.set_xticks(nx, [str(n) for n in nx])
