@@ -46,14 +46,26 @@ def _p_value(text) -> float:
     return check_p(value)
 
 
-def _print_verdict(verdict: dict) -> None:
+SHOWN_FAILURES = 10        # the console's case-by-case FAIL lines; the report's sections list every one
+
+
+def _print_verdict(verdict: dict, results: dict | None = None) -> None:
+    from . import glance
     from .verdict import headline
     for line in verdict["notes"]:
         print(f"note: {line}")
     for line in verdict["small_deformation"]:
         print(f"warning: {line}")
-    for line in verdict["failing"]:
+    for line in verdict["failing"][:SHOWN_FAILURES]:
         print(f"FAIL {line}")
+    if len(verdict["failing"]) > SHOWN_FAILURES:
+        print(f"FAIL ... and {len(verdict['failing']) - SHOWN_FAILURES} more (the report's sections list them)")
+    if results is not None:
+        rows = glance.rows(verdict, results)
+        if rows:
+            print("The gate at a glance:")
+            for line in glance.console(rows):
+                print(line)
     for line in verdict.get("incomplete") or []:
         print(f"INCOMPLETE {line}")
     print(headline(verdict))
@@ -94,7 +106,7 @@ def cmd_campaign(args) -> int:
         print("The slowest computed steps (s; share of the computed steps' total, two threads at once):")
         for s in slowest:
             print(f"  [{s['step']:3d}] {s['seconds']:7.1f} s {100 * s['share']:5.1f} %  {s['label']}")
-    _print_verdict(verdict)
+    _print_verdict(verdict, results)
     late.close()
     return EXIT_STATUS[verdict["outcome"]]
 
@@ -165,7 +177,7 @@ def cmd_report(args) -> int:
         raise ValueError(f"{args.results}: its results lack what the report needs ({type(err).__name__}: {err}); "
                          "rerun the campaign with this version to write them again") from None
     print(f"Report: {out / 'index.html'} (rebuilt from {args.results}; the verdict as stored)")
-    _print_verdict(verdict)
+    _print_verdict(verdict, results)
     return EXIT_STATUS[verdict["outcome"]]
 
 

@@ -14,8 +14,8 @@ from pathlib import Path
 
 from problem.files import REPORTS, atomic_directory, write_json_atomic, write_text_atomic
 
-from . import stored
-from .page import STYLE, toc_html, with_anchors
+from . import glance, stored
+from .page import STYLE, md_section_html, toc_html, with_anchors
 
 
 # --- The report ----------------------------------------------------------------------------------
@@ -184,10 +184,11 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
                          + "; ".join(verdict["small_deformation"][:5])
                          + ("; ..." if len(verdict["small_deformation"]) > 5 else ""))
         if not verdict["passed"]:
-            facts += [f"FAIL {f}" for f in verdict["failing"]]
             facts += [f"INCOMPLETE {f}" for f in verdict.get("incomplete") or []]
         prov = results["provenance"]
-        md = [f"# {c['title']}", "", f"**{title_line}**", ""] + [f"- {f}" for f in facts] + [""]
+        at_a_glance = glance.markdown(glance.rows(verdict, results))    # the gate's rows; each case in its section
+        md = ([f"# {c['title']}", "", f"**{title_line}**", ""] + at_a_glance + ([""] if at_a_glance else [])
+              + [f"- {f}" for f in facts] + [""])
         for s in sections:
             md += s.markdown + ([""] if s.markdown else [])
         md += ["## Figures", ""] + [f"![{f.name}]({f.name})" for f in figures]
@@ -202,7 +203,7 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
         write_text_atomic(out / "summary.md", "\n".join(md))
         write_text_atomic(out / REPORT_MARKER, "a boomcheck report folder: the next report replaces it whole\n")
         write_text_atomic(out / "index.html", _html(c["title"], title_line, verdict["outcome"], facts,
-                                                   [s.html for s in sections], prov))
+                                                   [s.html for s in sections], prov, md_section_html(at_a_glance)))
     return final
 
 
@@ -226,13 +227,14 @@ def incomplete_section(results: dict, left_out: dict):
     return Section(markdown=md, html=md_section_html(md))
 
 
-def _html(title: str, verdict_line: str, outcome: str, facts, bodies, prov) -> str:
-    """The page: title, verdict, facts, the contents, each section, the provenance."""
+def _html(title: str, verdict_line: str, outcome: str, facts, bodies, prov, glance_html: str = "") -> str:
+    """The page: title, verdict, the gate's rows at a glance, facts, the contents, each section, the
+    provenance."""
     body, toc = with_anchors("".join(bodies) + "<h2>Provenance</h2><pre>"
                              + html.escape(json.dumps(prov, indent=1, sort_keys=True)) + "</pre>")
     return "".join([
         f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
         f"<style>{STYLE}</style></head><body><h1>{html.escape(title)}</h1>",
-        f"<p class='verdict {VERDICT_CLASS[outcome]}'>{html.escape(verdict_line)}</p><ul>"
+        f"<p class='verdict {VERDICT_CLASS[outcome]}'>{html.escape(verdict_line)}</p>{glance_html}<ul>"
         + "".join(f"<li>{html.escape(f)}</li>" for f in facts) + "</ul>",
         toc_html(toc), body, "</body></html>"])
