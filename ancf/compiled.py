@@ -28,13 +28,18 @@ from problem.boom import ProblemError
 
 SOURCES = tuple(Path(__file__).with_name(name)
                 for name in ("constraints.c", "newmark_loop.c", "band.c", "split.c", "iteration.c"))
-HEADERS = tuple(Path(__file__).with_name(name) for name in ("iteration.h", "split.h"))   # included: in the digest
+HEADERS = tuple(Path(__file__).with_name(name)
+                for name in ("layout.h", "iteration.h", "split.h"))   # included: in the digest
 FLAGS = ("-O3", "-shared", "-fPIC", "-fno-math-errno")   # generic x86-64, no -ffast-math: the same bits on every
 # machine; sqrt sets no errno, so that it is an instruction and the library needs no libm
 
 
 class CompilerError(ProblemError):
     """The loop cannot be built: no C compiler, or it refused the source (the message says which)."""
+
+
+class LayoutError(CompilerError):
+    """The C's sizes and structs (ancf/layout.h) and this module's ctypes Structures disagree."""
 
 
 def build_dir() -> Path:
@@ -83,7 +88,27 @@ def library() -> ctypes.CDLL:
     for name, (restype, *argtypes) in SIGNATURES.items():
         function = getattr(lib, name)
         function.restype, function.argtypes = restype, argtypes
+    check_layout(lib)
     return lib
+
+
+def layout_here() -> list[tuple[str, int]]:
+    """What ancf/layout.h's layout() reports, as this side has it: the sizes in ancf.constraints and of the
+    Structures below, in layout()'s order."""
+    from ancf.constraints import N_CONSTRAINTS, N_LOCAL
+    return [("N_LOCAL", N_LOCAL), ("N_CONS", N_CONSTRAINTS)] + [
+        (f"sizeof({s.__name__})", ctypes.sizeof(s)) for s in (Csr, Problem, Levels, Split, Condensed, SplitRule)]
+
+
+def check_layout(lib, here: list[tuple[str, int]] | None = None) -> None:
+    """A LayoutError naming every size on which the built C and this module disagree."""
+    here = layout_here() if here is None else here
+    out = (ctypes.c_long * len(here))()
+    lib.layout(out)
+    wrong = [f"{name} is {c} in the C and {py} here" for (name, py), c in zip(here, out) if c != py]
+    if wrong:
+        raise LayoutError("ancf/layout.h and ancf/compiled.py disagree: " + "; ".join(wrong)
+                          + " (change the struct or size on both sides)")
 
 
 _P, _L, _D = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
@@ -98,6 +123,7 @@ SIGNATURES = {            # name: (result, arguments...), as in the C files; arr
     "newmark_predict": (None, _P, _D, _D, _D, _D, *[_P] * 9),
     "newmark_update": (None, *[_P] * 7),
     "newmark_steps": (_L, _P, _P, _L, *[_P] * 11),
+    "layout": (None, _P),
     "band_cholesky": (_L, _L, _L, _P),
     "band_solve": (None, _L, _L, _P, _L, _P),
     "band_multiply": (None, _L, _L, _P, _L, _P, _P),
@@ -109,7 +135,7 @@ SIGNATURES = {            # name: (result, arguments...), as in the C files; arr
 
 
 class Csr(ctypes.Structure):
-    """newmark_loop.c's Csr."""
+    """layout.h's Csr."""
 
     _fields_ = [("ptr", _P), ("idx", _P), ("val", _P)]
 
@@ -135,7 +161,7 @@ class SplitRule(ctypes.Structure):
 
 
 class Problem(ctypes.Structure):
-    """newmark_loop.c's Problem, field for field."""
+    """layout.h's Problem, field for field."""
 
     _fields_ = [("n_vec", _L), ("lower", Csr), ("upper", Csr), ("inv_diag", _P), ("mass", Csr),
                 ("weight", _P), ("Z", Csr), ("W", _P),
@@ -148,6 +174,6 @@ class Problem(ctypes.Structure):
 
 
 class Levels(ctypes.Structure):
-    """newmark_loop.c's Levels."""
+    """layout.h's Levels."""
 
     _fields_ = [("c", _P), ("s", _P), ("pin_x", _P), ("pin_y", _P)]

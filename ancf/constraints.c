@@ -6,8 +6,7 @@
  * Our lambda is minus the paper's: the constraint force on x is -C_x^T lambda. Matrices are row-major.
  */
 
-#define N_LOCAL 12
-#define N_CONS 7
+#include "layout.h"             /* N_LOCAL, N_CONS */
 
 /* C(x, t): H = |O A1|, (px, py) = A2's prescribed position rho (cos(phi + chi), sin(phi + chi)) */
 void constraint_value(const double *x, double H, double px, double py, double *C)

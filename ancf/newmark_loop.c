@@ -1,4 +1,5 @@
-/* The Newmark time loop of ancf/dynamics.py (eqs. 58-62) for the methods "newton" and "frozen-tangent",
+/* The Newmark time loop of ancf/dynamics.py (eqs. 58-62) for its three methods, "newton", "frozen-tangent" and
+ * "split" (each step by the paper's split iteration, ancf/split.c),
  * compiled (ancf/compiled.py builds it with the system's C compiler and loads it with ctypes).
  *
  * One step t_n -> t_{n+1} of size h, Newmark's beta and gamma (eqs. 59, 60; ancf.dynamics BETA, GAMMA), fixed-frame coordinates e,
@@ -16,61 +17,13 @@
  * stopping rule of ancf/stopping.py. No system headers, no libm: cos and sin come in as arrays; the build needs only `cc`.
  */
 
-#define N_LOCAL 12
-#define N_CONS 7
-#define N_EQ 19
+#define N_EQ (N_LOCAL + N_CONS)  /* the Newton iteration's equations */
 
 void constraint_terms(const double *x, const double *lam, double H, double moment, double px, double py,
                       double *C, double *J, double *g, double *G);       /* ancf/constraints.c */
 void constraint_value(const double *x, double H, double px, double py, double *C);
-#include "split.h"                                                  /* ancf/split.c */
+#include "layout.h"                                                 /* the sizes and structs ancf/compiled.py checks */
 #include "iteration.h"                                              /* ancf/iteration.c */
-
-typedef struct {                /* a sparse matrix by rows (or by columns): row i's entries val[ptr[i] .. ptr[i + 1]) in
-                                   the columns idx[...]; for csr_add a scalar matrix k (of k (x) I_3), n_vec rows */
-    const long *ptr;
-    const long *idx;
-    const double *val;
-} Csr;
-
-typedef struct {
-    long n_vec;                 /* 4 N nodal 3-vectors; n_dof = 3 n_vec */
-    Csr lower;                  /* A = L L^T (cholesky_solve): L's nonzeros below the diagonal by rows, */
-    Csr upper;                  /* ... and by columns (L^T's above it by rows), each in ascending columns, */
-    const double *inv_diag;     /* ... and 1 / L_jj */
-    Csr mass;                   /* m, M = m (x) I_3 */
-    const double *weight;       /* q, Q_g = q (x) g */
-    Csr Z;                      /* A^{-1} E, n_dof x 12, by rows, nonzeros only */
-    const double *W;            /* E^T A^{-1} E, 12 x 12 */
-    const long *local;          /* E as 12 indices */
-    const double *e0_bar;       /* e0(0), the rigid boom in the floating frame */
-    long second_order;          /* 1: K_sigma = (g_x k_load + F_A2 . e_x k_pin) (x) I_3 (ancf.geometric.DynamicSigma) */
-    Csr k_load, k_pin;
-    double gravity;             /* m/s^2, along -r2 */
-    double hinge_offset;        /* H (eq. 31) */
-    double moment;              /* M_B (eq. 29) */
-    double length;              /* L, for the tolerances */
-    double h;                   /* the step */
-    double beta, gamma;         /* Newmark's (ancf.dynamics BETA, GAMMA: 1/4, 1/2) */
-    double tol;                 /* |F| <= tol L */
-    double constraint_tol;      /* |C| <= constraint_tol L */
-    long max_iter;
-    long exact;                 /* 1: exact tangent (newton), 0: frozen tangent */
-    long tip;                   /* index of the tip's r1 */
-    long window;                /* ancf/stopping.py, the iteration's Stagnation(window, factor), and STUCK */
-    double factor;
-    double stuck;
-    long split;                 /* 1: each step by the paper's split iteration (ancf/split.c) on A split by eq. 40 */
-    SplitRule split_rule;       /* ... its p and stopping rule */
-    Split split_blocks;         /* ... A's condensation (ancf/split.h) */
-    Csr rest_lower, rest_upper; /* ... and A_RR = L L^T as A's factor above (cholesky_solve) */
-    const double *rest_inv_diag;
-} Problem;
-
-typedef struct {                /* the per-level inputs of one interval, level 0 its start */
-    const double *c, *s;        /* cos phi, sin phi at each level */
-    const double *pin_x, *pin_y;  /* A2's prescribed position (eqs. 34, 35) at each level */
-} Levels;
 
 static double absd(double x) { return x < 0.0 ? -x : x; }
 
@@ -321,6 +274,14 @@ static int newton_step(const Problem *p, double c, double s, double px, double p
  * first step (NULL: the last step's u_n, as in every later step). Returns 0, or the step (1-based) that failed
  * with its code in fail[0] (-1 no convergence, -2 singular, -3 the split iteration's fixed point unsettled) and
  * its residuals max |F|, max |C| in fail[1], fail[2]. */
+/* What ancf/compiled.py checks at load against its ctypes Structures: out[0 .. LAYOUT_COUNT) (layout.h). */
+void layout(long *out)
+{
+    long sizes[LAYOUT_COUNT] = {N_LOCAL, N_CONS, sizeof(Csr), sizeof(Problem), sizeof(Levels), sizeof(Split),
+                                sizeof(Condensed), sizeof(SplitRule)};
+    for (int i = 0; i < LAYOUT_COUNT; i++) out[i] = sizes[i];
+}
+
 long newmark_steps(const Problem *p, const Levels *lv, long count, double *e, double *v, double *a,
                    double *lam, const double *sigma_u, double *w, double *residual, long *iterations,
                    double *multipliers, double *work, double *fail)

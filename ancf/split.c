@@ -12,11 +12,11 @@
  * Matrices are row-major. No system headers.
  */
 
+#include "layout.h"                        /* N_LOCAL, N_CONS; split.h's structs */
+
 #define N_D 7                              /* u_D: A1 r, A1 r_y3, A2 r (N1 of eq. 40) */
-#define N_CONS 7
 #define N_DELTA 14                         /* delta = (u_D, lambda) */
 #define N_X 4                              /* X: A1 r_y1, r_y2, A2 r_y1, r_y2 */
-#define N_LOCAL 12
 #define N_PACK (1 + N_DELTA + N_DELTA * N_DELTA)
 #define G(j) (1 + (j))                     /* a packed polynomial's g_j */
 #define H(i, j) (1 + N_DELTA + N_DELTA * (i) + (j))   /* ... and its H_ij */
@@ -24,7 +24,6 @@
 void constraint_value(const double *x, double H, double px, double py, double *C);       /* constraints.c */
 void constraint_jacobian(const double *x, double *J);
 
-#include "split.h"
 #include "iteration.h"                     /* dense_solve, the Stagnation rule */
 
 static double absd(double x) { return x < 0.0 ? -x : x; }

@@ -1,5 +1,7 @@
 /* ancf/split.c's condensation, condensed problem and stopping rule, shared with ancf/newmark_loop.c
- * (ancf/compiled.py has them field for field as ctypes Structures). */
+ * (ancf/compiled.py has them field for field as ctypes Structures; layout.h includes this). */
+#ifndef ANCF_SPLIT_H
+#define ANCF_SPLIT_H
 
 typedef struct {                /* ancf/split.py Condensation: A (floating frame) split by eq. 40 */
     long n_rest;                /* e_R's size; its global indices, e_D's (7) and X's positions within e_R (4) */
@@ -38,3 +40,5 @@ void condensed_displacement(const Split *sp, const double *P_D, const double *P_
                             const double *u_D, const double *f_X, double *u_bar);
 long paper_split(const Condensed *q, const SplitRule *rule, double *u_D, double *X, double *lam, double *f_R,
                  long *settled);
+
+#endif

@@ -30,6 +30,7 @@ import math
 import os
 from pathlib import Path
 
+from meshes.gmsh_import import import_gmsh
 from problem.files import atomic_path, file_digest, write_text_atomic
 from problem.boom import PAPER, Boom, ProblemError
 
@@ -225,27 +226,6 @@ def mesh_file(level: str, boom: Boom, arm: bool = False, half: bool = False, wal
     if error:
         raise ProblemError(error)
     return path
-
-
-def import_gmsh():
-    """The gmsh module, imported without its change to Ctrl-C: gmsh 4.8 (Debian 12) sets SIGINT to SIG_DFL
-    when imported, so that a Ctrl-C after it (on a campaign whose meshes were all cached, for the whole run)
-    killed the process at once, silently, its children left to notice alone, instead of raising
-    KeyboardInterrupt (the campaign's clean stop). Every import of gmsh in the project goes through here,
-    dolfinx's gmshio after it (reference/fenicsx.py)."""
-    import signal
-    import sys
-    import threading
-    if "gmsh" in sys.modules or threading.current_thread() is not threading.main_thread():
-        import gmsh
-        return gmsh
-    before = signal.getsignal(signal.SIGINT)
-    try:
-        import gmsh
-    finally:
-        if before is not None and signal.getsignal(signal.SIGINT) is not before:
-            signal.signal(signal.SIGINT, before)
-    return gmsh
 
 
 @contextlib.contextmanager

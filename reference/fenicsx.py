@@ -26,9 +26,9 @@ from dolfinx import fem, geometry, la
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
-from meshes.boom_mesh import import_gmsh
+from meshes.gmsh_import import import_gmsh
 
-import_gmsh()                   # before gmshio imports it: Ctrl-C kept (meshes.boom_mesh.import_gmsh)
+import_gmsh()                   # before gmshio imports it: Ctrl-C kept (meshes.gmsh_import)
 from dolfinx.io import gmshio   # noqa: E402  a submodule: `import dolfinx.io` alone does not load it in 0.5.2
 
 VERSION = tuple(int(part) for part in dolfinx.__version__.split(".")[:2])   # (0, 5) or (0, 9)

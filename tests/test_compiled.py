@@ -105,3 +105,30 @@ def test_the_loop_refuses_arrays_it_would_write_past():
                 {"multipliers": np.zeros((2, 7))}):
         with pytest.raises(ValueError, match="the compiled loop's"):
             loop.run(t, phi, **arrays(**bad))
+
+
+def test_the_c_structs_and_the_ctypes_structures_agree_at_load():
+    """Issue 36, 4: the sizes and structs live in ancf/layout.h; the library checks them against
+    ancf/compiled.py's Structures when it loads (it loaded here), and a Structure with one field more, or a size
+    changed on one side, is a LayoutError that names it, not memory corruption."""
+    import ctypes
+
+    from ancf import compiled
+    lib = compiled.library()
+    compiled.check_layout(lib)
+    here = compiled.layout_here()
+    grown = [(name, size + ctypes.sizeof(ctypes.c_double) if name == "sizeof(Problem)" else size)
+             for name, size in here]
+    with pytest.raises(compiled.LayoutError, match=r"sizeof\(Problem\) is \d+ in the C and \d+ here"):
+        compiled.check_layout(lib, grown)
+    with pytest.raises(compiled.LayoutError, match="N_LOCAL is 12 in the C and 13 here"):
+        compiled.check_layout(lib, [("N_LOCAL", 13)] + here[1:])
+
+
+def test_every_c_file_takes_its_sizes_from_the_one_header():
+    """N_LOCAL and N_CONS are defined in ancf/layout.h only (they were copied into three C files)."""
+    import re
+    root = Path(__file__).resolve().parents[1] / "ancf"
+    defined = {p.name for p in [*root.glob("*.c"), *root.glob("*.h")]
+               if re.search(r"#define\s+N_(LOCAL|CONS)\b", p.read_text())}
+    assert defined == {"layout.h"}

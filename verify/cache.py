@@ -49,7 +49,7 @@ def library_versions() -> dict:
         except importlib.metadata.PackageNotFoundError:
             out[name] = "not installed"
     try:                                          # Debian's gmsh has no package metadata
-        from meshes.boom_mesh import import_gmsh
+        from meshes.gmsh_import import import_gmsh
         out["gmsh"] = import_gmsh().__version__
     except ImportError:
         out["gmsh"] = "not installed"
