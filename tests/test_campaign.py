@@ -276,3 +276,13 @@ def test_a_static_case_that_fails_costs_only_itself(tmp_path, monkeypatch):
     assert verdict["outcome"] != "PASS" and any("judged without it" in i for i in verdict["incomplete"])
     html = (write_report(results, verdict, tmp_path / "report") / "index.html").read_text()
     assert "stand-in" in html and "Acceptance at N = 10" in html
+
+
+def test_a_quick_run_may_leave_the_picture_out(tmp_path):
+    """[quick] picture = false: a quick campaign without the 3D picture (family.toml's quick members); the full
+    campaign keeps it, and anything but true or false is refused with the key named."""
+    text = ANCF_ONLY.replace("solid_levels = []", 'solid_levels = ["coarse"]') + "[quick]\npicture = false\n"
+    assert _campaign(tmp_path, text, quick=True).picture is False
+    assert _campaign(tmp_path, text).picture is True
+    with pytest.raises(CampaignError, match=r"\[quick\] picture must be true or false"):
+        _campaign(tmp_path, text.replace("picture = false", "picture = 3"), quick=True)

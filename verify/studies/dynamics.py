@@ -310,7 +310,9 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
             def solid_units():
                 probe_level = d.levels[0]
                 fixed = d.modes if d.modes != "auto" else 0
-                probe_count = max(PROBE_MODES, 4 * fixed if probe_level == d.judged_by else fixed)
+                # "auto" looks for 4 K among the probe's modes; a set K needs modes beyond its 4 K for the bound
+                probe_count = PROBE_MODES if not fixed else min(PROBE_MODES, max(16 * fixed, 32))
+                probe_count = max(probe_count, 4 * fixed if probe_level == d.judged_by else fixed)
                 modal[probe_level] = _modal_unit(d, boom, runner, progress, probe_level, probe_count)
                 inputs = {"probe": modal[probe_level]["cache_key"], "modes": d.modes, "target": d.truncation_target,
                           "profiles": list(d.profiles), "tip_masses": list(d.tip_masses), "t_end": d.t_end, "dt": d.dt}

@@ -21,6 +21,7 @@ from problem.boom import Boom, boom_record, frame
 from ancf.statics import static_newton
 
 from ..cache import code_digest
+from ..config import CampaignError
 from ..solid_process import UnitFailed, picture_unit
 from ..page import Figure, Section, figures_html
 
@@ -37,17 +38,20 @@ SIDE = "ancf"           # beside the solid's thread (its own solid solve is one 
 USES = ()   # the other studies whose results its judge and section need
 
 
-KEYS: dict = {}          # no settings of its own
+KEYS = {"quick": ("picture",)}    # [quick] picture = false: a quick run without it (it judges nothing)
 
 
 def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
-    return {}
+    wanted = data.get("quick", {}).get("picture", True) if quick else True
+    if not isinstance(wanted, bool):
+        raise CampaignError(f"{src}: [quick] picture must be true or false, got {wanted!r}")
+    return {"picture": wanted}
 
 
 def run(c, runner) -> dict:
     """The picture of the case at half the largest angle and the largest tip mass, on the coarsest level;
     a failed drawing (the runner's UnitFailed) is a note, not the campaign's end."""
-    if not c.solid_levels:
+    if not c.solid_levels or not c.picture:
         return {"render": None}
     boom_inputs = boom_record(c.boom)
     case = (max(c.angles_deg) / 2, max(c.tip_masses))
