@@ -85,10 +85,10 @@ def test_settings_are_checked():
 
 @pytest.mark.parametrize("n, m", [(10, 0.0), (28, 50.0)])
 def test_sparse_modes_are_the_dense_ones(n, m):
-    from ancf import dynamics
+    from ancf import modes
     from ancf.assembly import assemble
     model = assemble(Boom(tip_mass=m), n)
-    dense = dynamics.natural_modes(model, 0.0, count=4)
+    dense = modes.natural_modes(model, 0.0, count=4)
     f, share = ancf_cases.sparse_modes(model, 0.0, count=4)
     # the dense eigh of the whole spectrum (omega^2 over ~10 decades) keeps ~8 digits of the lowest
     assert f == pytest.approx(dense.frequencies, rel=1e-6)

@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from ancf import assumed_shear, dynamics, element, statics
+from ancf import assumed_shear, element, statics
+from ancf.modes import constraint_null_basis
 from ancf.assembly import ELEMENTS, assemble, check_element
 from problem.boom import PAPER, ProblemError
 from problem.section import Section
@@ -38,7 +39,7 @@ def test_a_free_element_has_exactly_the_six_rigid_motions_as_zero_energy_modes(s
 @pytest.mark.parametrize("n_nodes", [4, 10])
 def test_the_constrained_boom_has_no_zero_energy_mode(name, n_nodes):
     model = assemble(PAPER, n_nodes, name)
-    T = dynamics.constraint_null_basis(model).toarray()
+    T = constraint_null_basis(model).toarray()
     K = T.T @ model.stiffness_global(0.0).toarray() @ T
     ev = np.linalg.eigvalsh(0.5 * (K + K.T))
     # the smallest: the first bending mode's stiffness, of order EI / L^3 against the largest's E A / l

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from ancf import dynamics
+from ancf import loop as loop_module
 from ancf.assembly import assemble
 from problem import luffing
 from problem.boom import PAPER
@@ -90,7 +91,7 @@ def test_the_loop_refuses_arrays_it_would_write_past():
     not a crash or a silent overwrite."""
     model = assemble(PAPER, 4)
     nm = dynamics.newmark(model, 1e-3)
-    loop = dynamics._Loop(nm, True, 1e-14, 50, None)
+    loop = loop_module.Loop(nm, True, 1e-14, 50, None)
     start = dynamics.restart(model, dynamics.initial_state(model, luffing.PAPER), luffing.PAPER)
     t = np.array([0.0, 1e-3, 2e-3])
     phi = np.array([luffing.PAPER(x)[0] for x in t])

@@ -7,6 +7,8 @@ from scipy.optimize import brentq
 
 from ancf import constraints as cons
 from ancf import dynamics as dyn
+from ancf import dynamics_cli
+from ancf import modes as ancf_modes
 from ancf import statics
 from problem import luffing
 from ancf.assembly import assemble
@@ -152,7 +154,7 @@ def test_results_converge_at_second_order_as_dt_halves(model10):
 def test_released_deflection_oscillates_at_the_first_frequency_and_conserves_energy():
     free = assemble(Boom(gravity=0.0, bending_moment=0.0), 10)
     sagged = statics.static_newton(assemble(Boom(bending_moment=0.0), 10), 0.0).e   # gravity's shape
-    modes = dyn.natural_modes(free, 0.0, 4)
+    modes = ancf_modes.natural_modes(free, 0.0, 4)
     f1 = modes.frequencies[np.argmax(modes.in_plane_fraction > 0.99)]    # first in-plane mode
     hold = luffing.held(0.0)
     zero = np.zeros(free.n_dof)
@@ -234,7 +236,7 @@ def test_first_bending_frequencies_match_beam_theory(tip_mass):
     assert f_out < f_in < f_clamped
     errors = []
     for n_nodes in (10, 28, 50):
-        modes = dyn.natural_modes(assemble(boom, n_nodes), 0.0, 3)
+        modes = ancf_modes.natural_modes(assemble(boom, n_nodes), 0.0, 3)
         kind = modes.in_plane_fraction > 0.5
         assert kind[:2].sum() == 1                  # one in-plane, one out-of-plane bending mode
         in_plane, out_of_plane = modes.frequencies[:2][kind[:2]][0], modes.frequencies[:2][~kind[:2]][0]
@@ -244,15 +246,15 @@ def test_first_bending_frequencies_match_beam_theory(tip_mass):
     # (shear and rotary inertia, left out of Euler-Bernoulli, are ~ 1e-4 at L / h ~ 60)
     assert errors[0] > errors[1] > errors[2] and errors[2] < 1e-3
     # the first frequencies do not depend on the angle: gravity and the moment are not in K_g, M
-    f_30 = dyn.natural_frequencies(assemble(boom, 10), math.radians(30.0), 3)
-    np.testing.assert_allclose(f_30, dyn.natural_frequencies(assemble(boom, 10), 0.0, 3), rtol=1e-7)
+    f_30 = ancf_modes.natural_frequencies(assemble(boom, 10), math.radians(30.0), 3)
+    np.testing.assert_allclose(f_30, ancf_modes.natural_frequencies(assemble(boom, 10), 0.0, 3), rtol=1e-7)
 
 
 # --- command line ---------------------------------------------------------------------------
 
 def test_run_mode_writes_the_csv(tmp_path):
     out = tmp_path / "w.csv"
-    assert dyn.main(["--nodes", "4", "--tip-mass", "50", "--profile", "smoothed", "--dt", "0.01",
+    assert dynamics_cli.main(["--nodes", "4", "--tip-mass", "50", "--profile", "smoothed", "--dt", "0.01",
                      "--t-end", "0.1", "--output", str(out)]) == 0
     lines = out.read_text().splitlines()
     assert lines[1] == "t,phi,w,constraint_residual,iterations"
@@ -269,7 +271,7 @@ def test_run_mode_writes_the_csv(tmp_path):
 ])
 def test_cli_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, args, message):
     out = tmp_path / "w.csv"
-    assert dyn.main([*args, "--output", str(out)]) == 2
+    assert dynamics_cli.main([*args, "--output", str(out)]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert not out.exists()

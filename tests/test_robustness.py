@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from ancf import dynamics, statics
+from ancf import dynamics, modes, statics
 
 from problem import luffing
 from ancf.assembly import assemble
@@ -122,7 +122,7 @@ def test_a_short_luffing_run_converges_and_moves_as_an_impulse_allows(slender, E
     model = assemble(boom, 10)
     t_end = 0.05
     run = dynamics.simulate(model, luffing.PAPER, dt=1e-3, t_end=t_end)
-    omega = 2 * math.pi * dynamics.natural_frequencies(model, 0.0, 1)[0]
+    omega = 2 * math.pi * modes.natural_frequencies(model, 0.0, 1)[0]
     bound = 0.1 * boom.length * min(t_end, 1.0 / omega)
     swing = np.abs(run.tip_deflection - run.tip_deflection[0]).max()
     assert np.all(np.isfinite(run.tip_deflection))

@@ -123,7 +123,7 @@ def test_free_vibration_at_the_first_in_plane_frequency(model):
 
 def test_natural_frequencies_and_tip_mass(model):
     """In-plane first mode close to the ANCF model's (2.037 Hz at 0 kg, 1.720 Hz at 50 kg; ANCF N = 28,
-    ancf.dynamics.natural_modes), within 2 % (the ANCF elastic law has mu = 0; statics differ by 0.5 %).
+    ancf.modes.natural_modes), within 2 % (the ANCF elastic law has mu = 0; statics differ by 0.5 %).
     Out of plane the solid is a cantilever clamped at A1 (the rigid arm lets the A1 face turn about
     e_z only, and the A2 pin holds u_x, u_y, not u_z): Euler-Bernoulli 1.8751^2 / (2 pi L^2)
     sqrt(E I_y / (rho A)) = 1.376 Hz, within 0.5 % (shear and rotary inertia: below 0.1 % at L / w = 78)."""

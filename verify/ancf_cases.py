@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from ancf import dynamics
+from ancf import dynamics, modes
 
 from problem import luffing
 from ancf.assembly import DEFAULT_ELEMENT, assemble, node_dofs
@@ -89,11 +89,11 @@ def series(t, w, phi=None) -> dict:
 
 
 def sparse_modes(model, phi: float = 0.0, count: int = 4):
-    """ancf.dynamics.natural_modes' problem (K_g x = omega^2 M x on the null space of C_e) by sparse
+    """ancf.modes.natural_modes' problem (K_g x = omega^2 M x on the null space of C_e) by sparse
     shift-invert Lanczos instead of a dense eigh: at N = 400 (4800 unknowns) the dense solve costs
     most of a minute, this a fraction of a second. Returns (Hz ascending, in-plane shares)."""
     import scipy.sparse.linalg as spla
-    T = dynamics.constraint_null_basis(model, phi)
+    T = modes.constraint_null_basis(model, phi)
     K = (T.T @ model.stiffness_global(phi) @ T).tocsc()
     M = (T.T @ model.mass_matrix @ T).tocsc()
     K, M = 0.5 * (K + K.T), 0.5 * (M + M.T)

@@ -32,7 +32,7 @@ error relative to the reference's swing, max w_ref - min w_ref over its run):
 * gap: N at dt against the reference (max error; error after the best time shift, `aligned`);
 * spatial part: N against the limit at the same dt;
 * temporal part: N at dt against N at dt / 4 (where run);
-* the first in-plane frequency of N (ancf.dynamics.natural_modes' problem at phi = 0, by sparse
+* the first in-plane frequency of N (ancf.modes.natural_modes' problem at phi = 0, by sparse
   shift-invert in verify/ancf_cases.sparse_modes, in-plane share > 0.5),
   its error against the reference's, and the post-braking amplitude error that this frequency error
   alone predicts (verify/post_braking: A = 2 a |H| |sin(pi f T)|, a ~ 1 / f), beside the measured one.
