@@ -73,6 +73,24 @@ def held(phi: float) -> Profile:
     return Profile(f"held at {phi:g} rad", lambda t, after=False: (phi, 0.0, 0.0), ())
 
 
+# The limits of a run, for every model of the suite (a campaign's [dynamic], a solid job): a time step the loop can
+# still resolve in float64 next to t_end, and a length whose stored series stay in memory.
+MIN_DT = 1e-7               # s
+MAX_T_END = 1000.0          # s
+MAX_STEPS = 2e7             # t_end / dt
+
+
+def check_run(dt: float, t_end: float) -> None:
+    """A ValueError naming the limit that dt or t_end (positive numbers, s) is outside; the caller names the key's
+    place (its message starts with "dt" or "t_end")."""
+    if not MIN_DT <= dt <= t_end:
+        raise ValueError(f"dt must lie in [{MIN_DT:g} s, t_end = {t_end:g} s], got {dt!r}")
+    if t_end > MAX_T_END or t_end / dt > MAX_STEPS:
+        raise ValueError(f"t_end / dt = {t_end:g} s / {dt:g} s is {t_end / dt:.3g} time steps; a run takes t_end <= "
+                         f"{MAX_T_END:g} s and at most {MAX_STEPS:.0e} steps (the stored series grow with them): "
+                         "shorten t_end or lengthen dt")
+
+
 def time_levels(profile: Profile, t_end: float, dt: float, t0: float = 0.0) -> list[tuple[float, float, int]]:
     """(start, end, steps) of each interval between velocity jumps: whole numbers of equal steps of at
     most dt, so that every jump is a time level (every model of the suite steps on these levels)."""

@@ -95,7 +95,6 @@ MAX_WALL_CELLS = 16       # a box's cells through each wall (2 by default, 4 in 
 MAX_MODES = 400
 MAX_LOAD_STEPS = 256
 MAX_FREQUENCIES = 50
-MIN_DT, MAX_T_END, MAX_STEPS = 1e-7, 1000.0, 2e7     # s, s, t_end / dt (verify/studies/dynamics.py's limits)
 
 
 def _short_list(value, what: str) -> list:
@@ -255,10 +254,10 @@ def check(job, source: str = "job") -> dict:
     if kind == "static" and out["field_cases"] and out["directory"] is None:
         raise ProblemError(f"{source}: field_cases needs a directory to write the fields into")
     if kind == "dynamics":
-        dt, t_end = out["dt"], out["t_end"]
-        if not MIN_DT <= dt <= t_end or t_end > MAX_T_END or t_end / dt > MAX_STEPS:
-            raise ProblemError(f"{source}: dt = {dt:g} s and t_end = {t_end:g} s: a run takes dt in [{MIN_DT:g} s, "
-                               f"t_end], t_end <= {MAX_T_END:g} s and at most {MAX_STEPS:.0e} steps")
+        try:
+            luffing.check_run(out["dt"], out["t_end"])        # the limits of a run (problem/luffing.py)
+        except ValueError as err:
+            raise ProblemError(f"{source}: {err}") from None
     levels = [out[key] for key in ("level", "nonlinear_level") if out.get(key)] + list(out.get("levels", []))
     for level in dict.fromkeys(levels):
         try:

@@ -68,7 +68,7 @@ def test_a_static_job_gives_the_solids_numbers(tmp_path):
     ({"kind": "static", "angles_deg": [0.0] * 100}, "angles_deg: must list at most 64"),
     ({"kind": "static", "angles_deg": [0, 30, 0]}, "angles_deg: lists boom angles in degrees with repeats (0)"),
     ({"kind": "nonlinear", "load_steps": 10 ** 6}, "load_steps: must be a whole number from 1 to 256"),
-    ({"kind": "dynamics", "dt": 1e-300}, "a run takes dt in [1e-07 s, t_end]"),
+    ({"kind": "dynamics", "dt": 1e-300}, "dt must lie in [1e-07 s, t_end = 10 s]"),
     ({"kind": "dynamics", "t_end": 1e300}, "t_end <= 1000 s"),
     ({"kind": "dynamics", "profile": [1]}, "profile: unknown profile [1]"),
     ({"kind": "static", "level": "fine", "boom": {"length": 100.0, "height": 0.1, "width": 0.1, "pin_distance": 10.0}},

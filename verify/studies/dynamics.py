@@ -42,11 +42,6 @@ from ..rule import checks
 from ..config import CampaignError, element_names, numbers
 from ..cache import code_digest
 
-# The limits of a run, checked before any work: a time step the loop can still resolve in float64 next
-# to t_end, and a length whose stored series (every ancf_cases.RECORD_EVERY-th step) stay in memory.
-MIN_DT = 1e-7               # s
-MAX_T_END = 1000.0          # s
-MAX_STEPS = 2e7             # t_end / dt
 
 # The number of modes from the boom (module doc): the probe's modes on the coarsest level, the truncation's
 # share of [acceptance] reference_error_target, and the range of K either way.
@@ -163,12 +158,10 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
     for key, value in (("dt", dt), ("t_end", t_end), ("check_rtol", rtol)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or not math.isfinite(value):
             raise CampaignError(f"{source}: dynamic.{key} must be a positive number, got {value!r}")
-    if not MIN_DT <= dt <= t_end:
-        raise CampaignError(f"{source}: dynamic.dt must lie in [{MIN_DT:g} s, t_end = {t_end:g} s], got {dt!r}")
-    if t_end > MAX_T_END or t_end / dt > MAX_STEPS:
-        raise CampaignError(f"{source}: dynamic.t_end / dt = {t_end:g} s / {dt:g} s is {t_end / dt:.3g} time steps; "
-                            f"a run takes t_end <= {MAX_T_END:g} s and at most {MAX_STEPS:.0e} steps (the stored "
-                            "series grow with them): shorten t_end or lengthen dt")
+    try:
+        luffing.check_run(dt, t_end)                       # the limits of a run (problem/luffing.py)
+    except ValueError as err:
+        raise CampaignError(f"{source}: dynamic.{err}") from None
     levels = table.get("levels", [])
     if not isinstance(levels, list) or any(lv not in LEVELS for lv in levels):
         raise CampaignError(f"{source}: dynamic.levels must be a list of mesh levels ({', '.join(LEVELS)}), "
