@@ -23,11 +23,12 @@ def _table(summary: str) -> list[list[str]]:
 
 
 @pytest.mark.solid
-def test_a_failing_campaign_opens_with_its_gate_rows_and_their_causes(quick_report, tmp_path):
-    """The quick campaign judged again with a static tolerance it cannot meet (0.2 %): the page's first table has
-    the static row failing with its cases passed out of its cases and its worst bound, the other rows as judged,
-    and a line naming the static row's likely cause; the console's lines are the same rows."""
-    _, results, _ = quick_report
+def test_a_failing_campaign_opens_with_its_gate_rows_and_their_causes(quick, tmp_path):
+    """The quick campaign (its static, second-order and element rows) judged again with a static tolerance it
+    cannot meet (0.2 %): the page's first table has the static row failing with its cases passed out of its
+    cases and its worst bound, the other rows as judged, and a line naming the static row's likely cause; the
+    console's lines are the same rows."""
+    _, results = quick
     strict = copy.deepcopy(results)
     strict["campaign"]["tolerance"] = 0.002
     verdict = evaluate(strict)

@@ -437,7 +437,8 @@ def test_ctrl_c_after_the_report_is_written_leaves_the_verdict(tmp_path):
     line that says so; before, the same Ctrl-C killed the process in its finalization (exit -2 or 120, no word)."""
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        proc = subprocess.Popen([sys.executable, "-m", "verify", "campaign", str(_write(tmp_path, SOLID)),
+        proc = subprocess.Popen([sys.executable, "-m", "verify", "campaign", "--quick",
+                                 str(_write(tmp_path, SOLID + "[quick]\npicture = false\n")),
                                  "--out", str(tmp_path / "report"), "--cache", str(tmp_path / "cache")], cwd=ROOT,
                                 env={**CLI_ENV, "TMPDIR": str(_tmp(tmp_path))}, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL, start_new_session=True)

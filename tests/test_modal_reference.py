@@ -131,8 +131,8 @@ def test_truncation_bound_bounds_what_the_left_out_modes_change(coarse, profile)
     prof = luffing.PROFILES[profile]
     t = np.linspace(0.0, 6.0, 1201)
     bounds = mode_bounds(data, prof, 6.0)
-    w40 = tip_history(data, prof, t)
-    swing = w40.max() - w40.min()
+    w = tip_history(data, prof, t, 8)                   # the swing, for the couplings' allowance
+    swing = w.max() - w.min()
     for n in (4, 8):
         gap = np.max(np.abs(tip_history(data, prof, t, n) - tip_history(data, prof, t, 4 * n)))
         assert gap <= bounds[n:4 * n].sum() + 1e-6 * swing, (n, gap, bounds[n:4 * n].sum())
