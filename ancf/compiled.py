@@ -93,10 +93,9 @@ def library() -> ctypes.CDLL:
 
 
 def layout_here() -> list[tuple[str, int]]:
-    """What ancf/layout.h's layout() reports, as this side has it: the sizes in ancf.constraints and of the
+    """What ancf/layout.h's layout() reports, as this side has it: N_LOCAL, N_CONS and the sizes of the
     Structures below, in layout()'s order."""
-    from ancf.constraints import N_CONSTRAINTS, N_LOCAL
-    return [("N_LOCAL", N_LOCAL), ("N_CONS", N_CONSTRAINTS)] + [
+    return [("N_LOCAL", N_LOCAL), ("N_CONS", N_CONS)] + [
         (f"sizeof({s.__name__})", ctypes.sizeof(s)) for s in (Csr, Problem, Levels, Split, Condensed, SplitRule)]
 
 
@@ -110,6 +109,10 @@ def check_layout(lib, here: list[tuple[str, int]] | None = None) -> None:
         raise LayoutError("ancf/layout.h and ancf/compiled.py disagree: " + "; ".join(wrong)
                           + " (change the struct or size on both sides)")
 
+
+# ancf/layout.h's sizes on this side (ancf.constraints takes them from here; check_layout compares them with the C's)
+N_LOCAL = 12              # A1 r, A1 r_y, A2 r, A2 r_y: the local coordinates the constraints and the moment touch
+N_CONS = 7                # the seven constraints, eqs. 30-36
 
 _P, _L, _D = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
 SIGNATURES = {            # name: (result, arguments...), as in the C files; arrays are pointers to float64

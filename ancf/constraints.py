@@ -21,8 +21,8 @@ from . import compiled
 from .assembly import BoomModel, node_dofs
 from problem.boom import Boom
 
-N_CONSTRAINTS = 7
-N_LOCAL = 12                  # A1 r, A1 r_y, A2 r, A2 r_y: all that the constraints and the moment touch
+N_CONSTRAINTS = compiled.N_CONS   # the seven constraints, eqs. 30-36 (ancf/layout.h, checked at load)
+N_LOCAL = compiled.N_LOCAL        # A1 r, A1 r_y, A2 r, A2 r_y: all that the constraints and the moment touch
 A2_R_Y = slice(9, 12)         # A2's r_y within the local coordinates: where the moment acts
 
 

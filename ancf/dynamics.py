@@ -269,6 +269,5 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
                          element=model.element)
 
 
-if __name__ == "__main__":                  # python -m ancf.dynamics: its command line (ancf/dynamics_cli.py)
-    from .dynamics_cli import main
-    sys.exit(main())
+if __name__ == "__main__":                  # the command line moved: ancf/__main__.py
+    sys.exit("the solver's command line is python -m ancf (python -m ancf --help)")

@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def _run(tmp_path, env_extra, t_end="0.05"):
     env = {**os.environ, **env_extra}
     out = tmp_path / "w.csv"
-    run = subprocess.run([sys.executable, "-m", "ancf.dynamics", "--nodes", "10", "--t-end", t_end,
+    run = subprocess.run([sys.executable, "-m", "ancf", "--nodes", "10", "--t-end", t_end,
                           "--output", str(out)], cwd=ROOT, env=env, capture_output=True, text=True,
                          stdin=subprocess.DEVNULL, timeout=300)
     return run, out
@@ -50,7 +50,7 @@ def test_a_build_folder_that_cannot_be_made_names_itself(tmp_path):
 
 def test_two_processes_building_at_once_both_run_and_leave_one_library(tmp_path):
     env = {**os.environ, "BOOMCHECK_BUILD_DIR": str(tmp_path / "b")}
-    runs = [subprocess.Popen([sys.executable, "-m", "ancf.dynamics", "--nodes", "4", "--t-end", "0.02",
+    runs = [subprocess.Popen([sys.executable, "-m", "ancf", "--nodes", "4", "--t-end", "0.02",
                               "--output", str(tmp_path / f"w{i}.csv")], cwd=ROOT, env=env,
                              stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
             for i in range(2)]

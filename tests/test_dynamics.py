@@ -7,7 +7,7 @@ from scipy.optimize import brentq
 
 from ancf import constraints as cons
 from ancf import dynamics as dyn
-from ancf import dynamics_cli
+from ancf import __main__ as ancf_cli
 from ancf import modes as ancf_modes
 from ancf import statics
 from problem import luffing
@@ -254,7 +254,7 @@ def test_first_bending_frequencies_match_beam_theory(tip_mass):
 
 def test_run_mode_writes_the_csv(tmp_path):
     out = tmp_path / "w.csv"
-    assert dynamics_cli.main(["--nodes", "4", "--tip-mass", "50", "--profile", "smoothed", "--dt", "0.01",
+    assert ancf_cli.main(["--nodes", "4", "--tip-mass", "50", "--profile", "smoothed", "--dt", "0.01",
                      "--t-end", "0.1", "--output", str(out)]) == 0
     lines = out.read_text().splitlines()
     assert lines[1] == "t,phi,w,constraint_residual,iterations"
@@ -271,7 +271,7 @@ def test_run_mode_writes_the_csv(tmp_path):
 ])
 def test_cli_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, args, message):
     out = tmp_path / "w.csv"
-    assert dynamics_cli.main([*args, "--output", str(out)]) == 2
+    assert ancf_cli.main([*args, "--output", str(out)]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert not out.exists()

@@ -530,7 +530,7 @@ def test_an_unreadable_campaign_file_is_one_line_and_exit_3(tmp_path, monkeypatc
 
 
 def test_the_dynamics_command_refuses_a_folder_for_its_output(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "ancf.dynamics", "--nodes", "4", "--t-end", "0.01", "--output",
+    out = subprocess.run([sys.executable, "-m", "ancf", "--nodes", "4", "--t-end", "0.01", "--output",
                           str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert out.returncode == 3 and str(tmp_path) in out.stderr and "Traceback" not in out.stderr
 

@@ -10,13 +10,13 @@ best of the repeats, in process). --json writes the same figures, with `table_se
     python -m verify benchmark --elements [--repeat 5]
 
 Times the element formulations against each other as whole processes run in turn (A B A B ...), the
-ratio taken pair by pair and its median printed: a 10 s luffing run at N = 28 (`python -m ancf.dynamics`;
+ratio taken pair by pair and its median printed: a 10 s luffing run at N = 28 (`python -m ancf`;
 its own in-process seconds too) and the 50-case static table (`boomcheck table`).
 
     python -m verify benchmark --exudyn [--repeat 5]
 
 The same machinery (`in_turn`, `medians`) for our solver against Exudyn 1.13.6 (verify/exudyn_models.py):
-`python -m ancf.dynamics` against `python -m verify.exudyn_models dynamics` (N = 28, paper profile, 10 s
+`python -m ancf` against `python -m verify.exudyn_models dynamics` (N = 28, paper profile, 10 s
 at dt = 1 ms) and `python -m verify table` against `python -m verify.exudyn_models statics`; exit 2 when
 exudyn is not installed.
 """
@@ -132,7 +132,7 @@ def element_cost(repeat=5, out=print) -> dict:
     against the paper's element (module doc)."""
     import sys
     from ancf.assembly import ELEMENTS
-    jobs = {"dynamics N = 28, 10 s": lambda e, f: [sys.executable, "-m", "ancf.dynamics", "--nodes", "28",
+    jobs = {"dynamics N = 28, 10 s": lambda e, f: [sys.executable, "-m", "ancf", "--nodes", "28",
                                                     "--element", e, "--output", f],
             "static table, 50 cases": lambda e, f: [sys.executable, "-m", "verify", "table", "--element", e,
                                                      "--csv", f]}
@@ -153,7 +153,7 @@ def exudyn_cost(repeat=5, out=print) -> dict:
     require_exudyn()
     py = sys.executable
     jobs = {"dynamics N = 28, paper profile, 10 s at 1 ms": {
-                "ours": lambda f: [py, "-m", "ancf.dynamics", "--nodes", "28", "--output", f],
+                "ours": lambda f: [py, "-m", "ancf", "--nodes", "28", "--output", f],
                 "exudyn": lambda f: [py, "-m", "verify.exudyn_models", "dynamics", "--nodes", "28", "--output", f]},
             "static table, 50 cases": {
                 "ours": lambda f: [py, "-m", "verify", "table", "--csv", f],

@@ -347,7 +347,7 @@ def main(argv=None) -> int:
     p.add_argument("--dt", type=float, default=1e-3, help="s")
     p.add_argument("--t-end", type=float, default=10.0, help="s")
     p.add_argument("--output", help="CSV file for w(t) (t, phi, w)")
-    p.add_argument("--against", help="a w(t) CSV to compare with (python -m ancf.dynamics --output)")
+    p.add_argument("--against", help="a w(t) CSV to compare with (python -m ancf --output)")
     args = parser.parse_args(argv)
     try:
         solver_error = require_exudyn().SolverError

@@ -1,5 +1,5 @@
-"""The command line of ancf's dynamics (`python -m ancf.dynamics`): one luffing run to a CSV of w(t), or
-`--benchmark`, the time loop's wall times and the first frequencies (printed, not a test).
+"""The solver's command line (`python -m ancf`): one luffing run to a CSV of w(t), or `--benchmark`, the time
+loop's wall times and the first frequencies (printed, not a test).
 """
 from __future__ import annotations
 
@@ -95,7 +95,7 @@ def benchmark(out=sys.stdout) -> None:
 
 def main(argv=None) -> int:
     from . import dynamics
-    parser = argparse.ArgumentParser(prog="python -m ancf.dynamics", description=dynamics.__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m ancf", description=dynamics.__doc__.splitlines()[0])
     parser.add_argument("--benchmark", action="store_true", help="print wall times and frequencies")
     parser.add_argument("--nodes", type=int, default=28)
     parser.add_argument("--tip-mass", type=float, default=0.0, help="kg")
@@ -136,3 +136,7 @@ def main(argv=None) -> int:
     print(f"{args.output}: {result.t.size} rows, {result.seconds:.2f} s, "
           f"max |C| = {result.constraint_residual.max():.1e}")
     return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
