@@ -80,7 +80,7 @@ def die_with_parent() -> None:
     """Linux's PR_SET_PDEATHSIG: the kernel kills this process the moment the one that started it ends (a
     kill -9 of the campaign included), even while a long call into dolfinx, PETSc or VTK holds the GIL and a
     watching thread cannot run (under load that took more than 2 s). A job folder is then left to the next
-    campaign, which removes it before any work (verify/solid_process.remove_stale_job_folders)."""
+    campaign, which removes it before its first solid job (verify/solid_process.remove_stale_job_folders)."""
     import ctypes
     import signal
     try:

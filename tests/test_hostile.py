@@ -471,7 +471,7 @@ def test_a_campaign_killed_with_sigkill_leaves_no_child_and_no_folder(tmp_path):
     """Issue 32, 10: kill -9 of the campaign, which can clean up nothing: the kernel kills its running solid
     child at once (reference.jobs.die_with_parent; its watcher thread, reference/__main__.py watch_parent,
     had to wait for the GIL, more than 2 s under load), within 2 s; the job folders left are removed by the
-    next campaign before any work."""
+    next campaign before its first solid job."""
     code, *_ = _start_and_interrupt(tmp_path, False, signal.SIGKILL)
     assert code == -signal.SIGKILL
     deadline = time.perf_counter() + 2.0

@@ -75,11 +75,10 @@ def cmd_campaign(args) -> int:
     from .cache import CACHE_DIR, ResultCache
     from .campaign import DEFAULT_CAMPAIGN, load_campaign, run_campaign
     from .report import check_report_folder, write_report
-    from .solid_process import compiler_log, remove_stale_job_folders
+    from .solid_process import compiler_log
     from .verdict import EXIT_STATUS, evaluate
     args.file, args.cache = args.file or DEFAULT_CAMPAIGN, args.cache or CACHE_DIR
     compiler_log(args.verbose)
-    remove_stale_job_folders()            # those of campaigns killed with -9 before they could
     campaign = load_campaign(args.file, quick=args.quick)
     out = check_report_folder(args.out or REPORTS / campaign.name, args.cache)      # before the first step
     print(f"Campaign {campaign.name}: {campaign.title}")

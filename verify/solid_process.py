@@ -160,7 +160,7 @@ def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> d
                OMPI_MCA_rmaps_base_oversubscribe="1", **{PARENT_ENV: str(os.getpid())})
     # the child watches this process and ends with it, removing this folder (reference/__main__.py
     # watch_parent), so that a campaign killed with -9 leaves no solid running and no folder behind
-    remove_stale_job_folders()
+    remove_stale_job_folders()                 # those of campaigns killed with -9 (their pid ended)
     with tempfile.TemporaryDirectory(prefix=f"{JOB_FOLDER_PREFIX}{os.getpid()}-") as tmp:
         out, job_file = Path(tmp) / "result.json", Path(tmp) / "job.json"
         job_file.write_text(json.dumps({**job, "output": str(out)}, indent=1))

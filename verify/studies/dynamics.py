@@ -212,11 +212,11 @@ def choose_modes(d: DynamicCampaign, probe: dict) -> dict:
             bounds = mode_bounds(data, prof, d.t_end)
             w = tip_history(data, prof, _times(d, profile, max(d.dt, d.t_end / 2000)), min(SWING_MODES, probe["count"]))
             swing = float(w.max() - w.min())
+            beyond = truncation_bound(bounds, bounds.size)[1]      # past the probe's last mode: the same for every n
             needed = next((n for n in range(1, bounds.size + 1)
-                           if sum(x or 0.0 for x in truncation_bound(bounds, n)) <= d.truncation_target * swing),
-                          None)
+                           if bounds[n:].sum() + (beyond or 0.0) <= d.truncation_target * swing), None)
             cases.append({"tip_mass": m, "profile": profile, "swing": swing, "needed": needed,
-                          "beyond_probe": truncation_bound(bounds, bounds.size)[1]})
+                          "beyond_probe": beyond, "bounds": bounds.tolist()})
     most = probe["count"] // 4
     if d.modes != "auto":
         K, rule = d.modes, "set"
@@ -236,23 +236,25 @@ def _times(d: DynamicCampaign, profile: str, dt: float | None = None) -> np.ndar
 
 
 def reference_response(d: DynamicCampaign, boom: Boom, records: list[dict], profile: str, K: int,
-                       probe: dict) -> dict:
+                       choice: dict) -> dict:
     """The judged w(t) and its error ingredients for one (profile, tip mass); numpy only.
 
     records: the modal data of d.levels for this tip mass, coarse to fine (the last judged with its first 4 K
-    modes); probe: the probe's modal data of this tip mass (choose_modes), behind the modes ingredient."""
+    modes); choice: choose_modes' record, whose case of this (profile, tip mass) holds the probe's per-mode
+    bounds behind the modes ingredient."""
     from meshes.boom_mesh import level_cells
     from reference.convergence import estimate, finest_error_bound
-    from reference.modal_response import mode_bounds, tip_history, truncation_bound
+    from reference.modal_response import tip_history, truncation_bound
     prof = luffing.PROFILES[profile]
     t = _times(d, profile)
     judged = records[-1]
     w = tip_history(judged, prof, t, 4 * K)
     w_K = tip_history(judged, prof, t, K)
-    within, beyond = truncation_bound(mode_bounds(probe, prof, d.t_end), 4 * K)
+    case = next(c for c in choice["cases"] if c["profile"] == profile and c["tip_mass"] == judged["tip_mass"])
+    within, beyond = truncation_bound(np.asarray(case["bounds"]), 4 * K)
     swing = float(w.max() - w.min())
-    gaps = {"modes": (f"the truncation bound of {4 * K} modes: the {probe['level']} level's modes {4 * K + 1} to "
-                      f"{probe['count']} ({within / swing:.1e} of the swing) and those beyond, extrapolated ("
+    gaps = {"modes": (f"the truncation bound of {4 * K} modes: the {choice['probe_level']} level's modes {4 * K + 1} "
+                      f"to {choice['probe_modes']} ({within / swing:.1e} of the swing) and those beyond, extrapolated ("
                       + (f"{beyond / swing:.1e})" if beyond is not None else "not bounded: the bounds do not "
                          "decrease)"), within + (beyond or 0.0))}
     pairs = {}
@@ -331,17 +333,17 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
         for f in futures.values():
             f.result()
     if d.levels:
-        K, probe_level = choice["K"], d.levels[0]
+        K = choice["K"]
         for profile in d.profiles:
             for m in d.tip_masses:
                 key = f"{m:g}"
                 records = [modal[lv]["masses"][key] for lv in d.levels]
-                probe = modal[probe_level]["masses"][key]
-                inputs = {"modal": [modal[lv]["cache_key"] for lv in d.levels], "K": K, "tip_mass": m,
-                          "profile": profile, "dt": d.dt, "t_end": d.t_end, "rtol": d.check_rtol}
+                inputs = {"modal": [modal[lv]["cache_key"] for lv in d.levels], "choice": choice["cache_key"],
+                          "K": K, "tip_mass": m, "profile": profile, "dt": d.dt, "t_end": d.t_end,
+                          "rtol": d.check_rtol}
                 rec = runner(f"solid modal response {d.judged_by} m={m:g} kg {profile}", "solid-response",
                              inputs, code_digest(*RESPONSE_CODE),
-                             lambda: reference_response(d, boom, records, profile, K, probe))
+                             lambda: reference_response(d, boom, records, profile, K, choice))
                 judged = records[-1]
                 runs["solid"].append({"tip_mass": m, "profile": profile, "level": d.judged_by,
                                       "modes": 4 * K, "dofs": judged["dofs"], "ranks": judged["ranks"],

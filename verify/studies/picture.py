@@ -22,6 +22,7 @@ from ancf.statics import static_newton
 
 from ..cache import code_digest
 from ..config import CampaignError
+from .. import solid_process
 from ..solid_process import UnitFailed, picture_unit
 from ..page import Figure, Section, figures_html
 
@@ -58,7 +59,7 @@ def run(c, runner) -> dict:
     inputs = {"boom": boom_inputs, "level": c.solid_levels[0], "case": case, "n": c.gated_nodes}
     try:
         return {"render": runner(f"3D picture ({c.solid_levels[0]} level)", "render", inputs,
-                                 code_digest("verify.studies.picture", "reference.__main__", "reference.solid"),
+                                 code_digest("verify.studies.picture", *solid_process.STATIC_CODE),
                                  lambda: picture(c.boom, c.solid_levels[0], *case, n_nodes=c.gated_nodes))}
     except UnitFailed as err:               # a drawing that fails is a note of the report, not a gap
         return {"render": {"error": err.message}}
