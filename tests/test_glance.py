@@ -57,3 +57,13 @@ def test_a_passing_campaign_has_no_cause_lines(quick_report):
     _, results, out = quick_report
     rows = glance.rows(evaluate(results), results)
     assert rows and all(r["cause"] is None for r in rows if r["passed"] == r["cases"])
+
+
+def test_the_reference_is_the_cause_only_where_the_measured_error_alone_would_pass():
+    """A worst case 70.3 % off with 1.65 % of it the reference's (a boom of this session's own making, the paper
+    element's luffing stage) is not the reference's fault; 3.42 % with 3.32 % of it (the same boom's luffing
+    amplitude, 2 % tolerance) is; an unknown own error is always named."""
+    row = lambda worst, own, tol: {"worst": worst, "own": own, "tolerance": tol}
+    assert glance._reference_cause(row(0.703, 0.0165, 0.03)) is None
+    assert glance._reference_cause(row(0.0342, 0.0332, 0.02)).startswith("reference:")
+    assert glance._reference_cause(row(0.01, None, 0.02)).startswith("reference: its own error is unknown")

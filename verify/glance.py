@@ -8,7 +8,7 @@ how much of that is the reference's own error, and for a failing row the likely 
 Each row is read from the verdict's part of its study (the rule's bounds, verify/rule.py), nothing judged
 again here. The cause of a failing row is taken from what the campaign already computed, in this order:
 
-    reference   its own error is unknown, or at least half the tolerance;
+    reference   its own error is unknown, or without it the worst case would pass;
     supports    the two realizations of the supports (static row) differ by half the tolerance or more;
     N           the same case passes at a larger N of the campaign (static), or the decomposition's
                 spatial part (N against the converged N) is the larger part of the gap (dynamic);
@@ -42,11 +42,14 @@ def _row(gate: str, criterion: str, items: list[dict], tolerance: float, cause=N
 
 
 def _reference_cause(row: dict) -> str | None:
+    """The reference, when its own error is unknown, or when without it the worst case would pass (its measured
+    error alone is below the tolerance)."""
     own, tol = row["own"], row["tolerance"]
     if own is None or (isinstance(own, float) and math.isnan(own)):
         return "reference: its own error is unknown (one level, or no reference)"
-    if own >= tol / 2:
-        return f"reference: its own error {pct(own)} is half the {100 * tol:g} % tolerance or more"
+    if row["worst"] - own < tol:
+        return (f"reference: its own error {pct(own)} makes the worst case fail; the measured error alone, "
+                f"{pct(row['worst'] - own)}, is within the {100 * tol:g} % tolerance")
     return None
 
 
