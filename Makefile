@@ -30,8 +30,9 @@ test: $(STAMP)
 test-debian13:
 	bash .ci/debian13 $(XDIST) $(ARGS)
 
+# docs/performance.md: the solver timed here and every campaign report under reports/ (verify/performance.py)
 benchmark: $(STAMP)
-	$(PY) -m verify benchmark $(ARGS)
+	$(PY) -m verify performance $(ARGS)
 
 # Our solver against Exudyn 1.13.6 (verify/exudyn_models.py), whole processes in turn. Installs exudyn into
 # the venv the first time, with numpy pinned at the version there (Debian's: dolfinx is built against it).

@@ -15,6 +15,7 @@ from problem import luffing
 from problem.boom import Boom
 from problem.files import write_text_atomic
 
+from . import api
 from . import constraints as cons
 from . import geometric
 from .assembly import DEFAULT_ELEMENT, ELEMENTS, BoomModel, assemble
@@ -121,9 +122,8 @@ def main(argv=None) -> int:
         print(f"error: {args.output}: is a folder, not a file for w(t)", file=sys.stderr)
         return 3
     try:
-        model = assemble(Boom(tip_mass=args.tip_mass), args.nodes, args.element)
-        result = simulate(model, luffing.PROFILES[args.profile], dt=args.dt, t_end=args.t_end,
-                          method=args.method, p=args.p, second_order=args.second_order)
+        result = api.luffing(Boom(tip_mass=args.tip_mass), args.nodes, args.profile, args.dt, args.t_end,
+                             args.element, args.method, args.p, args.second_order)
     except (ValueError, ConvergenceError) as err:      # ProblemError is a ValueError
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -222,9 +222,7 @@ def simulate(model: BoomModel, profile: luffing.Profile = luffing.PAPER, dt: flo
     if second_order:
         sigma = geometric.DynamicSigma(model)
     p = split.check_p(p)
-    for name, value in (("dt", dt), ("t_end", t_end)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-            raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
+    dt, t_end = luffing.check_seconds("dt", dt), luffing.check_seconds("t_end", t_end)
     if not (isinstance(observe_every, int) and observe_every >= 1):
         raise ValueError(f"observe_every must be a whole number of time levels >= 1, got {observe_every!r}")
     t0 = time.perf_counter()

@@ -80,9 +80,17 @@ MAX_T_END = 1000.0          # s
 MAX_STEPS = 2e7             # t_end / dt
 
 
+def check_seconds(name: str, value) -> float:
+    """value, a positive finite number of seconds, or a ValueError naming `name`."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
+    return float(value)
+
+
 def check_run(dt: float, t_end: float) -> None:
     """A ValueError naming the limit that dt or t_end (positive numbers, s) is outside; the caller names the key's
     place (its message starts with "dt" or "t_end")."""
+    check_seconds("dt", dt), check_seconds("t_end", t_end)
     if not MIN_DT <= dt <= t_end:
         raise ValueError(f"dt must lie in [{MIN_DT:g} s, t_end = {t_end:g} s], got {dt!r}")
     if t_end > MAX_T_END or t_end / dt > MAX_STEPS:

@@ -280,6 +280,17 @@ def cmd_benchmark(args) -> int:
     return 0
 
 
+def cmd_performance(args) -> int:
+    from .performance import DEFAULT_OUT, write
+    if not args.repeat >= 1:
+        raise ValueError(f"--repeat must be at least 1, got {args.repeat}")
+    out = check_output_file(args.out or DEFAULT_OUT)
+    out = write(out, args.reports, repeat=args.repeat, solver=not args.campaigns_only)
+    print(out.read_text())
+    print(f"written {out}")
+    return 0
+
+
 def cmd_baseline(args) -> int:
     from .baseline import main
     return main(write=args.write)
@@ -384,6 +395,14 @@ def main(argv=None) -> int:
                    help="instead: our solver against Exudyn 1.13.6 (verify/exudyn_models.py), whole processes run "
                    "in turn (needs: pip install exudyn==1.13.6, or make benchmark-exudyn)")
     p.set_defaults(run=cmd_benchmark)
+    p = sub.add_parser("performance", help="write docs/performance.md: the solver timed here, and every campaign "
+                       "report under reports/ (its verdict judged again, wall time, memory)")
+    p.add_argument("--out", type=Path, default=None, help="the page (default docs/performance.md of this checkout)")
+    p.add_argument("--reports", type=Path, default=None,
+                   help="the folder of campaign reports (default reports/, or $BOOMCHECK_REPORTS)")
+    p.add_argument("--repeat", type=int, default=3, help="repetitions of each timing (the best is shown)")
+    p.add_argument("--campaigns-only", action="store_true", help="leave the solver's timings out")
+    p.set_defaults(run=cmd_performance)
     p = sub.add_parser("baseline",
                        help="compare the quick campaign with (or --write) the committed regression baseline")
     p.add_argument("--write", action="store_true",

@@ -34,7 +34,7 @@ from problem.boom import PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_M
 METHODS = ("newton", "split-iteration", "partitioned-newton")
 
 
-def _best(fn, repeat):
+def best_of(fn, repeat):
     best, out = math.inf, None
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -57,13 +57,13 @@ def per_node_count(node_counts=(4, 10, 16, 22, 28, 50, 100, 200, 400), repeat=5,
         def cold_assembly():
             _cold()
             return assemble(PAPER, n)
-        t_asm, model = _best(cold_assembly, repeat)
+        t_asm, model = best_of(cold_assembly, repeat)
         row = {"n": n, "assembly": t_asm}
         for method in METHODS:
             def solve():
                 statics._CONDENSATIONS.clear()
                 return statics.METHODS[method](model, phi)
-            t, s = _best(solve, repeat)
+            t, s = best_of(solve, repeat)
             row[method] = {"seconds": t, "iterations": s.iterations, "residual": s.residual,
                            "w": s.tip_deflection}
         for method in METHODS:
@@ -83,7 +83,7 @@ def paper_table_time(repeat=5, cold=False):
                 model = assemble(PAPER.with_(tip_mass=m), n)
                 for a in PAPER_ANGLES_DEG:
                     statics.METHODS[method](model, math.radians(a))
-    return {method: _best(lambda: run(method), repeat)[0] for method in METHODS}
+    return {method: best_of(lambda: run(method), repeat)[0] for method in METHODS}
 
 
 def in_turn(commands: dict, repeat: int = 5) -> tuple[dict, dict]:

@@ -14,7 +14,7 @@ from .cache import PACKAGES, ROOT, library_versions
 _NAMES = {"cholesky": "Cholesky", "lu": "LU"}    # reference.FACTORIZATION as people write it
 
 
-def _git() -> str:
+def git_commit() -> str:
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                                 text=True, timeout=10).stdout.strip() or "unknown"
@@ -47,7 +47,7 @@ def provenance(results: dict) -> dict:
         plotting = "not installed"
     out = {
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-        "git_commit": _git(),
+        "git_commit": git_commit(),
         "code_hash": results.get("code") or {},      # the static study's (absent when it is incomplete)
         "python": platform.python_version(),
         "versions": library_versions() | {"matplotlib": plotting},
