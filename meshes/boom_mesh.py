@@ -52,9 +52,9 @@ CELLS_PER_HEIGHT = 2                               # cells across the section he
 CELL_ASPECT = 1.19                                 # cell length along the axis / cell height
 # The zone at A1: the rigid-arm support holds the whole A1 end face (reference/supports.py), so the
 # solid's stresses are singular along that face's edges, and with uniform cells that corner, not the
-# boom's bending, sets the mesh error of the tip deflection and of the first frequency (README, section
-# Speed, has the measurement). The first A1_ZONE section heights from A1 get A1_ZONE_CELLS k cells along
-# the axis, in place of the uniform cells they would hold.
+# boom's bending, sets the mesh error of the tip deflection and of the first frequency (docs/design.md). The
+# first A1_ZONE section heights from A1 get A1_ZONE_CELLS k cells along the axis, in place of the uniform cells
+# they would hold.
 A1_ZONE = 0.5                                      # its length along the axis, in section heights h
 A1_ZONE_CELLS = 6                                  # its cells along the axis at k = 1
 # A box at level k: the same family in the plane of each wall (2 k cells across the webs' inner height h -
@@ -90,9 +90,9 @@ def level_cells(level: str, boom: Boom | None = None) -> tuple[int, int, int]:
 
 # The largest mesh a level may have, checked before any work (check_level_size), so that no campaign
 # passes its 6 GB budget (issue 30): a solid unit's peak grows with the level's cells (whole section),
-# about 0.24-0.28 MB a cell as measured on 2026-12-22 (README, "The family of booms"), and 24 000 cells is
-# about 6 GB. The paper boom's fine level has 14 688. A level of more (a very slender boom: its cells
-# along the axis grow as L/h) is refused with its count; use a coarser level or a stouter boom.
+# about a quarter of a MB a cell (measured on the family of booms), and 24 000 cells is about 6 GB. The paper
+# boom's fine level has 14 688. A level of more (a very slender boom: its cells along the axis grow as L/h) is
+# refused with its count; use a coarser level or a stouter boom.
 MAX_CELLS = 24_000
 
 

@@ -3,6 +3,10 @@ version): a module of its own, so that what imports it for the version alone doe
 generator's code (verify/cache.py code_digest)."""
 from __future__ import annotations
 
+import signal
+import sys
+import threading
+
 
 def import_gmsh():
     """The gmsh module, imported without its change to Ctrl-C: gmsh 4.8 (Debian 12) sets SIGINT to SIG_DFL
@@ -10,9 +14,6 @@ def import_gmsh():
     killed the process at once, silently, its children left to notice alone, instead of raising
     KeyboardInterrupt (the campaign's clean stop). Every import of gmsh in the project goes through here,
     dolfinx's gmshio after it (reference/fenicsx.py)."""
-    import signal
-    import sys
-    import threading
     if "gmsh" in sys.modules or threading.current_thread() is not threading.main_thread():
         import gmsh
         return gmsh

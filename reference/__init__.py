@@ -14,7 +14,7 @@ SUPPORTS = ("rigid-arm", "stiff-arm", "clamped")
 HALF_SUPPORTS = ("rigid-arm", "stiff-arm", "clamped")   # symmetric about z = 0: the half model (Model, half=True)
 # The one default of every supported solve (reference/supports.py: K, M, K + c M, the nonlinear solid's tangent: all
 # symmetric): MUMPS Cholesky with QAMD, fewer flops than LU with PORD. Two factorizations of the boom's
-# ill-conditioned K differ in w by its round-off (README, section Speed). Here, so that the report names it
+# ill-conditioned K differ in w by its round-off (docs/design.md). Here, so that the report names it
 # without importing dolfinx.
 FACTORIZATION, ORDERING = "cholesky", "qamd"
 

@@ -1,5 +1,5 @@
 """The one place where the dolfinx versions this project runs on differ: 0.5.2 (Debian 12, numpy 1.24,
-Python 3.11) and 0.9.x (Debian 13, numpy 2, Python 3.13), the same code on both (README "Supported
+Python 3.11) and 0.9.x (Debian 13, numpy 2, Python 3.13), the same code on both (docs/usage.md "Supported
 dolfinx versions"; `make test`, `make test-debian13`).
 
 Every difference between them that reference/, meshes/ and verify/studies/picture.py meet is a function here,
@@ -19,6 +19,8 @@ of meshes/boom_mesh.py).
 from __future__ import annotations
 
 import contextlib
+import signal
+import threading
 
 import dolfinx
 import numpy as np
@@ -26,6 +28,7 @@ from dolfinx import fem, geometry, la
 from dolfinx.fem import petsc as fem_petsc
 from petsc4py import PETSc
 
+from meshes.boom_mesh import gmsh_session
 from meshes.gmsh_import import import_gmsh
 
 import_gmsh()                   # before gmshio imports it: Ctrl-C kept (meshes.gmsh_import)
@@ -39,8 +42,6 @@ def _python_sigpipe() -> None:
     initialization installs a handler that aborts the process on it, so a solid job whose campaign was
     killed died at its next line of output, before it could remove its job folder
     (reference/__main__.py watch_parent). Only the main thread may set a handler."""
-    import signal
-    import threading
     if threading.current_thread() is threading.main_thread() and hasattr(signal, "SIGPIPE"):
         signal.signal(signal.SIGPIPE, signal.SIG_IGN)
 
@@ -103,7 +104,6 @@ def read_msh(path, comm):
     it to dolfinx.io.gmsh and returns a MeshData). gmshio.read_from_msh would do all of it in 0.9, but
     Debian 12's 0.5.2 fails in it (a NameError of its packaging), so both versions take this way.
     gmsh itself through meshes.boom_mesh.gmsh_session (which keeps Ctrl-C working under gmsh 4.13)."""
-    from meshes.boom_mesh import gmsh_session
 
     gmsh = import_gmsh()
 

@@ -54,7 +54,7 @@ for every later case and load step. T depends on the case through that same coup
 case's w / L), which differs much between the campaign's cases: the plain frozen iteration on another
 case's T diverges, but Anderson-accelerated (`anderson_step`, depth ANDERSON_DEPTH, on every iteration)
 it converges, in several times the iterations that the case's own T needs and in less time than that
-T's assembly and factorization (README, section Speed). A load step that does not reach
+T's assembly and factorization (docs/design.md). A load step that does not reach
 the tolerance in SHARED_MAX_ITERATIONS on the shared T starts again from its start on a T of its own,
 re-assembled into the same matrices and factorized again in the same KSP (Supported.update: MUMPS's
 analysis kept), which is then kept for the cases after it. Either way the fixed point is R(u) = 0 itself:
@@ -79,8 +79,8 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from meshes.boom_mesh import A1, level_cells
 from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError
-from meshes.boom_mesh import level_cells
 from reference import fenicsx, solid
 from reference.load_cases import check_cases
 from reference.supports import Supported
@@ -317,7 +317,6 @@ class NonlinearSolid:
         """theta of the arm: the A1 face's mean u_x over its mean -(y + H) (u = theta (-(y + H), x, 0))."""
         m = self.model
         y = ufl.SpatialCoordinate(m.mesh)[1]
-        from meshes.boom_mesh import A1
         num = m.scalar(self.u[0] * m.ds(A1))
         den = m.scalar(-(y + m.boom.hinge_offset) * m.ds(A1))
         return num / den

@@ -91,7 +91,7 @@ def _line_dofs(model, marker, V):
 
 # MUMPS's fill-reducing orderings (its ICNTL(7)); this build has no METIS or SCOTCH in MUMPS, so "auto"
 # takes PORD. On the boom's tangents the approximate minimum degree orderings need fewer flops than PORD
-# (README, section Speed), for the same factor up to round-off.
+# (docs/design.md), for the same factor up to round-off.
 ORDERINGS = {"auto": 7, "amd": 0, "amf": 2, "scotch": 3, "pord": 4, "metis": 5, "qamd": 6}
 
 

@@ -1,6 +1,4 @@
-"""The public API (ancf/api.py, reference/api.py) and the README's example that uses it."""
-import math
-import re
+"""The public API (ancf/api.py, reference/api.py); the README's example of it: tests/test_readme.py."""
 import subprocess
 import sys
 from pathlib import Path
@@ -87,16 +85,3 @@ def test_solid_luffing_starts_at_the_solids_static_deflection():
     assert t[0] == 0.0 and t[-1] == 2.0 and w.shape == (201,)
     assert w[0] == pytest.approx(reference.static_deflection(boom, 0.0, level="coarse"), rel=1e-6)
     assert np.ptp(w) > 1e-3
-
-
-@pytest.mark.solid
-def test_the_readmes_python_example_runs_as_printed():
-    """The README's "From Python" block, run as a script: its two lines of figures."""
-    block = re.search(r"## From Python.*?```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S).group(1)
-    out = subprocess.run([sys.executable, "-c", block], cwd=ROOT, capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    static, dynamic = out.stdout.splitlines()
-    gap = float(re.search(r"\(([-+0-9.]+) %\)", static).group(1))
-    assert abs(gap) < 1.0                                    # the assumed-shear element against the solid
-    assert float(re.search(r"gap ([0-9.]+) %", dynamic).group(1)) < 3.0
-    assert math.isfinite(gap)

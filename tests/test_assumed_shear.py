@@ -143,7 +143,7 @@ def test_every_static_solver_runs_on_it(method):
     other = {"split": lambda: statics.split_iteration(model, phi),
              "partitioned": lambda: statics.partitioned_newton(model, phi),
              "second_order": lambda: statics.second_order_newton(model, phi)}[method]().tip_deflection
-    # split: the paper's truncations (README: up to 1e-6); second order: the geometric stiffness's
+    # split: the paper's truncations (the split-iteration study: up to 1e-6); second order: the geometric stiffness's
     # change at 30 deg, 50 kg (about 1 %)
     assert abs(other - w) / abs(w) < {"split": 1e-6, "partitioned": 1e-10, "second_order": 0.03}[method]
     assert other != w or method == "partitioned"

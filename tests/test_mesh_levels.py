@@ -49,7 +49,7 @@ def test_the_shipped_example_campaign_loads_and_its_levels_follow_its_boom():
     c = load_campaign(ROOT / "verify" / "campaigns" / "example-12m-boom.toml")
     assert (c.boom.length, c.boom.height, c.boom.width) == (12.0, 0.3, 0.2)
     cells = [level_cells(lv, c.boom) for lv in c.solid_levels]
-    assert cells == [(72, 2, 2), (144, 4, 4), (216, 6, 6)]           # as the README says
+    assert cells == [(72, 2, 2), (144, 4, 4), (216, 6, 6)]           # as docs/usage.md says
     for level, (_, ny, _) in zip(c.solid_levels, cells):           # outside the zone at A1: the family's aspect
         (_, zone, _), (_, x2, n1), (_, length, n2) = boom_mesh.axial_cells(level, c.boom)
         assert abs((length - zone) / (n1 + n2) / (c.boom.height / ny) - boom_mesh.CELL_ASPECT) < 0.02

@@ -14,13 +14,14 @@ import math
 from pathlib import Path
 
 from ancf import dynamics
-
-from problem import luffing
 from ancf.assembly import assemble
-
+from problem import luffing
 from problem.files import write_json_atomic
 
 from .cache import ROOT
+from .campaign import DEFAULT_CAMPAIGN, load_campaign, run_campaign
+from .metrics import judged_element
+from .verdict import evaluate
 
 BASELINE = ROOT / "verify" / "baseline" / "paper-quick.json"
 # Tolerances: ANCF is deterministic numpy/scipy (differences are round-off, ~1e-12); the solid goes
@@ -41,7 +42,6 @@ def dynamic_samples(boom) -> dict:
 def snapshot(results: dict, verdict: dict, boom) -> dict:
     """The numbers held against the baseline: the judged ANCF w of every case (from the verdict's rows),
     that of every other element formulation, the solid's unit responses, an ANCF luffing history."""
-    from .metrics import judged_element
     judged = judged_element(results)
     return {
         "ancf": {f"N={r['n_nodes']} phi={r['angle_deg']:g} m={r['tip_mass']:g}": r["w_ancf"]
@@ -81,13 +81,11 @@ def differences(new: dict, old: dict) -> list[str]:
 def quick_results(progress=print, cache=None):
     """(campaign, results) of the quick campaign without its dynamic part; cache: a verify.cache.ResultCache
     (default the tree's reports/cache)."""
-    from .campaign import DEFAULT_CAMPAIGN, load_campaign, run_campaign
     c = load_campaign(DEFAULT_CAMPAIGN, quick=True).with_(dynamic=None)
     return c, run_campaign(c, progress=progress, cache=cache)
 
 
 def main(write: bool = False) -> int:
-    from .verdict import evaluate
     c, results = quick_results()
     snap = snapshot(results, evaluate(results), c.boom)
     if write:

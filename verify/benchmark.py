@@ -23,13 +23,21 @@ exudyn is not installed.
 from __future__ import annotations
 
 import math
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
-from ancf import statics
-from ancf import assembly
-from ancf.assembly import assemble
+from ancf import assembly, statics
+from ancf.assembly import ELEMENTS, assemble
 from ancf.element import scalar_mass, scalar_weight, stiffness_matrix
 from problem.boom import PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES
+
+from .cache import ROOT, write_json_atomic
+from .exudyn_models import require_exudyn
 
 METHODS = ("newton", "split-iteration", "partitioned-newton")
 
@@ -90,11 +98,6 @@ def in_turn(commands: dict, repeat: int = 5) -> tuple[dict, dict]:
     """Whole processes run in turn (A B A B ...), `repeat` rounds: per label the wall seconds of each run
     and, where its output says "rows, X s", its own in-process seconds. commands: label -> (file -> argv),
     the file a scratch path for the process's output."""
-    import re
-    import subprocess
-    import tempfile
-    from pathlib import Path
-    from .cache import ROOT
     wall = {label: [] for label in commands}
     inner = {label: [] for label in commands}
     with tempfile.TemporaryDirectory() as tmp:
@@ -113,7 +116,6 @@ def in_turn(commands: dict, repeat: int = 5) -> tuple[dict, dict]:
 def medians(wall: dict, inner: dict, base: str) -> dict:
     """Per label: the median wall seconds, the median of the run-by-run ratios to `base`'s run of the same
     round, and the median in-process seconds where there were any."""
-    import statistics
     return {label: {"median_seconds": statistics.median(w),
                     f"median_ratio_to_{base}": statistics.median(a / b for a, b in zip(w, wall[base])),
                     **({"median_in_process_seconds": statistics.median(inner[label])} if inner[label] else {})}
@@ -130,8 +132,6 @@ def _print_medians(job, figures, base, repeat, out):
 def element_cost(repeat=5, out=print) -> dict:
     """Whole-process wall seconds of each element formulation, run in turn, and the median ratio of each
     against the paper's element (module doc)."""
-    import sys
-    from ancf.assembly import ELEMENTS
     jobs = {"dynamics N = 28, 10 s": lambda e, f: [sys.executable, "-m", "ancf", "--nodes", "28",
                                                     "--element", e, "--output", f],
             "static table, 50 cases": lambda e, f: [sys.executable, "-m", "verify", "table", "--element", e,
@@ -148,8 +148,6 @@ def exudyn_cost(repeat=5, out=print) -> dict:
     """Our solver against Exudyn (verify.exudyn_models) as whole processes run in turn, ours first: the
     10 s luffing run at N = 28, dt = 1 ms, and the 50-case static table; medians and the median ratio
     Exudyn / ours. Exudyn must be importable (verify.exudyn_models.require_exudyn)."""
-    import sys
-    from .exudyn_models import require_exudyn
     require_exudyn()
     py = sys.executable
     jobs = {"dynamics N = 28, paper profile, 10 s at 1 ms": {
@@ -183,7 +181,6 @@ def main(repeat=5, json_file=None):
           + ", ".join(f"{m} {t:.4f} s" for m, t in table.items())
           + "\n  with the element matrices computed afresh: " + ", ".join(f"{m} {t:.4f} s" for m, t in cold.items()))
     if json_file:
-        from .cache import write_json_atomic
         write_json_atomic(json_file, {"table_seconds": table, "table_seconds_cold": cold, "per_node_count": rows,
                                       "repeat": repeat, "units": "seconds; phi = 30 deg, m = 0 for per_node_count"})
         print(f"written {json_file}")

@@ -24,10 +24,17 @@ import contextlib
 import fcntl
 import functools
 import hashlib
+import hmac
+import importlib.metadata
 import json
+import os
+import secrets
+import shlex
+import subprocess
 import threading
 from pathlib import Path
 
+from meshes.gmsh_import import import_gmsh
 from problem.files import REPORTS, write_json_atomic
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,7 +48,6 @@ LIBRARIES = (("numpy", "numpy"), ("scipy", "scipy"), ("fenics-dolfinx", "dolfinx
 @functools.lru_cache(maxsize=1)
 def library_versions() -> dict:
     """name -> version of LIBRARIES and gmsh, read without importing dolfinx ("not installed" if absent)."""
-    import importlib.metadata
     out = {}
     for dist, name in LIBRARIES:
         try:
@@ -49,7 +55,6 @@ def library_versions() -> dict:
         except importlib.metadata.PackageNotFoundError:
             out[name] = "not installed"
     try:                                          # Debian's gmsh has no package metadata
-        from meshes.gmsh_import import import_gmsh
         out["gmsh"] = import_gmsh().__version__
     except ImportError:
         out["gmsh"] = "not installed"
@@ -60,9 +65,6 @@ def library_versions() -> dict:
 def compiler_identity() -> str:
     """The C compiler that builds ancf's C (ancf/compiled.py: $CC or cc) and the first line of its
     --version, part of every key: another compiler may give other bits."""
-    import os
-    import shlex
-    import subprocess
     command = shlex.split(os.environ.get("CC") or "cc")
     try:
         run = subprocess.run([*command, "--version"], capture_output=True, text=True, timeout=30)
@@ -159,7 +161,6 @@ def case_key(kind: str, inputs: dict, code: str) -> str:
 def record_key_file() -> Path:
     """Where this machine's key for the records' digests lives: $BOOMCHECK_KEY_FILE, else
     ~/.config/boomcheck/record-key; outside every cache, so that whoever can write a cache cannot sign."""
-    import os
     given = os.environ.get("BOOMCHECK_KEY_FILE")
     return Path(given) if given else Path.home() / ".config" / "boomcheck" / "record-key"
 
@@ -169,8 +170,6 @@ def _record_key(path: Path) -> bytes:
     """The key in `path`, made (32 random bytes, readable by its owner only) the first time. Where it can
     be neither read nor made (a read-only home), a key of this process alone: its records are then
     trusted in this run only, and a rerun recomputes them."""
-    import os
-    import secrets
     try:
         key = path.read_bytes()
         if len(key) >= 32:
@@ -193,7 +192,6 @@ def _record_key(path: Path) -> bytes:
 def record_digest(record: dict) -> str:
     """The keyed hash (HMAC-SHA256, with this machine's key: record_key_file) that a stored record carries
     of everything else in it (ResultCache.put): an edit that recomputes a plain hash does not match it."""
-    import hmac
     body = {k: v for k, v in record.items() if k != "record_digest"}
     blob = json.dumps(body, sort_keys=True, default=float).encode()
     return hmac.new(_record_key(record_key_file()), blob, hashlib.sha256).hexdigest()

@@ -30,11 +30,12 @@ solved as ancf.dynamics does (BENCHMARK.md section 4) with Exudyn's own M and C_
 from its own initial accelerations. Exudyn is imported inside functions only.
 
 How close its w comes to ours (Exudyn's beams are geometrically nonlinear, ours linear unless second
-order) is in the README, section Speed; `dynamics --against OURS.csv` prints it per stage.
+order) is measured by `make benchmark-exudyn`; `dynamics --against OURS.csv` prints it per stage.
 """
 from __future__ import annotations
 
 import argparse
+import csv
 import math
 import sys
 import time
@@ -45,8 +46,10 @@ import numpy as np
 from ancf.assembly import node_positions
 from ancf.constraints import Constraints
 from problem import luffing
-from problem.boom import (PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES, Boom, ProblemError,
-                          frame)
+from problem.boom import PAPER, PAPER_ANGLES_DEG, PAPER_NODE_COUNTS, PAPER_TIP_MASSES, Boom, ProblemError, frame
+from problem.files import write_text_atomic
+
+from .dynamic_metrics import stage_metrics
 
 VERSION = "1.13.6"
 INSTALL = f"pip install exudyn=={VERSION} (or: make benchmark-exudyn)"
@@ -289,7 +292,6 @@ def simulate(boom: Boom = PAPER, n_nodes: int = 28, profile: luffing.Profile = l
 
 def read_w(path):
     """(t, w) from a CSV with columns t, phi, w (ancf.dynamics --output, or ours)."""
-    import csv
     with open(path) as f:
         rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
     return np.array([float(r["t"]) for r in rows]), np.array([float(r["w"]) for r in rows])
@@ -297,7 +299,6 @@ def read_w(path):
 
 def agreement(t, w, path, out=print) -> list[dict]:
     """Stage by stage (verify.dynamic_metrics), this w(t) against the w(t) of the CSV file."""
-    from .dynamic_metrics import stage_metrics
     t_ref, w_ref = read_w(path)
     rows = stage_metrics(t, w, t_ref, w_ref, reference_frequency=None)
     out(f"against {path} (swing {1e3 * rows[0]['swing_ref']:.2f} mm), per stage: max |dw| (mm, % of the swing), "
@@ -311,7 +312,6 @@ def agreement(t, w, path, out=print) -> list[dict]:
 
 
 def write_csv(path, t, phi, w, header: str) -> None:
-    from problem.files import write_text_atomic
     lines = [f"# {header}", "t,phi,w"] + [f"{a:.9g},{b:.12g},{c:.12e}" for a, b, c in zip(t, phi, w)]
     write_text_atomic(path, "\n".join(lines) + "\n")
 

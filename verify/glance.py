@@ -21,6 +21,7 @@ import math
 
 from . import metrics
 from .rule import pct
+from .studies import decomposition
 
 # What each criterion of verify/rule.checks measures (its stages: "<stage> stage, max error / swing").
 LABELS = {"frequency": "first in-plane frequency", "starting": "starting stage, max error / swing",
@@ -98,7 +99,6 @@ def _decomposition(results: dict) -> list[dict]:
     dyn = results.get("dynamic") or {}
     if not dyn.get("decomposition"):
         return []
-    from .studies import decomposition
     return decomposition.decomposition(dyn["decomposition"], dyn["runs"]["solid"])
 
 

@@ -12,6 +12,8 @@ import math
 import re
 from dataclasses import dataclass, field
 
+from problem.boom import PAPER, boom_record
+
 
 @dataclass
 class Figure:
@@ -102,7 +104,6 @@ def image_size(data: bytes) -> tuple[int, int]:
 def papers_figure(campaign: dict, label: str) -> str:
     """How a caption names the paper's figure `label` ("Fig. 4"): as the paper's own when the campaign's
     boom is the paper's (any tip mass), else as what that figure shows for the paper's boom."""
-    from problem.boom import PAPER, boom_record
     own = {k: v for k, v in campaign["boom"].items() if k != "tip_mass"}
     if own == {k: v for k, v in boom_record(PAPER).items() if k != "tip_mass"}:
         return f"the paper's {label}"

@@ -7,16 +7,20 @@ again (a stored verdict is never trusted).
 """
 from __future__ import annotations
 
+import errno
 import html
 import json
 import math
+import os
 from pathlib import Path
 
-from problem.files import REPORTS, atomic_directory, write_json_atomic, write_text_atomic
+from problem.files import REPORTS, atomic_directory, check_can_create, write_json_atomic, write_text_atomic
 
 from . import glance, stored
-from .page import STYLE, md_section_html, toc_html, with_anchors
-
+from .compare import differences
+from .page import STYLE, Section, md_section_html, toc_html, with_anchors
+from .studies import STUDIES, study_name
+from .verdict import PARTS, blocked, evaluate, headline
 
 # --- The report ----------------------------------------------------------------------------------
 
@@ -29,7 +33,6 @@ def load_results(path) -> tuple[dict, dict]:
     results by the one rule (verify.verdict.evaluate): a stored verdict is never trusted. ValueError
     saying what is wrong with the file; VerdictMismatch when the stored verdict is not the one its
     results give."""
-    from .verdict import evaluate
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"{path} does not exist: give the results.json of a campaign's report directory "
@@ -108,11 +111,9 @@ VERDICT_RTOL = 1e-9
 def _verdict_difference(kept: dict, verdict: dict) -> str | None:
     """What differs between a stored verdict and the one judged again, naming the part; None if they
     agree (every number within VERDICT_RTOL, everything else equal)."""
-    from .compare import differences
     same = lambda a, b: not differences({"v": a}, {"v": b}, rtol=VERDICT_RTOL)
     if same(kept, verdict):
         return None
-    from .verdict import PARTS
     for part in PARTS:
         a, b = kept.get(part), verdict.get(part)
         if same(a, b):
@@ -136,8 +137,6 @@ def check_report_folder(out: Path, cache: Path | None = None) -> Path:
     holds REPORT_MARKER), whose parent can be written; the report replaces it whole, so a folder of anyone
     else's is refused, naming files that would be lost, and so is a results cache inside it. OSError
     (naming the path) when the file system refuses, ValueError when the folder is someone else's."""
-    import errno
-    import os
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(errno.ENOTDIR, "is a file, not a folder for the report", str(out))
@@ -157,7 +156,6 @@ def check_report_folder(out: Path, cache: Path | None = None) -> Path:
     if not os.access(parent, os.W_OK | os.X_OK):
         raise PermissionError(errno.EACCES, "cannot be written, so the report folder cannot be made in it",
                               str(parent))
-    from problem.files import check_can_create
     check_can_create(out)                 # and something can really be made there (/proc, a read-only mount)
     return out
 
@@ -166,8 +164,6 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
     """Write index.html, summary.md, results.json (+ results.npz) and every study's section, figures and
     files; return the directory. verdict: verify.verdict.evaluate(results), computed once by the caller
     and stored here as it is."""
-    from .studies import STUDIES, study_name
-    from .verdict import blocked, headline
     c = results["campaign"]
     final = Path(out_dir or REPORTS / c["name"])
     title_line = headline(verdict)
@@ -210,7 +206,6 @@ def write_report(results: dict, verdict: dict, out_dir: Path | None = None) -> P
 def incomplete_section(results: dict, left_out: dict):
     """The units of work that could not be computed and the studies left out for them (verify/verdict.py
     blocked), first in the report; None when everything was computed."""
-    from .page import Section, md_section_html
     if not left_out:
         return None
     failed = results.get("incomplete") or []

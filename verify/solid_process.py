@@ -16,6 +16,8 @@ import contextlib
 import json
 import logging
 import os
+import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -23,7 +25,10 @@ import tempfile
 import threading
 from pathlib import Path
 
-from problem.boom import boom_record
+from meshes.boom_mesh import level_cells
+from problem.boom import ProblemError, boom_record
+from reference import jobs
+from reference.jobs import JOB_FOLDER_PREFIX, PARENT_ENV, running
 
 from .cache import ROOT
 
@@ -131,9 +136,6 @@ def remove_stale_job_folders(folder: Path | None = None) -> list[Path]:
     campaigns that are no longer running: one killed with -9 between its job's end and its own cleanup
     left its folder behind (a running job removes its own: reference/__main__.py watch_parent). The
     folders removed."""
-    import re
-    import shutil
-    from reference.jobs import JOB_FOLDER_PREFIX, running
     removed = []
     for path in Path(folder or tempfile.gettempdir()).glob(f"{JOB_FOLDER_PREFIX}*"):
         match = re.fullmatch(re.escape(JOB_FOLDER_PREFIX) + r"(\d+)-.*", path.name)
@@ -148,14 +150,11 @@ def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> d
     """The result of a job (reference/jobs.py) run as `python -m reference JOB.json`; SolidFailed naming
     `what` if it fails. The job's "output" is set here (a file beside the job, in a temporary folder).
     entry: the module run with `-m` (a stand-in in the tests)."""
-    from problem.boom import ProblemError
-    from reference import jobs
     if entry == ENTRY:
         try:
             jobs.check(job, "the job")           # a bad job is refused before any process starts
         except ProblemError as err:
             raise SolidFailed(f"{what} failed: {err}") from None
-    from reference.jobs import JOB_FOLDER_PREFIX, PARENT_ENV
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
                OMPI_MCA_rmaps_base_oversubscribe="1", **{PARENT_ENV: str(os.getpid())})
     # the child watches this process and ends with it, removing this folder (reference/__main__.py
@@ -198,7 +197,6 @@ def static_units(boom, level: str, support: str, ranks: int, wall_cells: int | N
     a box's cells through each wall, when not the level's own (the wall check); field_cases: the
     (angle_deg, tip_mass) whose ParaView fields the same job writes into `directory` from its unit
     solutions (reference/fields.py), their summary in the record's "fields"."""
-    from meshes.boom_mesh import level_cells
     job = {"kind": "static", "boom": boom_record(boom), "level": level, "support": support}
     job |= {"wall_cells": wall_cells} if wall_cells is not None else {}
     if field_cases:

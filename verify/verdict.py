@@ -38,7 +38,7 @@ def small_deformation_notes(results: dict) -> list[str]:
             for r in metrics.comparison(results) if r.get("small_deformation_warning")]
 
 
-# The outcomes and the command line's exit status of each (README, "Exit status").
+# The outcomes and the command line's exit status of each (docs/usage.md, "Exit status").
 PASS, FAIL, INCOMPLETE = "PASS", "FAIL", "INCOMPLETE"
 EXIT_STATUS = {PASS: 0, FAIL: 1, INCOMPLETE: 4}
 
