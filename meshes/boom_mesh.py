@@ -33,6 +33,7 @@ from pathlib import Path
 from meshes.gmsh_import import import_gmsh
 from problem.files import atomic_path, file_digest, write_text_atomic
 from problem.boom import PAPER, Boom, ProblemError
+from problem.checks import one_of
 
 GENERATOR_VERSION = 2       # of the rectangle's meshes; a box's parameters carry their own version
 BOX_GENERATOR_VERSION = 2   # 2: the graded zone at A1 (A1_ZONE)
@@ -75,8 +76,7 @@ A1, A2, TIP = 1, 2, 3
 def level_cells(level: str, boom: Boom | None = None) -> tuple[int, int, int]:
     """Cell counts (nx, ny, nz) of a named level for `boom` (the paper's boom by default): along the axis,
     across the height and across the width (a box: its walls' cells included, `section_cells`)."""
-    if level not in LEVELS:
-        raise ProblemError(f"unknown mesh level {level!r}; valid levels are {', '.join(LEVELS)}")
+    one_of(level, LEVELS, "mesh level")
     if boom is None:
         boom = PAPER
     k = LEVELS[level]

@@ -13,49 +13,18 @@ importing dolfinx; `run` runs a checked job and returns its result, plain JSON-r
 """
 from __future__ import annotations
 
-import difflib
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 from problem import luffing
+from problem.checks import (angles, flag, inside, mass, masses, names, nearest, one_of, optional, path, positive,
+                            short_list, whole)
 from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, ProblemError, boom_from_dict, boom_record, check_angle_deg
 from meshes.boom_mesh import LEVELS, WALL_CELLS, check_level_size, level_cells
 from reference import SUPPORTS
 
 COMMON = ("kind", "boom", "output")
-
-
-# --- The values' checks: each returns the value as the runner takes it, or raises ProblemError --------
-
-def _level(value):
-    if not isinstance(value, str):
-        raise ProblemError(f"must be the name of a mesh level ({', '.join(LEVELS)}), got {value!r}")
-    level_cells(value)
-    return value
-
-
-def _levels(value):
-    if not isinstance(value, list) or not value:
-        raise ProblemError(f"must be a list of mesh levels ({', '.join(LEVELS)}), got {value!r}")
-    return [_level(v) for v in value]
-
-
-def _optional_level(value):
-    return None if value is None else _level(value)
-
-
-def _support(value):
-    if value not in SUPPORTS:
-        raise ProblemError(f"unknown support {value!r}; valid supports are {', '.join(SUPPORTS)}")
-    return value
-
-
-def _number(value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ProblemError(f"must be a finite number, got {value!r}")
-    return float(value)
 
 
 # A job started by a campaign (verify/solid_process.py run_job): the campaign's pid in the environment and
@@ -97,82 +66,27 @@ MAX_LOAD_STEPS = 256
 MAX_FREQUENCIES = 50
 
 
-def _short_list(value, what: str) -> list:
-    """value, a non-empty list of at most MAX_CASES entries without repeats (ProblemError otherwise)."""
-    if not isinstance(value, list) or not value:
-        raise ProblemError(f"must be a list of {what}, got {value!r}"[:300])
-    if len(value) > MAX_CASES:
-        raise ProblemError(f"must list at most {MAX_CASES} {what}, got {len(value)}")
-    seen = [json.dumps(v, sort_keys=True) for v in value]
-    if len(set(seen)) < len(seen):
-        raise ProblemError(f"lists {what} with repeats ({next(v for v in seen if seen.count(v) > 1)}): give each once")
-    return value
+# The values' checks not in problem/checks.py: each returns the value as the runner takes it, or raises ProblemError.
+_level = lambda value: one_of(value, LEVELS, "mesh level")
+_levels = lambda value: list(names(value, LEVELS, "mesh level", unique=False))      # the order check says repeats
+_support = lambda value: one_of(value, SUPPORTS, "support")
+_profile = lambda value: one_of(value, luffing.PROFILES, "profile")
+_angles = lambda value: list(angles(value, MAX_CASES))
+_masses = lambda value: list(masses(value, MAX_CASES))
+_newton_tolerance = lambda value: inside(value, 0.0, 1e-3, "a Newton tolerance")
 
 
-def _angles(value):
-    return [check_angle_deg(v) for v in _short_list(value, "boom angles in degrees")]
-
-
-def _mass(value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-        raise ProblemError(f"a tip mass must be zero or positive kg, got {value!r}")
-    return float(value)
-
-
-def _masses(value):
-    return [_mass(v) for v in _short_list(value, "tip masses in kg")]
-
-
-def _optional_cases(value):
+def _field_cases(value) -> list:
+    """[angle_deg, tip_mass] pairs for ParaView (empty: none), without repeats."""
     if value == []:
         return []
     if not isinstance(value, list) or any(not isinstance(c, list) or len(c) != 2 for c in value):
         raise ProblemError(f"must be a list of [angle_deg, tip_mass] pairs (empty: none), got {value!r}"[:300])
-    return [(check_angle_deg(a), _mass(m)) for a, m in _short_list(value, "[angle_deg, tip_mass] pairs")]
+    return [(check_angle_deg(a), mass(m)) for a, m in short_list(value, "[angle_deg, tip_mass] pairs", MAX_CASES)]
 
 
-def _whole(least: int, most: int | None = None):
-    def check(value):
-        too_many = most is not None and isinstance(value, int) and value > most
-        if isinstance(value, bool) or not isinstance(value, int) or value < least or too_many:
-            span = f"from {least} to {most}" if most is not None else f"of at least {least}"
-            raise ProblemError(f"must be a whole number {span}, got {value!r}"[:300])
-        return value
-    return check
-
-
-def _positive(value):
-    if _number(value) <= 0.0:
-        raise ProblemError(f"must be a positive number, got {value!r}")
-    return float(value)
-
-
-def _newton_tolerance(value):
-    if not 0.0 < _number(value) < 1e-3:
-        raise ProblemError(f"must lie in (0, 1e-3), got {value!r}")
-    return float(value)
-
-
-def _flag(value):
-    if not isinstance(value, bool):
-        raise ProblemError(f"must be true or false, got {value!r}")
-    return value
-
-
-def _path(value):
-    if not isinstance(value, str) or not value.strip():
-        raise ProblemError(f"must be a file or folder name, got {value!r}")
-    return Path(value)
-
-
-def _optional_path(value):
-    return None if value is None else _path(value)
-
-
-def _profile(value):
-    if not isinstance(value, str) or value not in luffing.PROFILES:
-        raise ProblemError(f"unknown profile {value!r}; valid profiles are {', '.join(luffing.PROFILES)}")
-    return value
+def _whole(least: int, most: int):
+    return lambda value: whole(value, least, most)
 
 
 @dataclass(frozen=True)
@@ -191,30 +105,30 @@ KINDS = {
                    {"level": ("paper", _level), "support": ("rigid-arm", _support),
                     "angles_deg": (PAPER_ANGLES, _angles), "tip_masses": (PAPER_MASSES, _masses),
                     "wall_cells": (WALL_CELLS, _whole(1, MAX_WALL_CELLS)),       # a box's cells through each wall
-                    "field_cases": ([], _optional_cases), "directory": (None, _optional_path)}),
+                    "field_cases": ([], _field_cases), "directory": (None, optional(path))}),
     "convergence": Kind("the static cases on several levels, their Richardson value and each level's error "
                         "(reference/convergence.py), and the stiff-arm nonlinear solid on one level beside its "
                         "linear one; results kept in reports/cache/solid (reference/cache.py)",
                         {"levels": (list(LEVELS), _levels), "level": ("paper", _level),
-                         "support": ("rigid-arm", _support), "nonlinear_level": ("coarse", _optional_level),
+                         "support": ("rigid-arm", _support), "nonlinear_level": ("coarse", optional(_level)),
                          "angles_deg": (PAPER_ANGLES, _angles), "tip_masses": (PAPER_MASSES, _masses),
-                         "cache": (True, _flag)}),
+                         "cache": (True, flag)}),
     "modal": Kind("the modes and modal data of one level for each tip mass (reference/modal.py)",
                   {"level": ("coarse", _level), "support": ("rigid-arm", _support),
                    "tip_masses": ([0.0], _masses), "modes": (20, _whole(1, MAX_MODES))}),
     "nonlinear": Kind("the geometrically nonlinear solid of one level, every case (reference/nonlinear.py)",
                       {"level": ("coarse", _level), "angles_deg": (PAPER_ANGLES, _angles),
                        "tip_masses": (PAPER_MASSES, _masses), "load_steps": (1, _whole(1, MAX_LOAD_STEPS)),
-                       "tol": (1e-10, _newton_tolerance),        # reference/nonlinear.py TOLERANCE
-                       "check": (False, _flag)}),
+                       "tol": (1e-10, _newton_tolerance),     # reference/nonlinear.py TOLERANCE
+                       "check": (False, flag)}),
     "picture": Kind("the displacement field of one static case on the whole section (rigid-arm supports) for the "
                     "campaign's 3D picture (verify/studies/picture.py), written into directory as picture.npz",
-                    {"level": ("coarse", _level), "angle_deg": (30.0, check_angle_deg), "tip_mass": (0.0, _mass),
-                     "directory": (".", _path)}),
+                    {"level": ("coarse", _level), "angle_deg": (30.0, check_angle_deg), "tip_mass": (0.0, mass),
+                     "directory": (".", path)}),
     "dynamics": Kind("the luffing motion of the solid by Newmark, w(t) (reference/solid_dynamics.py)",
                      {"level": ("coarse", _level), "support": ("rigid-arm", _support),
-                      "profile": ("paper", _profile), "dt": (1e-3, _positive), "t_end": (10.0, _positive),
-                      "frequencies": (0, _whole(0, MAX_FREQUENCIES)), "csv": (None, _optional_path)}),
+                      "profile": ("paper", _profile), "dt": (1e-3, positive), "t_end": (10.0, positive),
+                      "frequencies": (0, _whole(0, MAX_FREQUENCIES)), "csv": (None, optional(path))}),
 }
 
 
@@ -230,9 +144,10 @@ def check(job, source: str = "job") -> dict:
     kinds = ", ".join(KINDS)
     if "kind" not in job:
         raise ProblemError(f"{source}: the job has no \"kind\"; valid kinds are {kinds}")
-    kind = job["kind"]
-    if not isinstance(kind, str) or kind not in KINDS:
-        raise ProblemError(f"{source}: unknown kind {kind!r}{_near(kind, KINDS)}; valid kinds are {kinds}")
+    try:
+        kind = one_of(job["kind"], KINDS, "kind")
+    except ProblemError as err:
+        raise ProblemError(f"{source}: {err}") from None
     valid = valid_keys(kind)
     for key in job:
         if key not in valid:
@@ -248,7 +163,7 @@ def check(job, source: str = "job") -> dict:
         except ProblemError as err:
             raise ProblemError(f"{source}: {key}: {err}") from None
     try:
-        out["output"] = _optional_path(job.get("output"))
+        out["output"] = optional(path)(job.get("output"))
     except ProblemError as err:
         raise ProblemError(f"{source}: output: {err}") from None
     if kind == "static" and out["field_cases"] and out["directory"] is None:
@@ -273,8 +188,8 @@ def check(job, source: str = "job") -> dict:
 
 
 def _near(name, valid) -> str:
-    near = difflib.get_close_matches(name, list(valid), n=1, cutoff=0.6) if isinstance(name, str) else []
-    return f" (did you mean {near[0]!r}?)" if near else ""
+    near = nearest(name, valid)
+    return f" (did you mean {near!r}?)" if near else ""
 
 
 # --- The runners: a checked job -> its result (plain data) --------------------------------------------

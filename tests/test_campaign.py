@@ -146,9 +146,9 @@ def test_dynamic_part_of_a_campaign_and_its_report(tmp_path):
 
 @pytest.mark.parametrize("line,message", [
     ('profiles = ["sudden"]', "unknown profile"),
-    ("dt = -1", "dt must be a positive number"),
-    ("node_counts = [4.5, 10]", "dynamic.node_counts must be a list of ints"),   # not truncated to 4
-    ('levels = ["huge"]', "must be a list of mesh levels"),
+    ("dt = -1", "dynamic.dt: must be a positive number"),
+    ("node_counts = [4.5, 10]", "dynamic.node_counts: must be a list of ints"),   # not truncated to 4
+    ('levels = ["huge"]', "dynamic.levels: unknown mesh level 'huge'"),
     ('solid_levels = ["coarse"]', "dynamic.solid_levels is not a setting"),
 ])
 def test_bad_dynamic_tables_are_explained(tmp_path, line, message):
@@ -284,5 +284,5 @@ def test_a_quick_run_may_leave_the_picture_out(tmp_path):
     text = ANCF_ONLY.replace("solid_levels = []", 'solid_levels = ["coarse"]') + "[quick]\npicture = false\n"
     assert _campaign(tmp_path, text, quick=True).picture is False
     assert _campaign(tmp_path, text).picture is True
-    with pytest.raises(CampaignError, match=r"\[quick\] picture must be true or false"):
+    with pytest.raises(CampaignError, match=r"\[quick\] picture: must be true or false"):
         _campaign(tmp_path, text.replace("picture = false", "picture = 3"), quick=True)

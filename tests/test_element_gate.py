@@ -81,12 +81,12 @@ def test_elements_and_row_are_read(tmp_path):
 
 
 @pytest.mark.parametrize("text,message", [
-    (ANCF_ONLY.replace("[static]", '[static]\nelements = ["paper", "bogus"]'), "element formulations without"),
-    (ANCF_ONLY.replace("[static]", '[static]\nelements = ["paper", "paper"]'), "without repeats"),
+    (ANCF_ONLY.replace("[static]", '[static]\nelements = ["paper", "bogus"]'), "unknown element formulation 'bogus'"),
+    (ANCF_ONLY.replace("[static]", '[static]\nelements = ["paper", "paper"]'), "element formulations with repeats"),
     (ANCF_ONLY.replace("[static]", '[static]\nelements = []'), "non-empty list"),
     (ANCF_ONLY + ROW, "not among the other elements"),
     (TWO + ROW.replace("static_nodes = 4", "static_nodes = 28"), "static_nodes = 28 is not among"),
-    (TWO + ROW.replace("stages = 0.03", "stages = 3"), "stages must be a fraction"),
+    (TWO + ROW.replace("stages = 0.03", "stages = 3"), "stages: must be a fraction"),
     (TWO + ROW.replace("stages = 0.03", "stage = 0.03"), "takes exactly"),
     (TWO + ROW + "\n[dynamic]\nnode_counts = [4, 28]\n", "dynamic_nodes = 10 and element"),
     (TWO + "\n[dynamic]\nelements = [\"assumed-shear\"]\n", "must begin with the judged element"),

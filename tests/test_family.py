@@ -41,7 +41,7 @@ def test_the_family_spans_the_booms_users_bring(family):
     ('[[member]]\nname = "x"\nboom = { length = 3.0, height = 0.02, width = 0.02, pin_distance = 1.0, '
      'hinge_offset = 0.1 }\nstatic = { tip_masses = [0.0, 1e4] }\n', "far beyond the range of the models"),
     ('[[member]]\nname = "../x"\n', "name"),
-    ('[family]\nci = ["nobody"]\n[[member]]\nname = "x"\n', "ci must list"),
+    ('[family]\nci = ["nobody"]\n[[member]]\nname = "x"\n', r"\[family\] ci: unknown member 'nobody'"),
 ])
 def test_a_bad_member_is_refused_before_any_work(tmp_path, change, message):
     f = tmp_path / "family.toml"

@@ -70,7 +70,7 @@ def test_the_box_example_campaign_loads_and_its_wall_check_needs_a_box(tmp_path)
     assert [level_cells(lv, c.boom) for lv in c.solid_levels] == [(55, 6, 6), (110, 8, 8), (165, 10, 10)]
     text = path.read_text()
     for change, message in ((('section = "box"', 'section = "rectangle"'), "applies to section"),
-                            (("check_walls = true", "check_walls = 1"), "check_walls must be true or false"),
+                            (("check_walls = true", "check_walls = 1"), "check_walls: must be true or false"),
                             (("web_thickness = 0.006", "web_thickness = 0.16"), "walls meet")):
         bad = tmp_path / "bad.toml"
         bad.write_text(text.replace(*change, 1))

@@ -178,9 +178,9 @@ def test_modal_job_refuses_bad_input(tmp_path):
     ({"solid_levels": ["coarse"]}, "dynamic.solid_levels is not a setting"),
     ({"levels": ["paper", "paper"]}, "coarse to fine without repeats"),
     ({"levels": ["fine", "paper"]}, "coarse to fine without repeats"),
-    ({"levels": ["paper"], "modes": 1}, "dynamic.modes must be \"auto\""),
-    ({"levels": ["paper"], "modes": "many"}, "dynamic.modes must be \"auto\""),
-    ({"levels": ["nowhere"]}, "must be a list of mesh levels"),
+    ({"levels": ["paper"], "modes": 1}, r'dynamic.modes \("auto".*must be a whole number from 2'),
+    ({"levels": ["paper"], "modes": "many"}, r'dynamic.modes \("auto".*must be a whole number from 2'),
+    ({"levels": ["nowhere"]}, "unknown mesh level 'nowhere'"),
     ({"levels": "paper"}, "must be a list of mesh levels"),
 ])
 def test_bad_dynamic_reference_settings_are_explained(table, message):

@@ -101,5 +101,5 @@ def test_every_kind_checks_its_defaults():
     for kind in jobs.KINDS:
         job = jobs.check({"kind": kind})
         assert set(job) == set(jobs.valid_keys(kind)) and job["boom"] == Boom()
-    with pytest.raises(ProblemError, match="job: tol: must lie in"):
+    with pytest.raises(ProblemError, match=r"job: tol: must be a Newton tolerance in \(0, 0.001\)"):
         jobs.check({"kind": "nonlinear", "tol": 0.5})

@@ -216,7 +216,7 @@ def test_campaign_settings_of_the_second_order_part(tmp_path):
     with pytest.raises(CampaignError, match="nonlinear_levels"):
         load_campaign(f)
     f.write_text(base.replace("[static]\n", "[static]\nsecond_order = 1\n"))
-    with pytest.raises(CampaignError, match="second_order must be true or false"):
+    with pytest.raises(CampaignError, match="second_order: must be true or false"):
         load_campaign(f)
     f.write_text(base.replace("[static]\n", "[static]\nsecond_order = true\n"))
     results = run_campaign(load_campaign(f), cache=ResultCache(tmp_path / "cache"), progress=lambda s: None)

@@ -1,13 +1,13 @@
 """Reading campaign files: the error they raise, the tables and keys a campaign file may hold (one
-schema, checked before any value is read), and the checks their values share."""
+schema, checked before any value is read), and `value`: a check of problem/checks.py on a key of a table, its
+refusal naming the file and the key."""
 from __future__ import annotations
 
-import difflib
-import math
 import re
 from pathlib import Path
 
 from problem.boom import ProblemError, read_toml
+from problem.checks import names, nearest
 
 
 class CampaignError(ValueError):
@@ -19,17 +19,17 @@ def merge_keys(*tables: dict) -> dict:
     its reader): the union of the keys of each table."""
     out: dict = {}
     for keys in tables:
-        for table, names in keys.items():
-            if names is None or out.get(table, ()) is None:
+        for table, known in keys.items():
+            if known is None or out.get(table, ()) is None:
                 out[table] = None
             else:
-                out[table] = tuple(dict.fromkeys(out.get(table, ()) + tuple(names)))
+                out[table] = tuple(dict.fromkeys(out.get(table, ()) + tuple(known)))
     return out
 
 
 def _nearest(word: str, known) -> str:
-    close = difflib.get_close_matches(word, list(known), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]}?)" if close else ""
+    close = nearest(word, known)
+    return f" (did you mean {close}?)" if close else ""
 
 
 def check_schema(data: dict, source: str, tables: dict) -> None:
@@ -80,51 +80,23 @@ def text(value, source: str, what: str) -> str:
     return value
 
 
-def fraction(table: dict, key: str, source: str, default: float, what: str) -> float:
-    """A number in (0, 1) (tolerances, error targets)."""
-    value = table.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and 0 < value < 1):
-        raise CampaignError(f"{source}: {what}.{key} must be a fraction in (0, 1), got {value!r}")
-    return float(value)
-
-
-def numbers(table: dict, key: str, source: str, kind=float, default=None, name: str | None = None) -> tuple:
-    """A non-empty list of finite numbers of one kind without repeats (an int list takes no 4.5 and no
-    true; a float list no "abc"), as a tuple."""
-    value = table.get(key, default)
-    name = name or key
-    if not isinstance(value, list) or not value:
-        raise CampaignError(f"{source}: {name} must be a non-empty list of numbers, got {value!r}")
-    if (any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value)
-            or (kind is int and not all(isinstance(v, int) for v in value))):
-        raise CampaignError(f"{source}: {name} must be a list of {kind.__name__}s, got {value!r}")
-    if not all(math.isfinite(v) for v in value):
-        raise CampaignError(f"{source}: {name} must be finite numbers, got {value!r}")
-    if len(set(value)) < len(value):
-        raise CampaignError(f"{source}: {name} lists a value twice, got {value!r}: each case is run once")
-    return tuple(kind(v) for v in value)
+def value(table: dict, key: str, source: str, check, default=None, name: str | None = None):
+    """check(table.get(key, default)): a validator of problem/checks.py (or any check raising ProblemError), its
+    refusal a CampaignError naming the file and the key (name, "[table] key", default key)."""
+    try:
+        return check(table.get(key, default))
+    except ProblemError as err:
+        raise CampaignError(f"{source}: {name or key}: {err}") from None
 
 
 def element_names(table: dict, key: str, source: str, default=None, name: str | None = None) -> tuple:
     """A non-empty list of element formulations (ancf.assembly.ELEMENTS) without repeats, as a tuple."""
     from ancf.assembly import DEFAULT_ELEMENT, ELEMENTS
-    value = table.get(key, default if default is not None else [DEFAULT_ELEMENT])
-    name = name or key
-    if (not isinstance(value, list) or not value or any(not isinstance(v, str) or v not in ELEMENTS for v in value)
-            or len(set(value)) < len(value)):
-        raise CampaignError(f"{source}: {name} must be a non-empty list of element formulations without repeats, "
-                            f"of {', '.join(ELEMENTS)}; got {value!r}")
-    return tuple(value)
+    return value(table, key, source, lambda v: names(v, ELEMENTS, "element formulation"),
+                 default if default is not None else [DEFAULT_ELEMENT], name)
 
 
-def levels(table: dict, key: str, source: str) -> tuple:
-    """A list of mesh level names (meshes/boom_mesh.py LEVELS) without repeats, checked."""
+def levels(table: dict, key: str, source: str, name: str) -> tuple:
+    """A list of mesh level names (meshes/boom_mesh.py LEVELS) without repeats, empty by default."""
     from meshes.boom_mesh import LEVELS
-    value = table.get(key, [])
-    if not isinstance(value, list) or any(not isinstance(v, str) for v in value) or len(set(value)) < len(value):
-        raise CampaignError(f"{source}: [reference] {key} must be a list of mesh level names without repeats, "
-                            f"got {value!r}")
-    for level in value:
-        if level not in LEVELS:
-            raise CampaignError(f"{source}: unknown mesh level {level!r}; levels are {', '.join(LEVELS)}")
-    return tuple(value)
+    return value(table, key, source, lambda v: names(v, LEVELS, "mesh level", empty=True), [], name)

@@ -18,9 +18,10 @@ import time
 from pathlib import Path
 
 from problem.boom import ProblemError, read_toml
+from problem.checks import names
 from problem.files import write_json_atomic, write_text_atomic
 
-from .config import CampaignError, slug, text
+from .config import CampaignError, slug, text, value
 from .page import STYLE
 
 FAMILY = Path(__file__).resolve().parent / "campaigns" / "family.toml"
@@ -65,19 +66,17 @@ def load_family(path=FAMILY) -> dict:
             raise CampaignError(f"{where}: the name {name!r} is given twice")
         where = f"{src}: member {name!r}"
         tables = {"campaign": {"name": name, "title": text(member.get("title", name), where, "title")}}
-        for table, value in template.items():
-            tables[table] = dict(value)
-        for table, value in member.items():
+        for table, keys in template.items():
+            tables[table] = dict(keys)
+        for table, keys in member.items():
             if table in MEMBER_KEYS:
                 continue
-            if not isinstance(value, dict):
-                raise CampaignError(f"{where}: {table} must be a table of the campaign's [{table}] keys, got {value!r}")
-            tables[table] = tables.get(table, {}) | value
+            if not isinstance(keys, dict):
+                raise CampaignError(f"{where}: {table} must be a table of the campaign's [{table}] keys, got {keys!r}")
+            tables[table] = tables.get(table, {}) | keys
         campaign_from_data(tables, where)             # every member checked before any work
         out[name] = tables
-    ci = head.get("ci", [])
-    if not isinstance(ci, list) or any(n not in out for n in ci):
-        raise CampaignError(f"{src}: [family] ci must list members' names, got {ci!r}")
+    ci = value(head, "ci", src, lambda v: names(v, out, "member", empty=True, unique=False), [], "[family] ci")
     return {"name": slug(head.get("name", "family"), src), "title": text(head.get("title", "A family of booms"),
                                                                           src, "[family] title"),
             "ci": list(ci), "members": out, "source": src}

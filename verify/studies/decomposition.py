@@ -43,9 +43,10 @@ from __future__ import annotations
 import numpy as np
 
 from problem.boom import check_nodes
+from problem.checks import node_counts
 
 from .. import ancf_cases, dynamic_metrics, post_braking
-from ..config import CampaignError
+from ..config import CampaignError, value
 from ..page import fmt, percent
 
 DEFAULT_NODES = (22, 28, 100, 200)
@@ -58,20 +59,13 @@ PAPER_CLAIM = "are almost completely aligned"   # the paper on its 22- and 28-no
 def load_settings(table: dict, source: str) -> tuple[tuple, int]:
     """decomposition_nodes and decomposition_limit of a [dynamic] table, checked. Without the key
     the study is off (opt-in: a campaign file names its N, as verify/campaigns/paper.toml does)."""
-    nodes, limit = table.get("decomposition_nodes", []), table.get("decomposition_limit", DEFAULT_LIMIT)
-    if not isinstance(nodes, list) or not all(isinstance(n, int) and not isinstance(n, bool) for n in nodes):
-        raise CampaignError(f"{source}: dynamic.decomposition_nodes must be a list of ints, got {nodes!r}")
-    if isinstance(limit, bool) or not isinstance(limit, int):
-        raise CampaignError(f"{source}: dynamic.decomposition_limit must be an int, got {limit!r}")
-    for n in nodes + [limit]:
-        try:
-            check_nodes(n)
-        except ValueError as err:
-            raise CampaignError(f"{source}: dynamic.decomposition_*: {err}") from None
+    nodes = value(table, "decomposition_nodes", source, lambda v: node_counts(v, empty=True, unique=False), [],
+                  "dynamic.decomposition_nodes")
+    limit = value(table, "decomposition_limit", source, check_nodes, DEFAULT_LIMIT, "dynamic.decomposition_limit")
     if nodes and limit <= max(nodes):
         raise CampaignError(f"{source}: dynamic.decomposition_limit = {limit} must exceed every "
-                            f"decomposition_nodes entry, got {nodes}")
-    return tuple(nodes), limit
+                            f"decomposition_nodes entry, got {list(nodes)}")
+    return nodes, limit
 
 
 def planned_runs(nodes, limit, dt, temporal_nodes=TEMPORAL_NODES, fine_factor=FINE_FACTOR):

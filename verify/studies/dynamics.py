@@ -34,12 +34,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from problem import luffing
-from problem.boom import Boom, boom_record, check_nodes
+from problem.boom import Boom, boom_record
+from problem.checks import fraction, masses as masses_of, names, node_counts, numbers, positive, whole
 
 from .. import ancf_cases, dynamic_metrics, metrics, solid_process
 from ..page import Figure, Section, figures_html, md_section_html, papers_figure
 from ..rule import checks
-from ..config import CampaignError, element_names, numbers
+from ..config import CampaignError, element_names, value
 from ..cache import code_digest
 
 
@@ -109,10 +110,7 @@ def _dynamic_tolerances(acc: dict, src: str) -> dict:
         raise CampaignError(f"{src}: [acceptance] dynamic takes {', '.join(DYNAMIC_TOLERANCES)} (fractions), "
                             f"got {table!r}")
     out = DYNAMIC_TOLERANCES | table
-    for key, value in out.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < 1:
-            raise CampaignError(f"{src}: [acceptance] dynamic.{key} must be a fraction in (0, 1), got {value!r}")
-    return {k: float(v) for k, v in out.items()}
+    return {key: value(out, key, src, fraction, name=f"[acceptance] dynamic.{key}") for key in out}
 
 
 
@@ -137,63 +135,38 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
             raise CampaignError(f"{source}: dynamic.{old} is not a setting: the dynamic reference is modal, set "
                                 "levels (coarse to fine, the finest judged) and modes in [dynamic] "
                                 "(see verify/campaigns/paper.toml)")
-    listed = lambda key, kind, default: numbers(table, key, source, kind, default, name=f"dynamic.{key}")
-    nodes = listed("node_counts", int, [4, 10, 16, 22, 28])
-    for n in nodes:
-        try:
-            check_nodes(n)
-        except ValueError as err:
-            raise CampaignError(f"{source}: dynamic.node_counts: {err}") from None
-    profiles = table.get("profiles", ["paper"])
-    if (not isinstance(profiles, list) or not profiles or not all(isinstance(p, str) for p in profiles)
-            or len(set(profiles)) < len(profiles)):
-        raise CampaignError(f"{source}: dynamic.profiles must be a non-empty list of profile names without "
-                            f"repeats ({', '.join(luffing.PROFILES)}), got {profiles!r}")
-    profiles = tuple(profiles)
-    for p in profiles:
-        if p not in luffing.PROFILES:
-            raise CampaignError(f"{source}: dynamic.profiles: unknown profile {p!r}; "
-                                f"known: {', '.join(luffing.PROFILES)}")
-    dt, t_end, rtol = table.get("dt", 1e-3), table.get("t_end", 10.0), table.get("check_rtol", 1e-9)
-    for key, value in (("dt", dt), ("t_end", t_end), ("check_rtol", rtol)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or not math.isfinite(value):
-            raise CampaignError(f"{source}: dynamic.{key} must be a positive number, got {value!r}")
+    setting = lambda key, check, default: value(table, key, source, check, default, f"dynamic.{key}")
+    nodes = setting("node_counts", node_counts, [4, 10, 16, 22, 28])
+    profiles = setting("profiles", lambda v: names(v, luffing.PROFILES, "profile"), ["paper"])
+    dt, t_end = setting("dt", positive, 1e-3), setting("t_end", positive, 10.0)
+    rtol = setting("check_rtol", positive, 1e-9)
     try:
         luffing.check_run(dt, t_end)                       # the limits of a run (problem/luffing.py)
     except ValueError as err:
         raise CampaignError(f"{source}: dynamic.{err}") from None
-    levels = table.get("levels", [])
-    if not isinstance(levels, list) or any(lv not in LEVELS for lv in levels):
-        raise CampaignError(f"{source}: dynamic.levels must be a list of mesh levels ({', '.join(LEVELS)}), "
-                            f"got {levels!r}")
+    levels = setting("levels", lambda v: names(v, LEVELS, "mesh level", empty=True, unique=False), [])
     from meshes.boom_mesh import level_cells
     cells = [level_cells(lv)[0] for lv in levels]
     if cells != sorted(set(cells)):
-        raise CampaignError(f"{source}: dynamic.levels must go from coarse to fine without repeats, got {levels!r}")
-    modes = table.get("modes", "auto")
-    if modes != "auto" and (isinstance(modes, bool) or not isinstance(modes, int) or not MIN_K <= modes <= MAX_K):
-        raise CampaignError(f"{source}: dynamic.modes must be \"auto\" (from the boom, the default) or a whole "
-                            f"number K from {MIN_K} to {MAX_K} (the reference uses 4 K modes), got {modes!r}")
-    compared = table.get("compared_nodes", [n for n in nodes if n >= 22])
-    if compared != []:
-        compared = listed("compared_nodes", int, compared)
+        raise CampaignError(f"{source}: dynamic.levels must go from coarse to fine without repeats, got {list(levels)}")
+    modes = value(table, "modes", source, lambda v: v if v == "auto" else whole(v, MIN_K, MAX_K), "auto",
+                  'dynamic.modes ("auto": from the boom, the default; or K, the reference using 4 K modes)')
+    compared = setting("compared_nodes", lambda v: numbers(v, int, "node counts", empty=True),
+                       [n for n in nodes if n >= 22])
     if any(n not in nodes for n in compared):
         raise CampaignError(f"{source}: dynamic.compared_nodes {list(compared)} must be among dynamic.node_counts "
                             f"{list(nodes)}")
-    compared = tuple(compared)
-    masses = listed("tip_masses", float, [0.0, 50.0])
-    if any(m < 0 for m in masses):
-        raise CampaignError(f"{source}: dynamic.tip_masses must be zero or positive (kg), got {list(masses)}")
+    masses = setting("tip_masses", masses_of, [0.0, 50.0])
     from .decomposition import load_settings
     decomposition_nodes, decomposition_limit = load_settings(table, source)
     run_elements = element_names(table, "elements", source, default=list(elements), name="dynamic.elements")
     if run_elements[0] != elements[0]:
         raise CampaignError(f"{source}: dynamic.elements must begin with the judged element {elements[0]!r} "
                             f"([static] elements' first), got {list(run_elements)}")
-    return DynamicCampaign(node_counts=nodes, tip_masses=masses, profiles=profiles, dt=float(dt),
-                           t_end=float(t_end), compared_nodes=compared, levels=tuple(levels),
+    return DynamicCampaign(node_counts=nodes, tip_masses=masses, profiles=profiles, dt=dt,
+                           t_end=t_end, compared_nodes=compared, levels=levels,
                            modes=modes, truncation_target=TRUNCATION_SHARE * reference_error_target,
-                           check_rtol=float(rtol), ranks=ranks,
+                           check_rtol=rtol, ranks=ranks,
                            decomposition_nodes=decomposition_nodes, decomposition_limit=decomposition_limit,
                            elements=run_elements)
 

@@ -15,9 +15,11 @@ import math
 
 import numpy as np
 
+from problem.checks import fraction
+
 from . import dynamics as dynamic_part
 from .. import metrics
-from ..config import CampaignError
+from ..config import CampaignError, value
 from ..page import FULL_WIDTH, MIN_FONT_PT, Section, md_section_html, percent, png, pyplot
 from ..rule import bounded, checks
 
@@ -57,11 +59,9 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
                                 or row["element"] not in dynamic.elements):
         raise CampaignError(f"{where}: dynamic_nodes = {nodes!r} and element {row['element']!r} must be among "
                             f"[dynamic] node_counts {dynamic.node_counts} and elements {dynamic.elements}")
-    stages = row["stages"]
-    if isinstance(stages, bool) or not isinstance(stages, (int, float)) or not 0 < stages < 1:
-        raise CampaignError(f"{where}: stages must be a fraction in (0, 1), got {stages!r}")
+    stages = value(row, "stages", where, fraction)
     return {"element_row": {"element": row["element"], "static_nodes": int(row["static_nodes"]),
-                            "dynamic_nodes": int(row["dynamic_nodes"]), "stages": float(stages)}}
+                            "dynamic_nodes": int(row["dynamic_nodes"]), "stages": stages}}
 
 
 def run(c, runner) -> dict:

@@ -30,13 +30,14 @@ import numpy as np
 from problem import luffing
 from ancf.assembly import assemble, centre_line
 from problem.boom import Boom, boom_from_dict, frame
+from problem.checks import flag
 from ancf.statics import static_newton
 
 from problem.files import atomic_directory, file_digest
 
 from .. import solid_process, xdmf
 from ..cache import case_key, code_digest
-from ..config import CampaignError
+from ..config import value
 from ..page import Section, md_section_html
 
 # behind the finest level's static unit when it writes the fields (verify.cache.code_digest)
@@ -73,11 +74,7 @@ KEYS = {"campaign": ("paraview",), "quick": ("paraview",)}
 def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     """[campaign] paraview (default on) or, in a quick run, [quick] paraview (default off)."""
     table, default = ("quick", False) if quick else ("campaign", True)
-    paraview = data.get(table, {}).get("paraview", default)
-    if not isinstance(paraview, bool):
-        raise CampaignError(f"{src}: [{'quick' if quick else 'campaign'}] paraview must be true or false, "
-                            f"got {paraview!r}")
-    return {"paraview": paraview}
+    return {"paraview": value(data.get(table, {}), "paraview", src, flag, default, f"[{table}] paraview")}
 
 
 def run(c, runner) -> dict:

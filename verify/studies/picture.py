@@ -18,10 +18,11 @@ import numpy as np
 
 from ancf.assembly import assemble, centre_line
 from problem.boom import Boom, boom_record, frame
+from problem.checks import flag
 from ancf.statics import static_newton
 
 from ..cache import code_digest
-from ..config import CampaignError
+from ..config import value
 from .. import solid_process
 from ..solid_process import UnitFailed, picture_unit
 from ..page import Figure, Section, figures_html
@@ -43,10 +44,7 @@ KEYS = {"quick": ("picture",)}    # [quick] picture = false: a quick run without
 
 
 def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
-    wanted = data.get("quick", {}).get("picture", True) if quick else True
-    if not isinstance(wanted, bool):
-        raise CampaignError(f"{src}: [quick] picture must be true or false, got {wanted!r}")
-    return {"picture": wanted}
+    return {"picture": value(data.get("quick", {}), "picture", src, flag, True, "[quick] picture") if quick else True}
 
 
 def run(c, runner) -> dict:

@@ -22,11 +22,12 @@ from __future__ import annotations
 import math
 
 from problem.boom import boom_record
+from problem.checks import flag, fraction
 from reference.convergence import estimate
 
 from .. import metrics, solid_process
 from ..cache import code_digest
-from ..config import CampaignError, fraction, levels
+from ..config import CampaignError, levels, value
 from ..page import HALF_WIDTH, Figure, Section, figures_html, md_section_html, percent, png, pyplot
 from ..rule import bounded, failure
 
@@ -83,14 +84,12 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
         raise CampaignError(f"{src}: [reference] nonlinear_level is not a setting: nonlinear_levels = [...] lists "
                             "the levels of the nonlinear solid (Richardson-extrapolated like solid_levels), run when "
                             "[static] second_order = true")
-    nonlinear_levels = levels(ref, "nonlinear_levels", src)
-    second = data.get("static", {}).get("second_order", False)
-    if not isinstance(second, bool):
-        raise CampaignError(f"{src}: [static] second_order must be true or false, got {second!r}")
+    nonlinear_levels = levels(ref, "nonlinear_levels", src, "[reference] nonlinear_levels")
+    second = value(data.get("static", {}), "second_order", src, flag, False, "[static] second_order")
     return {"second_order": second, "nonlinear_levels": nonlinear_levels if second else (),
             # how far w may move when the nonlinear solid's load step is halved and its tolerance tightened
-            "step_check_target": fraction(data.get("acceptance", {}), "step_check_target", src, STEP_CHECK_TARGET,
-                                          "[acceptance]")}
+            "step_check_target": value(data.get("acceptance", {}), "step_check_target", src, fraction,
+                                       STEP_CHECK_TARGET, "[acceptance] step_check_target")}
 
 
 def run(c, runner) -> dict:

@@ -24,11 +24,12 @@ from ancf import dynamics
 from problem import luffing
 from ancf.assembly import assemble
 from problem.boom import boom_record, check_nodes
+from problem.checks import masses, names, node_counts, numbers, positive
 from ancf.split import check_p
 from ancf.statics import split_iteration, static_newton
 
 from ..cache import code_digest
-from ..config import CampaignError, numbers
+from ..config import CampaignError, value
 from ..page import Section, md_section_html
 
 DEFAULTS = {"p_values": [0.0, 0.3, 0.6, 0.9], "node_counts": [4, 10, 16, 22, 28, 50, 100, 200, 400],
@@ -43,35 +44,18 @@ def load_study(table: dict, source: str) -> dict:
         raise CampaignError(f"{source}: unknown key(s) {', '.join(unknown)} in [split_study]; known: "
                             f"{', '.join(DEFAULTS)}")
     s = {**DEFAULTS, **table}
+    setting = lambda key, check: value(s, key, source, check, name=f"[split_study] {key}")
+    p_values = setting("p_values", numbers)
     try:
-        p_values = [check_p(p) for p in numbers(s, "p_values", source)]
+        p_values = [check_p(p) for p in p_values]
     except ValueError as err:
         raise CampaignError(f"{source}: [split_study] p_values: {err}") from None
-    profiles = s["dynamic_profiles"]
-    if not isinstance(profiles, list) or any(p not in luffing.PROFILES for p in profiles):
-        raise CampaignError(f"{source}: [split_study] dynamic_profiles must be a list of "
-                            f"{', '.join(luffing.PROFILES)}, got {profiles!r}")
-    for key in ("dynamic_t_end", "dynamic_dt"):
-        if isinstance(s[key], bool) or not isinstance(s[key], (int, float)) or not 0 < s[key] < math.inf:
-            raise CampaignError(f"{source}: [split_study] {key} must be a positive, finite number of seconds, "
-                                f"got {s[key]!r}")
-    nodes = s["dynamic_nodes"]
-    if isinstance(nodes, bool) or not isinstance(nodes, int) or nodes < 3:
-        raise CampaignError(f"{source}: [split_study] dynamic_nodes must be a whole number >= 3, got {nodes!r}")
-    node_counts = numbers(s, "node_counts", source, int, name="[split_study] node_counts")
-    masses = numbers(s, "dynamic_tip_masses", source, name="[split_study] dynamic_tip_masses")
-    try:
-        for n in node_counts:
-            check_nodes(n)
-    except ValueError as err:
-        raise CampaignError(f"{source}: [split_study] node_counts: {err}") from None
-    if any(m < 0 for m in masses):
-        raise CampaignError(f"{source}: [split_study] dynamic_tip_masses must be zero or positive (kg), "
-                            f"got {list(masses)}")
-    return {"p_values": p_values, "node_counts": list(node_counts),
-            "dynamic_nodes": nodes, "dynamic_t_end": float(s["dynamic_t_end"]),
-            "dynamic_dt": float(s["dynamic_dt"]), "dynamic_profiles": list(profiles),
-            "dynamic_tip_masses": list(masses)}
+    # the profiles may be none (no luffing runs) or repeat, as this table has always allowed
+    profiles = setting("dynamic_profiles", lambda v: names(v, luffing.PROFILES, "profile", empty=True, unique=False))
+    return {"p_values": p_values, "node_counts": list(setting("node_counts", node_counts)),
+            "dynamic_nodes": setting("dynamic_nodes", check_nodes), "dynamic_t_end": setting("dynamic_t_end", positive),
+            "dynamic_dt": setting("dynamic_dt", positive), "dynamic_profiles": list(profiles),
+            "dynamic_tip_masses": list(setting("dynamic_tip_masses", masses))}
 
 
 def _pair(model, phi, p=0.0) -> dict:

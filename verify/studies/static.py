@@ -15,7 +15,9 @@ import csv
 import math
 from pathlib import Path
 
-from problem.boom import ProblemError, boom_from_dict, boom_record, check_angle_deg, check_nodes
+from problem.boom import ProblemError, boom_from_dict, boom_record
+from problem.checks import angles as angles_of, flag, fraction, masses as masses_of, one_of, whole
+from problem.checks import node_counts as node_counts_of
 from problem.files import write_text_atomic
 from ancf.split import check_p
 from ancf.statics import check_method
@@ -26,7 +28,7 @@ from meshes.boom_mesh import WALL_CELLS
 from .. import ancf_cases, metrics, solid_process
 from . import paraview
 from ..cache import code_digest
-from ..config import CampaignError, element_names, fraction, levels, numbers, slug, text
+from ..config import CampaignError, element_names, levels, slug, text, value
 from ..page import (HALF_WIDTH, MIN_FONT_PT, Figure, Section, figures_html, fmt, md_to_html_table,
                     papers_figure, png, pyplot)
 from ..rule import bounded, failure, pct
@@ -64,22 +66,10 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     except ProblemError as err:
         message = str(err).removeprefix(f"{src}: ")
         raise CampaignError(f"{src}: {'' if '[boom]' in message else '[boom] '}{message}") from None
-    node_counts = numbers(static, "node_counts", src, int, name="[static] node_counts")
-    try:
-        for n in node_counts:
-            check_nodes(n)
-    except ProblemError as err:
-        raise CampaignError(f"{src}: [static] node_counts: {err}") from None
-    angles = numbers(static, "angles_deg", src, name="[static] angles_deg")
-    try:
-        for a in angles:
-            check_angle_deg(a, "angles_deg entry")
-    except ProblemError as err:
-        raise CampaignError(f"{src}: {err}") from None
-    masses = numbers(static, "tip_masses", src, default=[0.0], name="[static] tip_masses")
-    if any(m < 0 for m in masses):
-        raise CampaignError(f"{src}: [static] tip_masses must be zero or positive (kg), got {list(masses)}")
-    solid_levels = levels(ref, "solid_levels", src)
+    node_counts = value(static, "node_counts", src, node_counts_of, name="[static] node_counts")
+    angles = value(static, "angles_deg", src, angles_of, name="[static] angles_deg")
+    masses = value(static, "tip_masses", src, masses_of, [0.0], "[static] tip_masses")
+    solid_levels = levels(ref, "solid_levels", src, "[reference] solid_levels")
     judged_by = ref.get("judged_by", "extrapolated")
     if judged_by != "extrapolated" and judged_by not in solid_levels:
         raise CampaignError(f"{src}: judged_by must be 'extrapolated' or one of solid_levels, got {judged_by!r}")
@@ -96,14 +86,10 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
         raise CampaignError(f"{src}: [acceptance] gated_nodes = {gated!r} is not among node_counts {node_counts} "
                             "(a whole number)")
     from reference import SUPPORTS
-    support, check_support = ref.get("support", "rigid-arm"), ref.get("check_support", "")
-    for key, value, allowed in (("support", support, SUPPORTS), ("check_support", check_support, ("",) + SUPPORTS)):
-        if not isinstance(value, str) or value not in allowed:
-            raise CampaignError(f"{src}: [reference] {key} must be one of {', '.join(repr(a) for a in allowed)}, "
-                                f"got {value!r}")
-    check_walls = ref.get("check_walls", False)
-    if not isinstance(check_walls, bool):
-        raise CampaignError(f"{src}: [reference] check_walls must be true or false, got {check_walls!r}")
+    support = value(ref, "support", src, lambda v: one_of(v, SUPPORTS, "support"), "rigid-arm", "[reference] support")
+    check_support = value(ref, "check_support", src, lambda v: v if v == "" else one_of(v, SUPPORTS, "support"), "",
+                          '[reference] check_support ("" for none)')
+    check_walls = value(ref, "check_walls", src, flag, False, "[reference] check_walls")
     if check_walls and boom.section != "box":
         raise CampaignError(f"{src}: [reference] check_walls = true needs [boom] section = \"box\" (it solves a level "
                             "again with more cells through each wall; a solid rectangle has no walls)")
@@ -113,19 +99,13 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
             "source": src, "boom": boom, "angles_deg": angles, "tip_masses": masses, "node_counts": node_counts,
             "method": method, "p": p, "solid_levels": solid_levels, "support": support,
             "check_support": check_support, "check_walls": check_walls, "judged_by": judged_by, "gated_nodes": gated,
-            "tolerance": fraction(acc, "tolerance", src, 0.01, "[acceptance]"),
-            "reference_error_target": fraction(acc, "reference_error_target", src, 0.001, "[acceptance]"),
-            "support_target": fraction(acc, "support_target", src, 0.001, "[acceptance]"),
-            "ranks": _ranks(ref, src), "quick": quick,
+            "tolerance": value(acc, "tolerance", src, fraction, 0.01, "[acceptance] tolerance"),
+            "reference_error_target": value(acc, "reference_error_target", src, fraction, 0.001,
+                                            "[acceptance] reference_error_target"),
+            "support_target": value(acc, "support_target", src, fraction, 0.001, "[acceptance] support_target"),
+            "ranks": value(ref, "ranks", src, lambda v: whole(v, 1, 64), 1,
+                           "[reference] ranks (each solid subprocess runs under mpirun -n ranks)"), "quick": quick,
             "elements": element_names(static, "elements", src, name="[static] elements")}
-
-
-def _ranks(ref: dict, src: str) -> int:
-    ranks = ref.get("ranks", 1)
-    if isinstance(ranks, bool) or not isinstance(ranks, int) or not 1 <= ranks <= 64:
-        raise CampaignError(f"{src}: [reference] ranks must be a whole number of MPI ranks from 1 to 64 "
-                            f"(each solid subprocess runs under mpirun -n ranks), got {ranks!r}")
-    return ranks
 
 
 # --- Run -------------------------------------------------------------------------------------------
