@@ -150,3 +150,13 @@ def test_a_job_and_a_campaign_file_refuse_a_value_with_the_same_fragment(tmp_pat
     assert from_job.endswith(fragment) and from_campaign.endswith(fragment), (from_job, from_campaign)
     key = next(k for k in job if k != "kind")
     assert from_job == f"job: {key}: {fragment}"                     # the source and the key, then the fragment
+
+
+def test_the_checks_import_nothing_above_problem():
+    """problem/ is below every other package: problem/checks.py imports the standard library and problem.* only."""
+    import ast
+    import sys
+    tree = ast.parse(Path(checks.__file__).read_text())
+    imported = {a.name.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    imported |= {n.module.split(".")[0] for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+    assert imported - {"problem", "__future__"} <= set(sys.stdlib_module_names), imported
