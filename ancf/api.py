@@ -15,8 +15,9 @@ import math
 
 import numpy as np
 
+from problem import checks
 from problem import luffing as motions
-from problem.boom import PAPER, Boom, check_angle_deg
+from problem.boom import PAPER, Boom, ProblemError, check_angle_deg
 
 from . import modes, statics
 from .assembly import DEFAULT_ELEMENT, assemble
@@ -24,9 +25,10 @@ from .dynamics import DynamicResult, simulate
 
 
 def _profile(name) -> motions.Profile:
-    if not isinstance(name, str) or name not in motions.PROFILES:
-        raise ValueError(f"unknown profile {name!r}; valid profiles are {', '.join(motions.PROFILES)}")
-    return motions.PROFILES[name]
+    try:
+        return motions.PROFILES[checks.one_of(name, motions.PROFILES, "profile")]
+    except ProblemError as err:
+        raise ProblemError(f"profile: {err}") from None
 
 
 def static_deflection(boom: Boom = PAPER, angle_deg: float = 0.0, nodes: int = 28, element: str = DEFAULT_ELEMENT,
@@ -64,7 +66,9 @@ def natural_frequencies(boom: Boom = PAPER, nodes: int = 28, count: int = 3, ang
                         element: str = DEFAULT_ELEMENT) -> np.ndarray:
     """The first `count` natural frequencies (Hz) of the boom linearized about the boom angle angle_deg, in and
     out of the luffing plane (ancf/modes.py)."""
-    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        raise ValueError(f"count must be a whole number of frequencies >= 1, got {count!r}")
+    try:
+        checks.whole(count, 1)
+    except ProblemError as err:
+        raise ProblemError(f"count: {err}") from None
     model = assemble(boom, nodes, element)
     return modes.natural_frequencies(model, math.radians(check_angle_deg(angle_deg)), count)

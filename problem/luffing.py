@@ -11,6 +11,9 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+from problem import checks
+from problem.boom import ProblemError
+
 RATE = 0.1          # dphi/dt while luffing, rad/s (eq. 65)
 T_STOP = 5.0        # end of the luffing, s: phi goes 0 -> RATE * T_STOP = 0.5 rad
 T_RAMP = 0.5        # t_r of the smoothed profile, s
@@ -81,10 +84,11 @@ MAX_STEPS = 2e7             # t_end / dt
 
 
 def check_seconds(name: str, value) -> float:
-    """value, a positive finite number of seconds, or a ValueError naming `name`."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
-    return float(value)
+    """value, a positive finite number of seconds, or a ProblemError naming `name` (problem.checks.positive)."""
+    try:
+        return checks.positive(value)
+    except ProblemError:
+        raise ProblemError(f"{name}: must be a positive number of seconds, got {value!r}") from None
 
 
 def check_run(dt: float, t_end: float) -> None:

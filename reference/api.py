@@ -14,8 +14,9 @@ import math
 
 import numpy as np
 
+from problem import checks
 from problem import luffing as motions
-from problem.boom import PAPER, Boom, boom_record, check_angle_deg
+from problem.boom import PAPER, Boom, ProblemError, boom_record, check_angle_deg
 
 from . import beam_theory, jobs
 from .modal_response import tip_history
@@ -45,11 +46,13 @@ def luffing(boom: Boom = PAPER, profile: str = "paper", t_end: float = 10.0, sam
     `profile` from the static state at phi(0), by its first `modes` modes on one mesh level with the static
     correction for the rest (reference/modal_response.py; the campaign chooses the modes from the boom,
     docs/modal_truncation.md)."""
-    if not isinstance(profile, str) or profile not in motions.PROFILES:
-        raise ValueError(f"unknown profile {profile!r}; valid profiles are {', '.join(motions.PROFILES)}")
+    for key, check in (("profile", lambda: checks.one_of(profile, motions.PROFILES, "profile")),
+                       ("samples", lambda: checks.whole(samples, 2))):
+        try:
+            check()
+        except ProblemError as err:
+            raise ProblemError(f"{key}: {err}") from None
     t_end = motions.check_seconds("t_end", t_end)
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
-        raise ValueError(f"samples must be a whole number >= 2, got {samples!r}")
     data = solve({"kind": "modal", "boom": boom, "level": level, "support": support,
                   "tip_masses": [boom.tip_mass], "modes": modes})
     t = np.linspace(0.0, t_end, samples)

@@ -13,16 +13,25 @@ importing dolfinx; `run` runs a checked job and returns its result, plain JSON-r
 """
 from __future__ import annotations
 
+import ctypes
 import math
+import os
+import signal
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
+from meshes.boom_mesh import LEVELS, WALL_CELLS, check_level_size, level_cells
 from problem import luffing
+from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, ProblemError, boom_from_dict, boom_record, check_angle_deg
 from problem.checks import (angles, flag, inside, mass, masses, names, nearest, one_of, optional, path, positive,
                             short_list, whole)
-from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, ProblemError, boom_from_dict, boom_record, check_angle_deg
-from meshes.boom_mesh import LEVELS, WALL_CELLS, check_level_size, level_cells
+from problem.files import atomic_path
 from reference import SUPPORTS
+from reference.cache import cached, to_json
+from reference.convergence import estimate, level_estimate
+from reference.versions import imported_versions
 
 COMMON = ("kind", "boom", "output")
 
@@ -35,7 +44,6 @@ JOB_FOLDER_PREFIX = "boomcheck-job-"
 
 def running(pid: int) -> bool:
     """Whether the process `pid` still runs (one of another user's counts as running)."""
-    import os
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -50,8 +58,6 @@ def die_with_parent() -> None:
     kill -9 of the campaign included), even while a long call into dolfinx, PETSc or VTK holds the GIL and a
     watching thread cannot run (under load that took more than 2 s). A job folder is then left to the next
     campaign, which removes it before its first solid job (verify/solid_process.remove_stale_job_folders)."""
-    import ctypes
-    import signal
     try:
         ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)     # 1: PR_SET_PDEATHSIG
     except (OSError, AttributeError):                                               # not Linux: the watcher only
@@ -201,8 +207,6 @@ def run(job: dict, say=lambda text: None) -> dict:
 
 def _static(job, say):
     from reference import solid
-    from reference.cache import to_json
-    from reference.versions import imported_versions
     units = solid.unit_solutions(job["boom"], job["level"], job["support"], job["wall_cells"])
     r = solid.static_tip_deflections(job["boom"], job["level"], job["angles_deg"], job["tip_masses"], job["support"],
                                      job["wall_cells"], units)
@@ -217,9 +221,6 @@ def _static(job, say):
 
 def _convergence(job, say):
     from reference import solid
-    from reference.cache import cached, to_json
-    from reference.convergence import estimate, level_estimate
-    from reference.versions import imported_versions
     boom, angles, masses = job["boom"], job["angles_deg"], job["tip_masses"]
 
     def through_cache(kind, key, compute):
@@ -270,9 +271,7 @@ def _nonlinear(job, say):
 def _picture(job, say):
     """(topology, cell types, points in the boom frame, nodal displacements) of one case in directory/picture.npz,
     and its tip deflection w."""
-    import numpy as np
 
-    from problem.files import atomic_path
     from reference import fenicsx
     from reference.solid import StaticSolver, case_load
     b = job["boom"].with_(tip_mass=job["tip_mass"])

@@ -8,21 +8,15 @@ from __future__ import annotations
 
 import math
 
-from problem.boom import ProblemError, check_angle_deg
+from problem import checks
+from problem.boom import check_angle_deg
 
 UNIT_CASES = ("gravity_x", "gravity_y", "tip_x", "tip_y", "moment")
 
 
 def check_cases(angles_deg, tip_masses) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """The angles (degrees, problem.boom.check_angle_deg) and tip masses (kg, zero or positive) as floats."""
-    angles = tuple(float(a) for a in angles_deg)
-    for a in angles:
-        check_angle_deg(a)
-    masses = tuple(float(m) for m in tip_masses)
-    for m in masses:
-        if not (math.isfinite(m) and m >= 0.0):
-            raise ProblemError(f"tip mass must be zero or positive, got {m!r}")
-    return angles, masses
+    return tuple(check_angle_deg(a) for a in angles_deg), tuple(checks.mass(m) for m in tip_masses)
 
 
 def coefficients(phi: float, tip_mass: float) -> dict[str, float]:

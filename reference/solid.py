@@ -54,6 +54,7 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
+from problem import checks
 from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, Boom, ProblemError
 from meshes.boom_mesh import A2, ARM, BOOM, TIP, WALL_CELLS, level_cells, mesh_file
 from reference import HALF_SUPPORTS, SUPPORTS, fenicsx, supports
@@ -147,8 +148,7 @@ class Model:
                  wall_cells: int = WALL_CELLS):
         """half: None (the default) for the half model exactly where the support is symmetric
         (HALF_SUPPORTS); False meshes the whole section. wall_cells: a box's cells through each wall."""
-        if support not in SUPPORTS:
-            raise ProblemError(f"unknown support {support!r}; valid supports are {', '.join(SUPPORTS)}")
+        checks.one_of(support, SUPPORTS, "support")
         half = support in HALF_SUPPORTS if half is None else half
         self.boom, self.level, self.support, self.half = boom, level, support, half
 

@@ -19,7 +19,7 @@ from dolfinx import fem
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from problem import luffing
+from problem import checks, luffing
 from problem.boom import Boom, ProblemError
 from meshes.boom_mesh import level_cells
 from reference.modal import cross_ez, hinge_vector, in_plane, mass_ufl
@@ -38,16 +38,7 @@ GEOMETRY = ("length", "height", "width", "pin_distance", "hinge_offset")
 def _profile(profile) -> luffing.Profile:
     if isinstance(profile, luffing.Profile):
         return profile
-    if profile not in luffing.PROFILES:
-        raise ProblemError(f"unknown profile {profile!r}; valid profiles are {', '.join(luffing.PROFILES)}")
-    return luffing.PROFILES[profile]
-
-
-def _positive(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
-            or not math.isfinite(value) or value <= 0.0:
-        raise ProblemError(f"{name} must be a positive number of seconds, got {value!r}")
-    return float(value)
+    return luffing.PROFILES[checks.one_of(profile, luffing.PROFILES, "profile")]
 
 
 # --- The dynamic model -----------------------------------------------------------------------------
@@ -65,8 +56,7 @@ class DynamicSolid:
     """The discrete model of one (boom, level, support): K, M, loads, supported solves, Newmark steps."""
 
     def __init__(self, boom: Boom, level: str, support: str = DEFAULT_SUPPORT):
-        if support not in SUPPORTS:
-            raise ProblemError(f"unknown support {support!r}; valid supports are {', '.join(SUPPORTS)}")
+        checks.one_of(support, SUPPORTS, "support")
         level_cells(level)
         self.boom, self.level, self.support = boom, level, support
         self.model = model = Model(boom, level, support)   # the half model where the statics use it
@@ -290,7 +280,7 @@ def simulate(boom: Boom, level: str, profile="paper", dt: float = 1e-3, t_end: f
     boom with gravity for a free vibration of the boom without it. model: a DynamicSolid to reuse."""
     start = time.perf_counter()
     prof = _profile(profile)
-    dt, t_end = _positive(dt, "dt"), _positive(t_end, "t_end")
+    dt, t_end = luffing.check_seconds("dt", dt), luffing.check_seconds("t_end", t_end)
     model = model or DynamicSolid(boom, level, support)
     if (model.boom, model.level, model.support) != (boom, level, support):
         raise ProblemError("the given DynamicSolid is not the model of (boom, level, support)")

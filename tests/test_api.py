@@ -51,8 +51,8 @@ def test_first_in_plane_frequency_is_timoshenkos():
 
 @pytest.mark.parametrize("call, message", [
     (lambda: ancf.luffing(profile="jerky"), "valid profiles are paper, smoothed"),
-    (lambda: ancf.luffing(dt="fast"), "dt must be a positive number of seconds"),
-    (lambda: ancf.luffing(t_end=-1.0), "t_end must be a positive number of seconds"),
+    (lambda: ancf.luffing(dt="fast"), "dt: must be a positive number of seconds"),
+    (lambda: ancf.luffing(t_end=-1.0), "t_end: must be a positive number of seconds"),
     (lambda: ancf.static_deflection(angle_deg=float("nan")), "boom angle"),
     (lambda: ancf.static_deflection(nodes=1), "nodes"),
     (lambda: ancf.static_deflection(method="guess"), "unknown static method"),

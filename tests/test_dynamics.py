@@ -266,8 +266,8 @@ def test_run_mode_writes_the_csv(tmp_path):
 
 @pytest.mark.parametrize("args,message", [
     (["--nodes", "1"], "at least 3"),
-    (["--dt", "nan"], "dt must be a positive number"),
-    (["--t-end", "-1"], "t_end must be a positive number"),
+    (["--dt", "nan"], "dt: must be a positive number"),
+    (["--t-end", "-1"], "t_end: must be a positive number"),
 ])
 def test_cli_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, args, message):
     out = tmp_path / "w.csv"

@@ -257,7 +257,7 @@ def test_bad_input_gives_a_clear_one_line_error(tmp_path, keys, words):
 
 
 def test_bad_arguments_of_simulate(model):
-    for kwargs, words in (({"profile": "nope"}, "valid profiles"), ({"dt": 0.0}, "dt must be"),
-                          ({"t_end": float("nan")}, "t_end must be")):
+    for kwargs, words in (({"profile": "nope"}, "valid profiles"), ({"dt": 0.0}, "dt: must be"),
+                          ({"t_end": float("nan")}, "t_end: must be")):
         with pytest.raises(ProblemError, match=words):
             sd.simulate(PAPER, "coarse", **{"profile": "paper", **kwargs}, model=model)

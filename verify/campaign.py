@@ -9,12 +9,18 @@ and `force` recomputes everything.
 from __future__ import annotations
 
 import concurrent.futures
+import math
+import resource
 import time
 from pathlib import Path
 
-from . import solid_process
-from problem.boom import boom_record
+from ancf.statics import REFUSED_ERROR, TARGET_ERROR, linear_error_estimate
+from meshes.boom_mesh import check_level_size
+from problem.boom import ProblemError, boom_record
+from problem.luffing import PROFILES
+from reference.beam_theory import tip_deflection
 
+from . import solid_process
 from .cache import ResultCache
 from .config import CampaignError, check_schema, merge_keys, read_campaign_file
 from .provenance import provenance
@@ -85,8 +91,6 @@ def campaign_from_data(data: dict, source: str, quick: bool = False) -> Campaign
 def check_sizes(fields: dict, source: str) -> None:
     """Every solid level the campaign asks for within the cells a level may have (meshes/boom_mesh.py
     check_level_size), before any work: CampaignError naming the level and its cells."""
-    from meshes.boom_mesh import check_level_size
-    from problem.boom import ProblemError
     dyn = fields.get("dynamic")
     levels = [*fields.get("solid_levels", ()), *fields.get("nonlinear_levels", ()), *(dyn.levels if dyn else ())]
     for level in dict.fromkeys(levels):
@@ -102,10 +106,6 @@ def check_range(fields: dict, source: str) -> list[str]:
     (reference/beam_theory.py) by ancf.statics.linear_error_estimate: CampaignError when a case lies far
     beyond it (the estimate reaches REFUSED_ERROR: no linear answer there is a prediction, and the nonlinear
     solid may find no equilibrium), else the notes of the cases past TARGET_ERROR (the report shows them)."""
-    import math
-    from ancf.statics import REFUSED_ERROR, TARGET_ERROR, linear_error_estimate
-    from reference.beam_theory import tip_deflection
-    from problem.luffing import PROFILES
     boom, dyn = fields["boom"], fields.get("dynamic")
     cases = {(a, m) for a in fields["angles_deg"] for m in fields["tip_masses"]}
     if dyn:
@@ -174,6 +174,5 @@ def run_campaign(c: Campaign, force: bool = False, progress=print, cache: Result
 
 def _peak_memory() -> dict:
     """Peak resident memory of this process and of its largest finished subprocess (bytes)."""
-    import resource
     return {"campaign_process": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
             "largest_subprocess": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024}

@@ -6,6 +6,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from ancf.assembly import DEFAULT_ELEMENT, ELEMENTS
+from meshes.boom_mesh import LEVELS
 from problem.boom import ProblemError, read_toml
 from problem.checks import names, nearest
 
@@ -91,12 +93,10 @@ def value(table: dict, key: str, source: str, check, default=None, name: str | N
 
 def element_names(table: dict, key: str, source: str, default=None, name: str | None = None) -> tuple:
     """A non-empty list of element formulations (ancf.assembly.ELEMENTS) without repeats, as a tuple."""
-    from ancf.assembly import DEFAULT_ELEMENT, ELEMENTS
     return value(table, key, source, lambda v: names(v, ELEMENTS, "element formulation"),
                  default if default is not None else [DEFAULT_ELEMENT], name)
 
 
 def levels(table: dict, key: str, source: str, name: str) -> tuple:
     """A list of mesh level names (meshes/boom_mesh.py LEVELS) without repeats, empty by default."""
-    from meshes.boom_mesh import LEVELS
     return value(table, key, source, lambda v: names(v, LEVELS, "mesh level", empty=True), [], name)

@@ -13,6 +13,7 @@ beyond the models' range) or whose campaign cannot finish costs only itself; its
 from __future__ import annotations
 
 import html
+import json
 import re
 import time
 from pathlib import Path
@@ -21,8 +22,12 @@ from problem.boom import ProblemError, read_toml
 from problem.checks import names
 from problem.files import write_json_atomic, write_text_atomic
 
+from .campaign import campaign_from_data, run_campaign
 from .config import CampaignError, slug, text, value
-from .page import STYLE
+from .page import STYLE, md_section_html
+from .report import check_report_folder, write_report
+from .studies import study_name
+from .verdict import JUDGED, blocked, evaluate, headline
 
 FAMILY = Path(__file__).resolve().parent / "campaigns" / "family.toml"
 FAMILY_KEYS = ("name", "title", "ci")
@@ -34,7 +39,6 @@ MAX_MEMBERS = 64
 def load_family(path=FAMILY) -> dict:
     """{name, title, ci, members: {name: campaign tables}} of a family file, every member's campaign
     checked (verify.campaign.campaign_from_data) before any work; CampaignError naming file, member and key."""
-    from .campaign import campaign_from_data
     src = str(path)
     try:
         data = read_toml(path, "family file")
@@ -101,8 +105,6 @@ def member_row(name: str, campaign, results: dict | None, verdict: dict | None, 
     if verdict is None:
         row["outcome"] = "INCOMPLETE" if campaign is not None else "REFUSED"
         return row
-    from .studies import study_name
-    from .verdict import JUDGED, blocked
     row["outcome"] = verdict["outcome"]
     row["incomplete"] = verdict.get("incomplete") or []
     rows = {}
@@ -144,9 +146,6 @@ def _reference_error(part: dict) -> float | None:
 
 def run_family(family: dict, names, quick: bool, out: Path, cache, force: bool = False, progress=print) -> list[dict]:
     """Each named member's campaign into out/<name>/, then the summary; the rows of the summary."""
-    from .campaign import campaign_from_data, run_campaign
-    from .report import check_report_folder, write_report
-    from .verdict import evaluate
     rows = []
     for k, name in enumerate(names, 1):
         progress(f"\n=== family member {k} of {len(names)}: {name} ===")
@@ -159,7 +158,6 @@ def run_family(family: dict, names, quick: bool, out: Path, cache, force: bool =
             results = run_campaign(campaign, force=force, progress=progress, cache=cache)
             verdict = evaluate(results)
             write_report(results, verdict, target)
-            from .verdict import headline
             progress(headline(verdict))
             rows.append(member_row(name, campaign, results, verdict, time.perf_counter() - t0))
         except (CampaignError, ProblemError) as err:
@@ -174,7 +172,6 @@ def with_earlier(family: dict, rows: list[dict], out: Path, quick: bool) -> list
     family.json, the same family and --quick, each row's report folder still there), in the family's
     order: a run of some members (--only) updates their rows and keeps the rest. A damaged or foreign
     family.json is ignored."""
-    import json
     try:
         earlier = json.loads((out / "family.json").read_text())
         kept = earlier["members"] if earlier.get("family") == family["name"] and earlier.get("quick") == quick else []
@@ -225,7 +222,6 @@ def summary_lines(family: dict, rows: list[dict], quick: bool) -> list[str]:
 
 def write_summary(family: dict, rows: list[dict], out: Path, quick: bool) -> None:
     """index.html, summary.md and family.json in out (each member's report folder beside them)."""
-    from .page import md_section_html
     md = summary_lines(family, rows, quick)
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "summary.md", "\n".join(md) + "\n")

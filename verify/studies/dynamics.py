@@ -33,16 +33,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from meshes.boom_mesh import LEVELS, level_cells
 from problem import luffing
 from problem.boom import Boom, boom_record
-from problem.checks import fraction, masses as masses_of, names, node_counts, numbers, positive, whole
+from problem.checks import fraction, names, node_counts, numbers, positive, whole
+from problem.checks import masses as masses_of
+from reference import beam_theory
+from reference.convergence import estimate, finest_error_bound
 
 from .. import ancf_cases, dynamic_metrics, metrics, solid_process
+from ..cache import code_digest
+from ..config import CampaignError, element_names, value
 from ..page import Figure, Section, figures_html, md_section_html, papers_figure
 from ..rule import checks
-from ..config import CampaignError, element_names, value
-from ..cache import code_digest
-
+from . import decomposition
+from . import dynamics_page as page
+from .decomposition import load_settings
+from .dynamics_page import paper_figures
 
 # The number of modes from the boom (module doc): the probe's modes on the coarsest level, the truncation's
 # share of [acceptance] reference_error_target, and the range of K either way.
@@ -129,7 +136,6 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
     """The [dynamic] table of a campaign file, checked; its elements default to [static] elements."""
     if not table:
         return None
-    from meshes.boom_mesh import LEVELS
     for old in ("solid_levels", "judged_by", "uncertainty"):
         if old in table:
             raise CampaignError(f"{source}: dynamic.{old} is not a setting: the dynamic reference is modal, set "
@@ -145,7 +151,6 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
     except ValueError as err:
         raise CampaignError(f"{source}: dynamic.{err}") from None
     levels = setting("levels", lambda v: names(v, LEVELS, "mesh level", empty=True, unique=False), [])
-    from meshes.boom_mesh import level_cells
     cells = [level_cells(lv)[0] for lv in levels]
     if cells != sorted(set(cells)):
         raise CampaignError(f"{source}: dynamic.levels must go from coarse to fine without repeats, got {list(levels)}")
@@ -157,7 +162,6 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
         raise CampaignError(f"{source}: dynamic.compared_nodes {list(compared)} must be among dynamic.node_counts "
                             f"{list(nodes)}")
     masses = setting("tip_masses", masses_of, [0.0, 50.0])
-    from .decomposition import load_settings
     decomposition_nodes, decomposition_limit = load_settings(table, source)
     run_elements = element_names(table, "elements", source, default=list(elements), name="dynamic.elements")
     if run_elements[0] != elements[0]:
@@ -215,8 +219,6 @@ def reference_response(d: DynamicCampaign, boom: Boom, records: list[dict], prof
     records: the modal data of d.levels for this tip mass, coarse to fine (the last judged with its first 4 K
     modes); choice: choose_modes' record, whose case of this (profile, tip mass) holds the probe's per-mode
     bounds behind the modes ingredient."""
-    from meshes.boom_mesh import level_cells
-    from reference.convergence import estimate, finest_error_bound
     from reference.modal_response import tip_history, truncation_bound
     prof = luffing.PROFILES[profile]
     t = _times(d, profile)
@@ -301,7 +303,6 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                         rec = ancf_cases.dynamic_unit(runner, boom.with_(tip_mass=m), n, profile, d.dt, d.t_end,
                                                       keep_shape=keep, element=element)
                         runs["ancf"].append({"n_nodes": n, "tip_mass": m, "profile": profile, **rec})
-        from . import decomposition
         study = decomposition.run_study(d, boom, runner, progress)    # also beside the solid
         for f in futures.values():
             f.result()
@@ -325,7 +326,6 @@ def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:
                                       "frequencies": [[f, "in-plane" if s > 0.5 else "out-of-plane"] for f, s in
                                                       zip(judged["frequency_hz"][:6], judged["in_plane_share"][:6])],
                                       "cutoff_hz": judged["frequency_hz"][4 * K - 1], **rec})
-    from reference import beam_theory
     runs["beam"] = [{"theory": theory, "tip_mass": m, "frequencies": list(f),
                      "first_in_plane_frequency": float(f[0])}
                     for m in d.tip_masses for theory in beam_theory.THEORIES
@@ -428,7 +428,6 @@ def headline(part: dict) -> str:
 def section(results: dict, verdict: dict, out) -> Section | None:
     """w(t) by stage against the reference, the gate's table, the frequencies, the reference's own error,
     the figures and the animation, then the ANCF decomposition."""
-    from . import decomposition, dynamics_page as page
     dyn = results.get("dynamic")
     if not dyn:
         return None
@@ -497,7 +496,6 @@ def modes_line(dyn: dict) -> str:
 
 
 def _caption(c: dict, profile: str, m: float, stages: bool) -> str:
-    from .dynamics_page import paper_figures
     figs = paper_figures(profile, m)
     if figs:
         label = f"Figs. {figs['stages'][0]}-{figs['stages'][-1]}" if stages else f"Fig. {figs['overview']}"

@@ -7,10 +7,12 @@ import math
 
 import numpy as np
 
+from problem import luffing
+from problem.boom import boom_from_dict, frame
+
 from ..ancf_cases import shape_of
 from ..dynamic_metrics import INGREDIENTS, STAGES
 from ..page import DPI, FULL_WIDTH, MIN_FONT_PT, fmt, png, pyplot, smallest_font_px
-
 
 DYNAMIC_TEXT = (
     "The boom starts from its static equilibrium at phi = 0 and luffs at 0.1 rad/s for 5 s (eq. 65 read as "
@@ -117,11 +119,9 @@ def _gif(fig, draw, frames, duration_ms: float, colors: int = 96) -> bytes:
 def figure_animation(dyn, boom, n_nodes):
     """GIF of the luffing motion: the ANCF centre line and the solid's tip, deflections magnified, with
     w(t) beside it; (gif bytes, caption, smallest font in px) or None when no run kept its shape."""
-    from problem import luffing
     run, solid = animation_run(dyn, n_nodes)
     if run is None:
         return None
-    from problem.boom import boom_from_dict, frame
     t_shape, r, d = shape_of(run, boom_from_dict(boom))        # positions and deflections, every frame
     step = max(1, round(ANIMATION_FRAME_S / max(np.diff(t_shape).mean(), 1e-12))) if len(t_shape) > 1 else 1
     frames = list(range(0, len(t_shape), step))

@@ -27,15 +27,15 @@ from pathlib import Path
 
 import numpy as np
 
-from problem import luffing
 from ancf.assembly import assemble, centre_line
+from ancf.statics import static_newton
+from problem import luffing
 from problem.boom import Boom, boom_from_dict, frame
 from problem.checks import flag
-from ancf.statics import static_newton
-
 from problem.files import atomic_directory, file_digest
 
 from .. import solid_process, xdmf
+from ..ancf_cases import shape_of
 from ..cache import case_key, code_digest
 from ..config import value
 from ..page import Section, md_section_html
@@ -274,7 +274,6 @@ def write_dynamic(run: dict, boom: Boom, out: Path) -> dict:
     """The time series of one dynamic run's centre line (through its nodes), fixed frame: one XDMF
     temporal collection with its HDF5 file (verify/xdmf.py: float32, compressed), a frame every
     FRAME_SECONDS."""
-    from ..ancf_cases import shape_of
     t, r, d = shape_of(run, boom)                                             # (frames,), (frames, N, 3) twice
     profile = luffing.PROFILES[run["profile"]]
     stem = f"ancf_dynamic_{run['profile']}_m{run['tip_mass']:g}_N{run['n_nodes']}"

@@ -12,20 +12,23 @@ import os
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
 
 from ancf.assembly import assemble, centre_line
+from ancf.statics import static_newton
 from problem.boom import Boom, boom_record, frame
 from problem.checks import flag
-from ancf.statics import static_newton
+from reference.jobs import die_with_parent
 
+from .. import solid_process
 from ..cache import code_digest
 from ..config import value
-from .. import solid_process
-from ..solid_process import UnitFailed, picture_unit
 from ..page import Figure, Section, figures_html
+from ..solid_process import UnitFailed, picture_unit
 
 
 def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float, folder: Path):
@@ -145,10 +148,7 @@ def draw(scene: Path, out: Path, window=(1400, 700)) -> None:
 def end_with_parent(seconds: float = 0.25) -> None:
     """End this drawing process within `seconds` of the campaign that started it (its parent: a kill -9 of
     the campaign alone leaves it nobody to wait for its picture)."""
-    import threading
-    import time
 
-    from reference.jobs import die_with_parent
     parent = os.getppid()
     die_with_parent()
 

@@ -20,7 +20,11 @@ No dolfinx import here: the solid runs in subprocesses.
 from __future__ import annotations
 
 import math
+import time
 
+from ancf import statics
+from ancf.assembly import assemble
+from meshes.boom_mesh import level_cells
 from problem.boom import boom_record
 from problem.checks import flag, fraction
 from reference.convergence import estimate
@@ -45,8 +49,6 @@ def _key(a, m):
 
 def ancf_case(boom, n_nodes: int, angle_deg: float, element: str = "paper") -> dict:
     """w of the second-order and of the linear ANCF-FFR model (Newton) for one case."""
-    from ancf import statics
-    from ancf.assembly import assemble
     model = assemble(boom, n_nodes, element)
     phi = math.radians(angle_deg)
     second = statics.second_order_newton(model, phi)
@@ -59,7 +61,6 @@ def ancf_case(boom, n_nodes: int, angle_deg: float, element: str = "paper") -> d
 
 def solid_level(boom, level: str, angles, masses, ranks: int, check: bool, progress) -> dict:
     """The nonlinear solid of one level in its own process (reference/nonlinear.py)."""
-    from meshes.boom_mesh import level_cells
     out = solid_process.nonlinear_units(boom, level, angles, masses, check, ranks)
     out["cells"] = list(level_cells(level, boom))
     out["seconds"] = out["wall_time"]
@@ -127,9 +128,6 @@ def table_lines(boom, rows: list[dict]) -> list[str]:
     """`python -m verify table --second-order`: w of the second-order model (Newton, ancf/geometric.py)
     for the cases of the linear table's rows, and its change against their linear w_newton; each row
     gains them as w_second_order (m) and second_order_change ((w_2nd - w) / |w|) for the CSV."""
-    import time
-    from ancf import statics
-    from ancf.assembly import assemble
     t0 = time.perf_counter()
     second, seconds = {}, 0.0
     for m in sorted({r["tip_mass"] for r in rows}):

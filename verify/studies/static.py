@@ -10,28 +10,31 @@ angle and mass, the reference and its own error by reference/convergence.py (ver
 """
 from __future__ import annotations
 
-import io
 import csv
+import io
 import math
 from pathlib import Path
 
-from problem.boom import ProblemError, boom_from_dict, boom_record
-from problem.checks import angles as angles_of, flag, fraction, masses as masses_of, one_of, whole
-from problem.checks import node_counts as node_counts_of
-from problem.files import write_text_atomic
 from ancf.split import check_p
 from ancf.statics import check_method
-from reference import beam_theory
-from reference.convergence import RULES
 from meshes.boom_mesh import WALL_CELLS
+from problem.boom import ProblemError, boom_from_dict, boom_record
+from problem.checks import angles as angles_of
+from problem.checks import flag, fraction, one_of, whole
+from problem.checks import masses as masses_of
+from problem.checks import node_counts as node_counts_of
+from problem.files import write_text_atomic
+from reference import SUPPORTS, beam_theory
+from reference.convergence import RULES
 
 from .. import ancf_cases, metrics, solid_process
-from . import paraview
 from ..cache import code_digest
 from ..config import CampaignError, element_names, levels, slug, text, value
-from ..page import (HALF_WIDTH, MIN_FONT_PT, Figure, Section, figures_html, fmt, md_to_html_table,
-                    papers_figure, png, pyplot)
+from ..page import (HALF_WIDTH, MIN_FONT_PT, Figure, Section, figures_html, fmt, md_to_html_table, papers_figure, png,
+                    pyplot)
 from ..rule import bounded, failure, pct
+from . import paraview
+from .elements import figure_error_vs_nodes
 
 KEY = "static"          # its part of the verdict
 SIDE = "solid"          # its units run one after another beside the ANCF-side studies
@@ -85,7 +88,6 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     if isinstance(gated, bool) or not isinstance(gated, int) or gated not in node_counts:
         raise CampaignError(f"{src}: [acceptance] gated_nodes = {gated!r} is not among node_counts {node_counts} "
                             "(a whole number)")
-    from reference import SUPPORTS
     support = value(ref, "support", src, lambda v: one_of(v, SUPPORTS, "support"), "rigid-arm", "[reference] support")
     check_support = value(ref, "check_support", src, lambda v: v if v == "" else one_of(v, SUPPORTS, "support"), "",
                           '[reference] check_support ("" for none)')
@@ -223,7 +225,6 @@ def section(results: dict, verdict: dict, out: Path) -> Section:
     walls = metrics.check_difference(results, "wall_check")
     figures = [Figure(f"deflection_m{m:g}.png", figure_deflection_vs_angle(rows, m), _deflection_caption(results, m))
                for m in c["tip_masses"]]
-    from .elements import figure_error_vs_nodes
     by_n = figure_error_vs_nodes(results, c["tolerance"])
     if by_n:
         figures.append(Figure("error_vs_nodes.png", by_n, "Relative error of ANCF-FFR against the 3D reference, by "
