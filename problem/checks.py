@@ -8,7 +8,6 @@ count) are problem.boom's check_angle_deg and check_nodes; the lists of them her
 """
 from __future__ import annotations
 
-import difflib
 import math
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from problem.boom import ProblemError, check_angle_deg, check_nodes
 
 def nearest(name, known) -> str | None:
     """The name of `known` closest to `name` (difflib), or None: for a "did you mean" hint."""
+    import difflib                        # an error message's only: the light commands start without it
     near = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6) if isinstance(name, str) else []
     return near[0] if near else None
 
