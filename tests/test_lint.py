@@ -1,5 +1,6 @@
 """The linter (ruff, configured in pyproject.toml) over the whole tree: unused imports and names,
 undefined names, lines beyond the chosen length."""
+import functools
 import subprocess
 import sys
 from pathlib import Path
@@ -90,7 +91,8 @@ def _project_modules() -> dict:
     return {_module_name(p): p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py") if "cache" not in p.parts}
 
 
-def _module_level_imports(path: Path) -> list[str]:
+@functools.lru_cache(maxsize=None)
+def _module_level_imports(path: Path) -> tuple[str, ...]:
     import ast
     names = []
 
@@ -103,7 +105,7 @@ def _module_level_imports(path: Path) -> list[str]:
                               *[h.body for h in getattr(n, "handlers", [])]):
                     visit(block)
     visit(ast.parse(path.read_text()).body)
-    return names
+    return tuple(names)
 
 
 def _loaded(module: str, modules: dict, seen: set) -> set:
@@ -122,7 +124,11 @@ def _loaded(module: str, modules: dict, seen: set) -> set:
 def test_function_level_imports_defer_something_heavy():
     import ast
     modules, found = _project_modules(), []
-    heavy = lambda m: any(x.split(".")[0] in HEAVY for x in _loaded(m, modules, set()))
+
+    @functools.lru_cache(maxsize=None)
+    def heavy(module: str) -> bool:
+        return any(x.split(".")[0] in HEAVY for x in _loaded(module, modules, set()))
+
     for name, path in sorted(modules.items()):
         loaded = _loaded(name, modules, set())
         for fn in ast.walk(ast.parse(path.read_text())):
