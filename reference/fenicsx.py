@@ -1,5 +1,6 @@
 """The one place where the dolfinx versions this project runs on differ: 0.5.2 (Debian 12, numpy 1.24,
-Python 3.11) and 0.9.x (Debian 13, numpy 2, Python 3.13), the same code on both (docs/usage.md "Supported
+Python 3.11), 0.9.x (Debian 13, numpy 2, Python 3.13) and 0.11 (pip's wheels, Python 3.12 or newer), the same
+code on all three (docs/usage.md "Supported
 dolfinx versions"; `make test`, `make test-debian13`).
 
 Every difference between them that reference/, meshes/ and verify/studies/picture.py meet is a function here,
@@ -22,6 +23,12 @@ import contextlib
 import signal
 import threading
 
+# MPI first: pip's dolfinx wheels link libmpi.so.12, which lies in the mpich wheel's lib/ in the venv, off the
+# loader's path; mpi4py loads it from there, and dolfinx's and PETSc's extensions then find it loaded (no
+# LD_LIBRARY_PATH). Debian's stacks need no such order, and it does no harm there. Every module that imports
+# dolfinx or petsc4py imports mpi4py before them.
+from mpi4py import MPI  # noqa: F401, I001
+
 import dolfinx
 import numpy as np
 from dolfinx import fem, geometry, la
@@ -31,10 +38,13 @@ from petsc4py import PETSc
 from meshes.boom_mesh import gmsh_session
 from meshes.gmsh_import import import_gmsh
 
-import_gmsh()                   # before gmshio imports it: Ctrl-C kept (meshes.gmsh_import)
-from dolfinx.io import gmshio   # noqa: E402  a submodule: `import dolfinx.io` alone does not load it in 0.5.2
+VERSION = tuple(int(part) for part in dolfinx.__version__.split(".")[:2])   # (0, 5), (0, 9) or (0, 11)
 
-VERSION = tuple(int(part) for part in dolfinx.__version__.split(".")[:2])   # (0, 5) or (0, 9)
+import_gmsh()                   # before dolfinx's gmsh module imports it: Ctrl-C kept (meshes.gmsh_import)
+if VERSION >= (0, 10):          # 0.10 renamed dolfinx.io.gmshio to dolfinx.io.gmsh
+    from dolfinx.io import gmsh as gmshio
+else:                           # a submodule: `import dolfinx.io` alone does not load it in 0.5.2
+    from dolfinx.io import gmshio
 
 
 def _python_sigpipe() -> None:
@@ -100,9 +110,10 @@ def locate_dofs_topological(V, dim: int, entities):
 def read_msh(path, comm):
     """(mesh, cell tags, facet tags) of a .msh file: gmsh reads it on rank 0 of comm, dolfinx distributes it.
 
-    gmshio.model_to_mesh(gmsh.model, comm, rank, gdim=3) returns that triple in 0.5 and 0.9 (0.10 moves
-    it to dolfinx.io.gmsh and returns a MeshData). gmshio.read_from_msh would do all of it in 0.9, but
-    Debian 12's 0.5.2 fails in it (a NameError of its packaging), so both versions take this way.
+    gmshio.model_to_mesh(gmsh.model, comm, rank, gdim=3) returns that triple in 0.5 and 0.9; from 0.10 (as
+    dolfinx.io.gmsh) a MeshData, a named tuple that begins with the same three. gmshio.read_from_msh would
+    do all of it from 0.9, but Debian 12's 0.5.2 fails in it (a NameError of its packaging), so every version
+    takes this way.
     gmsh itself through meshes.boom_mesh.gmsh_session (which keeps Ctrl-C working under gmsh 4.13)."""
 
     gmsh = import_gmsh()
@@ -124,15 +135,21 @@ def petsc_vector(u) -> PETSc.Vec:
 
 def new_vector(V) -> PETSc.Vec:
     """A ghosted PETSc vector with V's parallel layout: la.create_petsc_vector(index map, block size) in
-    0.5 and 0.9 (0.10 moves it to la.petsc.create_vector)."""
+    0.5 and 0.9; from 0.10 la.petsc.create_vector([(index map, block size)])."""
+    if VERSION >= (0, 10):
+        from dolfinx.la import petsc as la_petsc        # a submodule that `from dolfinx import la` does not load
+        return la_petsc.create_vector([(V.dofmap.index_map, V.dofmap.index_map_bs)])
     return la.create_petsc_vector(V.dofmap.index_map, V.dofmap.index_map_bs)
+
+
+_DIAGONAL = "diag" if VERSION >= (0, 10) else "diagonal"     # assemble_matrix's keyword for the Dirichlet diagonal
 
 
 def assemble_matrix(form, bcs=(), diagonal: float = 1.0) -> PETSc.Mat:
     """A bilinear form's matrix, finalized, Dirichlet rows and columns zero with `diagonal` on the
-    diagonal: fem.petsc.assemble_matrix(form, bcs=, diagonal=) in 0.5 and 0.9 (0.10 renames diagonal
-    to diag)."""
-    A = fem_petsc.assemble_matrix(form, bcs=list(bcs), diagonal=diagonal)
+    diagonal: fem.petsc.assemble_matrix(form, bcs=, diagonal=) in 0.5 and 0.9; 0.10 renamed diagonal to
+    diag."""
+    A = fem_petsc.assemble_matrix(form, bcs=list(bcs), **{_DIAGONAL: diagonal})
     A.assemble()
     return A
 
@@ -140,9 +157,9 @@ def assemble_matrix(form, bcs=(), diagonal: float = 1.0) -> PETSc.Mat:
 def reassemble_matrix(A: PETSc.Mat, form, bcs=(), diagonal: float = 1.0) -> None:
     """A's values replaced by the bilinear form's, its sparsity kept, Dirichlet rows and columns as in
     assemble_matrix: fem.petsc.assemble_matrix(A, form, bcs=, diagonal=) into an existing matrix, the same
-    in 0.5 and 0.9."""
+    in 0.5 and 0.9, diag= from 0.10 (assemble_matrix)."""
     A.zeroEntries()
-    fem_petsc.assemble_matrix(A, form, bcs=list(bcs), diagonal=diagonal)
+    fem_petsc.assemble_matrix(A, form, bcs=list(bcs), **{_DIAGONAL: diagonal})
     A.assemble()
 
 
@@ -168,13 +185,52 @@ def set_bc(b: PETSc.Vec, bcs) -> None:
     fem_petsc.set_bc(b, list(bcs))
 
 
-def newton_solver(comm, residual, u, bcs, jacobian):
-    """Newton's method for residual(u) = 0: fem.petsc.NonlinearProblem(F, u, bcs, J=) and
-    nls.petsc.NewtonSolver(comm, problem), the same in 0.5 and 0.9 (0.10 deprecates NewtonSolver)."""
-    from dolfinx.nls import petsc as nls_petsc
+class Newton:
+    """Newton's method for residual(u) = 0 with the Jacobian `jacobian`, stopped on the increment: ||du|| <= rtol
+    ||u|| or ||du|| <= atol, at most max_it iterations, no line search. `krylov_solver` is its linear solver's
+    KSP (to be made direct); solve(u) -> (iterations, converged), u updated in place.
 
-    problem = fem_petsc.NonlinearProblem(residual, u, list(bcs), J=jacobian)
-    return nls_petsc.NewtonSolver(comm, problem)
+    0.5 and 0.9: fem.petsc.NonlinearProblem(F, u, bcs, J=) with nls.petsc.NewtonSolver(comm, problem) and its
+    "incremental" criterion. 0.10 deprecated that pair (the problem class renamed NewtonSolverNonlinearProblem)
+    for fem.petsc.NonlinearProblem over PETSc's SNES: newtonls without a line search, with NewtonSolver's
+    increment test as its convergence test (SNES's own tests on the residual left out)."""
+
+    def __init__(self, comm, residual, u, bcs, jacobian, rtol: float, atol: float, max_it: int):
+        if VERSION >= (0, 10):
+            options = {"snes_type": "newtonls", "snes_linesearch_type": "basic", "snes_max_it": max_it,
+                       "snes_error_if_not_converged": False}
+            self._problem = fem_petsc.NonlinearProblem(residual, u, bcs=list(bcs), J=jacobian, petsc_options=options,
+                                                       petsc_options_prefix=f"boomcheck_newton_{id(self)}_")
+            self._atol = atol
+            self.krylov_solver = self._problem.solver.getKSP()
+            self._problem.solver.setConvergenceTest(self._increment_test)
+        else:
+            from dolfinx.nls import petsc as nls_petsc              # a submodule `import dolfinx` does not load
+            self._newton = nls_petsc.NewtonSolver(comm, fem_petsc.NonlinearProblem(residual, u, list(bcs), J=jacobian))
+            self._newton.convergence_criterion = "incremental"
+            self._newton.rtol, self._newton.atol, self._newton.max_it = rtol, atol, max_it
+            self._newton.error_on_nonconvergence = False
+            self.krylov_solver = self._newton.krylov_solver
+        self.rtol, self.max_it = rtol, max_it
+
+    def _increment_test(self, snes, its, norms):
+        """SNES's test as NewtonSolver's "incremental" one: the increment's norm against rtol ||u|| and atol."""
+        if its == 0:
+            return PETSc.SNES.ConvergedReason.ITERATING
+        _, du_norm, _ = norms                                       # (||u||, ||du||, ||F||)
+        u_norm = snes.getSolution().norm()
+        if du_norm <= self._atol or du_norm <= self.rtol * u_norm:
+            return PETSc.SNES.ConvergedReason.CONVERGED_SNORM_RELATIVE
+        if its >= self.max_it:
+            return PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT
+        return PETSc.SNES.ConvergedReason.ITERATING
+
+    def solve(self, u) -> tuple[int, bool]:
+        if VERSION >= (0, 10):
+            self._problem.solve()
+            snes = self._problem.solver
+            return snes.getIterationNumber(), snes.getConvergedReason() > 0
+        return self._newton.solve(u)
 
 
 # --- Expressions, interpolation, point evaluation ----------------------------------------------------

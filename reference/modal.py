@@ -45,8 +45,8 @@ import time
 import numpy as np
 import scipy.linalg
 import ufl
+from mpi4py import MPI               # before dolfinx and PETSc: reference/fenicsx.py, "MPI first"
 from dolfinx import fem
-from mpi4py import MPI
 from petsc4py import PETSc
 
 from problem.boom import Boom, ProblemError

@@ -75,8 +75,8 @@ from fractions import Fraction
 
 import numpy as np
 import ufl
+from mpi4py import MPI               # before dolfinx and PETSc: reference/fenicsx.py, "MPI first"
 from dolfinx import fem
-from mpi4py import MPI
 from petsc4py import PETSc
 
 from meshes.boom_mesh import A1, level_cells

@@ -50,8 +50,8 @@ from pathlib import Path
 
 import numpy as np
 import ufl
+from mpi4py import MPI               # before dolfinx and PETSc: reference/fenicsx.py, "MPI first"
 from dolfinx import fem
-from mpi4py import MPI
 from petsc4py import PETSc
 
 from problem import checks
@@ -382,11 +382,8 @@ def nonlinear_tip_deflections(boom: Boom, level: str, angles_deg=PAPER_ANGLES_DE
     model = Model(boom, level, "stiff-arm")
     u, v = fem.Function(model.V), ufl.TestFunction(model.V)
     residual = ufl.inner(first_piola(u, model.E, boom.poisson_ratio), ufl.grad(v)) * model.dx - model.l_ufl
-    newton = fenicsx.newton_solver(model.comm, residual, u, supports.dirichlet(model),
-                                   ufl.derivative(residual, u))
-    newton.convergence_criterion = "incremental"
-    newton.rtol, newton.atol, newton.max_it = 1e-10, 1e-14, 25
-    newton.error_on_nonconvergence = False  # reported below as a ProblemError
+    newton = fenicsx.Newton(model.comm, residual, u, supports.dirichlet(model), ufl.derivative(residual, u),
+                            rtol=1e-10, atol=1e-14, max_it=25)        # not converging: a ProblemError below
     supports.direct(newton.krylov_solver)   # Cholesky: a hyperelastic solid under dead loads has a symmetric Jacobian
     cases = {}
     for a in angles:

@@ -15,8 +15,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from mpi4py import MPI               # before dolfinx and PETSc: reference/fenicsx.py, "MPI first"
 from dolfinx import fem
-from mpi4py import MPI
 from petsc4py import PETSc
 
 from problem import checks, luffing

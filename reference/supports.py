@@ -34,11 +34,11 @@ from __future__ import annotations
 
 import itertools
 
+from mpi4py import MPI               # before dolfinx and PETSc: reference/fenicsx.py, "MPI first"
 import dolfinx.mesh
 import numpy as np
 import ufl
 from dolfinx import fem
-from mpi4py import MPI
 from petsc4py import PETSc
 
 from problem.boom import ProblemError

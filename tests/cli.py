@@ -4,6 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from verify.solid_process import Launch
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -12,7 +14,7 @@ def run_module(module, *args, ranks=None, timeout=900):
     env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"}
     command = [sys.executable, "-m", module, *args]
     if ranks:
-        command = ["mpirun", "-n", str(ranks), *command]
+        command = Launch(ranks).command(command)          # the campaign's own launcher (verify/solid_process.py)
     return subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
 
 

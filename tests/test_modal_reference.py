@@ -247,7 +247,8 @@ def test_modal_reference_serial_and_two_ranks_agree():
     conditioning (L / h = 78) turns eps into relative changes of the frequencies of order 1e-9.
     Bound: 1e-7 of the swing, still far below any modelling change (a mesh level or a support
     realization moves w by 1e-5 to 1e-3 of itself)."""
-    records = {ranks: solid_process.modal_units(PAPER, "coarse", [0.0], 10, ranks, progress=print)["masses"]["0"]
+    records = {ranks: solid_process.modal_units(PAPER, "coarse", [0.0], 10, solid_process.Launch(ranks),
+                                                     progress=print)["masses"]["0"]
                for ranks in (1, 2)}
     assert records[2]["ranks"] == 2
     t = np.arange(0, 2001) * 1e-3

@@ -44,7 +44,8 @@ def test_a_subprocess_passes_its_lines_on_without_the_compiler_log(tmp_path, mon
     for verbose, expect_gcc in ((False, False), (True, True)):
         solid_process.compiler_log(verbose)
         lines = []
-        result = solid_process.run_job({"kind": "static"}, 1, lines.append, "stand-in", entry="standin")
+        result = solid_process.run_job({"kind": "static"}, solid_process.SERIAL, lines.append, "stand-in",
+                                       entry="standin")
         assert result == {"ok": 1, "kind": "static"}
         assert any("1234 dofs" in line for line in lines)
         assert any("gcc" in line for line in lines) is expect_gcc

@@ -65,6 +65,11 @@ class Campaign:
         """The element formulation the static, second-order and dynamic gate rows judge."""
         return self.elements[0]
 
+    @property
+    def launch(self) -> solid_process.Launch:
+        """How its solid subprocesses start: [reference] ranks and launcher."""
+        return solid_process.Launch(self.ranks, self.launcher)
+
     def cases(self):
         return [(a, m) for m in self.tip_masses for a in self.angles_deg]
 

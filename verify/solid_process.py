@@ -13,10 +13,12 @@ JIT) is left out unless VERBOSE (the command line's --verbose).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import logging
 import os
 import re
+import shlex
 import shutil
 import signal
 import subprocess
@@ -126,9 +128,48 @@ def _signal(proc, sig) -> None:
         pass
 
 
-def command(job_file: Path, ranks: int, entry: str = ENTRY) -> list[str]:
-    cmd = [sys.executable, "-m", entry, str(job_file)]
-    return (["mpirun", "-n", str(ranks)] + cmd) if ranks > 1 else cmd
+def default_launcher() -> str:
+    """The MPI launcher of this interpreter's MPI: the mpiexec beside it where pip's mpich wheel put one in the
+    venv's bin/ (another MPI's mpirun would start lone singletons), else mpirun on PATH (Debian's Open MPI)."""
+    own = Path(sys.executable).parent / "mpiexec"
+    return f"{shlex.quote(str(own))} -n {{ranks}}" if own.exists() else "mpirun -n {ranks}"
+
+
+def check_launcher(value) -> str | None:
+    """A launcher command line with {ranks} ("mpiexec -n {ranks}", "srun -n {ranks}", "mpirun -n {ranks}
+    --hostfile hosts"), or None for default_launcher; a ProblemError saying what is wrong."""
+    if value is None:
+        return None
+    if not isinstance(value, str) or "{ranks}" not in value:
+        raise ProblemError(f"must be a command line with {{ranks}} in it (\"mpiexec -n {{ranks}}\", \"srun -n "
+                           f"{{ranks}}\"), got {value!r}")
+    try:
+        words = shlex.split(value.format(ranks=1))
+    except (ValueError, KeyError, IndexError) as err:
+        raise ProblemError(f"cannot be read as a command line ({err}): {value!r}") from None
+    if not words:
+        raise ProblemError(f"names no command: {value!r}")
+    return value
+
+
+@dataclasses.dataclass(frozen=True)
+class Launch:
+    """How a solid job's processes start: `ranks` MPI ranks by `launcher` (a command line with {ranks}; None:
+    default_launcher, and a single rank then runs without any)."""
+    ranks: int = 1
+    launcher: str | None = None
+
+    def command(self, cmd: list[str]) -> list[str]:
+        if self.launcher is None and self.ranks == 1:
+            return cmd
+        return shlex.split((self.launcher or default_launcher()).format(ranks=self.ranks)) + cmd
+
+
+SERIAL = Launch()
+
+
+def command(job_file: Path, launch: Launch = SERIAL, entry: str = ENTRY) -> list[str]:
+    return launch.command([sys.executable, "-m", entry, str(job_file)])
 
 
 def remove_stale_job_folders(folder: Path | None = None) -> list[Path]:
@@ -146,7 +187,7 @@ def remove_stale_job_folders(folder: Path | None = None) -> list[Path]:
     return removed
 
 
-def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> dict:
+def run_job(job: dict, launch: Launch, progress, what: str, entry: str = ENTRY) -> dict:
     """The result of a job (reference/jobs.py) run as `python -m reference JOB.json`; SolidFailed naming
     `what` if it fails. The job's "output" is set here (a file beside the job, in a temporary folder).
     entry: the module run with `-m` (a stand-in in the tests)."""
@@ -165,7 +206,7 @@ def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> d
         job_file.write_text(json.dumps({**job, "output": str(out)}, indent=1))
         with _CHILDREN_LOCK:
             check_not_stopping()
-            proc = subprocess.Popen(command(job_file, ranks, entry), cwd=ROOT, env=env, stdin=subprocess.DEVNULL,
+            proc = subprocess.Popen(command(job_file, launch, entry), cwd=ROOT, env=env, stdin=subprocess.DEVNULL,
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                     start_new_session=True)
             _CHILDREN.add(proc)
@@ -191,7 +232,7 @@ def run_job(job: dict, ranks: int, progress, what: str, entry: str = ENTRY) -> d
         return json.loads(out.read_text())
 
 
-def static_units(boom, level: str, support: str, ranks: int, wall_cells: int | None = None,
+def static_units(boom, level: str, support: str, launch: Launch, wall_cells: int | None = None,
                  field_cases=(), directory: Path | None = None) -> dict:
     """The record of one level's five unit load cases (reference/solid.py), from a subprocess; wall_cells:
     a box's cells through each wall, when not the level's own (the wall check); field_cases: the
@@ -201,29 +242,29 @@ def static_units(boom, level: str, support: str, ranks: int, wall_cells: int | N
     job |= {"wall_cells": wall_cells} if wall_cells is not None else {}
     if field_cases:
         job |= {"field_cases": [[float(a), float(m)] for a, m in field_cases], "directory": str(directory)}
-    out = run_job(job, ranks, lambda s: None, f"the solid of level {level!r}")
+    out = run_job(job, launch, lambda s: None, f"the solid of level {level!r}")
     return ({"level": level, "support": support, "unit": out["unit"], "dofs": out["dofs"], "ranks": out["ranks"],
              "seconds": out["wall_time"], "cells": list(level_cells(level, boom)), "mesh": out["mesh"],
              "versions": out.get("versions", {})} | ({"wall_cells": wall_cells} if wall_cells is not None else {})
             | ({"fields": out["fields"]} if field_cases else {}))
 
 
-def modal_units(boom, level: str, masses, count: int, ranks: int, progress) -> dict:
+def modal_units(boom, level: str, masses, count: int, launch: Launch, progress) -> dict:
     """The modal data of one level for every tip mass (reference/modal.py), from a subprocess."""
     job = {"kind": "modal", "boom": boom_record(boom), "level": level,
            "tip_masses": [float(m) for m in masses], "modes": count}
-    return run_job(job, ranks, progress, f"the modal solid of level {level!r}")
+    return run_job(job, launch, progress, f"the modal solid of level {level!r}")
 
 
-def picture_unit(boom, level: str, angle_deg: float, tip_mass: float, folder) -> dict:
+def picture_unit(boom, level: str, angle_deg: float, tip_mass: float, folder, launch: Launch = SERIAL) -> dict:
     """The 3D picture's displacement field (reference/jobs.py "picture"), written into folder, from a subprocess."""
     job = {"kind": "picture", "boom": boom_record(boom), "level": level, "angle_deg": float(angle_deg),
            "tip_mass": float(tip_mass), "directory": str(folder)}
-    return run_job(job, 1, lambda s: None, f"the 3D picture's solid on level {level!r}")
+    return run_job(job, Launch(1, launch.launcher), lambda s: None, f"the 3D picture's solid on level {level!r}")
 
 
-def nonlinear_units(boom, level: str, angles, masses, check: bool, ranks: int) -> dict:
+def nonlinear_units(boom, level: str, angles, masses, check: bool, launch: Launch) -> dict:
     """The nonlinear solid of one level, every case (reference/nonlinear.py), from a subprocess."""
     job = {"kind": "nonlinear", "boom": boom_record(boom), "level": level,
            "angles_deg": [float(a) for a in angles], "tip_masses": [float(m) for m in masses], "check": check}
-    return run_job(job, ranks, lambda s: None, f"the nonlinear solid of level {level!r}")
+    return run_job(job, launch, lambda s: None, f"the nonlinear solid of level {level!r}")

@@ -74,6 +74,7 @@ class DynamicCampaign:
     truncation_target: float = 1e-4   # "auto": the judged modes' truncation bound at most this of the swing
     check_rtol: float = 1e-9          # the time ingredient: DOP853 at this tolerance
     ranks: int = 1                    # MPI ranks of each solid subprocess
+    launcher: str | None = None       # how they start ([reference] launcher; None: solid_process.default_launcher)
     decomposition_nodes: tuple = ()   # verify/studies/decomposition.py: N of the decomposition study (() = off)
     decomposition_limit: int = 400    # the N that stands for the converged ANCF there
     elements: tuple = ("paper",)      # the element formulations run; the first is judged by the dynamic row
@@ -100,7 +101,8 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
     table = dict(data.get("dynamic", {}))
     if quick:
         table.update({k[len("dynamic_"):]: v for k, v in data.get("quick", {}).items() if k.startswith("dynamic_")})
-    return {"dynamic": load_dynamic(table, src, ranks=fields["ranks"], elements=fields["elements"],
+    return {"dynamic": load_dynamic(table, src, ranks=fields["ranks"], launcher=fields["launcher"],
+                                    elements=fields["elements"],
                                     reference_error_target=fields["reference_error_target"]),
             "dynamic_tolerances": _dynamic_tolerances(data.get("acceptance", {}), src)}
 
@@ -131,7 +133,7 @@ def run(c, runner) -> dict:
     return {"dynamic": dynamic}
 
 
-def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("paper",),
+def load_dynamic(table: dict, source: str, ranks: int = 1, launcher: str | None = None, elements: tuple = ("paper",),
                  reference_error_target: float = 0.001) -> DynamicCampaign | None:
     """The [dynamic] table of a campaign file, checked; its elements default to [static] elements."""
     if not table:
@@ -170,7 +172,7 @@ def load_dynamic(table: dict, source: str, ranks: int = 1, elements: tuple = ("p
     return DynamicCampaign(node_counts=nodes, tip_masses=masses, profiles=profiles, dt=dt,
                            t_end=t_end, compared_nodes=compared, levels=levels,
                            modes=modes, truncation_target=TRUNCATION_SHARE * reference_error_target,
-                           check_rtol=rtol, ranks=ranks,
+                           check_rtol=rtol, ranks=ranks, launcher=launcher,
                            decomposition_nodes=decomposition_nodes, decomposition_limit=decomposition_limit,
                            elements=run_elements)
 
@@ -268,7 +270,8 @@ def _modal_unit(d: DynamicCampaign, boom: Boom, runner, progress, level: str, co
               "support": "rigid-arm", "half": True}
     return runner(f"solid modes {level} ({count} modes, m = {', '.join(f'{m:g}' for m in d.tip_masses)} kg)",
                   "solid-modes", inputs, code_digest(*solid_process.MODAL_CODE),
-                  lambda: solid_process.modal_units(boom, level, d.tip_masses, count, d.ranks, progress))
+                  lambda: solid_process.modal_units(boom, level, d.tip_masses, count,
+                                                            solid_process.Launch(d.ranks, d.launcher), progress))
 
 
 def run_dynamic(d: DynamicCampaign, boom: Boom, runner, progress) -> dict:

@@ -140,7 +140,7 @@ def solid_unit(c, runner, level: str, inputs: dict) -> dict:
 
         def compute():
             with atomic_directory(folder) as tmp:
-                record = solid_process.static_units(c.boom, level, c.support, c.ranks, field_cases=cases,
+                record = solid_process.static_units(c.boom, level, c.support, c.launch, field_cases=cases,
                                                     directory=tmp)
                 for f in record["fields"]["files"]:
                     p = tmp / f["file"]

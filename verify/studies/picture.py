@@ -31,10 +31,11 @@ from ..page import Figure, Section, figures_html
 from ..solid_process import UnitFailed, picture_unit
 
 
-def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float, folder: Path):
+def solid_displacement(boom: Boom, level: str, angle_deg: float, tip_mass: float, folder: Path,
+                       launch: solid_process.Launch = solid_process.SERIAL):
     """(vtk topology, cell types, nodal points in the boom frame, nodal displacements, w) of one case, from a
     solid job (reference/jobs.py "picture"): no dolfinx in the campaign's process."""
-    out = picture_unit(boom, level, angle_deg, tip_mass, folder)
+    out = picture_unit(boom, level, angle_deg, tip_mass, folder, launch)
     with np.load(folder / out["file"]) as d:
         return d["topology"], d["cell_types"], d["points"], d["u"], out["tip_deflection"]
 
@@ -61,7 +62,8 @@ def run(c, runner) -> dict:
     try:
         return {"render": runner(f"3D picture ({c.solid_levels[0]} level)", "render", inputs,
                                  code_digest("verify.studies.picture", *solid_process.STATIC_CODE),
-                                 lambda: picture(c.boom, c.solid_levels[0], *case, n_nodes=c.gated_nodes))}
+                                 lambda: picture(c.boom, c.solid_levels[0], *case, n_nodes=c.gated_nodes,
+                                                 launch=c.launch))}
     except UnitFailed as err:               # a drawing that fails is a note of the report, not a gap
         return {"render": {"error": err.message}}
 
@@ -79,7 +81,7 @@ def section(results: dict, verdict: dict, out) -> Section | None:
 
 
 def picture(boom: Boom, level: str, angle_deg: float, tip_mass: float, n_nodes: int = 28,
-            magnification: float = 20.0) -> dict:
+            magnification: float = 20.0, launch: solid_process.Launch = solid_process.SERIAL) -> dict:
     """The figure of one case, as base64 PNG with its caption.
 
     The solid's field comes from a solid job (a subprocess, as all solid work); the drawing runs in another
@@ -89,7 +91,7 @@ def picture(boom: Boom, level: str, angle_deg: float, tip_mass: float, n_nodes: 
     phi = math.radians(angle_deg)
     R = frame(phi)
     with tempfile.TemporaryDirectory() as tmp:
-        topology, cell_types, X, u, w_solid = solid_displacement(boom, level, angle_deg, tip_mass, Path(tmp))
+        topology, cell_types, X, u, w_solid = solid_displacement(boom, level, angle_deg, tip_mass, Path(tmp), launch)
     O = np.array([0.0, -boom.hinge_offset, 0.0])                   # the hinge in the boom frame
     to_global = lambda p: (p - O) @ R.T
 

@@ -59,9 +59,9 @@ def ancf_case(boom, n_nodes: int, angle_deg: float, element: str = "paper") -> d
             "second_order_seconds": second.seconds, "linear_seconds": linear.seconds}
 
 
-def solid_level(boom, level: str, angles, masses, ranks: int, check: bool, progress) -> dict:
+def solid_level(boom, level: str, angles, masses, launch, check: bool, progress) -> dict:
     """The nonlinear solid of one level in its own process (reference/nonlinear.py)."""
-    out = solid_process.nonlinear_units(boom, level, angles, masses, check, ranks)
+    out = solid_process.nonlinear_units(boom, level, angles, masses, check, launch)
     out["cells"] = list(level_cells(level, boom))
     out["seconds"] = out["wall_time"]
     return out
@@ -118,7 +118,7 @@ def units(c, runner) -> dict:
                   "masses": list(c.tip_masses), "check": check, "ranks": c.ranks}
         levels[level] = runner(f"nonlinear solid {level}" + (" (with the step/tolerance check)" if check else ""),
                                "solid-nonlinear-level", inputs, solid_code,
-                               lambda: solid_level(c.boom, level, c.angles_deg, c.tip_masses, c.ranks, check,
+                               lambda: solid_level(c.boom, level, c.angles_deg, c.tip_masses, c.launch, check,
                                                    runner.progress))
     return {"ancf": ancf, "levels": levels, "nonlinear_levels": list(c.nonlinear_levels),
             "gated_nodes": c.gated_nodes, "tolerance": c.tolerance}

@@ -43,7 +43,8 @@ USES = ()   # the other studies whose results its judge and section need
 # The keys it reads, by table (the campaign file's schema is the union of every study's KEYS).
 KEYS = {"campaign": ("name", "title"), "boom": None,         # problem.boom.boom_from_dict knows its fields
         "static": ("angles_deg", "tip_masses", "node_counts", "elements", "method", "p", "split_p"),
-        "reference": ("solid_levels", "support", "check_support", "check_walls", "judged_by", "ranks"),
+        "reference": ("solid_levels", "support", "check_support", "check_walls", "judged_by", "ranks",
+                      "launcher"),
         "acceptance": ("gated_nodes", "tolerance", "reference_error_target", "support_target"),
         "quick": ("angles_deg", "tip_masses", "node_counts", "solid_levels", "check_support", "check_walls")}
 
@@ -106,7 +107,9 @@ def load(data: dict, src: str, quick: bool, fields: dict) -> dict:
                                             "[acceptance] reference_error_target"),
             "support_target": value(acc, "support_target", src, fraction, 0.001, "[acceptance] support_target"),
             "ranks": value(ref, "ranks", src, lambda v: whole(v, 1, 64), 1,
-                           "[reference] ranks (each solid subprocess runs under mpirun -n ranks)"), "quick": quick,
+                           "[reference] ranks (each solid subprocess runs on this many MPI ranks)"),
+            "launcher": value(ref, "launcher", src, solid_process.check_launcher, None,
+                              "[reference] launcher (how a solid subprocess starts its ranks)"), "quick": quick,
             "elements": element_names(static, "elements", src, name="[static] elements")}
 
 
@@ -136,13 +139,13 @@ def run(c, runner) -> dict:
             solid_levels[level] = paraview.solid_unit(c, runner, level, inputs)
             continue
         solid_levels[level] = runner(f"solid {level} ({c.support})", "solid-units", inputs, solid_code,
-                                     lambda: solid_process.static_units(c.boom, level, c.support, c.ranks))
+                                     lambda: solid_process.static_units(c.boom, level, c.support, c.launch))
     support_check = wall_check = None
     check_level = "paper" if "paper" in c.solid_levels else (c.solid_levels or [None])[-1]
     if c.check_support and check_level:
         inputs = {"boom": boom_inputs, "level": check_level, "support": c.check_support}
         support_check = runner(f"solid {check_level} ({c.check_support})", "solid-units", inputs, solid_code,
-                               lambda: solid_process.static_units(c.boom, check_level, c.check_support, c.ranks))
+                               lambda: solid_process.static_units(c.boom, check_level, c.check_support, c.launch))
     if c.check_walls and c.solid_levels:
         # on the coarsest level: what it checks, the walls' resolution, does not depend on the cells in
         # the walls' plane, and four cells through each wall cost k^2 more on every level
@@ -150,7 +153,7 @@ def run(c, runner) -> dict:
         inputs = {"boom": boom_inputs, "level": wall_level, "support": c.support, "wall_cells": walls}
         wall_check = runner(f"solid {wall_level} ({c.support}, {walls} cells through each wall)", "solid-units",
                             inputs, solid_code,
-                            lambda: solid_process.static_units(c.boom, wall_level, c.support, c.ranks, walls))
+                            lambda: solid_process.static_units(c.boom, wall_level, c.support, c.launch, walls))
     beam = [{"angle_deg": a, "tip_mass": m,
              "euler_bernoulli": beam_theory.tip_deflection(c.boom.with_(tip_mass=m), math.radians(a)),
              "timoshenko": beam_theory.tip_deflection(c.boom.with_(tip_mass=m), math.radians(a), "timoshenko"),
