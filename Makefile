@@ -4,13 +4,21 @@
 # Everything else here is how they get there.
 
 SHELL := /bin/bash
-VENV := .venv
+VENV ?= .venv
 PY := $(VENV)/bin/python
-STAMP := $(VENV)/.installed
+# The set-up's route (README, Install): debian, Debian 12's packages as root (the default where apt, root and
+# Debian 12 are); pip, PyPI's wheels in a venv on Python 3.12 or newer, without root (the default elsewhere).
+STACK ?= $(shell if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null && grep -qs '^12' /etc/debian_version; \
+                 then echo debian; else echo pip; fi)
+ifeq ($(filter $(STACK),debian pip),)
+$(error STACK must be debian or pip, got '$(STACK)')
+endif
+SETUP := $(if $(filter pip,$(STACK)),.ci/setup-pip,.ci/setup)
+STAMP := $(VENV)/.installed-$(STACK)
 CAMPAIGN ?= verify/campaigns/paper.toml
 ARGS ?=
 
-.PHONY: campaign quick test test-debian13 benchmark benchmark-exudyn setup clean-cache
+.PHONY: campaign quick test test-debian13 test-pip test-stacks benchmark benchmark-exudyn setup clean-cache
 
 campaign: $(STAMP)
 	$(PY) -m verify campaign $(CAMPAIGN) $(ARGS)
@@ -30,6 +38,16 @@ test: $(STAMP)
 test-debian13:
 	bash .ci/debian13 $(XDIST) $(ARGS)
 
+# The same suite on the pip route (dolfinx 0.11 from PyPI) in its own venv beside .venv, with its own meshes
+# (its gmsh is another version).
+test-pip:
+	BOOMCHECK_MESH_CACHE=$(CURDIR)/meshes/cache/pip $(MAKE) test STACK=pip VENV=.venv-pip
+
+# The three stacks' static tables number by number (tests/test_stacks.py), once each has been set up.
+STACKS ?= debian12,debian13,pip
+test-stacks: $(STAMP)
+	BOOMCHECK_STACKS=$(STACKS) $(PY) -m pytest -q -s tests/test_stacks.py
+
 # docs/performance.md: the solver timed here and every campaign report under reports/ (verify/performance.py)
 benchmark: $(STAMP)
 	$(PY) -m verify performance $(ARGS)
@@ -43,10 +61,10 @@ benchmark-exudyn: $(STAMP)
 
 setup: $(STAMP)
 
-# Debian's FEniCSx stack for Debian's /usr/bin/python3, then a venv that sees it
-# (--system-site-packages) and pip packages with Debian's numpy pinned (dolfinx is built against it).
-$(STAMP): pyproject.toml .ci/setup .ci/boomcheck-blas-threads.pth
-	bash .ci/setup $(VENV)
+# debian: Debian's FEniCSx stack for Debian's /usr/bin/python3, then a venv that sees it (--system-site-packages)
+# and pip packages with Debian's numpy pinned (dolfinx is built against it). pip: .ci/setup-pip.
+$(STAMP): pyproject.toml $(SETUP) .ci/boomcheck-blas-threads.pth
+	bash $(SETUP) $(VENV)
 	touch $@
 
 clean-cache:

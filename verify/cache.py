@@ -26,8 +26,10 @@ import functools
 import hashlib
 import hmac
 import importlib.metadata
+import importlib.util
 import json
 import os
+import re
 import secrets
 import shlex
 import subprocess
@@ -52,14 +54,23 @@ def library_versions() -> dict:
     for dist, name in LIBRARIES:
         try:
             out[name] = importlib.metadata.version(dist)
-        except importlib.metadata.PackageNotFoundError:
-            out[name] = "not installed"
+        except importlib.metadata.PackageNotFoundError:     # pip's dolfinx-solver-real bundles dolfinx and PETSc
+            out[name] = _version_in_source(name)
     try:                                          # Debian's gmsh has no package metadata
         out["gmsh"] = import_gmsh().__version__
     except ImportError:
         out["gmsh"] = "not installed"
     out["cc"] = compiler_identity()
     return out
+
+
+def _version_in_source(module: str) -> str:
+    """The `__version__ = "..."` line of a package's __init__.py, read without importing it ("not installed")."""
+    spec = importlib.util.find_spec(module)
+    if spec is None or not spec.origin or not spec.origin.endswith("__init__.py"):
+        return "not installed"
+    found = re.search(r"""^__version__\s*=\s*["']([^"']+)["']""", Path(spec.origin).read_text(errors="replace"), re.M)
+    return found.group(1) if found else "unknown"
 
 
 def compiler_identity() -> str:
