@@ -398,8 +398,8 @@ def main(argv=None) -> int:
     p = sub.add_parser("performance", help="write docs/performance.md: the solver timed here, and every campaign "
                        "report under reports/ (its verdict judged again, wall time, memory)")
     p.add_argument("--out", type=Path, default=None, help="the page (default docs/performance.md of this checkout)")
-    p.add_argument("--reports", type=Path, default=None,
-                   help="the folder of campaign reports (default reports/, or $BOOMCHECK_REPORTS)")
+    p.add_argument("--reports", type=Path, nargs="+", default=None,
+                   help="folders of campaign reports (default reports/, or $BOOMCHECK_REPORTS)")
     p.add_argument("--repeat", type=int, default=3, help="repetitions of each timing (the best is shown)")
     p.add_argument("--campaigns-only", action="store_true", help="leave the solver's timings out")
     p.set_defaults(run=cmd_performance)

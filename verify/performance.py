@@ -58,7 +58,8 @@ def campaign_lines(results_json: Path) -> list[str]:
     steps, reused = run["steps"], run["reused"]
     memory = prov.get("peak_memory_gb", {})
     warm = f"{reused} of {steps} units of work read from the cache" if reused else "cold: nothing from the cache"
-    lines = [f"## Campaign {name}: {verdict['outcome']}", "",
+    stack = f"dolfinx {prov['versions'].get('dolfinx', '?')}, Python {prov['python']}"
+    lines = [f"## Campaign {name} ({stack}): {verdict['outcome']}", "",
              f"Run on {prov['date']} at commit {prov['git_commit']}, Python {prov['python']}; "
              f"{', '.join(f'{k} {v}' for k, v in sorted(prov['versions'].items()))}.", "",
              "| figure | value |", "|---|---|",
@@ -77,9 +78,9 @@ def campaign_lines(results_json: Path) -> list[str]:
     return lines + [""]
 
 
-def document(reports: Path | None = None, repeat: int = 3, solver: bool = True) -> str:
-    """The whole page (reports: the folder of campaign reports, default problem.files.REPORTS)."""
-    reports = Path(reports or REPORTS)
+def document(reports=None, repeat: int = 3, solver: bool = True) -> str:
+    """The whole page (reports: the folders of campaign reports, default problem.files.REPORTS)."""
+    folders = [Path(r) for r in (reports or [REPORTS])]
     date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = [HEADER.format(date=date), "", "# Performance: measured on this machine", "",
              f"{date}, commit {git_commit()}, {os.cpu_count()} cores, {platform.machine()}, Python "
@@ -87,14 +88,15 @@ def document(reports: Path | None = None, repeat: int = 3, solver: bool = True) 
              "(`farm-bench`, `boomcheck benchmark --elements`).", ""]
     if solver:
         lines += solver_lines(repeat)
-    found = sorted(Path(reports).glob("*/results.json"))
+    found = [path for folder in folders for path in sorted(folder.glob("*/results.json"))]
     if not found:
-        lines += ["## Campaigns", "", f"No campaign report under {reports}: run `make campaign` first.", ""]
+        lines += ["## Campaigns", "", f"No campaign report under {', '.join(map(str, folders))}: run `make campaign` "
+                  "first.", ""]
     for path in found:
         lines += campaign_lines(path)
     return "\n".join(lines)
 
 
-def write(out: Path, reports: Path | None = None, repeat: int = 3, solver: bool = True) -> Path:
+def write(out: Path, reports=None, repeat: int = 3, solver: bool = True) -> Path:
     write_text_atomic(Path(out), document(reports, repeat, solver))
     return Path(out)
