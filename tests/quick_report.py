@@ -8,6 +8,7 @@ the coarse and paper solid levels, the 3D picture, and the dynamics (paper profi
 that every kind of figure, the animation and every kind of ParaView file is in the report.
 """
 import dataclasses
+import getpass
 import tempfile
 from pathlib import Path
 
@@ -24,6 +25,6 @@ def build(cache, out: Path):
 
 def for_humans(name: str) -> Path:
     """A stable place under the system's temporary directory where a person can look at a test's output."""
-    folder = Path(tempfile.gettempdir()) / "boomcheck-tests"
+    folder = Path(tempfile.gettempdir()) / f"boomcheck-tests-{getpass.getuser()}"      # one per user: none shares it
     folder.mkdir(parents=True, exist_ok=True)
     return folder / name

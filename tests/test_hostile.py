@@ -427,8 +427,10 @@ def test_ctrl_c_ends_every_thread_and_child_within_two_seconds(tmp_path, to_grou
 
 def test_importing_gmsh_keeps_ctrl_c():
     """Issue 32, 14: gmsh 4.8 (Debian 12) sets SIGINT to SIG_DFL when imported; through meshes.gmsh_import.import_gmsh
-    (every import of it in the project) Ctrl-C stays KeyboardInterrupt, in a fresh process."""
-    code = ("import signal, meshes.gmsh_import as b; before = signal.getsignal(signal.SIGINT); b.import_gmsh(); "
+    (every import of it in the project) Ctrl-C stays KeyboardInterrupt, in a fresh process (its SIGINT set to Python's
+    own first: a process started in the background of a shell inherits it ignored)."""
+    code = ("import signal, meshes.gmsh_import as b; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            "before = signal.getsignal(signal.SIGINT); b.import_gmsh(); "
             "import reference.fenicsx; print(signal.getsignal(signal.SIGINT) is before is signal.default_int_handler)")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120,
                          env=CLI_ENV)

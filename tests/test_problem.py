@@ -50,7 +50,7 @@ def test_missing_config_file(tmp_path):
         load_boom(tmp_path / "nope.toml")
 
 
-def test_one_angle_range_for_radians_degrees_and_the_command_line():
+def test_one_angle_range_for_radians_degrees_and_the_command_line(tmp_path):
     import math
 
     from problem.boom import ANGLE_LIMIT_DEG, check_angle, check_angle_deg
@@ -64,8 +64,9 @@ def test_one_angle_range_for_radians_degrees_and_the_command_line():
     with pytest.raises(ProblemError, match="not within"):
         check_angle_deg(math.nextafter(ANGLE_LIMIT_DEG, 100.0))
     # the command line refuses what the solver would refuse, in one line and before any work
-    result = run_module("verify", "table", "--angles", "0", str(ANGLE_LIMIT_DEG + 1), "--csv", "/nonexistent/x.csv")
+    result = run_module("verify", "table", "--angles", "0", str(ANGLE_LIMIT_DEG + 1), "--csv", str(tmp_path / "x.csv"))
     assert result.returncode == 2 and "not within" in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "x.csv").exists()
 
 
 def _at_limits():
