@@ -88,16 +88,23 @@ def series(t, w, phi=None) -> dict:
     return out
 
 
+ARPACK_SEED = 20180101          # the start vector of sparse_modes' Lanczos iteration
+
+
 def sparse_modes(model, phi: float = 0.0, count: int = 4):
     """ancf.modes.natural_modes' problem (K_g x = omega^2 M x on the null space of C_e) by sparse
     shift-invert Lanczos instead of a dense eigh: at N = 400 (4800 unknowns) the dense solve costs
-    most of a minute, this a fraction of a second. Returns (Hz ascending, in-plane shares)."""
+    most of a minute, this a fraction of a second. Returns (Hz ascending, in-plane shares). Its start vector
+    is fixed (uniform in [-1, 1], as ARPACK draws its own, from a seed of its own): ARPACK's own generator
+    goes on from call to call in a process, so that without it a result depended, in its last digits, on
+    how many such solves the process had done before (a family's member run after another, or alone)."""
     import scipy.sparse.linalg as spla
     T = modes.constraint_null_basis(model, phi)
     K = (T.T @ model.stiffness_global(phi) @ T).tocsc()
     M = (T.T @ model.mass_matrix @ T).tocsc()
     K, M = 0.5 * (K + K.T), 0.5 * (M + M.T)
-    omega2, z = spla.eigsh(K, k=count, M=M, sigma=0.0, which="LM")
+    v0 = np.random.default_rng(ARPACK_SEED).uniform(-1.0, 1.0, K.shape[0])
+    omega2, z = spla.eigsh(K, k=count, M=M, sigma=0.0, which="LM", v0=v0)
     order = np.argsort(omega2)
     omega2, shapes = omega2[order], T @ z[:, order]
     r = shapes[np.concatenate([node_dofs(i) for i in range(model.n_nodes)])].reshape(-1, 3, count)
