@@ -2,11 +2,19 @@
 any work, and CI's subset run through its campaigns, so that a regression on a boom other than the
 paper's fails CI."""
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 
 from verify.config import CampaignError
 from verify.family import FAMILY, exit_status, load_family, run_family
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture(scope="module")
@@ -51,30 +59,178 @@ def test_a_bad_member_is_refused_before_any_work(tmp_path, change, message):
         load_family(f)
 
 
-def test_cis_members_complete_their_quick_campaigns(tmp_path, family):
+@pytest.fixture(scope="module")
+def serial(family, tmp_path_factory):
+    """(rows, out) of CI's members' --quick campaigns run one after another, on a cache of their own."""
+    from verify.cache import ResultCache
+    tmp = tmp_path_factory.mktemp("family-serial")
+    rows = run_family(family, family["ci"], True, tmp / "family", cache=ResultCache(tmp / "cache"), progress=print)
+    return rows, tmp / "family"
+
+
+def test_cis_members_complete_their_quick_campaigns(family, serial):
     """CI's members (family.toml [family] ci) through their --quick campaigns: each completes (no unit
     fails), its static gate row at N = 28 passes against the solid with the reference's own error, and
     the summary names every member."""
-    lines = []
-    rows = run_family(family, family["ci"], True, tmp_path / "family", cache=_cache(tmp_path),
-                      progress=lines.append)
+    rows, out = serial
     assert [r["name"] for r in rows] == family["ci"]
     for r in rows:
         assert r["outcome"] in ("PASS", "FAIL") and not r["incomplete"], (r["name"], r.get("incomplete"))
         static = r["gate"]["static"]
         assert static["verdict"] == "PASS", (r["name"], static)
         assert static["reference_error"] < 0.001 and static["worst_bound"] < static["tolerance"]
-        assert (tmp_path / "family" / r["name"] / "index.html").is_file()
-    page = (tmp_path / "family" / "index.html").read_text()
+        assert (out / r["name"] / "index.html").is_file()
+    page = (out / "index.html").read_text()
     assert all(f"href='{name}/index.html'" in page for name in family["ci"])
-    stored = json.loads((tmp_path / "family" / "family.json").read_text())
+    stored = json.loads((out / "family.json").read_text())
     assert [m["name"] for m in stored["members"]] == family["ci"]
     assert exit_status(rows) in (0, 1)
 
 
-def _cache(tmp_path):
+def _same_rows(a: list[dict], b: list[dict]) -> bool:
+    """Two runs' summary rows agree number for number (verify/compare.py: NaN is NaN), but for what differs
+    from run to run by its nature (wall time, peak memory)."""
+    from verify.compare import differences
+    strip = lambda rows: {"rows": [{k: v for k, v in r.items() if k not in ("seconds", "peak_memory_bytes")}
+                                   for r in rows]}
+    found = differences(strip(a), strip(b))
+    assert not found, found
+    return True
+
+
+def test_a_local_cluster_of_two_workers_gives_the_serial_results(family, serial, tmp_path):
+    """--jobs 2: CI's members as independent jobs on a dask LocalCluster of 2 worker processes, on a cache
+    of their own (every unit computed again), give the serial run's results number for number
+    (verify/compare.py, rtol 0), the summary's rows in the family's order, each member's lines in its
+    log; no worker process is left after."""
+    pytest.importorskip("distributed")
+    import psutil
     from verify.cache import ResultCache
-    return ResultCache(tmp_path / "cache")
+    from verify.compare import differences
+    from verify.report import load_results
+    rows, out = serial
+    lines = []
+    parallel = run_family(family, list(reversed(family["ci"])), True, tmp_path / "family", jobs=2,
+                          cache=ResultCache(tmp_path / "cache"), progress=lines.append)
+    assert [r["name"] for r in parallel] == list(reversed(family["ci"]))
+    assert _same_rows(list(reversed(parallel)), rows)
+    for name in family["ci"]:
+        assert differences(load_results(out / name / "results.json")[0],
+                           load_results(tmp_path / "family" / name / "results.json")[0]) == []
+        assert (tmp_path / "family" / f"{name}.log").stat().st_size > 0
+    stored = json.loads((tmp_path / "family" / "family.json").read_text())
+    assert [m["name"] for m in stored["members"]] == family["ci"]           # the family's order
+    assert any("LocalCluster of 2 worker processes" in line for line in lines)
+    workers = [p for p in psutil.Process().children(recursive=True) if "spawn_main" in _command(p)]
+    assert not workers, workers
+
+
+def test_ctrl_c_stops_the_jobs_and_leaves_no_process(family, tmp_path):
+    """Ctrl-C on the terminal (SIGINT to the command's process group) while the members' campaigns run on
+    the embedded cluster: exit 130 with one line, and no worker nor solid process is left."""
+    pytest.importorskip("distributed")
+    import psutil
+    cmd = [sys.executable, "-m", "verify", "family", "--quick", "--ci", "--jobs", "2", "--out",
+           str(tmp_path / "family"), "--cache", str(tmp_path / "cache")]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        deadline, solids = time.monotonic() + 60, []
+        while time.monotonic() < deadline and proc.poll() is None:
+            solids = [p for p in psutil.Process(proc.pid).children(recursive=True) if "reference" in _command(p)]
+            if len(solids) >= 2:                         # both members' campaigns are running their solids
+                break
+            time.sleep(0.2)
+        assert len(solids) >= 2, "the members' solids did not start"
+        below = psutil.Process(proc.pid).children(recursive=True)
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, (out, err)
+    assert err.strip().splitlines() == [f"interrupted: every step that finished is kept in {tmp_path / 'cache'}; "
+                                        "rerun to resume"], err
+    gone, alive = psutil.wait_procs(below, timeout=10)
+    assert not alive, [p.cmdline() for p in alive]
+
+
+def _command(process) -> str:
+    """A process's command line ("" once it has ended or is a zombie)."""
+    import psutil
+    try:
+        return " ".join(process.cmdline())
+    except psutil.Error:
+        return ""
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--jobs", "0"], "--jobs must be a whole number of at least 1, got 0"),
+    (["--jobs", "-2"], "--jobs must be a whole number of at least 1, got -2"),
+    (["--jobs", "2", "--scheduler", "tcp://127.0.0.1:9"], "give one of them"),
+    (["--scheduler", "tcp://127.0.0.1:9"], "--scheduler tcp://127.0.0.1:9: no dask scheduler could be used there"),
+    (["--scheduler", "nowhere://x"], "--scheduler nowhere://x: no dask scheduler could be used there"),
+])
+def test_a_bad_jobs_or_scheduler_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch, argv, message):
+    if "--scheduler" in argv and "--jobs" not in argv:
+        pytest.importorskip("distributed")
+    from verify import cluster
+    from verify.__main__ import main
+    monkeypatch.setattr(cluster, "CONNECT_SECONDS", 1.0)
+    assert main(["family", "--quick", "--ci", "--out", str(tmp_path / "f"), "--cache", str(tmp_path / "c")]
+                + argv) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and err.startswith("error: ") and message in err, err
+    assert not (tmp_path / "f").exists()
+
+
+def test_without_distributed_jobs_say_what_to_install(tmp_path, capsys, monkeypatch):
+    """--jobs 2 where dask.distributed is not installed: one line naming what to install, exit 2."""
+    from verify.__main__ import main
+    monkeypatch.setitem(sys.modules, "distributed", None)            # import distributed: ImportError
+    for argv in (["--jobs", "2"], ["--scheduler", "tcp://127.0.0.1:8786"]):
+        assert main(["family", "--quick", "--ci", "--out", str(tmp_path / "f"), "--cache", str(tmp_path / "c")]
+                    + argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and 'pip install "dask[distributed]"' in err, err
+
+
+def test_written_campaigns_are_the_members_and_their_reports_give_the_summary(family, serial, tmp_path, capsys):
+    """--write-campaigns DIR: each member's campaign as DIR/<name>.toml, which `boomcheck campaign` reads as
+    the member's campaign (a Slurm array's task each); --summary-only: the summary from the reports in
+    --out, each judged again, the same rows as the run's (wall time aside); a member without one is
+    INCOMPLETE and says why."""
+    import shutil
+    from verify.__main__ import main
+    from verify.campaign import campaign_from_data, load_campaign
+    assert main(["family", "--write-campaigns", str(tmp_path / "campaigns")]) == 0
+    assert sorted(p.stem for p in (tmp_path / "campaigns").iterdir()) == sorted(family["members"])
+    for name, tables in family["members"].items():
+        for quick in (False, True):
+            written = load_campaign(tmp_path / "campaigns" / f"{name}.toml", quick=quick).as_dict()
+            expected = campaign_from_data(tables, name, quick).as_dict()
+            assert written.pop("source") == str(tmp_path / "campaigns" / f"{name}.toml") and expected.pop("source")
+            assert written == expected, name
+    rows, out = serial
+    shutil.copytree(out, tmp_path / "family")
+    (tmp_path / "family" / "family.json").unlink()
+    capsys.readouterr()
+    status = main(["family", "--quick", "--only", *family["ci"], "--summary-only", "--out", str(tmp_path / "family")])
+    assert status == exit_status(rows)
+    stored = json.loads((tmp_path / "family" / "family.json").read_text())["members"]
+    assert _same_rows(stored, json.loads(json.dumps(rows)))
+    missing = list(family["members"])[0]
+    assert main(["family", "--quick", "--only", missing, "--summary-only", "--out", str(tmp_path / "family")]) == 4
+    assert f"  {missing:16s} INCOMPLETE: " in capsys.readouterr().out
+
+
+def test_toml_text_reads_back_as_its_tables():
+    import tomllib
+    from verify.config import toml_text
+    tables = {"campaign": {"name": "a-b", "title": 'quote " back \\ slash, \u00e9, tab\t, del \x7f'},
+              "static": {"angles_deg": [0, 30.5, 1e-3, 1e16], "second_order": True, "n": 3, "empty": [],
+                         "nested": {"x": float("inf"), "y": -float("inf"), "key with space": False}}}
+    assert tomllib.loads(toml_text(tables)) == tables
 
 
 def test_a_run_of_some_members_keeps_the_others_rows(tmp_path, family):

@@ -65,8 +65,8 @@ def test_verify_imports_with_dolfinx_unimportable():
 # subcommand imports what it runs), a package's __getattr__ (its public API on first use), and in LIGHT_PATH, the
 # packages of the light commands (python -m ancf, boomcheck table: their start-up is measured), the standard
 # library's modules that only a build or an error message needs.
-HEAVY = {"dolfinx", "petsc4py", "slepc4py", "mpi4py", "basix", "ufl", "ffcx", "gmsh", "meshio", "scipy",
-         "matplotlib", "pyvista", "vtk", "h5py", "exudyn", "PIL"}
+HEAVY = {"dolfinx", "petsc4py", "slepc4py", "mpi4py", "basix", "ufl", "ffcx", "gmsh", "meshio", "scipy", "dask",
+         "distributed", "matplotlib", "pyvista", "vtk", "h5py", "exudyn", "PIL"}
 PACKAGES = ("problem", "ancf", "reference", "meshes", "verify")
 LIGHT_PATH = ("ancf", "problem")
 

@@ -4,6 +4,7 @@
                                                      the campaign and its report
     boomcheck report RESULTS_JSON [--out DIR]        rebuild a report from its results.json (no dolfinx)
     boomcheck family [FILE] [--quick] [--only NAME ...] [--ci] [--out DIR] [--cache DIR]
+                     [--jobs N | --scheduler ADDRESS] [--write-campaigns DIR] [--summary-only]
                                                      the family of booms' campaigns and their summary page
     boomcheck table [--csv FILE] [--config FILE] [--method NAME] [--p P] [--element NAME] [--angles DEG ...]
                     [--compare] [--second-order]
@@ -139,23 +140,39 @@ class _LateInterrupt:
 
 def cmd_family(args) -> int:
     from .cache import CACHE_DIR, ResultCache
-    from .family import FAMILY, exit_status, load_family, run_family
+    from .family import (FAMILY, check_jobs, exit_status, load_family, run_family, summary_from_reports,
+                         write_campaigns)
+    jobs = check_jobs(1 if args.jobs is None else args.jobs)
+    if args.scheduler is not None and args.jobs is not None:
+        raise ValueError("--jobs is the embedded cluster's size; with --scheduler the scheduler's workers run the "
+                         "members: give one of them")
+    if jobs > 1 or args.scheduler is not None:
+        from .cluster import require
+        require()                                     # before any work: one line saying what to install
     family = load_family(args.file or FAMILY)
     names = list(args.only or (family["ci"] if args.ci else family["members"]))
     unknown = [n for n in names if n not in family["members"]]
     if unknown:
         raise ValueError(f"--only {unknown[0]}: no such member; the family has {', '.join(family['members'])}")
+    if args.write_campaigns:
+        for path in write_campaigns(family, names, args.write_campaigns):
+            print(f"written {path}")
+        return 0
     out = args.out or REPORTS / family["name"]
-    print(f"Family {family['name']}: {len(names)} of {len(family['members'])} members"
-          + (" (--quick)" if args.quick else ""))
-    t0 = time.perf_counter()
-    try:
-        rows = run_family(family, names, args.quick, out, ResultCache(args.cache or CACHE_DIR), args.force,
-                          progress=lambda s: print(s, flush=True))
-    except KeyboardInterrupt:
-        raise KeyboardInterrupt(f"every step that finished is kept in {args.cache or CACHE_DIR}; "
-                                "rerun to resume") from None
-    print(f"\nFamily summary: {out / 'index.html'}; wall time {time.perf_counter() - t0:.0f} s")
+    if args.summary_only:
+        rows = summary_from_reports(family, names, args.quick, out)
+        print(f"Family summary: {out / 'index.html'} (from the members' reports)")
+    else:
+        print(f"Family {family['name']}: {len(names)} of {len(family['members'])} members"
+              + (" (--quick)" if args.quick else ""))
+        t0 = time.perf_counter()
+        try:
+            rows = run_family(family, names, args.quick, out, ResultCache(args.cache or CACHE_DIR), args.force,
+                              progress=lambda s: print(s, flush=True), jobs=jobs, scheduler=args.scheduler)
+        except KeyboardInterrupt:
+            raise KeyboardInterrupt(f"every step that finished is kept in {args.cache or CACHE_DIR}; "
+                                    "rerun to resume") from None
+        print(f"\nFamily summary: {out / 'index.html'}; wall time {time.perf_counter() - t0:.0f} s")
     for r in rows:
         print(f"  {r['name']:16s} {r['outcome']}" + (f": {r['error']}" if r.get("error") else ""))
     return exit_status(rows)
@@ -360,6 +377,17 @@ def main(argv=None) -> int:
     p.add_argument("--force", action="store_true", help="recompute everything, ignoring the cache")
     p.add_argument("--out", type=Path, default=None, help="summary directory (default reports/<family name>)")
     p.add_argument("--cache", type=Path, default=None, help="results cache folder (default reports/cache)")
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="run the members as N independent jobs at once, on a dask.distributed LocalCluster of N "
+                   "worker processes (default 1: one after another, in this process; needs the extra cluster)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="hand the members to a running dask scheduler (e.g. tcp://host:8786) whose workers, one "
+                   "thread each, have this checkout and the same --out and --cache paths")
+    p.add_argument("--write-campaigns", type=Path, default=None, metavar="DIR",
+                   help="instead: write each member's campaign as DIR/<name>.toml (for boomcheck campaign, e.g. "
+                   "one task of a Slurm job array each) and stop")
+    p.add_argument("--summary-only", action="store_true",
+                   help="instead: write the summary from the members' reports already in --out (<out>/<name>/)")
     p.set_defaults(run=cmd_family)
     p = sub.add_parser("report", help="rebuild a report from its results.json (needs no dolfinx)",
                        description="Rebuild index.html, summary.md, cases.csv and the figures from a stored "

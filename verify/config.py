@@ -1,8 +1,10 @@
 """Reading campaign files: the error they raise, the tables and keys a campaign file may hold (one
 schema, checked before any value is read), and `value`: a check of problem/checks.py on a key of a table, its
-refusal naming the file and the key."""
+refusal naming the file and the key; and writing one from its tables (toml_text)."""
 from __future__ import annotations
 
+import json
+import math
 import re
 from pathlib import Path
 
@@ -100,3 +102,45 @@ def element_names(table: dict, key: str, source: str, default=None, name: str | 
 def levels(table: dict, key: str, source: str, name: str) -> tuple:
     """A list of mesh level names (meshes/boom_mesh.py LEVELS) without repeats, empty by default."""
     return value(table, key, source, lambda v: names(v, LEVELS, "mesh level", empty=True), [], name)
+
+
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _toml_value(v, where: str) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v) if isinstance(v, int) or math.isfinite(v) else ("nan" if math.isnan(v) else
+                                                                       "inf" if v > 0 else "-inf")
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x, where) for x in v) + "]"
+    raise TypeError(f"{where}: {type(v).__name__} has no TOML form here")
+
+
+def _toml_key(key: str) -> str:
+    return key if _BARE_KEY.fullmatch(key) else json.dumps(key, ensure_ascii=False)
+
+
+def toml_text(tables: dict) -> str:
+    """A campaign file's text from its tables ({table: {key: value or a table of them}}): numbers,
+    strings, booleans and lists of them; tomllib reads it back as the same tables."""
+    lines: list[str] = []
+
+    def table(path: list[str], keys: dict) -> None:
+        lines.append(f"[{'.'.join(_toml_key(p) for p in path)}]")
+        lines.extend(f"{_toml_key(k)} = {_toml_value(v, '.'.join(path + [k]))}" for k, v in keys.items()
+                     if not isinstance(v, dict))
+        for k, v in keys.items():
+            if isinstance(v, dict):
+                lines.append("")
+                table(path + [k], v)
+
+    for name, keys in tables.items():
+        if not isinstance(keys, dict):
+            raise TypeError(f"{name}: a campaign file's top level holds tables")
+        table([name], keys)
+        lines.append("")
+    return "\n".join(lines)

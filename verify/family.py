@@ -2,16 +2,22 @@
 
 `load_family(path)` reads the table: [family] (name, title, ci: the members CI runs), [template] (the
 tables every member's campaign starts from) and each [[member]] (name, title, and the campaign tables it
-gives over the template's, key by key). `run_family` runs the chosen members' campaigns one after another,
-each into its own report folder (<out>/<name>/) on one results cache, and writes the summary
+gives over the template's, key by key). `run_family` runs the chosen members' campaigns (run_member, the
+job of one member) one after another, or as independent jobs on dask.distributed (verify/cluster.py:
+--jobs N, --scheduler ADDRESS), each into its own report folder (<out>/<name>/) on one results cache,
+and writes the summary
 (<out>/index.html, summary.md, family.json): per member its proportions, each gate row's worst error
 bound against its tolerance and its verdict, the references' own errors, wall time and peak memory.
 
 A member is a unit of the family as a unit of work is of a campaign: one that is refused (its loads far
 beyond the models' range) or whose campaign cannot finish costs only itself; its row says why.
+
+`write_campaigns` writes the members' campaigns as campaign files (for `boomcheck campaign`, one job of a
+Slurm array each), and `summary_from_reports` the summary from their reports' results.json.
 """
 from __future__ import annotations
 
+import contextlib
 import html
 import json
 import re
@@ -22,10 +28,12 @@ from problem.boom import ProblemError, read_toml
 from problem.checks import names
 from problem.files import write_json_atomic, write_text_atomic
 
+from . import cluster
+from .cache import ResultCache
 from .campaign import campaign_from_data, run_campaign
-from .config import CampaignError, slug, text, value
+from .config import CampaignError, slug, text, toml_text, value
 from .page import STYLE, md_section_html
-from .report import check_report_folder, write_report
+from .report import VerdictMismatch, check_report_folder, load_results, write_report
 from .studies import study_name
 from .verdict import JUDGED, blocked, evaluate, headline
 
@@ -144,26 +152,107 @@ def _reference_error(part: dict) -> float | None:
     return max(own) if own else None
 
 
-def run_family(family: dict, names, quick: bool, out: Path, cache, force: bool = False, progress=print) -> list[dict]:
-    """Each named member's campaign into out/<name>/, then the summary; the rows of the summary."""
+def run_member(name: str, tables: dict, source: str, quick: bool, out: Path, cache_dir: Path, force: bool = False,
+               progress=None) -> dict:
+    """One member's campaign (its tables, from load_family) into out/<name>/, its report as `boomcheck
+    campaign` writes it, on the results cache in cache_dir; its row of the summary (member_row). A member
+    refused or whose campaign cannot be built costs only itself: its row says why. The job of a member,
+    run in this process one after another or by an engine as independent jobs (verify/cluster.py): a
+    top-level function of plain data. progress: where its lines go; None: into out/<name>.log (a job
+    beside others, whose lines would mix with its own)."""
+    if progress is None:
+        out.mkdir(parents=True, exist_ok=True)
+        with open(out / f"{name}.log", "w") as log, contextlib.redirect_stdout(log):
+            return run_member(name, tables, source, quick, out, cache_dir, force, lambda s: print(s, flush=True))
+    t0, campaign = time.perf_counter(), None
+    try:
+        campaign = campaign_from_data(tables, f"{source}: member {name!r}", quick)
+        for note in campaign.range_notes:
+            progress(f"warning: {note}")
+        target = check_report_folder(out / name, cache_dir)
+        results = run_campaign(campaign, force=force, progress=progress, cache=ResultCache(cache_dir))
+        verdict = evaluate(results)
+        write_report(results, verdict, target)
+        progress(headline(verdict))
+        return member_row(name, campaign, results, verdict, time.perf_counter() - t0)
+    except (CampaignError, ProblemError) as err:
+        progress(f"member {name} refused: {err}")
+        return member_row(name, campaign, None, None, time.perf_counter() - t0, str(err))
+
+
+def run_family(family: dict, names, quick: bool, out: Path, cache, force: bool = False, progress=print,
+               jobs: int = 1, scheduler: str | None = None) -> list[dict]:
+    """Each named member's campaign into out/<name>/ (run_member), then the summary; the rows of the
+    summary, in the order of names. jobs 1 and no scheduler: one member after another in this process;
+    else as independent jobs on dask.distributed (verify/cluster.py), each member's lines in out/<name>.log.
+    The summary is written here after each member ends, its rows always in the family's order."""
+    jobs = check_jobs(jobs)
+    directory = Path(getattr(cache, "directory", cache))
+    for name in names:                          # every report folder checked before any work
+        check_report_folder(out / name, directory)
+    calls = {name: (name, family["members"][name], family["source"], quick, out, directory, force) for name in names}
+    rows: dict = {}
+
+    def done(name: str, row: dict | None, lost: str | None = None) -> None:
+        if row is None:                         # its job's worker was lost: the member is incomplete
+            row = member_row(name, campaign_from_data(family["members"][name], name, quick), None, None, 0.0, lost)
+        rows[name] = row
+        write_summary(family, with_earlier(family, [rows[n] for n in names if n in rows], out, quick), out, quick)
+
+    if jobs == 1 and scheduler is None:
+        for k, name in enumerate(names, 1):
+            progress(f"\n=== family member {k} of {len(names)}: {name} ===")
+            done(name, run_member(*calls[name], progress=progress))
+        return [rows[n] for n in names]
+    with cluster.engine(jobs, scheduler) as client:
+        progress(f"{len(names)} members as independent jobs {cluster.where(client, scheduler)}; each member's "
+                 f"lines in {out}/<name>.log")
+
+        def ended(name: str, row: dict | None, lost: str | None) -> None:
+            done(name, row, lost)
+            progress(f"member {name}: {rows[name]['outcome']} ({rows[name]['seconds']:.0f} s)"
+                     + (f": {rows[name]['error']}" if rows[name].get("error") else ""))
+
+        cluster.run_jobs(client, run_member, calls, ended)
+    return [rows[n] for n in names]
+
+
+def check_jobs(jobs) -> int:
+    """--jobs: a whole number of at least 1 (ValueError otherwise)."""
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"--jobs must be a whole number of at least 1, got {jobs!r}")
+    return jobs
+
+
+def write_campaigns(family: dict, names, folder: Path) -> list[Path]:
+    """Each named member's campaign (the template's tables with its own over them) as folder/<name>.toml,
+    a campaign file of its own: `boomcheck campaign folder/<name>.toml --out <out>/<name>`, one job of a
+    Slurm array each, then `boomcheck family --summary-only --out <out>` (summary_from_reports). The files."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name in names:
+        path = folder / f"{name}.toml"
+        write_text_atomic(path, f"# {family['source']}: member {name!r}, its campaign as run by boomcheck family\n"
+                          + toml_text(family["members"][name]))
+        written.append(path)
+    return written
+
+
+def summary_from_reports(family: dict, names, quick: bool, out: Path) -> list[dict]:
+    """The summary of the named members from their reports (out/<name>/results.json, written by
+    `boomcheck campaign` or by run_family), each judged again (verify/report.py load_results); a member
+    without a report, or whose report cannot be read, is INCOMPLETE and its row says why. The rows."""
     rows = []
-    for k, name in enumerate(names, 1):
-        progress(f"\n=== family member {k} of {len(names)}: {name} ===")
-        t0, campaign = time.perf_counter(), None
+    for name in names:
+        campaign = campaign_from_data(family["members"][name], f"{family['source']}: member {name!r}", quick)
         try:
-            campaign = campaign_from_data(family["members"][name], f"{family['source']}: member {name!r}", quick)
-            for note in campaign.range_notes:
-                progress(f"warning: {note}")
-            target = check_report_folder(out / name, cache.directory)
-            results = run_campaign(campaign, force=force, progress=progress, cache=cache)
-            verdict = evaluate(results)
-            write_report(results, verdict, target)
-            progress(headline(verdict))
-            rows.append(member_row(name, campaign, results, verdict, time.perf_counter() - t0))
-        except (CampaignError, ProblemError) as err:
-            progress(f"member {name} refused: {err}")
-            rows.append(member_row(name, campaign, None, None, time.perf_counter() - t0, str(err)))
-        write_summary(family, with_earlier(family, rows, out, quick), out, quick)   # after each member
+            results, verdict = load_results(out / name / "results.json")
+        except (ValueError, VerdictMismatch) as err:     # missing, damaged, its stored verdict not its results'
+            rows.append(member_row(name, campaign, None, None, 0.0, str(err)))
+            continue
+        rows.append(member_row(name, campaign, results, verdict, float(results["run"]["wall_seconds"])))
+    write_summary(family, with_earlier(family, rows, out, quick), out, quick)
     return rows
 
 
@@ -199,8 +288,9 @@ def summary_lines(family: dict, rows: list[dict], quick: bool) -> list[str]:
     md = [f"# {family['title']}", "", f"{len(rows)} members{' (--quick)' if quick else ''}; each member's report "
           "is in its own folder. A gate row's figure is its worst error bound (the measured error plus the "
           "reference's own, verify/rule.py) against its tolerance, with the reference's largest own error. "
-          "Peak memory is the family's so far (the largest of its process and its solid subprocesses when the "
-          "member ended): the members run in one process, one after another.", "",
+          "Peak memory is that of the process that ran the member, so far (the largest of it and its solid "
+          "subprocesses when the member ended): a process runs its members one after another (one for the "
+          "family; one per worker with --jobs).", "",
           "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         line = [f"[{r['name']}]({r['name']}/index.html)" if r.get("gate") is not None else r["name"]]
