@@ -63,7 +63,7 @@ setup: $(STAMP)
 
 # debian: Debian's FEniCSx stack for Debian's /usr/bin/python3, then a venv that sees it (--system-site-packages)
 # and pip packages with Debian's numpy pinned (dolfinx is built against it). pip: .ci/setup-pip.
-$(STAMP): pyproject.toml $(SETUP) .ci/boomcheck-blas-threads.pth
+$(STAMP): pyproject.toml $(SETUP) .ci/boomcheck-venv.pth
 	bash $(SETUP) $(VENV)
 	touch $@
 
