@@ -57,15 +57,16 @@ def campaign_lines(results_json: Path) -> list[str]:
     prov, run = results["provenance"], results["run"]
     steps, reused = run["steps"], run["reused"]
     memory = prov.get("peak_memory_gb", {})
-    warm = f"{reused} of {steps} units of work read from the cache" if reused else "cold: nothing from the cache"
+    warm = (f"{reused} of {steps} units of work read from the cache, those that studies share included" if reused
+            else "nothing from the cache")
     stack = f"dolfinx {prov['versions'].get('dolfinx', '?')}, Python {prov['python']}"
     lines = [f"## Campaign {name} ({stack}): {verdict['outcome']}", "",
              f"Run on {prov['date']} at commit {prov['git_commit']}, Python {prov['python']}; "
              f"{', '.join(f'{k} {v}' for k, v in sorted(prov['versions'].items()))}.", "",
              "| figure | value |", "|---|---|",
              f"| wall time | {run['wall_seconds']:.1f} s ({warm}) |",
-             f"| peak memory, largest solid process | {memory.get('largest_subprocess', 0):.2f} GB |",
-             f"| peak memory, campaign process | {memory.get('campaign_process', 0):.2f} GB |"]
+             f"| peak memory, largest solid process | {memory.get('largest_subprocess', 0):.2f} GiB |",
+             f"| peak memory, campaign process | {memory.get('campaign_process', 0):.2f} GiB |"]
     for level, rec in (prov.get("dynamic_reference") or {}).items():
         lines.append(f"| dynamic reference, level {level} | {rec['modes']} modes, {rec['dofs']} dofs, "
                      f"{rec['seconds']:.1f} s |")
