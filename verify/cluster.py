@@ -77,7 +77,10 @@ def engine(jobs: int, scheduler: str | None = None):
                                   {"PYTHONHASHSEED": os.environ.get("PYTHONHASHSEED", "random")}}), _sigint_ignored():
                 cluster = distributed.LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
                                                    host="127.0.0.1", dashboard_address=None,
-                                                   silence_logs=logging.ERROR)
+                                                   silence_logs=logging.CRITICAL)
+            # CRITICAL: a job's failure comes back through its future; a worker's ERROR lines are its shutdown's
+            # (a heartbeat to a scheduler that Ctrl-C closed first), which made the interrupted command's one
+            # line many on Debian 13
             client = distributed.Client(cluster)
         try:
             _check_workers(client, scheduler)
