@@ -11,12 +11,19 @@ project's ANCF elements is a sum over them of a tensor Gauss rule (ancf/element.
 each is exact where it was exact on the rectangle, with positive weights only (no cancellation of an
 outer and an inner rectangle for thin walls).
 
+Torsion constants J (St. Venant's, G J the torsional stiffness; not in the paper, whose element takes its torsion
+from its strain energy, about the polar moment): the rectangle by St. Venant's series (S. P. Timoshenko, J. N.
+Goodier, Theory of Elasticity, 3rd ed., McGraw-Hill 1970, sec. 109, eq. (163)); the hollow box by Bredt's formula
+on the walls' mid-lines, J = 4 A_m^2 / (contour integral of ds / t), the thin-walled idealization (W. C. Young, R. G.
+Budynas, Roark's Formulas for Stress and Strain, 7th ed., Table 10.7, the hollow rectangle).
+
 Shear coefficients: G. R. Cowper, "The shear coefficient in Timoshenko's beam theory", J. Appl. Mech.
 33 (1966) 335-340, Table 1, for the rectangle and for the thin-walled box section; the box's with the
 wall mid-line dimensions (the thin-walled idealization of that table).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 SHAPES = ("rectangle", "box")
@@ -73,6 +80,16 @@ class Section:
         """I_y = int z^2 dA, bending out of the luffing plane (about local y), m^4."""
         return sum((y1 - y0) * (z1 ** 3 - z0 ** 3) / 3.0 for y0, y1, z0, z1 in self.rectangles())
 
+    @property
+    def torsion_constant(self) -> float:
+        """St. Venant's torsion constant J, m^4 (module doc): the series for a solid section, Bredt's formula on
+        the walls' mid-lines for a box."""
+        if self.solid:
+            return rectangle_torsion_constant(self.height, self.width)
+        t_w, t_f = self.web_thickness, self.flange_thickness
+        h_m, w_m = self.height - t_f, self.width - t_w                 # the walls' mid-lines
+        return 4.0 * (h_m * w_m) ** 2 / (2.0 * h_m / t_w + 2.0 * w_m / t_f)
+
     def shear_coefficient(self, nu: float) -> float:
         """Cowper's k for shear in the luffing plane (force along y), so that k G A is the shear
         stiffness of Timoshenko's beam (module doc)."""
@@ -91,3 +108,12 @@ class Section:
     def shear_area(self, nu: float) -> float:
         """k A, m^2."""
         return self.shear_coefficient(nu) * self.area
+
+
+def rectangle_torsion_constant(h: float, w: float, terms: int = 50) -> float:
+    """St. Venant's J of a solid h x w rectangle, a >= b its sides (Timoshenko and Goodier, sec. 109, eq. 163):
+    J = a b^3 / 3 (1 - 192 b / (pi^5 a) sum over odd n of tanh(n pi a / (2 b)) / n^5), the series to n = 2 terms - 1
+    (its tail below 1e-9 of the sum)."""
+    a, b = max(h, w), min(h, w)
+    tail = sum(math.tanh(n * math.pi * a / (2.0 * b)) / n ** 5 for n in range(1, 2 * terms, 2))
+    return a * b ** 3 / 3.0 * (1.0 - 192.0 * b / (math.pi ** 5 * a) * tail)

@@ -135,3 +135,45 @@ def test_the_assumed_shear_element_on_a_box_tends_to_timoshenko_with_the_boxs_sh
     assert errors[1] < 2e-4
     wrong_k = beam_theory.tip_deflection(boom, phi, "timoshenko", shear_coefficient=Section(H, W).shear_coefficient(NU))
     assert abs(wrong_k - limit) / abs(limit) > 20 * errors[1]
+
+
+# Timoshenko and Goodier, Theory of Elasticity, 3rd ed., sec. 109, the table of k1 in J = k1 a b^3 (a >= b), given
+# to three digits: the series must round to each.
+TIMOSHENKO_GOODIER_K1 = {1.0: 0.141, 1.5: 0.196, 2.0: 0.229, 2.5: 0.249, 3.0: 0.263, 4.0: 0.281, 5.0: 0.291,
+                         10.0: 0.312}
+
+
+@pytest.mark.parametrize("ratio, k1", sorted(TIMOSHENKO_GOODIER_K1.items()))
+def test_the_rectangles_torsion_constant_is_timoshenko_and_goodiers(ratio, k1):
+    b = 0.1
+    for h, w in ((ratio * b, b), (b, ratio * b)):          # either side the longer
+        J = Section(h, w).torsion_constant
+        assert round(J / (ratio * b * b ** 3), 3) == k1
+
+
+def test_a_long_rectangles_torsion_constant_tends_to_a_b3_over_3():
+    """a / b -> infinity: J -> a b^3 / 3 (1 - 0.630 b / a) (Timoshenko and Goodier, sec. 109)."""
+    for ratio in (50.0, 200.0):
+        J = Section(ratio, 1.0).torsion_constant
+        assert J == pytest.approx(ratio / 3.0 * (1.0 - 0.630 / ratio), rel=1e-4)
+
+
+def test_the_boxs_torsion_constant_is_roarks_hollow_rectangle():
+    """Bredt on the mid-lines against Roark's Formulas for Stress and Strain, 7th ed., Table 10.7 (hollow
+    rectangle, thin walls): K = 2 t t1 (a - t)^2 (b - t1)^2 / (a t + b t1 - t^2 - t1^2), a, b outside, t the walls'
+    thickness across a, t1 across b."""
+    for h, w, t_w, t_f in ((0.40, 0.30, 0.006, 0.010), (0.25, 0.18, 0.006, 0.008), (0.5, 0.5, 0.01, 0.01)):
+        a, b, t, t1 = w, h, t_w, t_f
+        roark = 2 * t * t1 * (a - t) ** 2 * (b - t1) ** 2 / (a * t + b * t1 - t ** 2 - t1 ** 2)
+        assert Section(h, w, t_w, t_f).torsion_constant == pytest.approx(roark, rel=1e-12)
+
+
+def test_the_torsion_constants_against_the_polar_moment():
+    """Issue 33's figures: a solid square's J is 0.141 a^4 against I_p = a^4 / 6 (0.844 of it); a thin-walled square
+    tube's J tends to 3/4 of its I_p (mid-line side a: J = a^3 t, I_p = 4 a^3 t / 3)."""
+    square = Section(0.1, 0.1)
+    assert square.torsion_constant / (square.second_moment + square.second_moment_y) == pytest.approx(0.8435, abs=1e-4)
+    for t in (1e-2, 1e-3, 1e-4):
+        tube = Section(1.0 + t, 1.0 + t, t, t)
+        ratio = tube.torsion_constant / (tube.second_moment + tube.second_moment_y)
+        assert ratio == pytest.approx(0.75, rel=2 * t)
