@@ -4,7 +4,8 @@ Euler-Bernoulli and Timoshenko beams (Cowper's shear coefficient of the section,
 thin-walled box's: problem/section.py), small deformations, statics at a
 fixed boom angle phi in the boom frame (BENCHMARK.md sections 1, 2, 5, 6): the hinge arm A1-O, the pin
 at A2, self-weight, the tip mass and the couple M_B, solved in closed form by the force method (one
-redundant, the hinge's axial force). The derivation: docs/beam_theory.md.
+redundant, the hinge's axial force). The derivation: docs/beam_theory.md. Out of the plane (not in the paper):
+lateral bending on the span pinned at A1 and A2 with its overhang, and the twist of a shaft fixed at A1.
 
 CLI: python -m reference.beam_theory  prints the tip deflections of the paper's cases in mm.
 """
@@ -148,6 +149,42 @@ def tip_deflection(boom: Boom, phi_rad: float, theory: str = "euler-bernoulli", 
     shear_coefficient to Cowper's 10 (1 + nu)/(12 + 11 nu); both are ignored for Euler-Bernoulli.
     """
     return float(deflection_curve(boom, phi_rad, boom.length, theory, nu, shear_coefficient))
+
+
+# --- Out of the luffing plane (not in the paper; issue 33) -----------------------------------------------
+# What the seven constraints (BENCHMARK.md sec. 2) restrain out of the plane: A1's r3 (constraint 3) and A2's r3
+# (constraint 7), so that laterally the boom is a span A1-A2, pinned at both, with the overhang to the tip (no
+# constraint holds A1's lateral slope); and A1's twist (constraint 4: the r3 part of r_y), so that in torsion it is
+# a shaft fixed at A1 and free elsewhere (A2's pin holds the axis, not the twist).
+
+def lateral_stiffness(boom: Boom, theory: str = "euler-bernoulli", nu: float | None = None) -> Stiffness:
+    """EA, E I_y and 1/(k_z G A) for bending about y (out of the plane): the section turned a quarter turn, so that
+    its height is the width and Cowper's coefficient is that of shear along z (a box's flanges carry it)."""
+    s = boom.cross_section
+    turned = boom.with_(height=s.width, width=s.height, web_thickness=s.flange_thickness,
+                        flange_thickness=s.web_thickness)
+    return section_stiffness(turned, theory, nu)
+
+
+def lateral_tip_deflection(boom: Boom, P_z: float = 0.0, q_z: float = 0.0, theory: str = "euler-bernoulli",
+                           nu: float | None = None) -> float:
+    """v(L), m along +r3: a lateral tip force P_z (N) and a uniform lateral load q_z (N/m) over the whole length, on
+    the span pinned at A1 and A2 and its overhang (above); the in-plane step 4 with no moment at A1."""
+    st = lateral_stiffness(boom, theory, nu)
+    a, c = boom.pin_distance, boom.overhang
+    M_a = q_z * c ** 2 / 2.0 + P_z * c                      # the overhang's moment at A2 (pin_moment, no couple)
+    theta_a = pin_rotation(a, st, q_z, 0.0, M_a)
+    return float(overhang_deflection(c, c, st, q_z, P_z, theta_a))
+
+
+def tip_twist(boom: Boom, torque: float, nu: float | None = None) -> float:
+    """The tip section's twist (rad, about +x) under a tip torque (N m) about the boom axis: G J of St. Venant's
+    J (problem/section.py) over the shaft fixed at A1, theta = T L / (G J); nu defaults to the boom's."""
+    nu = boom.poisson_ratio if nu is None else float(nu)
+    if not -1.0 < nu < 0.5:
+        raise ProblemError(f"nu must lie in (-1, 0.5), got {nu!r}")
+    G = boom.youngs_modulus / (2.0 * (1.0 + nu))
+    return torque * boom.length / (G * boom.cross_section.torsion_constant)
 
 
 # --- Natural frequencies (not closed form: a converged frame model; not in the paper) -----------------

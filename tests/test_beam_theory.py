@@ -18,7 +18,8 @@ import math
 import numpy as np
 import pytest
 
-from problem.boom import PAPER, ProblemError
+from problem.boom import PAPER, Boom, ProblemError
+from reference import beam_theory
 from reference.beam_theory import deflection_curve, reactions, tip_deflection
 
 ANGLES = [math.radians(d) for d in (0.0, 15.0, 30.0, 45.0, 60.0)]
@@ -219,3 +220,53 @@ def test_natural_frequencies_of_the_pinned_span_and_their_convergence():
     assert natural_frequencies(boom, "timoshenko")[0] < f_eb
     fine = natural_frequencies(PAPER, "timoshenko", elements=320)[0]
     assert abs(natural_frequencies(PAPER, "timoshenko")[0] / fine - 1) < 1e-5
+
+
+# --- Out of the luffing plane (reference/beam_theory.py lateral_tip_deflection, tip_twist; issue 33) ------------
+
+BOXED = Boom(length=12.0, height=0.4, width=0.3, pin_distance=2.5, hinge_offset=0.5, section="box",
+             web_thickness=0.006, flange_thickness=0.010)
+
+
+@pytest.mark.parametrize("boom", [Boom(), BOXED], ids=["paper", "box"])
+def test_lateral_bending_is_the_overhanging_beams(boom):
+    """Euler-Bernoulli about y on the span pinned at A1 and A2 with its overhang c (AISC Steel Construction Manual,
+    Beam Diagrams and Formulas, case 26, concentrated load at the end of the overhang: P c^2 (a + c) / (3 E I); case
+    24, uniform load over span and overhang: q c (4 c^2 a - a^3 + 3 c^3) / (24 E I), at the overhang's end)."""
+    E, I = boom.youngs_modulus, boom.cross_section.second_moment_y
+    a, c = boom.pin_distance, boom.overhang
+    assert beam_theory.lateral_tip_deflection(boom, P_z=1e3) == pytest.approx(1e3 * c ** 2 * (a + c) / (3 * E * I),
+                                                                               rel=1e-12)
+    q = 50.0
+    assert beam_theory.lateral_tip_deflection(boom, q_z=q) == pytest.approx(
+        q * c * (4 * c ** 2 * a - a ** 3 + 3 * c ** 3) / (24 * E * I), rel=1e-12)
+    assert beam_theory.lateral_tip_deflection(boom, P_z=-1e3) < 0.0
+
+
+def test_lateral_shear_is_carried_by_the_boxs_flanges():
+    """Timoshenko adds P c L / (a k_z G A) at the tip (the overhang's shear P, the span's P c / a), with Cowper's k
+    of shear along z: for a box the flanges carry it, so k_z is the box's turned a quarter, not k_y."""
+    P, nu = 1e3, BOXED.poisson_ratio
+    a, c, L = BOXED.pin_distance, BOXED.overhang, BOXED.length
+    s = BOXED.cross_section
+    k_z = type(s)(s.width, s.height, s.flange_thickness, s.web_thickness).shear_coefficient(nu)
+    assert abs(k_z / s.shear_coefficient(nu) - 1) > 0.02                     # the two differ on this box (3.6 %)
+    G = BOXED.youngs_modulus / (2 * (1 + nu))
+    shear = (beam_theory.lateral_tip_deflection(BOXED, P_z=P, theory="timoshenko")
+             - beam_theory.lateral_tip_deflection(BOXED, P_z=P))
+    assert shear == pytest.approx(P * c * L / (a * k_z * G * s.area), rel=1e-9)
+
+
+def test_the_tip_twists_as_a_shaft_fixed_at_A1():
+    """theta = T L / (G J): a thin square tube (mid-line side b, wall t) by Bredt's J = b^3 t, the solid square by
+    Timoshenko and Goodier's J = 0.1406 a^4."""
+    T, nu = 200.0, 0.3
+    b, t = 0.2, 0.002
+    tube = Boom(length=8.0, height=b + t, width=b + t, pin_distance=2.0, section="box", web_thickness=t,
+                flange_thickness=t, poisson_ratio=nu)
+    G = tube.youngs_modulus / (2 * (1 + nu))
+    assert beam_theory.tip_twist(tube, T) == pytest.approx(T * tube.length / (G * b ** 3 * t), rel=1e-12)
+    square = Boom(poisson_ratio=nu)
+    assert beam_theory.tip_twist(square, T) == pytest.approx(T * square.length / (G * 0.1406 * 0.1 ** 4), rel=1e-3)
+    with pytest.raises(ProblemError, match="nu"):
+        beam_theory.tip_twist(square, T, nu=0.5)
