@@ -270,3 +270,22 @@ def test_the_tip_twists_as_a_shaft_fixed_at_A1():
     assert beam_theory.tip_twist(square, T) == pytest.approx(T * square.length / (G * 0.1406 * 0.1 ** 4), rel=1e-3)
     with pytest.raises(ProblemError, match="nu"):
         beam_theory.tip_twist(square, T, nu=0.5)
+
+
+@pytest.mark.parametrize("boom", [Boom(gravity=0.0, bending_moment=0.0),
+                                  BOXED.with_(gravity=0.0, bending_moment=0.0)], ids=["paper", "box"])
+def test_the_assumed_shear_element_bends_laterally_as_timoshenkos_beam(boom):
+    """The restraints read from the constraints, checked by the 3D element itself: the assumed-shear element
+    (ancf/assumed_shear.py) under a lateral force at the tip node's r3, at N = 28 and 30 deg, deflects as the lateral
+    Timoshenko beam within 1e-4 (it converges to it with N, as in the plane). The force is put into the
+    model's load vector in place of its (switched off) weight: the campaign has no lateral load yet (issue 33)."""
+    from ancf import statics
+    from ancf.assembly import assemble
+    P, phi = 1e3, math.radians(30.0)
+    model = assemble(boom, 28, "assumed-shear")
+    tip = 12 * model.tip_node + 2                                         # r3 of the tip node
+    load = model.gravity_force().copy()
+    load[tip] += P
+    object.__setattr__(model, "gravity_force", lambda: load)            # frozen BoomModel: this instance only
+    v = statics.static_newton(model, phi).e[tip] - model.reference_coordinates(phi)[tip]
+    assert v == pytest.approx(beam_theory.lateral_tip_deflection(boom, P_z=P, theory="timoshenko"), rel=1e-4)
