@@ -17,7 +17,7 @@ import numpy as np
 
 from problem import checks
 from problem import luffing as motions
-from problem.boom import PAPER, Boom, ProblemError, check_angle_deg
+from problem.boom import PAPER, Boom, check_angle_deg
 
 from . import modes, statics
 from .assembly import DEFAULT_ELEMENT, assemble
@@ -25,10 +25,7 @@ from .dynamics import DynamicResult, simulate
 
 
 def _profile(name) -> motions.Profile:
-    try:
-        return motions.PROFILES[checks.one_of(name, motions.PROFILES, "profile")]
-    except ProblemError as err:
-        raise ProblemError(f"profile: {err}") from None
+    return motions.PROFILES[checks.keyed("profile", lambda v: checks.one_of(v, motions.PROFILES, "profile"), name)]
 
 
 def static_deflection(boom: Boom = PAPER, angle_deg: float = 0.0, nodes: int = 28, element: str = DEFAULT_ELEMENT,
@@ -66,9 +63,6 @@ def natural_frequencies(boom: Boom = PAPER, nodes: int = 28, count: int = 3, ang
                         element: str = DEFAULT_ELEMENT) -> np.ndarray:
     """The first `count` natural frequencies (Hz) of the boom linearized about the boom angle angle_deg, in and
     out of the luffing plane (ancf/modes.py)."""
-    try:
-        checks.whole(count, 1)
-    except ProblemError as err:
-        raise ProblemError(f"count: {err}") from None
+    checks.keyed("count", lambda v: checks.whole(v, 1), count)
     model = assemble(boom, nodes, element)
     return modes.natural_frequencies(model, math.radians(check_angle_deg(angle_deg)), count)

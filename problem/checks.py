@@ -65,6 +65,15 @@ def whole(value, least: int, most: int | None = None) -> int:
     return value
 
 
+def keyed(name: str, check, value):
+    """check(value), its refusal with `name` in front ("count: must be ...", "job.json: level: ..."): how a caller
+    names the key or the argument a fragment is about."""
+    try:
+        return check(value)
+    except ProblemError as err:
+        raise ProblemError(f"{name}: {err}") from None
+
+
 def optional(check):
     """`check` that lets None through (a key whose absence means "none")."""
     return lambda value: None if value is None else check(value)

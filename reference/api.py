@@ -16,7 +16,7 @@ import numpy as np
 
 from problem import checks
 from problem import luffing as motions
-from problem.boom import PAPER, Boom, ProblemError, boom_record, check_angle_deg
+from problem.boom import PAPER, Boom, boom_record, check_angle_deg
 
 from . import beam_theory, jobs
 from .modal_response import tip_history
@@ -46,12 +46,8 @@ def luffing(boom: Boom = PAPER, profile: str = "paper", t_end: float = 10.0, sam
     `profile` from the static state at phi(0), by its first `modes` modes on one mesh level with the static
     correction for the rest (reference/modal_response.py; the campaign chooses the modes from the boom,
     docs/modal_truncation.md)."""
-    for key, check in (("profile", lambda: checks.one_of(profile, motions.PROFILES, "profile")),
-                       ("samples", lambda: checks.whole(samples, 2))):
-        try:
-            check()
-        except ProblemError as err:
-            raise ProblemError(f"{key}: {err}") from None
+    checks.keyed("profile", lambda v: checks.one_of(v, motions.PROFILES, "profile"), profile)
+    checks.keyed("samples", lambda v: checks.whole(v, 2), samples)
     t_end = motions.check_seconds("t_end", t_end)
     data = solve({"kind": "modal", "boom": boom, "level": level, "support": support,
                   "tip_masses": [boom.tip_mass], "modes": modes})

@@ -25,7 +25,7 @@ import numpy as np
 from meshes.boom_mesh import LEVELS, WALL_CELLS, check_level_size, level_cells
 from problem import luffing
 from problem.boom import PAPER_ANGLES_DEG, PAPER_TIP_MASSES, ProblemError, boom_from_dict, boom_record, check_angle_deg
-from problem.checks import (angles, flag, inside, mass, masses, names, nearest, one_of, optional, path, positive,
+from problem.checks import (angles, flag, inside, keyed, mass, masses, names, nearest, one_of, optional, path, positive,
                             short_list, whole)
 from problem.files import atomic_path
 from reference import SUPPORTS
@@ -164,14 +164,8 @@ def check(job, source: str = "job") -> dict:
         raise ProblemError(f"{source}: boom must be an object of problem.boom.Boom fields, got {boom!r}")
     out = {"kind": kind, "boom": boom_from_dict(boom, source=f"{source}: boom")}
     for key, (default, check_value) in KINDS[kind].keys.items():
-        try:
-            out[key] = check_value(job.get(key, default))
-        except ProblemError as err:
-            raise ProblemError(f"{source}: {key}: {err}") from None
-    try:
-        out["output"] = optional(path)(job.get("output"))
-    except ProblemError as err:
-        raise ProblemError(f"{source}: output: {err}") from None
+        out[key] = keyed(f"{source}: {key}", check_value, job.get(key, default))
+    out["output"] = keyed(f"{source}: output", optional(path), job.get("output"))
     if kind == "static" and out["field_cases"] and out["directory"] is None:
         raise ProblemError(f"{source}: field_cases needs a directory to write the fields into")
     if kind == "dynamics":
